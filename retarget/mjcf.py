@@ -1,0 +1,188 @@
+"""Target models: any MJCF compiled through MuJoCo into a kinematic tree of plain arrays.
+
+`KinematicTree` mirrors MuJoCo's compiled model (body 0 is the world body, bodies are in
+topological order, joints belong to bodies in order) so that its forward kinematics reproduces
+`mj_kinematics` exactly while being cheap to hand to compiled kernels.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from .conventions import quat_multiply, quat_to_matrix
+from .errors import ModelError, UnknownNameError
+
+FREE, BALL, SLIDE, HINGE = (int(mujoco.mjtJoint.mjJNT_FREE), int(mujoco.mjtJoint.mjJNT_BALL),
+                            int(mujoco.mjtJoint.mjJNT_SLIDE), int(mujoco.mjtJoint.mjJNT_HINGE))
+JOINT_TYPE_NAMES = {FREE: "free", BALL: "ball", SLIDE: "slide", HINGE: "hinge"}
+
+
+def _ro(a, dtype=float) -> np.ndarray:
+    out = np.array(a, dtype=dtype, copy=True)
+    out.flags.writeable = False
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class KinematicTree:
+    """The kinematic part of a compiled MuJoCo model.
+
+    body_names: (B,) body names; index 0 is the world body.
+    body_parent: (B,) parent body index (-1 for the world body).
+    body_pos: (B, 3) body frame origin in the parent body frame [m].
+    body_quat: (B, 4) body frame orientation in the parent body frame (w,x,y,z).
+    body_jntadr, body_jntnum: (B,) first joint index and joint count of each body.
+    body_mass: (B,) [kg]; body_ipos: (B, 3) centre of mass in the body frame [m].
+    joint_names: (J,); jnt_type: (J,) FREE/BALL/SLIDE/HINGE; jnt_body: (J,) owning body.
+    jnt_qposadr, jnt_dofadr: (J,) addresses into qpos / qvel.
+    jnt_axis: (J, 3) axis in the body frame; jnt_pos: (J, 3) anchor in the body frame [m].
+    jnt_range: (J, 2) [rad or m]; jnt_limited: (J,) bool.
+    qpos0: (nq,) reference configuration (hinge/slide angles are measured from it).
+    model_path: source MJCF path (or "" for a string model); model_sha256: digest of its bytes.
+    """
+
+    body_names: tuple[str, ...]
+    body_parent: np.ndarray
+    body_pos: np.ndarray
+    body_quat: np.ndarray
+    body_jntadr: np.ndarray
+    body_jntnum: np.ndarray
+    body_mass: np.ndarray
+    body_ipos: np.ndarray
+    joint_names: tuple[str, ...]
+    jnt_type: np.ndarray
+    jnt_body: np.ndarray
+    jnt_qposadr: np.ndarray
+    jnt_dofadr: np.ndarray
+    jnt_axis: np.ndarray
+    jnt_pos: np.ndarray
+    jnt_range: np.ndarray
+    jnt_limited: np.ndarray
+    qpos0: np.ndarray
+    model_path: str = ""
+    model_sha256: str = ""
+
+    @property
+    def num_bodies(self) -> int:
+        return len(self.body_names)
+
+    @property
+    def nq(self) -> int:
+        return int(self.qpos0.shape[0])
+
+    def body(self, name: str) -> int:
+        """Index of body `name`; raises `UnknownNameError` listing the bodies."""
+        try:
+            return self.body_names.index(name)
+        except ValueError:
+            raise UnknownNameError("body", name, self.body_names[1:]) from None
+
+    def joint(self, name: str) -> int:
+        try:
+            return self.joint_names.index(name)
+        except ValueError:
+            raise UnknownNameError("joint", name, self.joint_names) from None
+
+    def root_free_joint(self) -> int | None:
+        """Index of the free joint of the first moving body, or None for a fixed-base model."""
+        free = np.flatnonzero(self.jnt_type == FREE)
+        return int(free[0]) if free.size else None
+
+    @classmethod
+    def from_model(cls, model: mujoco.MjModel, model_path: str = "", model_sha256: str = "") -> "KinematicTree":
+        def name(obj, i):
+            return mujoco.mj_id2name(model, obj, i) or f"{'body' if obj == mujoco.mjtObj.mjOBJ_BODY else 'joint'}{i}"
+
+        body_names = tuple(name(mujoco.mjtObj.mjOBJ_BODY, i) for i in range(model.nbody))
+        joint_names = tuple(name(mujoco.mjtObj.mjOBJ_JOINT, i) for i in range(model.njnt))
+        parent = np.array(model.body_parentid, dtype=np.int64)
+        parent[0] = -1
+        return cls(
+            body_names=body_names,
+            body_parent=_ro(parent, np.int64),
+            body_pos=_ro(model.body_pos),
+            body_quat=_ro(model.body_quat),
+            body_jntadr=_ro(model.body_jntadr, np.int64),
+            body_jntnum=_ro(model.body_jntnum, np.int64),
+            body_mass=_ro(model.body_mass),
+            body_ipos=_ro(model.body_ipos),
+            joint_names=joint_names,
+            jnt_type=_ro(model.jnt_type, np.int64),
+            jnt_body=_ro(model.jnt_bodyid, np.int64),
+            jnt_qposadr=_ro(model.jnt_qposadr, np.int64),
+            jnt_dofadr=_ro(model.jnt_dofadr, np.int64),
+            jnt_axis=_ro(model.jnt_axis),
+            jnt_pos=_ro(model.jnt_pos),
+            jnt_range=_ro(model.jnt_range),
+            jnt_limited=_ro(model.jnt_limited, bool),
+            qpos0=_ro(model.qpos0),
+            model_path=model_path,
+            model_sha256=model_sha256,
+        )
+
+
+def load_model(path: str | Path) -> mujoco.MjModel:
+    """Compile an MJCF file with MuJoCo; raises `ModelError` with MuJoCo's message."""
+    path = Path(path)
+    if not path.is_file():
+        raise ModelError(f"{path}: no such MJCF file")
+    try:
+        return mujoco.MjModel.from_xml_path(str(path))
+    except Exception as exc:  # mujoco raises ValueError with the compiler's message
+        raise ModelError(f"{path}: MuJoCo could not compile it: {str(exc).strip()}") from None
+
+
+def compile_mjcf(path: str | Path) -> KinematicTree:
+    """Compile MJCF at `path` into its `KinematicTree`."""
+    path = Path(path)
+    model = load_model(path)
+    digest = hashlib.sha256(path.read_bytes()).hexdigest()
+    return KinematicTree.from_model(model, str(path.resolve()), digest)
+
+
+def forward_kinematics(tree: KinematicTree, qpos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """World body positions (F, B, 3) [m] and orientations (F, B, 4) for qpos (F, nq).
+
+    Reference implementation following `mj_kinematics`, vectorised over frames.
+    """
+    qpos = np.atleast_2d(np.asarray(qpos, dtype=float))
+    if qpos.shape[-1] != tree.nq:
+        raise ModelError(f"qpos has {qpos.shape[-1]} entries per frame, the model has nq={tree.nq}")
+    f = qpos.shape[0]
+    nb = tree.num_bodies
+    xpos = np.zeros((f, nb, 3))
+    xquat = np.zeros((f, nb, 4))
+    xquat[:, 0, 0] = 1.0
+    for b in range(1, nb):
+        p = tree.body_parent[b]
+        pos = xpos[:, p] + np.einsum("fab,b->fa", quat_to_matrix(xquat[:, p]), tree.body_pos[b])
+        quat = quat_multiply(xquat[:, p], tree.body_quat[b])
+        for j in range(tree.body_jntadr[b], tree.body_jntadr[b] + tree.body_jntnum[b]):
+            adr = tree.jnt_qposadr[j]
+            jtype = tree.jnt_type[j]
+            if jtype == FREE:
+                pos = qpos[:, adr:adr + 3].copy()
+                q = qpos[:, adr + 3:adr + 7]
+                quat = q / np.linalg.norm(q, axis=-1, keepdims=True)
+                continue
+            rot = quat_to_matrix(quat)
+            anchor = pos + np.einsum("fab,b->fa", rot, tree.jnt_pos[j])
+            if jtype == SLIDE:
+                pos = pos + np.einsum("fab,b->fa", rot, tree.jnt_axis[j]) * (qpos[:, adr] - tree.qpos0[adr])[:, None]
+                continue
+            if jtype == HINGE:
+                half = 0.5 * (qpos[:, adr] - tree.qpos0[adr])
+                qloc = np.concatenate([np.cos(half)[:, None], np.sin(half)[:, None] * tree.jnt_axis[j]], axis=1)
+            else:  # BALL
+                q = qpos[:, adr:adr + 4]
+                qloc = q / np.linalg.norm(q, axis=-1, keepdims=True)
+            quat = quat_multiply(quat, qloc)
+            pos = anchor - np.einsum("fab,b->fa", quat_to_matrix(quat), tree.jnt_pos[j])
+        xpos[:, b] = pos
+        xquat[:, b] = quat
+    return xpos, xquat
