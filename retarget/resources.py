@@ -15,16 +15,22 @@ DEFAULT_TARGET = "humanoid.xml"
 DEFAULT_SAMPLE = "cmu_01_01_walk.bvh"
 
 
-def _folder(package: str) -> Path:
+_CHECKOUT = Path(__file__).resolve().parent.parent
+
+
+def _folder(checkout_name: str, package: str) -> Path:
+    local = _CHECKOUT / checkout_name
+    if local.is_dir():
+        return local
     return Path(str(resources.files(package)))
 
 
 def skeletons_dir() -> Path:
-    return _folder("retarget._skeletons")
+    return _folder("skeletons", "retarget._skeletons")
 
 
 def samples_dir() -> Path:
-    return _folder("retarget._samples")
+    return _folder("mocap_samples", "retarget._samples")
 
 
 def _pick(folder: Path, name: str, kind: str, pattern: str) -> Path:
