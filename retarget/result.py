@@ -1,0 +1,201 @@
+"""The product of a retarget run, and its NPZ form.
+
+NPZ keys (all arrays; strings as unicode arrays; documented in the README):
+fps, qpos (F, nq), joint_names (J,), body_names (B,), body_parents (B,), body_pos (F, B, 3)
+world [m], body_quat (F, B, 4) world (w,x,y,z), contacts (F, 2) bool (left, right),
+support (F,) int (see `Support`), effector_names (E,), effector_error (F, E) [m],
+effector_targets (F, E, 3) world [m], target_model (MJCF path), target_sha256, source_path,
+joint_map, info_json (options and summary as JSON), and, when present, source_names (Js,),
+source_parents (Js,), source_pos (F, Js, 3) world [m] of the scaled source.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from dataclasses import dataclass, field
+from enum import IntEnum
+from pathlib import Path
+
+import numpy as np
+
+from .errors import ParseError, ValidationError
+
+
+class Support(IntEnum):
+    """Which body is the fixed base of the solve in a frame."""
+
+    PELVIS = 0  # flight: no foot planted
+    LEFT = 1
+    RIGHT = 2
+    BOTH = 3  # double support: left is the base, right is held by the top-priority effector
+
+
+def _ro(a, dtype=None) -> np.ndarray:
+    out = np.array(a, dtype=dtype, copy=True)
+    out.flags.writeable = False
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class RetargetResult:
+    """Motion on a target model.
+
+    fps: frames per second [1/s].
+    qpos: (F, nq) MuJoCo generalised positions in the target model's qpos order.
+    joint_names: (J,) target joint names, in model order.
+    body_names: (B,) target body names (body 0 = world); body_parents: (B,) parent indices.
+    body_pos: (F, B, 3) world body positions [m]; body_quat: (F, B, 4) world (w,x,y,z).
+    contacts: (F, 2) bool, left/right foot in contact.
+    support: (F,) int `Support` code per frame.
+    effector_names: (E,); effector_error: (F, E) [m]; effector_targets: (F, E, 3) world [m].
+    target_model: MJCF path; target_sha256: hex digest of the MJCF bytes.
+    source_*: the scaled source skeleton, world positions (F, Js, 3) [m], for side-by-side views.
+    info: JSON-serialisable dict (source path, joint map, options, summary figures).
+    """
+
+    fps: float
+    qpos: np.ndarray
+    joint_names: tuple[str, ...]
+    body_names: tuple[str, ...]
+    body_parents: np.ndarray
+    body_pos: np.ndarray
+    body_quat: np.ndarray
+    contacts: np.ndarray
+    support: np.ndarray
+    effector_names: tuple[str, ...]
+    effector_error: np.ndarray
+    effector_targets: np.ndarray
+    target_model: str
+    target_sha256: str
+    source_path: str = ""
+    joint_map: str = ""
+    source_names: tuple[str, ...] = ()
+    source_parents: np.ndarray | None = None
+    source_pos: np.ndarray | None = None
+    info: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if not (np.isfinite(self.fps) and self.fps > 0):
+            raise ValidationError("RetargetResult.fps", "a positive frame rate", repr(self.fps))
+        qpos = _ro(self.qpos, float)
+        if qpos.ndim != 2 or qpos.shape[0] < 1:
+            raise ValidationError("RetargetResult.qpos", "shape (F>=1, nq)", f"shape {qpos.shape}")
+        f = qpos.shape[0]
+        b = len(self.body_names)
+        e = len(self.effector_names)
+        expected = {
+            "body_parents": (self.body_parents, (b,), np.int64),
+            "body_pos": (self.body_pos, (f, b, 3), float),
+            "body_quat": (self.body_quat, (f, b, 4), float),
+            "contacts": (self.contacts, (f, 2), bool),
+            "support": (self.support, (f,), np.int64),
+            "effector_error": (self.effector_error, (f, e), float),
+            "effector_targets": (self.effector_targets, (f, e, 3), float),
+        }
+        if self.source_pos is not None:
+            js = len(self.source_names)
+            expected["source_pos"] = (self.source_pos, (f, js, 3), float)
+            expected["source_parents"] = (self.source_parents, (js,), np.int64)
+        for name, (value, shape, dtype) in expected.items():
+            arr = _ro(value, dtype)
+            if arr.shape != shape:
+                raise ValidationError(f"RetargetResult.{name}", f"shape {shape}", f"shape {arr.shape}")
+            object.__setattr__(self, name, arr)
+        for name in ("qpos", "body_pos", "body_quat"):
+            arr = qpos if name == "qpos" else getattr(self, name)
+            if not np.all(np.isfinite(arr)):
+                raise ValidationError(f"RetargetResult.{name}", "finite values", "NaN or infinite entries")
+        object.__setattr__(self, "qpos", qpos)
+        for name in ("joint_names", "body_names", "effector_names", "source_names"):
+            object.__setattr__(self, name, tuple(str(x) for x in getattr(self, name)))
+
+    @property
+    def num_frames(self) -> int:
+        return self.qpos.shape[0]
+
+
+def _atomic_write(path: Path, write) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as handle:
+            write(handle)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def save_npz(path: str | Path, result: RetargetResult) -> None:
+    """Write `result` as NPZ, atomically (temporary file, then rename)."""
+    arrays = dict(
+        fps=np.float64(result.fps),
+        qpos=result.qpos,
+        joint_names=np.array(result.joint_names, dtype=str),
+        body_names=np.array(result.body_names, dtype=str),
+        body_parents=result.body_parents,
+        body_pos=result.body_pos,
+        body_quat=result.body_quat,
+        contacts=result.contacts,
+        support=result.support,
+        effector_names=np.array(result.effector_names, dtype=str),
+        effector_error=result.effector_error,
+        effector_targets=result.effector_targets,
+        target_model=np.array(result.target_model),
+        target_sha256=np.array(result.target_sha256),
+        source_path=np.array(result.source_path),
+        joint_map=np.array(result.joint_map),
+        info_json=np.array(json.dumps(result.info)),
+    )
+    if result.source_pos is not None:
+        arrays.update(
+            source_names=np.array(result.source_names, dtype=str),
+            source_parents=result.source_parents,
+            source_pos=result.source_pos,
+        )
+    _atomic_write(Path(path), lambda handle: np.savez_compressed(handle, **arrays))
+
+
+REQUIRED_KEYS = ("fps", "qpos", "joint_names", "body_names", "body_pos", "contacts", "support",
+                 "effector_names", "effector_error", "target_model", "target_sha256")
+
+
+def load_npz(path: str | Path) -> RetargetResult:
+    """Read an NPZ written by `save_npz`; raises `ParseError` naming missing keys."""
+    path = Path(path)
+    try:
+        data = np.load(path, allow_pickle=False)
+    except (OSError, ValueError) as exc:
+        raise ParseError(path, f"not a readable NPZ file ({exc})") from None
+    with data:
+        missing = [k for k in REQUIRED_KEYS if k not in data.files]
+        if missing:
+            raise ParseError(path, f"not a retarget result: missing keys {missing}; found {sorted(data.files)}")
+        f, b = data["body_pos"].shape[:2]
+        e = len(data["effector_names"])
+        get = lambda key, default: data[key] if key in data.files else default  # noqa: E731
+        has_source = "source_pos" in data.files
+        return RetargetResult(
+            fps=float(data["fps"]),
+            qpos=data["qpos"],
+            joint_names=tuple(data["joint_names"].tolist()),
+            body_names=tuple(data["body_names"].tolist()),
+            body_parents=get("body_parents", np.full(b, -1)),
+            body_pos=data["body_pos"],
+            body_quat=get("body_quat", np.tile([1.0, 0, 0, 0], (f, b, 1))),
+            contacts=data["contacts"],
+            support=data["support"],
+            effector_names=tuple(data["effector_names"].tolist()),
+            effector_error=data["effector_error"],
+            effector_targets=get("effector_targets", np.zeros((f, e, 3))),
+            target_model=str(data["target_model"]),
+            target_sha256=str(data["target_sha256"]),
+            source_path=str(get("source_path", "")),
+            joint_map=str(get("joint_map", "")),
+            source_names=tuple(data["source_names"].tolist()) if has_source else (),
+            source_parents=data["source_parents"] if has_source else None,
+            source_pos=data["source_pos"] if has_source else None,
+            info=json.loads(str(get("info_json", "{}"))),
+        )
