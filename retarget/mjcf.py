@@ -8,7 +8,7 @@ topological order, joints belong to bodies in order) so that its forward kinemat
 from __future__ import annotations
 
 import hashlib
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import mujoco
@@ -16,6 +16,7 @@ import numpy as np
 
 from .conventions import quat_multiply, quat_to_matrix
 from .errors import ModelError, UnknownNameError
+from .resources import skeleton_path
 
 FREE, BALL, SLIDE, HINGE = (int(mujoco.mjtJoint.mjJNT_FREE), int(mujoco.mjtJoint.mjJNT_BALL),
                             int(mujoco.mjtJoint.mjJNT_SLIDE), int(mujoco.mjtJoint.mjJNT_HINGE))
@@ -44,6 +45,8 @@ class KinematicTree:
     jnt_range: (J, 2) [rad or m]; jnt_limited: (J,) bool.
     qpos0: (nq,) reference configuration (hinge/slide angles are measured from it).
     model_path: source MJCF path (or "" for a string model); model_sha256: digest of its bytes.
+    site_names: (S,) site names; site_body: (S,) owning body; site_pos: (S, 3) [m] and
+    site_quat: (S, 4) site frame in the owning body frame (effectors are usually sites).
     """
 
     body_names: tuple[str, ...]
@@ -66,6 +69,10 @@ class KinematicTree:
     qpos0: np.ndarray
     model_path: str = ""
     model_sha256: str = ""
+    site_names: tuple[str, ...] = ()
+    site_body: np.ndarray = field(default_factory=lambda: _ro(np.zeros(0), np.int64))
+    site_pos: np.ndarray = field(default_factory=lambda: _ro(np.zeros((0, 3))))
+    site_quat: np.ndarray = field(default_factory=lambda: _ro(np.zeros((0, 4))))
 
     @property
     def num_bodies(self) -> int:
@@ -88,6 +95,13 @@ class KinematicTree:
         except ValueError:
             raise UnknownNameError("joint", name, self.joint_names) from None
 
+    def site(self, name: str) -> int:
+        """Index of site `name`; raises `UnknownNameError` listing the sites."""
+        try:
+            return self.site_names.index(name)
+        except ValueError:
+            raise UnknownNameError("site", name, self.site_names) from None
+
     def root_free_joint(self) -> int | None:
         """Index of the free joint of the first moving body, or None for a fixed-base model."""
         free = np.flatnonzero(self.jnt_type == FREE)
@@ -95,8 +109,11 @@ class KinematicTree:
 
     @classmethod
     def from_model(cls, model: mujoco.MjModel, model_path: str = "", model_sha256: str = "") -> "KinematicTree":
+        prefixes = {mujoco.mjtObj.mjOBJ_BODY: "body", mujoco.mjtObj.mjOBJ_JOINT: "joint",
+                    mujoco.mjtObj.mjOBJ_SITE: "site"}
+
         def name(obj, i):
-            return mujoco.mj_id2name(model, obj, i) or f"{'body' if obj == mujoco.mjtObj.mjOBJ_BODY else 'joint'}{i}"
+            return mujoco.mj_id2name(model, obj, i) or f"{prefixes[obj]}{i}"
 
         body_names = tuple(name(mujoco.mjtObj.mjOBJ_BODY, i) for i in range(model.nbody))
         joint_names = tuple(name(mujoco.mjtObj.mjOBJ_JOINT, i) for i in range(model.njnt))
@@ -123,6 +140,10 @@ class KinematicTree:
             qpos0=_ro(model.qpos0),
             model_path=model_path,
             model_sha256=model_sha256,
+            site_names=tuple(name(mujoco.mjtObj.mjOBJ_SITE, i) for i in range(model.nsite)),
+            site_body=_ro(model.site_bodyid, np.int64),
+            site_pos=_ro(model.site_pos),
+            site_quat=_ro(model.site_quat),
         )
 
 
@@ -134,7 +155,17 @@ def load_model(path: str | Path) -> mujoco.MjModel:
     try:
         return mujoco.MjModel.from_xml_path(str(path))
     except Exception as exc:  # mujoco raises ValueError with the compiler's message
-        raise ModelError(f"{path}: MuJoCo could not compile it: {str(exc).strip()}") from None
+        # The compiler's message spans lines ("XML Error: ...\nElement 'joint', line 3"): the
+        # CLI prints errors as one line.
+        reason = ""
+        for line in filter(None, (raw.strip() for raw in str(exc).splitlines())):
+            reason += ("" if not reason else " " if reason.endswith(":") else "; ") + line
+        raise ModelError(f"{path}: MuJoCo could not compile it: {reason}") from None
+
+
+def default_target_path() -> Path:
+    """The bundled humanoid MJCF (`skeletons/humanoid.xml`), the default retargeting target."""
+    return skeleton_path()
 
 
 def compile_mjcf(path: str | Path) -> KinematicTree:
