@@ -1,0 +1,88 @@
+"""Forward kinematics of BVH clips against another library's ground truth and basic identities."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from retarget.conventions import R_ZUP_FROM_YUP, matrix_to_quat, quat_angle, quat_to_matrix
+from retarget.io.bvh import load_bvh
+from retarget.kinematics import forward_kinematics, forward_kinematics_matrices
+from retarget.skeleton import Motion, Skeleton
+
+
+DATA = Path(__file__).resolve().parent / "data"
+
+
+@pytest.fixture(scope="module")
+def walk01():
+    # A copy of ../shared/mocap/ground_truth/walk01_fk (MIT), so this runs in a fresh clone too.
+    folder = DATA / "walk01_fk"
+    clip = load_bvh(folder / "walk01.bvh", scale=0.01, up="Y")
+    header = (folder / "walk01_pos.csv").read_text().splitlines()[0].split(",")
+    table = np.loadtxt(folder / "walk01_pos.csv", delimiter=",", skiprows=1)
+    return clip, header, table
+
+
+def test_fk_matches_bvh_toolbox_ground_truth_on_every_joint_and_end_site(walk01):
+    clip, header, table = walk01
+    assert table.shape[0] == clip.motion.num_frames == 101
+    points = [h[: -len(".x")] for h in header[1::3]]
+    assert header[1::3] == [p + ".x" for p in points] and header[3::3] == [p + ".z" for p in points]
+    # bvh-toolbox names End Sites "<parent>_End"; this package says "<parent>_end".
+    names = [p[: -len("_End")] + "_end" if p.endswith("_End") else p for p in points]
+    assert sorted(names) == sorted(clip.skeleton.names)  # 19 joints + 5 End Sites, nothing missed
+    expected_cm_yup = table[:, 1:].reshape(101, len(points), 3)
+    expected_m_zup = 0.01 * expected_cm_yup @ R_ZUP_FROM_YUP.T
+    positions, _ = forward_kinematics(clip.motion)
+    got = positions[:, [clip.skeleton.index(n) for n in names]]
+    np.testing.assert_allclose(got, expected_m_zup, atol=1e-5, rtol=0)
+
+
+def test_frame_times_match_the_ground_truth_time_column(walk01):
+    clip, _, table = walk01
+    np.testing.assert_allclose(np.arange(101) / clip.motion.fps, table[:, 0], atol=1e-4)
+
+
+def _random_motion(rng: np.random.Generator, frames: int = 5) -> Motion:
+    parents = np.array([-1, 0, 1, 2, 1, 4])
+    skeleton = Skeleton(tuple("abcdef"), parents, rng.normal(size=(6, 3)))
+    quats = rng.normal(size=(frames, 6, 4))
+    quats /= np.linalg.norm(quats, axis=-1, keepdims=True)
+    return Motion(skeleton, 30.0, rng.normal(size=(frames, 3)), quats)
+
+
+def test_fk_composes_parent_rotation_then_offset():
+    motion = _random_motion(np.random.default_rng(7))
+    positions, rotations = forward_kinematics_matrices(motion)
+    local = quat_to_matrix(motion.local_rotations)
+    for j, parent in enumerate(motion.skeleton.parents):
+        if parent < 0:
+            np.testing.assert_allclose(positions[:, j], motion.root_translation, atol=1e-12)
+            continue
+        np.testing.assert_allclose(rotations[:, j], rotations[:, parent] @ local[:, j], atol=1e-12)
+        expected = positions[:, parent] + np.einsum("fab,b->fa", rotations[:, parent], motion.skeleton.offsets[j])
+        np.testing.assert_allclose(positions[:, j], expected, atol=1e-12)
+
+
+def test_fk_keeps_bone_lengths_and_quaternion_output_matches_matrices():
+    motion = _random_motion(np.random.default_rng(8))
+    positions, quats = forward_kinematics(motion)
+    _, matrices = forward_kinematics_matrices(motion)
+    parents = motion.skeleton.parents
+    lengths = np.linalg.norm(positions[:, 1:] - positions[:, parents[1:]], axis=-1)
+    np.testing.assert_allclose(lengths, np.broadcast_to(np.linalg.norm(motion.skeleton.offsets[1:], axis=-1), lengths.shape), atol=1e-12)
+    assert np.max(quat_angle(quats, matrix_to_quat(matrices))) < 1e-9
+
+
+def test_local_translations_replace_offsets():
+    rng = np.random.default_rng(9)
+    base = _random_motion(rng, frames=3)
+    moved = rng.normal(size=(3, 6, 3))
+    motion = Motion(base.skeleton, base.fps, base.root_translation, base.local_rotations, moved)
+    positions, rotations = forward_kinematics_matrices(motion)
+    np.testing.assert_allclose(
+        positions[:, 2], positions[:, 1] + np.einsum("fab,fb->fa", rotations[:, 1], moved[:, 2]), atol=1e-12
+    )
