@@ -1,0 +1,143 @@
+"""`retarget inspect CLIP`: what a clip holds and how the tool will read it."""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+from collections import Counter
+from pathlib import Path
+
+from retarget.io import load_clip
+from retarget.resources import sample_path
+from retarget.units import standing_height_m
+
+from .main import add_command
+
+DESCRIPTION = """\
+Print a clip's frames, frame rate, duration, joints and End Sites, the hierarchy as a tree, the
+channel layout, the units and up axis (detected unless given), the standing height in metres and
+the joint map that matched its joint names."""
+
+
+def _auto_or(convert):
+    def parse(text: str):
+        return None if text.lower() == "auto" else convert(text)
+
+    parse.__name__ = convert.__name__
+    return parse
+
+
+def register(subparsers) -> None:
+    parser = add_command(subparsers, "inspect", help="describe a BVH or MCAP clip", description=DESCRIPTION)
+    parser.add_argument("clip", nargs="?", default=str(sample_path()), metavar="CLIP", help="clip file (.bvh, .mcap)")
+    parser.add_argument("--scale", type=_auto_or(float), default="auto", metavar="S",
+                        help="metres per file length unit, or 'auto' to detect it from the standing height")
+    parser.add_argument("--up", type=_auto_or(str.upper), default="auto", choices=("Y", "Z", None),
+                        metavar="{Y,Z,auto}", help="the file's up axis, or 'auto' to detect it")
+    parser.add_argument("--map", type=Path, default=None, metavar="FILE",
+                        help="joint map TOML to apply instead of picking one from the joint names")
+    parser.add_argument("--json", action="store_true", help="print one JSON object instead of text")
+    parser.set_defaults(handler=run)
+
+
+def matched_joint_map(joint_names: tuple[str, ...], map_path: Path | None) -> str | None:
+    """Name of the joint map given by `map_path`, else of the one detected from the names."""
+    try:
+        jointmap = importlib.import_module("retarget.jointmap")
+    except ModuleNotFoundError as exc:  # TEMPORARY until retarget.jointmap lands
+        if exc.name != "retarget.jointmap":
+            raise
+        return None
+    if map_path is not None:
+        return jointmap.resolve_source_map(joint_names, map_path).name
+    found = jointmap.detect_source_map(joint_names)
+    return None if found is None else found.name
+
+
+def _group_label(chans: tuple[str, ...]) -> str:
+    if chans and all(c.endswith("rotation") for c in chans):
+        return f"{len(chans)} {''.join(c[0] for c in chans)}"
+    return f"{len(chans)} ({' '.join(chans)})"
+
+
+def channel_layout(names, channels, end_site) -> str:
+    """One line: the root's channels, then the other joints' (grouped when mixed)."""
+    root = f"root: {len(channels[0])} ({' '.join(channels[0])})"
+    others = [(n, c) for n, c, e in list(zip(names, channels, end_site))[1:] if not e]
+    if not others:
+        return root
+    groups = Counter(c for _, c in others)
+    if len(groups) == 1:
+        return f"{root}; others: {_group_label(others[0][1])}"
+    parts = []
+    for k, (chans, count) in enumerate(groups.most_common()):
+        who = [n for n, c in others if c == chans]
+        listed = "" if k == 0 else " (" + ", ".join(who[:4]) + (", ..." if len(who) > 4 else "") + ")"
+        parts.append(f"{count} x {_group_label(chans)}{listed}")
+    return f"{root}; others mixed: " + ", ".join(parts)
+
+
+def describe(clip, joint_map: str | None) -> dict:
+    """The JSON-ready summary of a loaded clip."""
+    skel, motion = clip.skeleton, clip.motion
+    channels = getattr(clip, "channels", None)
+    end_sites = int(skel.end_site.sum())
+    return {
+        "clip": str(clip.path),
+        "frames": motion.num_frames,
+        "fps": motion.fps,
+        "duration_s": motion.duration_s,
+        "joints": skel.num_joints - end_sites,
+        "end_sites": end_sites,
+        "height_m": round(standing_height_m(motion), 4),
+        "units": getattr(clip, "units", "m"),
+        "scale_m": getattr(clip, "scale_m", 1.0),
+        "up_axis": getattr(clip, "up_axis", "Z"),
+        "channel_layout": None if channels is None else channel_layout(skel.names, channels, skel.end_site),
+        "joint_map": joint_map,
+        "hierarchy": [
+            {"name": name, "parent": None if p < 0 else skel.names[p], "end_site": bool(e)}
+            for name, p, e in zip(skel.names, skel.parents, skel.end_site)
+        ],
+    }
+
+
+def hierarchy_tree(hierarchy: list[dict]) -> list[str]:
+    depth: dict[str, int] = {}
+    lines = []
+    for joint in hierarchy:
+        depth[joint["name"]] = 0 if joint["parent"] is None else depth[joint["parent"]] + 1
+        suffix = "  (End Site)" if joint["end_site"] else ""
+        lines.append("  " * (depth[joint["name"]] + 1) + joint["name"] + suffix)
+    return lines
+
+
+def format_text(info: dict, scale_given: bool, up_given: bool) -> str:
+    units = f"{info['scale_m']:.6g} m per file unit"
+    units += " (given)" if scale_given else f" = {info['units']} (detected)"
+    up_how = "given" if up_given else "detected"
+    lines = [
+        f"clip       {info['clip']}",
+        f"frames     {info['frames']} at {info['fps']:.6g} fps ({info['duration_s']:.3f} s)",
+        f"joints     {info['joints']} (+{info['end_sites']} End Sites)",
+        f"units      {units}",
+        f"up axis    {info['up_axis']} ({up_how})",
+        f"height     {info['height_m']:.3f} m (standing: highest minus lowest point, rest pose or first frame)",
+    ]
+    if info["channel_layout"] is not None:
+        lines.append(f"channels   {info['channel_layout']}")
+    lines.append(f"joint map  {info['joint_map'] or 'none matched (use --map FILE)'}")
+    lines.append("hierarchy")
+    return "\n".join(lines + hierarchy_tree(info["hierarchy"]))
+
+
+def run(args: argparse.Namespace) -> int:
+    options = {key: value for key, value in (("scale", args.scale), ("up", args.up)) if value is not None}
+    clip = load_clip(args.clip, **options)
+    info = describe(clip, matched_joint_map(clip.skeleton.names, args.map))
+    if args.json:
+        print(json.dumps(info))
+    else:
+        print(format_text(info, scale_given=args.scale is not None, up_given=args.up is not None))
+    return 0
