@@ -296,3 +296,13 @@ def test_bad_options_are_rejected_before_reading():
         load_bvh(DATA / "tiny_2joint_crlf.bvh", up="X")
     with pytest.raises(ValidationError, match="scale"):
         load_bvh(DATA / "tiny_2joint_crlf.bvh", scale=0.0)
+
+
+def test_writer_rejects_end_sites_that_bvh_cannot_express(tmp_path):
+    from retarget.skeleton import Motion, Skeleton
+
+    skeleton = Skeleton(("tip", "child"), np.array([-1, 0]), np.zeros((2, 3)), np.array([True, False]))
+    motion = Motion(skeleton, 30, np.zeros((1, 3)), np.tile([1.0, 0, 0, 0], (1, 2, 1)))
+    with pytest.raises(ValidationError, match="End Site 'tip': expected a leaf below the root"):
+        save_bvh(tmp_path / "x.bvh", skeleton, motion)
+    assert not list(tmp_path.iterdir())

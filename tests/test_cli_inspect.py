@@ -98,3 +98,13 @@ def test_help_exits_0_and_lists_defaults(argv):
         for option in ("--scale S", "--up {Y,Z,auto}", "--map FILE", "--json"):
             assert option in result.stdout
         assert "(default: auto)" in result.stdout and "cmu_01_01_walk.bvh" in result.stdout
+
+
+def test_json_on_an_mcap_clip_matches_its_bvh_source(capsys, shared_dir):
+    mocap = shared_dir / "mocap"
+    from_mcap = inspect_json(capsys, str(mocap / "mcap" / "frametransforms" / "bandai_walk_frametransforms.mcap"))
+    from_bvh = inspect_json(capsys, str(mocap / "bvh" / "bandai_walk_6ch.bvh"))
+    for key in ("frames", "joints", "end_sites"):
+        assert from_mcap[key] == from_bvh[key]
+    assert from_mcap["height_m"] == pytest.approx(from_bvh["height_m"], abs=1e-4)  # same motion, 3e-10 m FK
+    assert (from_mcap["units"], from_mcap["up_axis"], from_mcap["channel_layout"]) == ("m", "Z", None)

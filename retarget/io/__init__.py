@@ -4,14 +4,17 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..errors import UnknownNameError
+from ..errors import UnknownNameError, ValidationError
 
 SUPPORTED_EXTENSIONS = (".bvh", ".mcap")
 
 
 def load_clip(path: str | Path, **options):
-    """Read a clip by its extension: `.bvh` -> `load_bvh` (options `scale`, `up`), `.mcap` ->
-    `retarget.io.mcap.load_mcap`. Returns the reader's clip object (with `.skeleton`, `.motion`)."""
+    """Read a clip by its extension, returning the reader's clip (`.skeleton`, `.motion`, ...).
+
+    `.bvh` -> `retarget.io.bvh.load_bvh` (options `scale`, `up`); `.mcap` ->
+    `retarget.io.mcap.load_mcap` (options `scale`, `topic`; `up` may only be "Z").
+    """
     suffix = Path(path).suffix.lower()
     if suffix == ".bvh":
         from .bvh import load_bvh
@@ -20,5 +23,8 @@ def load_clip(path: str | Path, **options):
     if suffix == ".mcap":
         from .mcap import load_mcap  # imported lazily: only MCAP users pay for its dependencies
 
+        up = options.pop("up", None)
+        if up is not None and up.upper() != "Z":
+            raise ValidationError("up axis of an MCAP clip", "Z (Foxglove's convention)", repr(up))
         return load_mcap(path, **options)
     raise UnknownNameError("clip file extension", suffix or str(path), SUPPORTED_EXTENSIONS)

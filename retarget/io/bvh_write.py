@@ -87,8 +87,8 @@ def _hierarchy(skeleton: Skeleton, layout, offsets_file: np.ndarray, digits: int
         pad = "\t" * depth
         name = skeleton.names[j]
         if skeleton.end_site[j]:
-            if skeleton.children(j):
-                raise ValidationError(f"End Site {name!r}", "a leaf", f"children {skeleton.children(j)}")
+            if depth == 0 or skeleton.children(j):
+                raise ValidationError(f"End Site {name!r}", "a leaf below the root", f"children {skeleton.children(j)}")
             lines.extend([f"{pad}End Site", f"{pad}{{", f"{pad}\t{offset(j)}", f"{pad}}}"])
             return
         if not name or any(ch.isspace() for ch in name) or name in "{}":
