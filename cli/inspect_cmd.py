@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import argparse
-import importlib
 import json
 from collections import Counter
 from pathlib import Path
 
+from retarget import jointmap
 from retarget.io import load_clip
 from retarget.resources import sample_path
 from retarget.units import standing_height_m
@@ -43,12 +43,6 @@ def register(subparsers) -> None:
 
 def matched_joint_map(joint_names: tuple[str, ...], map_path: Path | None) -> str | None:
     """Name of the joint map given by `map_path`, else of the one detected from the names."""
-    try:
-        jointmap = importlib.import_module("retarget.jointmap")
-    except ModuleNotFoundError as exc:  # TEMPORARY until retarget.jointmap lands
-        if exc.name != "retarget.jointmap":
-            raise
-        return None
     if map_path is not None:
         return jointmap.resolve_source_map(joint_names, map_path).name
     found = jointmap.detect_source_map(joint_names)

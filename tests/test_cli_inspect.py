@@ -108,3 +108,25 @@ def test_json_on_an_mcap_clip_matches_its_bvh_source(capsys, shared_dir):
         assert from_mcap[key] == from_bvh[key]
     assert from_mcap["height_m"] == pytest.approx(from_bvh["height_m"], abs=1e-4)  # same motion, 3e-10 m FK
     assert (from_mcap["units"], from_mcap["up_axis"], from_mcap["channel_layout"]) == ("m", "Z", None)
+
+
+@pytest.mark.parametrize(
+    "clip, expected",
+    [
+        (sample_path(), "cmu"),
+        (DATA / "cmu_rest_1frame.bvh", "cmu"),
+        (DATA / "mixamo_free_lf.bvh", "mixamo"),
+        (DATA / "biovision_2frames.bvh", "biovision"),
+        (DATA / "chain_no_endsite.bvh", None),  # no humanoid names: nothing matches
+    ],
+)
+def test_joint_map_detected_from_joint_names(capsys, clip, expected):
+    assert inspect_json(capsys, str(clip))["joint_map"] == expected
+
+
+def test_joint_map_given_with_map_file(capsys, repo_dir):
+    cmu_map = repo_dir / "skeletons" / "maps" / "cmu.toml"
+    assert inspect_json(capsys, str(sample_path()), "--map", str(cmu_map))["joint_map"] == "cmu"
+    assert main(["inspect", str(DATA / "chain_no_endsite.bvh"), "--map", str(cmu_map)]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 1 and err[0].startswith("retarget inspect: error: ") and "child3" in err[0]

@@ -73,7 +73,8 @@ def test_fk_keeps_bone_lengths_and_quaternion_output_matches_matrices():
     _, matrices = forward_kinematics_matrices(motion)
     parents = motion.skeleton.parents
     lengths = np.linalg.norm(positions[:, 1:] - positions[:, parents[1:]], axis=-1)
-    np.testing.assert_allclose(lengths, np.broadcast_to(np.linalg.norm(motion.skeleton.offsets[1:], axis=-1), lengths.shape), atol=1e-12)
+    bone_lengths = np.linalg.norm(motion.skeleton.offsets[1:], axis=-1)
+    np.testing.assert_allclose(lengths, np.broadcast_to(bone_lengths, lengths.shape), atol=1e-12)
     assert np.max(quat_angle(quats, matrix_to_quat(matrices))) < 1e-9
 
 

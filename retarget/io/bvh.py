@@ -24,7 +24,7 @@ from ..units import basis_to_zup, conjugate_quats, detect_unit, detect_up_axis, 
 from .bvh_read import POSITION_CHANNELS, RawBvh, read_bvh_raw
 from .bvh_write import save_bvh
 
-__all__ = ["BvhClip", "load_bvh", "save_bvh", "save_bvh_clip", "basis_to_zup"]
+__all__ = ["BvhClip", "load_bvh", "save_bvh", "save_bvh_clip"]
 
 
 @dataclass(frozen=True)
@@ -85,7 +85,7 @@ def _joint_translations(raw: RawBvh) -> np.ndarray:
 
 
 def _file_frame_motion(raw: RawBvh) -> Motion:
-    """The clip as a Motion in the file's own axes and units (for detection only)."""
+    """The clip as a Motion in the file's own axes and units (detection runs on it)."""
     skeleton = Skeleton(raw.names, np.array(raw.parents), raw.offsets, np.array(raw.end_site))
     trans = _joint_translations(raw)
     moving = any(c in POSITION_CHANNELS for chans in raw.channels[1:] for c in chans)
