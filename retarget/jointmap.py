@@ -1,0 +1,535 @@
+"""Joint maps: which source joint and which target body sit at each anatomical joint.
+
+Both sides are named through one vocabulary of ROLES. A role names the joint LOCATED AT an
+anatomical joint: on a source skeleton the joint whose origin is there (the hip: CMU
+"LeftUpLeg", Bandai "UpperLeg_L"), on a target MJCF the body whose frame origin is there (the
+hip: "left_thigh"). A target role maps to a body, whether or not that body carries a joint (a
+hand without wrist hinges still takes the wrist role). `chest` is the spine joint the neck and
+the collars hang from, `spine` the one below it.
+
+Source conventions live in readable TOML files under `skeletons/maps/` (schema in cmu.toml); a
+clip's convention is detected from its joint names or given as a file. Target roles come from a
+sidecar `<mjcf stem>.toml` (schema in skeletons/humanoid.toml) or, for a model without one, are
+guessed from body names and the tree's structure.
+"""
+
+from __future__ import annotations
+
+import re
+import tomllib
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import MappingProxyType
+
+import numpy as np
+
+from .errors import JointMapError
+from .mjcf import KinematicTree
+from .resources import skeletons_dir
+
+SIDES = ("left", "right")
+CENTRE_ROLES = ("pelvis", "spine", "chest", "neck", "head")
+LIMB_PARTS = ("hip", "knee", "ankle", "toe", "collar", "shoulder", "elbow", "wrist")
+ROLES = CENTRE_ROLES + tuple(f"{side}_{part}" for side in SIDES for part in LIMB_PARTS)
+REQUIRED_ROLES = ("pelvis", "head") + tuple(
+    f"{side}_{part}" for side in SIDES for part in ("hip", "knee", "ankle", "shoulder", "elbow", "wrist"))
+# The chest claims the topmost spine joint before the spine role sees the rest.
+_RESOLVE_ORDER = ("pelvis", "chest", "spine", "neck", "head") + ROLES[len(CENTRE_ROLES):]
+
+EFFECTORS = ("left_foot_heel", "left_foot_toe", "right_foot_heel", "right_foot_toe",
+             "left_foot", "right_foot", "left_hand", "right_hand", "head")
+
+
+def _frozen(mapping: Mapping) -> Mapping:
+    return MappingProxyType(dict(mapping))
+
+
+@dataclass(frozen=True)
+class SourceMap:
+    """A source convention resolved against one clip.
+
+    roles: role -> source joint name present in the clip (optional roles the clip lacks are absent).
+    """
+
+    name: str
+    path: str
+    roles: Mapping[str, str]
+
+    def __post_init__(self) -> None:
+        _check_role_names(self.roles, self.path or self.name)
+        object.__setattr__(self, "roles", _frozen(self.roles))
+
+
+@dataclass(frozen=True)
+class TargetMap:
+    """Roles, effectors and solver hints of one target model.
+
+    roles: role -> body name. effectors: effector name -> site name (or body name).
+    solver: the raw `[solver]` table (see skeletons/humanoid.toml for its schema).
+    path: the TOML the map came from, "" when guessed from body names (then `guessed` is True).
+    """
+
+    name: str
+    path: str
+    roles: Mapping[str, str]
+    effectors: Mapping[str, str] = field(default_factory=dict)
+    solver: Mapping = field(default_factory=dict)
+    guessed: bool = False
+
+    def __post_init__(self) -> None:
+        where = self.path or self.name
+        _check_role_names(self.roles, where)
+        unknown = sorted(set(self.effectors) - set(EFFECTORS))
+        if unknown:
+            raise JointMapError(f"{where}: unknown effector(s) {', '.join(unknown)}; valid: {', '.join(EFFECTORS)}")
+        object.__setattr__(self, "roles", _frozen(self.roles))
+        object.__setattr__(self, "effectors", _frozen(self.effectors))
+        object.__setattr__(self, "solver", _frozen(self.solver))
+
+
+def _check_role_names(roles: Mapping[str, str], where: str) -> None:
+    unknown = sorted(set(roles) - set(ROLES))
+    if unknown:
+        raise JointMapError(f"{where}: unknown role(s) {', '.join(unknown)}; valid roles: {', '.join(ROLES)}")
+
+
+# ------------------------------------------------------------------------- convention files
+
+@dataclass(frozen=True)
+class Convention:
+    """A naming convention as written in its TOML file (before meeting a clip).
+
+    roles: role -> candidate joint names, first present wins. known: other typical joint names.
+    namespace: regex for the "<namespace>:" prefix of the convention's names ("" for none).
+    target: role -> target body name from a user file's `[target]` table (else empty).
+    """
+
+    name: str
+    path: str
+    description: str
+    roles: Mapping[str, tuple[str, ...]]
+    known: tuple[str, ...] = ()
+    namespace: str = ""
+    target: Mapping = field(default_factory=dict)
+
+
+def _read_toml(path: Path) -> dict:
+    try:
+        with path.open("rb") as stream:
+            return tomllib.load(stream)
+    except FileNotFoundError:
+        raise JointMapError(f"{path}: no such joint map file") from None
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise JointMapError(f"{path}: not a valid TOML joint map: {exc}") from None
+    except OSError as exc:
+        raise JointMapError(f"{path}: cannot read the joint map: {exc.strerror}") from None
+
+
+def _names_of(value, where: str) -> tuple[str, ...]:
+    if isinstance(value, str):
+        return (value,)
+    if isinstance(value, list) and value and all(isinstance(v, str) for v in value):
+        return tuple(value)
+    raise JointMapError(f"{where}: expected a joint name or a list of names, got {value!r}")
+
+
+def load_convention(path: str | Path) -> Convention:
+    """Read a source map TOML file (schema in skeletons/maps/cmu.toml)."""
+    path = Path(path)
+    data = _read_toml(path)
+    roles_table = data.get("roles", {})
+    if not isinstance(roles_table, dict):
+        raise JointMapError(f"{path}: [roles] must be a table of role = \"joint name\"")
+    _check_role_names(roles_table, str(path))
+    roles = {role: _names_of(value, f"{path}: roles.{role}") for role, value in roles_table.items()}
+    base = data.get("extends")
+    if base is not None:
+        inherited = _builtin_by_name(str(base), str(path))
+        roles = {**inherited.roles, **roles}
+    target = data.get("target", {})
+    if not isinstance(target, dict):
+        raise JointMapError(f"{path}: [target] must be a table of role = \"body name\"")
+    known = data.get("known", [])
+    return Convention(
+        name=str(data.get("name", path.stem)),
+        path=str(path),
+        description=str(data.get("description", "")),
+        roles=_frozen(roles),
+        known=_names_of(known, f"{path}: known") if known else (),
+        namespace=str(data.get("namespace", "")),
+        target=_frozen(target),
+    )
+
+
+def builtin_conventions() -> tuple[Convention, ...]:
+    """The conventions shipped in skeletons/maps/, sorted by name."""
+    return tuple(sorted((load_convention(p) for p in (skeletons_dir() / "maps").glob("*.toml")),
+                        key=lambda c: c.name))
+
+
+def _builtin_by_name(name: str, where: str) -> Convention:
+    conventions = builtin_conventions()
+    for convention in conventions:
+        if convention.name == name:
+            return convention
+    raise JointMapError(f"{where}: extends unknown map {name!r}; built-in maps: "
+                        f"{', '.join(c.name for c in conventions)}")
+
+
+# ------------------------------------------------------------------------- source side
+
+def _plain(name: str) -> str:
+    """A joint name without its "namespace:" prefix, lower case: "mixamorig1:Hips" -> "hips"."""
+    return name.rsplit(":", 1)[-1].strip().lower()
+
+
+@dataclass(frozen=True)
+class _Match:
+    roles: dict[str, str]
+    score: tuple[int, ...]
+    missing: tuple[str, ...]
+
+
+def _match(convention: Convention, joint_names: Sequence[str]) -> _Match:
+    by_plain: dict[str, list[str]] = {}
+    for name in joint_names:
+        by_plain.setdefault(_plain(name), []).append(name)
+    present = set(joint_names)
+    claimed: set[str] = set()
+    roles: dict[str, str] = {}
+    for role in _RESOLVE_ORDER:
+        for candidate in convention.roles.get(role, ()):
+            options = [candidate] if candidate in present else by_plain.get(_plain(candidate), [])
+            free = [n for n in options if n not in claimed]
+            if free:
+                roles[role] = free[0]
+                claimed.add(free[0])
+                break
+    missing = tuple(r for r in REQUIRED_ROLES if r not in roles)
+    known = {_plain(n) for n in convention.known}
+    recognised = claimed | {n for n in joint_names if _plain(n) in known}
+    namespace_hits = 0
+    if convention.namespace:
+        pattern = re.compile(convention.namespace)
+        namespace_hits = sum(1 for n in joint_names if ":" in n and pattern.fullmatch(n.rsplit(":", 1)[0]))
+    score = (int(not missing), len(roles), namespace_hits, len(recognised))
+    return _Match({r: roles[r] for r in ROLES if r in roles}, score, missing)
+
+
+def detect_source_map(joint_names: Sequence[str]) -> SourceMap | None:
+    """The built-in convention that fits `joint_names` best, or None when none maps every required role.
+
+    Ranking: all REQUIRED_ROLES resolved, then the number of roles resolved, then names carrying
+    the convention's namespace, then the clip joints the convention recognises; ties go to the
+    first name in alphabetical order.
+    """
+    best: tuple[tuple[int, ...], Convention, _Match] | None = None
+    for convention in builtin_conventions():
+        match = _match(convention, joint_names)
+        if match.missing:
+            continue
+        if best is None or match.score > best[0]:
+            best = (match.score, convention, match)
+    if best is None:
+        return None
+    _, convention, match = best
+    return SourceMap(convention.name, convention.path, match.roles)
+
+
+def resolve_source_map(joint_names: Sequence[str], map_path: str | Path | None = None) -> SourceMap:
+    """The source map for a clip: the file at `map_path` if given, else the detected convention.
+
+    Raises `JointMapError` naming the required roles that cannot be mapped and listing the clip's
+    joint names.
+    """
+    joint_names = list(joint_names)
+    if map_path is not None:
+        convention = load_convention(map_path)
+        match = _match(convention, joint_names)
+        if match.missing:
+            raise JointMapError(f"{map_path}: no joint of the clip for required role(s) "
+                                f"{_describe_missing(convention, match.missing)}", found=joint_names)
+        return SourceMap(convention.name, convention.path, match.roles)
+    detected = detect_source_map(joint_names)
+    if detected is not None:
+        return detected
+    conventions = builtin_conventions()
+    if not conventions:
+        raise JointMapError("no built-in joint maps found; pass --map FILE", found=joint_names)
+    closest = max(conventions, key=lambda c: _match(c, joint_names).score)
+    missing = _match(closest, joint_names).missing
+    raise JointMapError(
+        f"no built-in joint map ({', '.join(c.name for c in conventions)}) fits the clip; the "
+        f"closest, {closest.name}, lacks {_describe_missing(closest, missing)}; write a map file "
+        f"(schema: skeletons/maps/cmu.toml) and pass it with --map FILE", found=joint_names)
+
+
+def _describe_missing(convention: Convention, missing: Iterable[str]) -> str:
+    parts = []
+    for role in missing:
+        names = convention.roles.get(role)
+        parts.append(f"{role} ({' or '.join(names)})" if names else role)
+    return ", ".join(parts)
+
+
+# ------------------------------------------------------------------------- target side
+
+def load_target_map(tree: KinematicTree, map_path: str | Path | None = None) -> TargetMap:
+    """Roles of the target model `tree`.
+
+    From the `[target]` table of the user map file at `map_path` if it has one, else the sidecar
+    `<mjcf stem>.toml` beside the MJCF, else `skeletons/<mjcf stem>.toml` (used only when its
+    bodies all exist in this model: a different model may share the stem), else guessed from body
+    names. Raises `JointMapError` listing the bodies when a required role has no body.
+    """
+    model_path = Path(tree.model_path) if tree.model_path else None
+    stem = model_path.stem if model_path else "model"
+    if map_path is not None:
+        convention = load_convention(map_path)
+        if convention.target:
+            target = dict(convention.target)
+            effectors = target.pop("effectors", {})
+            solver = target.pop("solver", {})
+            return _checked(tree, TargetMap(convention.name, str(map_path), target, effectors, solver))
+    if model_path is not None:
+        beside = model_path.with_suffix(".toml")
+        if beside.is_file():
+            return _checked(tree, _read_sidecar(beside, stem))
+        bundled = skeletons_dir() / f"{stem}.toml"
+        if bundled.is_file() and bundled.resolve() != beside.resolve():
+            sidecar = _read_sidecar(bundled, stem)
+            if all(body in tree.body_names for body in sidecar.roles.values()):
+                return _checked(tree, sidecar)
+    roles = guess_target_roles(tree)
+    return _checked(tree, TargetMap(stem, "", roles, guess_effectors(tree, roles), {}, guessed=True))
+
+
+def _read_sidecar(path: Path, stem: str) -> TargetMap:
+    data = _read_toml(path)
+    tables = {key: data.get(key, {}) for key in ("roles", "effectors", "solver")}
+    for key, table in tables.items():
+        if not isinstance(table, dict):
+            raise JointMapError(f"{path}: [{key}] must be a table")
+    return TargetMap(str(data.get("name", stem)), str(path), tables["roles"], tables["effectors"], tables["solver"])
+
+
+def _checked(tree: KinematicTree, target: TargetMap) -> TargetMap:
+    where = target.path or f"{target.name} (roles guessed from body names)"
+    bodies = tree.body_names[1:]
+    listed = ", ".join(bodies)
+    wrong = {role: body for role, body in target.roles.items() if body not in bodies}
+    if wrong:
+        shown = ", ".join(f"{role} = {body!r}" for role, body in wrong.items())
+        raise JointMapError(f"{where}: no such body for {shown}; bodies in the model: {listed}")
+    missing = [role for role in REQUIRED_ROLES if role not in target.roles]
+    if missing:
+        raise JointMapError(f"{where}: no body for required role(s) {', '.join(missing)}; bodies in "
+                            f"the model: {listed}; add a [target] table to a --map file")
+    frames = set(bodies) | set(tree.site_names)
+    bad = {name: frame for name, frame in target.effectors.items() if frame not in frames}
+    if bad:
+        shown = ", ".join(f"{name} = {frame!r}" for name, frame in bad.items())
+        raise JointMapError(f"{where}: effector(s) {shown} name neither a site nor a body; sites: "
+                            f"{', '.join(tree.site_names) or '(none)'}")
+    _check_solver(tree, target.solver, where)
+    return target
+
+
+def _check_solver(tree: KinematicTree, solver: Mapping, where: str) -> None:
+    joints = solver.get("joints", {})
+    if not isinstance(joints, Mapping):
+        raise JointMapError(f"{where}: [solver.joints] must be a table of joint = {{ ... }}")
+    for joint, spec in joints.items():
+        if joint not in tree.joint_names:
+            raise JointMapError(f"{where}: solver.joints names unknown joint {joint!r}; joints: "
+                                f"{', '.join(tree.joint_names)}")
+        index = tree.joint_names.index(joint)
+        limits = np.degrees(tree.jnt_range[index]) if tree.jnt_limited[index] else np.array([-np.inf, np.inf])
+        reach = _window(spec, "reach_deg", limits, f"{where}: solver.joints.{joint}")
+        _window(spec, "comfort_deg", reach, f"{where}: solver.joints.{joint}")
+
+
+def _window(spec, key: str, outer: np.ndarray, where: str) -> np.ndarray:
+    if not isinstance(spec, Mapping):
+        raise JointMapError(f"{where}: expected a table with reach_deg / comfort_deg")
+    value = spec.get(key)
+    if value is None:
+        return outer
+    window = np.asarray(value, dtype=float) if isinstance(value, list) else np.array([])
+    tol = 1e-9
+    if window.shape != (2,) or not window[0] <= window[1] or window[0] < outer[0] - tol or window[1] > outer[1] + tol:
+        raise JointMapError(f"{where}: {key} must be [lo, hi] degrees with lo <= hi inside "
+                            f"[{outer[0]:.6g}, {outer[1]:.6g}], got {value!r}")
+    return window
+
+
+# ------------------------------------------------------------------------- guessing targets
+
+_SIDE_TOKENS = {"left": "left", "l": "left", "lt": "left", "lft": "left",
+                "right": "right", "r": "right", "rt": "right", "rgt": "right"}
+_NOISE_TOKENS = {"link", "body", "bone", "jnt", "joint", "frame", "mesh", "geom"}
+# Per role, patterns in priority order, searched in the body name with side and noise tokens
+# removed and the rest joined in lower case ("upper_arm_left" -> "upperarm").
+_PATTERNS: dict[str, tuple[str, ...]] = {
+    "pelvis": (r"pelvis", r"^hips?$", r"^(root|base)$"),
+    "chest": (r"chest|thorax|upperback|ribcage", r"torso|trunk", r"^spine\d*$"),
+    "spine": (r"abdomen|waist|lumbar|lowerback|belly|^spine\d*$",),
+    "neck": (r"neck",),
+    "head": (r"head|skull",),
+    "hip": (r"thigh|upperleg|upleg|femur", r"hip"),
+    "knee": (r"shin|calf|lowerleg|lowleg|knee|tibia|shank", r"^leg$"),
+    "ankle": (r"foot|ankle",),
+    "toe": (r"toe",),
+    "collar": (r"clavicle|collar|scapula",),
+    "shoulder": (r"upperarm|uparm|humerus", r"shoulder", r"^arm$"),
+    "elbow": (r"forearm|lowerarm|lowarm|elbow|radius|ulna",),
+    "wrist": (r"hand|palm", r"wrist"),
+}
+_CHAINS = (("hip", "knee", "ankle"), ("shoulder", "elbow", "wrist"))
+
+
+def _split_name(name: str) -> tuple[str | None, str]:
+    """(side or None, stem) of a body name: "thigh_right" -> ("right", "thigh"), "LThigh" -> ("left", "thigh")."""
+    tokens = re.findall(r"[A-Z]+(?=[A-Z][a-z])|[A-Z]?[a-z]+|[A-Z]+|\d+", name.rsplit(":", 1)[-1])
+    side = None
+    stem = []
+    for token in tokens:
+        lower = token.lower()
+        if lower in _SIDE_TOKENS and side is None:
+            side = _SIDE_TOKENS[lower]
+        elif lower not in _NOISE_TOKENS:
+            stem.append(lower)
+    return side, "".join(stem)
+
+
+def _depths(tree: KinematicTree) -> np.ndarray:
+    depth = np.zeros(tree.num_bodies, dtype=int)
+    for b in range(1, tree.num_bodies):
+        depth[b] = depth[tree.body_parent[b]] + 1
+    return depth
+
+
+def _is_ancestor(tree: KinematicTree, ancestor: int, body: int) -> bool:
+    while body > 0:
+        if body == ancestor:
+            return True
+        body = int(tree.body_parent[body])
+    return ancestor == 0
+
+
+def guess_target_roles(tree: KinematicTree) -> dict[str, str]:
+    """Roles of a model without sidecar, from body names and the tree's structure.
+
+    Names: side from left/right/l/r/L/R tokens (prefix, suffix or camel case), part from keywords
+    (thigh/upper_leg/hip, shin/calf/knee, foot/ankle, upper_arm/shoulder, forearm/elbow,
+    hand/wrist, torso/chest, waist/abdomen/spine, neck, head, pelvis/hips/root). Of several
+    matching bodies the one nearest the root wins, descending while exactly one child also matches
+    (hip_pitch -> hip_roll -> hip_yaw). Structure: the pelvis falls back to the free-joint body; a
+    limb role left unnamed between two named ones takes the body on the path between them; a
+    missing wrist takes the elbow's only child.
+    """
+    depth = _depths(tree)
+    split = [_split_name(name) for name in tree.body_names]
+    children: dict[int, list[int]] = {}
+    for b in range(1, tree.num_bodies):
+        children.setdefault(int(tree.body_parent[b]), []).append(b)
+    claimed: set[int] = set()
+    roles: dict[str, int] = {}
+
+    def pick(role: str, side: str | None, part: str) -> None:
+        for pattern in _PATTERNS[part]:
+            found = [b for b in range(1, tree.num_bodies)
+                     if b not in claimed and split[b][0] == side and re.search(pattern, split[b][1])]
+            if not found:
+                continue
+            if part == "spine":  # the lowest of several spine bodies; the chest took the highest
+                body = min(found, key=lambda b: depth[b])
+            elif part == "chest" and pattern == _PATTERNS["chest"][-1]:
+                body = max(found, key=lambda b: depth[b])
+            else:
+                body = min(found, key=lambda b: depth[b])
+                while True:
+                    below = [c for c in children.get(body, []) if c in found]
+                    if len(below) != 1:
+                        break
+                    body = below[0]
+            roles[role] = body
+            claimed.add(body)
+            return
+
+    for role in ("pelvis", "chest", "spine", "neck", "head"):
+        pick(role, None, role)
+    for side in SIDES:
+        for part in LIMB_PARTS:
+            pick(f"{side}_{part}", side, part)
+
+    if "pelvis" not in roles:
+        free = tree.root_free_joint()
+        root = int(tree.jnt_body[free]) if free is not None else (1 if tree.num_bodies > 1 else None)
+        if root is not None and root not in claimed:
+            roles["pelvis"] = root
+    for side in SIDES:
+        for chain in _CHAINS:
+            _fill_chain(tree, roles, [f"{side}_{part}" for part in chain], children)
+    return {role: tree.body_names[roles[role]] for role in ROLES if role in roles}
+
+
+def _fill_chain(tree: KinematicTree, roles: dict[str, int], chain: list[str],
+                children: Mapping[int, list[int]]) -> None:
+    taken = set(roles.values())
+    first, middle, last = chain
+    if middle not in roles and first in roles and last in roles:
+        path = []
+        body = int(tree.body_parent[roles[last]])
+        while body > 0 and body != roles[first]:
+            path.append(body)
+            body = int(tree.body_parent[body])
+        free = [b for b in path if b not in taken]
+        if body == roles[first] and free:
+            roles[middle] = free[-1]  # the body right below `first` on the way to `last`
+            taken.add(free[-1])
+    if last not in roles and middle in roles:
+        below = [c for c in children.get(roles[middle], []) if c not in taken]
+        if len(below) == 1:
+            roles[last] = below[0]
+
+
+def guess_effectors(tree: KinematicTree, roles: Mapping[str, str]) -> dict[str, str]:
+    """Effectors of a model without sidecar: sites named heel/toe/hand/palm/head, else role bodies."""
+    sites = [(_split_name(name), name) for name in tree.site_names]
+
+    def site_like(side: str | None, pattern: str, body: str | None) -> str | None:
+        for (site_side, stem), name in sites:
+            owner = tree.body_names[tree.site_body[tree.site_names.index(name)]]
+            if site_side == side and re.search(pattern, stem) and (body is None or _within(tree, body, owner)):
+                return name
+        return None
+
+    effectors: dict[str, str] = {}
+    for side in SIDES:
+        ankle, wrist = roles.get(f"{side}_ankle"), roles.get(f"{side}_wrist")
+        if ankle:
+            effectors[f"{side}_foot"] = ankle
+            for kind in ("heel", "toe"):
+                site = site_like(side, kind, ankle)
+                if site:
+                    effectors[f"{side}_foot_{kind}"] = site
+        if wrist:
+            effectors[f"{side}_hand"] = site_like(side, r"hand|palm", wrist) or wrist
+    if "head" in roles:
+        effectors["head"] = (site_like(None, r"top|crown|vertex", roles["head"])
+                             or site_like(None, r"head", roles["head"]) or roles["head"])
+    return effectors
+
+
+def _within(tree: KinematicTree, ancestor_name: str, body_name: str) -> bool:
+    return _is_ancestor(tree, tree.body(ancestor_name), tree.body(body_name))
+
+
+def effector_anchor(tree: KinematicTree, frame: str) -> tuple[int, np.ndarray]:
+    """(body index, (3,) point in that body's frame [m]) of an effector's site or body name."""
+    if frame in tree.site_names:
+        site = tree.site_names.index(frame)
+        return int(tree.site_body[site]), np.array(tree.site_pos[site])
+    return tree.body(frame), np.zeros(3)

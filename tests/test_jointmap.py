@@ -1,0 +1,413 @@
+"""retarget.jointmap: source conventions from joint names, target roles from sidecars or guesses."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import pytest
+
+from retarget.errors import JointMapError
+from retarget.jointmap import (EFFECTORS, REQUIRED_ROLES, ROLES, SourceMap, TargetMap,
+                               builtin_conventions, detect_source_map, effector_anchor,
+                               guess_target_roles, load_target_map, resolve_source_map)
+from retarget.mjcf import compile_mjcf, default_target_path
+from retarget.resources import skeleton_path
+
+_JOINT = re.compile(r"^[ \t]*(?:ROOT|JOINT)[ \t]+(\S+)", re.MULTILINE)
+
+
+def bvh_joint_names(path: Path) -> list[str]:
+    """Joint names of a BVH HIERARCHY (independent of the BVH reader)."""
+    text = path.read_text(encoding="utf-8", errors="replace")
+    return _JOINT.findall(text.split("MOTION", 1)[0])
+
+
+EXPECTED_CONVENTION = {
+    "cmu_01_01_walk.bvh": "cmu",
+    "cmu_pfnn_metres_crlf.bvh": "cmu",
+    "cmu_rest_1frame.bvh": "cmu",
+    "mixamo_free_lf.bvh": "mixamo",
+    "mixamo_free_crlf.bvh": "mixamo",
+    "biovision_2frames.bvh": "biovision",
+    "bandai_walk_6ch.bvh": "bandai",
+    "tiny_2joint_crlf.bvh": None,
+    "chain_no_endsite.bvh": None,
+}
+
+# LAFAN1's hierarchy (ubisoft-laforge-animation-dataset, e.g. walk1_subject1.bvh).
+LAFAN_NAMES = ["Hips", "LeftUpLeg", "LeftLeg", "LeftFoot", "LeftToe", "RightUpLeg", "RightLeg",
+               "RightFoot", "RightToe", "Spine", "Spine1", "Spine2", "Neck", "Head", "LeftShoulder",
+               "LeftArm", "LeftForeArm", "LeftHand", "RightShoulder", "RightArm", "RightForeArm",
+               "RightHand"]
+MIXAMO_BASE = ["Hips", "Spine", "Spine1", "Spine2", "Neck", "Head", "HeadTop_End", "LeftShoulder",
+               "LeftArm", "LeftForeArm", "LeftHand", "RightShoulder", "RightArm", "RightForeArm",
+               "RightHand", "LeftUpLeg", "LeftLeg", "LeftFoot", "LeftToeBase", "RightUpLeg",
+               "RightLeg", "RightFoot", "RightToeBase"]
+
+
+def test_every_shared_clip_is_covered_by_this_test(shared_dir):
+    on_disk = {p.name for p in (shared_dir / "mocap" / "bvh").glob("*.bvh")}
+    assert on_disk == set(EXPECTED_CONVENTION)
+
+
+@pytest.mark.parametrize("clip", sorted(EXPECTED_CONVENTION))
+def test_real_clip_maps_to_its_convention(shared_dir, clip):
+    names = bvh_joint_names(shared_dir / "mocap" / "bvh" / clip)
+    found = detect_source_map(names)
+    expected = EXPECTED_CONVENTION[clip]
+    if expected is None:
+        assert found is None
+        return
+    assert found is not None and found.name == expected
+    assert set(REQUIRED_ROLES) <= set(found.roles)
+    assert set(found.roles.values()) <= set(names)
+    assert len(set(found.roles.values())) == len(found.roles)  # one joint per role
+
+
+def test_cmu_roles_sit_at_the_anatomical_joints(shared_dir):
+    roles = detect_source_map(bvh_joint_names(shared_dir / "mocap" / "bvh" / "cmu_01_01_walk.bvh")).roles
+    assert roles["left_hip"] == "LeftUpLeg"  # not LHipJoint, whose origin is the pelvis centre
+    assert roles["left_collar"] == "LeftShoulder" and roles["left_shoulder"] == "LeftArm"
+    assert roles["spine"] == "LowerBack" and roles["chest"] == "Spine1" and roles["neck"] == "Neck"
+    assert roles["left_toe"] == "LeftToeBase" and roles["right_wrist"] == "RightHand"
+
+
+def test_mixamo_keeps_the_prefixed_names(shared_dir):
+    roles = detect_source_map(bvh_joint_names(shared_dir / "mocap" / "bvh" / "mixamo_free_lf.bvh")).roles
+    assert roles["pelvis"] == "mixamorig:Hips"
+    assert roles["chest"] == "mixamorig:Spine2" and roles["left_shoulder"] == "mixamorig:LeftArm"
+
+
+def test_bandai_skips_the_extra_root(shared_dir):
+    roles = detect_source_map(bvh_joint_names(shared_dir / "mocap" / "bvh" / "bandai_walk_6ch.bvh")).roles
+    assert roles["pelvis"] == "Hips" and roles["left_shoulder"] == "UpperArm_L" and roles["left_toe"] == "Toes_L"
+
+
+def test_walk01_maps_with_the_right_roles(shared_dir):
+    names = bvh_joint_names(shared_dir / "mocap" / "ground_truth" / "walk01_fk" / "walk01.bvh")
+    found = detect_source_map(names)
+    assert found is not None
+    assert found.roles["left_hip"] == "LeftUpLeg" and found.roles["left_knee"] == "LeftLeg"
+    assert found.roles["left_shoulder"] == "LeftArm" and found.roles["left_collar"] == "LeftShoulder"
+    assert found.roles["chest"] == "Spine1" and found.roles["spine"] == "Spine"
+
+
+@pytest.mark.parametrize("prefix", ["mixamorig:", "mixamorig1:", "mixamorig12:"])
+def test_mixamo_prefix_variants(prefix):
+    found = detect_source_map([prefix + n for n in MIXAMO_BASE])
+    assert found.name == "mixamo" and found.roles["pelvis"] == prefix + "Hips"
+
+
+def test_mixamo_without_prefix_is_still_mixamo():
+    found = detect_source_map(MIXAMO_BASE)
+    assert found.name == "mixamo" and found.roles["chest"] == "Spine2"
+
+
+def test_lafan_names():
+    found = detect_source_map(LAFAN_NAMES)
+    assert found.name == "lafan" and found.roles["left_toe"] == "LeftToe"
+
+
+def test_matching_ignores_case_and_foreign_namespaces():
+    found = detect_source_map(["Char:" + n.lower() for n in LAFAN_NAMES])
+    assert found.name == "lafan" and found.roles["left_hip"] == "Char:leftupleg"
+
+
+def test_biovision_split_chest():
+    names = ["Hips", "Chest", "Chest2", "Neck", "Head", "LeftCollar", "LeftUpArm", "LeftLowArm",
+             "LeftHand", "RightCollar", "RightUpArm", "RightLowArm", "RightHand", "LeftUpLeg",
+             "LeftLowLeg", "LeftFoot", "RightUpLeg", "RightLowLeg", "RightFoot"]
+    found = detect_source_map(names)
+    assert found.name == "biovision"
+    assert found.roles["chest"] == "Chest2" and found.roles["spine"] == "Chest"
+
+
+def test_builtin_maps_use_known_roles_and_cover_the_required_ones():
+    conventions = builtin_conventions()
+    assert {c.name for c in conventions} >= {"cmu", "mixamo", "biovision", "bandai", "lafan"}
+    for convention in conventions:
+        assert set(convention.roles) <= set(ROLES)
+        assert set(REQUIRED_ROLES) <= set(convention.roles), convention.name
+        assert convention.description
+
+
+def test_user_map_file_overrides_names(tmp_path):
+    names = ["Root", "Pelvis", "Torso", "Skull", "L_Thigh", "L_Calf", "L_Ankle", "R_Thigh",
+             "R_Calf", "R_Ankle", "L_Arm", "L_Elbow", "L_Wrist", "R_Arm", "R_Elbow", "R_Wrist"]
+    assert detect_source_map(names) is None
+    user = tmp_path / "studio.toml"
+    user.write_text("""
+name = "studio"
+description = "our capture studio"
+[roles]
+pelvis = "Pelvis"
+chest = "Torso"
+head = "Skull"
+left_hip = "L_Thigh"
+left_knee = "L_Calf"
+left_ankle = "L_Ankle"
+right_hip = "R_Thigh"
+right_knee = "R_Calf"
+right_ankle = "R_Ankle"
+left_shoulder = "L_Arm"
+left_elbow = "L_Elbow"
+left_wrist = ["L_Hand", "L_Wrist"]
+right_shoulder = "R_Arm"
+right_elbow = "R_Elbow"
+right_wrist = ["R_Hand", "R_Wrist"]
+""")
+    found = resolve_source_map(names, user)
+    assert isinstance(found, SourceMap) and found.name == "studio" and found.path == str(user)
+    assert found.roles["left_wrist"] == "L_Wrist" and found.roles["chest"] == "Torso"
+    assert "spine" not in found.roles
+
+
+def test_user_map_extends_a_builtin(tmp_path):
+    names = [n.replace("LeftHand", "LeftPalm") for n in LAFAN_NAMES]
+    with pytest.raises(JointMapError):
+        resolve_source_map(names)
+    user = tmp_path / "palm.toml"
+    user.write_text('extends = "lafan"\n[roles]\nleft_wrist = "LeftPalm"\n')
+    found = resolve_source_map(names, user)
+    assert found.name == "palm" and found.roles["left_wrist"] == "LeftPalm"
+    assert found.roles["left_toe"] == "LeftToe"
+
+
+def test_missing_required_role_lists_the_names_found():
+    names = [n for n in LAFAN_NAMES if n != "LeftForeArm"]
+    with pytest.raises(JointMapError) as info:
+        resolve_source_map(names)
+    message = str(info.value)
+    assert "left_elbow" in message
+    assert "joint names found: Hips, LeftUpLeg" in message and "RightHand" in message
+    assert info.value.found == names
+
+
+def test_missing_required_role_in_a_user_map_names_the_role(tmp_path):
+    user = tmp_path / "short.toml"
+    user.write_text('[roles]\npelvis = "Hips"\nhead = "Head"\n')
+    with pytest.raises(JointMapError) as info:
+        resolve_source_map(LAFAN_NAMES, user)
+    assert "left_hip" in str(info.value) and "joint names found: Hips" in str(info.value)
+
+
+@pytest.mark.parametrize("text, fragment", [
+    ("[roles\npelvis = 1", "not a valid TOML"),
+    ('[roles]\nbelly_button = "Hips"\n', "unknown role"),
+    ('[roles]\npelvis = 3\n', "expected a joint name"),
+    ('extends = "nope"\n', "extends unknown map"),
+])
+def test_bad_user_map_file(tmp_path, text, fragment):
+    user = tmp_path / "bad.toml"
+    user.write_text(text)
+    with pytest.raises(JointMapError, match=fragment) as info:
+        resolve_source_map(LAFAN_NAMES, user)
+    assert str(user) in str(info.value)
+
+
+def test_missing_user_map_file(tmp_path):
+    with pytest.raises(JointMapError, match="no such joint map file"):
+        resolve_source_map(LAFAN_NAMES, tmp_path / "absent.toml")
+
+
+# ------------------------------------------------------------------------- targets
+
+@pytest.fixture(scope="module")
+def humanoid():
+    return compile_mjcf(default_target_path())
+
+
+def test_humanoid_sidecar_roles_are_bodies(humanoid):
+    target = load_target_map(humanoid)
+    assert target.name == "humanoid" and not target.guessed
+    assert Path(target.path) == skeleton_path("humanoid.toml")
+    assert set(REQUIRED_ROLES) <= set(target.roles)
+    assert set(target.roles.values()) <= set(humanoid.body_names)
+    assert set(target.effectors) == set(EFFECTORS)
+    for frame in target.effectors.values():
+        assert frame in humanoid.site_names or frame in humanoid.body_names
+
+
+def test_humanoid_sidecar_agrees_with_the_guess(humanoid):
+    assert guess_target_roles(humanoid) == dict(load_target_map(humanoid).roles)
+
+
+def test_humanoid_solver_hints_are_data(humanoid):
+    joints = load_target_map(humanoid).solver["joints"]
+    assert joints["left_knee"]["comfort_deg"] == [5, 140]
+    assert joints["right_elbow"]["comfort_deg"][0] == 10
+
+
+def test_effector_anchor_on_the_sole(humanoid):
+    body, point = effector_anchor(humanoid, load_target_map(humanoid).effectors["left_foot_heel"])
+    assert humanoid.body_names[body] == "left_foot"
+    assert point[2] == pytest.approx(-0.08, abs=1e-12)  # [m] ankle height above the sole
+
+
+MUJOCO_HUMANOID_ROLES = {
+    "pelvis": "pelvis", "spine": "waist_lower", "chest": "torso", "head": "head",
+    "left_hip": "thigh_left", "left_knee": "shin_left", "left_ankle": "foot_left",
+    "right_hip": "thigh_right", "right_knee": "shin_right", "right_ankle": "foot_right",
+    "left_shoulder": "upper_arm_left", "left_elbow": "lower_arm_left", "left_wrist": "hand_left",
+    "right_shoulder": "upper_arm_right", "right_elbow": "lower_arm_right", "right_wrist": "hand_right",
+}
+
+
+def test_mujoco_humanoid_roles_guessed_without_sidecar(shared_dir):
+    tree = compile_mjcf(shared_dir / "mocap" / "mjcf" / "mujoco_humanoid.xml")
+    assert guess_target_roles(tree) == MUJOCO_HUMANOID_ROLES
+    # torso carries the free joint; pelvis is a child of waist_lower; hands have no joint
+    assert tree.body_names[tree.jnt_body[tree.root_free_joint()]] == "torso"
+    assert tree.body_jntnum[tree.body("hand_left")] == 0
+
+
+def test_mujoco_humanoid_bundled_sidecar(shared_dir):
+    for path in (skeleton_path("mujoco_humanoid.xml"), shared_dir / "mocap" / "mjcf" / "mujoco_humanoid.xml"):
+        target = load_target_map(compile_mjcf(path))
+        assert not target.guessed and Path(target.path) == skeleton_path("mujoco_humanoid.toml")
+        assert dict(target.roles) == MUJOCO_HUMANOID_ROLES
+
+
+def write_model(folder: Path, name: str, body_xml: str) -> Path:
+    path = folder / name
+    path.write_text(f"<mujoco><worldbody>{body_xml}</worldbody></mujoco>")
+    return path
+
+
+# A robot in the Unitree style: several hinge links per hip, no spine, no neck, fingers.
+ROBOT_XML = "".join([
+    '<body name="pelvis" pos="0 0 0.8"><freejoint/><geom size="0.1"/>',
+    '<body name="torso_link" pos="0 0 0.1"><joint axis="0 0 1"/><geom size="0.1"/>',
+    '<body name="head_link" pos="0 0 0.4"><geom size="0.1"/></body>',
+    *[f'''<body name="{s}_shoulder_pitch_link" pos="0 {y * 0.2} 0.3"><joint axis="0 1 0"/><geom size="0.05"/>
+          <body name="{s}_shoulder_roll_link"><joint axis="1 0 0"/><geom size="0.05"/>
+           <body name="{s}_shoulder_yaw_link"><joint axis="0 0 1"/><geom size="0.05"/>
+            <body name="{s}_elbow_link" pos="0 0 -0.3"><joint axis="0 1 0"/><geom size="0.05"/>
+             <body name="{s}_wrist_link" pos="0 0 -0.25"><joint axis="0 1 0"/><geom size="0.03"/>
+              <body name="{s}_hand_palm"><geom size="0.03"/>
+               <body name="{s}_hand_index"><joint axis="0 1 0"/><geom size="0.01"/></body>
+               <body name="{s}_hand_thumb"><joint axis="0 1 0"/><geom size="0.01"/></body>
+              </body></body></body></body></body></body>''' for s, y in (("left", 1), ("right", -1))],
+    '</body>',
+    *[f'''<body name="{s}_hip_pitch_link" pos="0 {y * 0.1} -0.1"><joint axis="0 1 0"/><geom size="0.05"/>
+          <body name="{s}_hip_roll_link"><joint axis="1 0 0"/><geom size="0.05"/>
+           <body name="{s}_hip_yaw_link"><joint axis="0 0 1"/><geom size="0.05"/>
+            <body name="{s}_knee_link" pos="0 0 -0.3"><joint axis="0 1 0"/><geom size="0.05"/>
+             <body name="{s}_ankle_pitch_link" pos="0 0 -0.3"><joint axis="0 1 0"/><geom size="0.05"/>
+              <body name="{s}_ankle_roll_link"><joint axis="1 0 0"/><geom size="0.05"/>
+              </body></body></body></body></body></body>''' for s, y in (("left", 1), ("right", -1))],
+    '</body>',
+])
+
+
+def test_guess_a_robot_without_spine(tmp_path):
+    tree = compile_mjcf(write_model(tmp_path, "robot.xml", ROBOT_XML))
+    roles = guess_target_roles(tree)
+    assert roles["pelvis"] == "pelvis" and roles["chest"] == "torso_link" and roles["head"] == "head_link"
+    assert "spine" not in roles and "neck" not in roles
+    assert roles["left_hip"] == "left_hip_yaw_link"  # the last of the hip links
+    assert roles["left_shoulder"] == "left_shoulder_yaw_link" and roles["right_elbow"] == "right_elbow_link"
+    assert roles["left_wrist"] == "left_hand_palm"  # not a finger
+    assert roles["right_ankle"] == "right_ankle_roll_link"
+    target = load_target_map(tree)
+    assert target.guessed and target.path == "" and target.effectors["left_hand"] == "left_hand_palm"
+
+
+@pytest.mark.parametrize("names", [
+    ("LThigh", "LShin", "LFoot", "RThigh", "RShin", "RFoot", "LUpperArm", "LForeArm", "LHand",
+     "RUpperArm", "RForeArm", "RHand"),
+    ("thigh_l", "calf_l", "foot_l", "thigh_r", "calf_r", "foot_r", "upperarm_l", "lowerarm_l",
+     "hand_l", "upperarm_r", "lowerarm_r", "hand_r"),
+], ids=["camel_prefix", "suffix"])
+def test_guess_side_prefixes_and_suffixes(tmp_path, names):
+    leg_l, shin_l, foot_l, leg_r, shin_r, foot_r, arm_l, fore_l, hand_l, arm_r, fore_r, hand_r = names
+
+    def chain(*links):
+        return "".join(f'<body name="{n}" pos="0 0 -0.2"><joint axis="0 1 0"/><geom size="0.03"/>' for n in links) + "</body>" * len(links)
+
+    xml = (f'<body name="hips" pos="0 0 1"><freejoint/><geom size="0.1"/>'
+           f'{chain(leg_l, shin_l, foot_l)}{chain(leg_r, shin_r, foot_r)}'
+           f'<body name="head" pos="0 0 0.6"><geom size="0.1"/></body>'
+           f'{chain(arm_l, fore_l, hand_l)}{chain(arm_r, fore_r, hand_r)}</body>')
+    roles = guess_target_roles(compile_mjcf(write_model(tmp_path, "m.xml", xml)))
+    assert roles["pelvis"] == "hips"
+    assert [roles[f"left_{p}"] for p in ("hip", "knee", "ankle")] == [leg_l, shin_l, foot_l]
+    assert [roles[f"right_{p}"] for p in ("shoulder", "elbow", "wrist")] == [arm_r, fore_r, hand_r]
+
+
+def test_guess_fills_a_chain_by_structure(tmp_path):
+    xml = ('<body name="base" pos="0 0 1"><freejoint/><geom size="0.1"/>'
+           '<body name="head" pos="0 0 0.5"><geom size="0.1"/></body>'
+           + "".join(f'''<body name="{s}_thigh"><joint axis="0 1 0"/><geom size="0.03"/>
+                 <body name="{s}_segment2" pos="0 0 -0.4"><joint axis="0 1 0"/><geom size="0.03"/>
+                  <body name="{s}_foot" pos="0 0 -0.4"><joint axis="0 1 0"/><geom size="0.03"/>
+                 </body></body></body>
+                 <body name="{s}_upper_arm"><joint axis="0 1 0"/><geom size="0.03"/>
+                  <body name="{s}_forearm"><joint axis="0 1 0"/><geom size="0.03"/>
+                   <body name="{s}_link7"><geom size="0.03"/></body></body></body>''' for s in ("left", "right"))
+           + "</body>")
+    roles = guess_target_roles(compile_mjcf(write_model(tmp_path, "m.xml", xml)))
+    assert roles["pelvis"] == "base"  # the free-joint body
+    assert roles["left_knee"] == "left_segment2"  # between thigh and foot
+    assert roles["right_wrist"] == "right_link7"  # the forearm's only child
+
+
+def test_target_missing_required_roles_lists_the_bodies(tmp_path):
+    xml = ('<body name="base" pos="0 0 1"><freejoint/><geom size="0.1"/>'
+           '<body name="arm"><joint axis="0 1 0"/><geom size="0.03"/></body></body>')
+    tree = compile_mjcf(write_model(tmp_path, "stick.xml", xml))
+    with pytest.raises(JointMapError) as info:
+        load_target_map(tree)
+    message = str(info.value)
+    assert "left_hip" in message and "bodies in the model: base, arm" in message
+
+
+def test_user_map_target_table_wins(tmp_path, humanoid):
+    roles = dict(load_target_map(humanoid).roles)
+    roles["chest"] = "lumbar"
+    roles.pop("spine")
+    user = tmp_path / "with_target.toml"
+    user.write_text('extends = "cmu"\n[target]\n' + "".join(f'{r} = "{b}"\n' for r, b in roles.items()))
+    target = load_target_map(humanoid, user)
+    assert target.path == str(user) and target.roles["chest"] == "lumbar" and "spine" not in target.roles
+
+
+def test_user_map_without_target_table_falls_back_to_the_sidecar(tmp_path, humanoid):
+    user = tmp_path / "plain.toml"
+    user.write_text('extends = "cmu"\n')
+    assert load_target_map(humanoid, user).name == "humanoid"
+
+
+def test_sidecar_beside_the_model_is_authoritative(tmp_path):
+    model = write_model(tmp_path, "humanoid.xml", '<body name="torso" pos="0 0 1"><freejoint/><geom size="0.1"/></body>')
+    tree = compile_mjcf(model)
+    # Same stem as the bundled humanoid, other bodies: the bundled sidecar is ignored.
+    with pytest.raises(JointMapError, match="roles guessed"):
+        load_target_map(tree)
+    (tmp_path / "humanoid.toml").write_text('[roles]\npelvis = "torso"\nhead = "skull"\n')
+    with pytest.raises(JointMapError, match=r"no such body for head = 'skull'; bodies in the model: torso"):
+        load_target_map(tree)
+
+
+@pytest.mark.parametrize("solver, fragment", [
+    ('[solver.joints]\nleft_knee = { comfort_deg = [-5, 140] }\n', "inside"),
+    ('[solver.joints]\nleft_knee = { reach_deg = [10, 5] }\n', "lo <= hi"),
+    ('[solver.joints]\nknee = { reach_deg = [0, 5] }\n', "unknown joint 'knee'"),
+    ('[effectors]\nleft_hand = "nowhere"\n', "neither a site nor a body"),
+    ('[effectors]\nleft_elbow = "left_forearm"\n', "unknown effector"),
+])
+def test_bad_sidecar_tables(tmp_path, solver, fragment):
+    model = tmp_path / "copy.xml"
+    model.write_bytes(default_target_path().read_bytes())
+    sidecar = skeleton_path("humanoid.toml").read_text().split("\n[effectors]")[0] + "\n"
+    (tmp_path / "copy.toml").write_text(sidecar + solver)
+    with pytest.raises(JointMapError, match=fragment):
+        load_target_map(compile_mjcf(model))
+
+
+def test_target_map_is_read_only(humanoid):
+    target = load_target_map(humanoid)
+    assert isinstance(target, TargetMap)
+    with pytest.raises(TypeError):
+        target.roles["pelvis"] = "head"  # type: ignore[index]
