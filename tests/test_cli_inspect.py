@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from retarget.resources import sample_path
+from retarget.resources import sample_path, skeletons_dir
 from retarget_cli.inspect_cmd import channel_layout
 from retarget_cli.main import main
 
@@ -124,8 +124,8 @@ def test_joint_map_detected_from_joint_names(capsys, clip, expected):
     assert inspect_json(capsys, str(clip))["joint_map"] == expected
 
 
-def test_joint_map_given_with_map_file(capsys, repo_dir):
-    cmu_map = repo_dir / "skeletons" / "maps" / "cmu.toml"
+def test_joint_map_given_with_map_file(capsys):
+    cmu_map = skeletons_dir() / "maps" / "cmu.toml"
     assert inspect_json(capsys, str(sample_path()), "--map", str(cmu_map))["joint_map"] == "cmu"
     assert main(["inspect", str(DATA / "chain_no_endsite.bvh"), "--map", str(cmu_map)]) == 2
     err = capsys.readouterr().err.splitlines()
