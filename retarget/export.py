@@ -1,0 +1,91 @@
+"""A result's target motion as a source-style `Motion`, and writing outputs by file extension."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from .errors import RetargetError
+from .mjcf import KinematicTree
+from .result import RetargetResult, save_npz
+from .skeleton import Motion, Skeleton
+
+OUTPUT_FORMATS = (".npz", ".bvh", ".mcap")
+
+
+def moving_bodies(tree: KinematicTree) -> list[int]:
+    """Bodies below the root moving body (the first body with a joint), in tree order."""
+    jointed = [b for b in range(1, tree.num_bodies) if tree.body_jntnum[b] > 0]
+    if not jointed:
+        raise RetargetError("the target model has no joints: nothing to export")
+    root = jointed[0]
+    while tree.body_parent[root] > 0:
+        root = int(tree.body_parent[root])
+    keep = [root]
+    for b in range(root + 1, tree.num_bodies):
+        if tree.body_parent[b] in keep:
+            keep.append(b)
+    return keep
+
+
+def result_to_motion(result: RetargetResult, tree: KinematicTree) -> Motion:
+    """The result as a Motion whose joints are the target's bodies.
+
+    Each joint frame is the MuJoCo body frame: offsets are `body_pos` in the parent body frame,
+    local rotations are parent^-1 * body world rotations (so `body_quat` rest rotations are kept).
+    """
+    bodies = moving_bodies(tree)
+    index = {b: i for i, b in enumerate(bodies)}
+    parents = [-1] + [index[int(tree.body_parent[b])] for b in bodies[1:]]
+    skeleton = Skeleton(
+        names=tuple(tree.body_names[b] for b in bodies),
+        parents=parents,
+        offsets=np.array([np.zeros(3)] + [tree.body_pos[b] for b in bodies[1:]]),
+    )
+    world = Rotation.from_quat(result.body_quat[:, bodies].reshape(-1, 4), scalar_first=True)
+    world_q = world.as_quat(scalar_first=True).reshape(result.num_frames, len(bodies), 4)
+    local = np.empty_like(world_q)
+    local[:, 0] = world_q[:, 0]
+    for i in range(1, len(bodies)):
+        parent = Rotation.from_quat(world_q[:, parents[i]], scalar_first=True)
+        child = Rotation.from_quat(world_q[:, i], scalar_first=True)
+        local[:, i] = (parent.inv() * child).as_quat(canonical=True, scalar_first=True)
+    return Motion(skeleton=skeleton, fps=result.fps, root_translation=result.body_pos[:, bodies[0]],
+                  local_rotations=local)
+
+
+def check_output_paths(paths: Sequence[str | Path]) -> list[Path]:
+    """Validate output extensions before any work is done."""
+    out = []
+    for path in paths:
+        path = Path(path)
+        if path.suffix.lower() not in OUTPUT_FORMATS:
+            raise RetargetError(
+                f"{path}: unknown output format {path.suffix or '(none)'!r}; valid: {', '.join(OUTPUT_FORMATS)}"
+            )
+        out.append(path)
+    return out
+
+
+def write_outputs(result: RetargetResult, tree: KinematicTree, paths: Sequence[str | Path],
+                  mcap_options: dict | None = None, bvh_options: dict | None = None) -> list[Path]:
+    """Write `result` to every path, the format following its extension; returns the paths."""
+    written = []
+    for path in check_output_paths(paths):
+        suffix = path.suffix.lower()
+        if suffix == ".npz":
+            save_npz(path, result)
+        elif suffix == ".bvh":
+            from .io.bvh import save_bvh
+
+            motion = result_to_motion(result, tree)
+            save_bvh(path, motion.skeleton, motion, **(bvh_options or {}))
+        else:
+            from .io.mcap import write_result_mcap
+
+            write_result_mcap(path, result, **(mcap_options or {}))
+        written.append(path)
+    return written
