@@ -1,0 +1,83 @@
+"""Turn the figures into named pass/fail checks against the configured thresholds."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from .config import ValidationConfig
+from .dynamic import DynamicReport
+from .kinematic import KinematicReport
+from .rollout import RolloutReport
+
+
+@dataclass(frozen=True)
+class Check:
+    """One verdict line: `reason` states the figures against their limits."""
+
+    name: str
+    passed: bool
+    reason: str
+    skipped: bool = False
+
+
+def _limit(name: str, parts: list[tuple[str, float, float, str]]) -> Check:
+    """Pass when every (label, value, limit, unit) has value <= limit."""
+    failed = [p for p in parts if not p[1] <= p[2]]
+    shown = failed or parts
+    op = ">" if failed else "<="
+    reason = "; ".join(f"{label} {value:.4g}{unit} {op} {limit:.4g}{unit}" for label, value, limit, unit in shown)
+    return Check(name, not failed, reason)
+
+
+def checks(kin: KinematicReport, dyn: DynamicReport | None, roll: RolloutReport | None,
+           config: ValidationConfig, free_root: bool = True) -> tuple[Check, ...]:
+    k, d, r = config.kinematic, config.dynamic, config.rollout
+    ks = kin.summary
+    out = [
+        _limit("floor_penetration", [
+            ("max depth", ks["max_penetration_m"], k.max_penetration_m, " m"),
+            (f"share of frames deeper than {k.penetration_depth_m} m", ks["penetrating_fraction"],
+             k.max_penetrating_fraction, "")]),
+        _limit("self_penetration", [
+            (f"share of frames with overlaps over {k.self_penetration_m} m", ks["self_penetrating_fraction"],
+             k.max_self_penetrating_fraction, "")]),
+        _limit("floating", [
+            (f"share of planted foot-frames higher than {k.float_height_m} m", ks["floating_fraction"],
+             k.max_floating_fraction, "")]),
+        _limit("foot_skate", [
+            ("mean skate", ks["skate_mean_cm_s"], k.max_skate_mean_cm_s, " cm/s"),
+            ("p95 skate", ks["skate_p95_cm_s"], k.max_skate_p95_cm_s, " cm/s")]),
+        _limit("joint_limits", [
+            ("max excess", ks["max_limit_excess_rad"], k.joint_limit_tolerance_rad, " rad")]),
+        _limit("speeds", [
+            ("max body speed", ks["max_body_speed_m_s"], k.max_body_speed_m_s, " m/s"),
+            ("max joint speed", ks["max_joint_speed_rad_s"], k.max_joint_speed_rad_s, " rad/s")]),
+    ]
+    if dyn is not None and free_root:
+        ds = dyn.summary
+        out.append(_limit("root_residual", [
+            ("median force", ds["residual_force_median"], d.max_residual_force_median, " m g"),
+            ("p95 force", ds["residual_force_p95"], d.max_residual_force_p95, " m g"),
+            ("median torque", ds["residual_torque_median"], d.max_residual_torque_median, " m g h"),
+            ("p95 torque", ds["residual_torque_p95"], d.max_residual_torque_p95, " m g h")]))
+    else:
+        out.append(Check("root_residual", True, "not applicable (fixed-base model)", skipped=True))
+    if dyn is not None:
+        ds = dyn.summary
+        check = _limit("torque_limits", [
+            ("share of frames over an actuator limit", ds["torque_over_fraction"], d.max_torque_over_fraction, "")])
+        if ds["worst_joint"] is not None:
+            check = Check(check.name, check.passed,
+                          f"{check.reason} (worst: {ds['worst_joint']} at {ds['worst_joint_ratio']:.3g}x its limit)")
+        out.append(check)
+    if roll is None:
+        out.append(Check("rollout", True, "skipped (--no-rollout / rollout.enabled = false)", skipped=True))
+    else:
+        rs = roll.summary
+        need = min(r.min_tracked_s, rs["duration_s"])
+        ok = (not rs["fell"]) or rs["tracked_s"] >= need
+        what = (f"fell at {rs['tracked_s']:.3g} s of {rs['duration_s']:.3g} s" if rs["fell"]
+                else f"tracked the whole clip ({rs['duration_s']:.3g} s)")
+        out.append(Check("rollout", ok, f"{what}; needs {need:.3g} s; mean joint error "
+                                        f"{rs['joint_error_mean_rad']:.3g} rad"))
+    return tuple(out)
