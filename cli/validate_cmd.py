@@ -1,0 +1,88 @@
+"""`retarget validate RESULT`: is a retargeted motion physically plausible on its model?"""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+import tempfile
+from pathlib import Path
+
+from retarget.validation import load_config, load_result_file, to_json, validate_result
+
+from .main import add_command
+
+DESCRIPTION = """\
+Check a result written by `retarget run` (.npz) on its target model: floor and self
+penetration, feet floating or skating while planted, joint limits, body and joint speeds,
+the external force the motion needs at the root after contact support, joint torques against
+the actuators' limits, and a physics rollout tracking the motion with the model's actuators.
+Thresholds come from skeletons/validation.toml (or --config). Exit code 0 when every check
+passes, 1 when one fails, 2 on bad input."""
+
+
+def register(subparsers) -> None:
+    parser = add_command(subparsers, "validate", help="check a result's physical plausibility",
+                         description=DESCRIPTION)
+    parser.add_argument("result", metavar="RESULT", help="result file written by `retarget run` (.npz)")
+    parser.add_argument("--target", type=Path, default=None, metavar="MJCF",
+                        help="model to validate on instead of the one the result names (same nq)")
+    parser.add_argument("--config", type=Path, default=None, metavar="TOML",
+                        help="thresholds file (default: the bundled validation.toml)")
+    parser.add_argument("--json", action="store_true", help="print the JSON report instead of text")
+    parser.add_argument("-o", "--output", type=Path, default=None, metavar="JSON",
+                        help="write the JSON report to this file")
+    parser.add_argument("--plot", type=Path, default=None, metavar="PNG",
+                        help="write a figure (a .png path, or a folder for <RESULT stem>.png); needs matplotlib")
+    parser.add_argument("--no-rollout", action="store_true", help="skip the physics rollout")
+    parser.set_defaults(handler=run)
+
+
+def _write_json(path: Path, payload: dict) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as handle:
+            json.dump(payload, handle, indent=1)
+            handle.write("\n")
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def _plot_path(plot: Path, result: Path) -> Path:
+    if plot.is_dir() or plot.suffix.lower() != ".png":
+        return plot / f"{result.stem}.png"
+    return plot
+
+
+def run(args) -> int:
+    config = load_config(args.config)
+    if args.no_rollout:
+        config = config.without_rollout()
+    result_path = Path(args.result)
+    result = load_result_file(result_path)
+    if args.plot is not None:
+        from retarget.validation.plot import require_matplotlib
+
+        require_matplotlib()  # fail on a missing matplotlib before the work, not after
+    report, facts = validate_result(result, args.target, config)
+    payload = to_json(report)
+    payload["input"] = {"result": str(result_path), **facts}
+    if args.output is not None:
+        _write_json(args.output, payload)
+    if args.plot is not None:
+        from retarget.validation.plot import plot_report
+
+        plot_report(report, _plot_path(args.plot, result_path), title=result_path.name)
+    if args.json:
+        json.dump(payload, sys.stdout, indent=1)
+        sys.stdout.write("\n")
+    else:
+        print(f"{result_path.name}: {report.frames} frames at {report.fps:g} fps on {facts['target_model']}")
+        for check in report.checks:
+            mark = "skip" if check.skipped else ("pass" if check.passed else "FAIL")
+            print(f"  {mark:4}  {check.name:18} {check.reason}")
+        print(f"verdict: {report.verdict}")
+    return 0 if report.passed else 1
