@@ -337,6 +337,7 @@ def transfer_rotations(motion: Motion, alignment: RestAlignment, tree: Kinematic
     frames = motion.num_frames
     mapped = {pairs.body[r]: src_rot[:, pairs.joint[r]] @ alignment.offsets[r] @ tgt_rot[pairs.body[r]].T
               for r in pairs.joint}
+    _follow_bend_planes(tree, pairs, src_pos, mapped)
     deltas = _world_deltas(tree, pairs, mapped)
     directions = _bone_directions(tree, pairs, tgt_rot)
 
@@ -368,6 +369,67 @@ def transfer_rotations(motion: Motion, alignment: RestAlignment, tree: Kinematic
     if root_body is not None:
         _place_root(tree, qpos, alignment, src_pos, root_body)
     return qpos
+
+
+def _frames_from(primary: np.ndarray, secondary: np.ndarray) -> np.ndarray:
+    """(..., 3, 3) orthonormal frames with columns [primary, secondary', primary x secondary']."""
+    e1 = primary / np.linalg.norm(primary, axis=-1, keepdims=True)
+    e2 = secondary - e1 * np.sum(secondary * e1, axis=-1, keepdims=True)
+    e2 = e2 / np.maximum(np.linalg.norm(e2, axis=-1, keepdims=True), 1e-12)
+    return np.stack([e1, e2, np.cross(e1, e2)], axis=-1)
+
+
+def _follow_bend_planes(tree: KinematicTree, pairs: RolePairs, src_pos: np.ndarray,
+                        mapped: dict[int, np.ndarray]) -> None:
+    """Turn each upper limb body about its bone so that a single-hinge knee or elbow below it
+    bends in the source's bend plane (a hinge cannot make up a twist its parent got wrong).
+
+    Blended in by the source's bend angle (none below 5 deg, full above 20 deg), where the bend
+    plane is defined; updates `mapped` (world deltas W) in place.
+    """
+    tgt_pos, tgt_rot = target_rest(tree)
+    for upper, middle, lower in {v for v in BEND_PLANES.values()}:
+        if not all(r in pairs.body for r in (upper, middle, lower)):
+            continue
+        bu, bm, bl = (pairs.body[r] for r in (upper, middle, lower))
+        joints = range(tree.body_jntadr[bm], tree.body_jntadr[bm] + tree.body_jntnum[bm])
+        hinges = [j for j in joints if tree.jnt_type[j] == HINGE]
+        if len(hinges) != 1 or len(joints) != 1 or bu not in mapped:
+            continue
+        j = hinges[0]
+        to_upper = tgt_rot[bu].T
+        u = _unit(to_upper @ (tgt_pos[bm] - tgt_pos[bu]))
+        l0 = _unit(to_upper @ (tgt_pos[bl] - tgt_pos[bm]))
+        h = _unit(to_upper @ tgt_rot[bm] @ tree.jnt_axis[j])
+        if not (u.any() and l0.any() and h.any()) or abs(np.dot(u, h)) > 0.2:
+            continue
+        lo, hi = _joint_range(tree, j)
+        mid = 0.5 * (max(lo, -np.pi) + min(hi, np.pi))
+        bent = Rotation.from_rotvec(h * mid).as_matrix() @ l0
+        sign = np.sign(np.dot(h, np.cross(u, bent)))
+        if sign == 0:
+            continue
+        d_u = src_pos[:, pairs.joint[middle]] - src_pos[:, pairs.joint[upper]]
+        d_l = src_pos[:, pairs.joint[lower]] - src_pos[:, pairs.joint[middle]]
+        d_u /= np.maximum(np.linalg.norm(d_u, axis=1, keepdims=True), 1e-12)
+        d_l /= np.maximum(np.linalg.norm(d_l, axis=1, keepdims=True), 1e-12)
+        normal = np.cross(d_u, d_l)
+        bend_sin = np.linalg.norm(normal, axis=1)
+        weight = np.clip((bend_sin - np.sin(np.radians(5.0))) / (np.sin(np.radians(20.0)) - np.sin(np.radians(5.0))), 0.0, 1.0)
+        if not np.any(weight > 0):
+            continue
+        current = mapped[bu] @ tgt_rot[bu]
+        # Where the limb is straight the plane is undefined (weight 0): keep the current one.
+        secondary = np.where((bend_sin > 1e-6)[:, None], sign * normal, current @ h)
+        world_plane = _frames_from(d_u, secondary) @ _frames_from(u, h).T
+        mapped[bu] = _slerp_world(current, world_plane, 1.0) if np.all(weight == 1.0) else \
+            _slerp_per_frame(current, world_plane, weight)
+        mapped[bu] = mapped[bu] @ tgt_rot[bu].T
+
+
+def _slerp_per_frame(a: np.ndarray, b: np.ndarray, fraction: np.ndarray) -> np.ndarray:
+    rel = Rotation.from_matrix(b @ np.swapaxes(a, 1, 2)).as_rotvec()
+    return Rotation.from_rotvec(fraction[:, None] * rel).as_matrix() @ a
 
 
 def _bone_directions(tree: KinematicTree, pairs: RolePairs, tgt_rot: np.ndarray) -> dict[int, np.ndarray]:
