@@ -65,11 +65,11 @@ def plot_report(report: ValidationReport, path: str | Path, title: str = "") -> 
         ax.plot(t[:s], report.rollout.root_error_m, lw=1, label="root position error [m]")
         if report.rollout.fell:
             ax.axvline(t[report.rollout.tracked_frames], color="r", lw=1, label="fall")
+        ax.legend(loc="upper right", fontsize=7)
     else:
         ax.text(0.5, 0.5, "rollout skipped", transform=ax.transAxes, ha="center")
     ax.set_ylabel("tracking error")
     ax.set_xlabel("time [s]")
-    ax.legend(loc="upper right", fontsize=7)
     failed = ", ".join(report.failed) or "none"
     fig.suptitle(f"{title}  verdict: {report.verdict} (failed: {failed})".strip(), fontsize=10)
     fig.tight_layout()

@@ -1,0 +1,61 @@
+"""Finding the feet of a target model."""
+
+from __future__ import annotations
+
+import mujoco
+import pytest
+from validation_cases import MODELS, load
+
+from retarget.errors import ModelError, UnknownNameError
+from retarget.validation.feet import find_feet, name_side, roles_from_sidecar
+
+
+@pytest.mark.parametrize("name, side", [
+    ("foot_left", "left"), ("LeftFoot", "left"), ("l_ankle", "left"), ("mixamorig:LeftToeBase", "left"),
+    ("lfoot", "left"), ("RightFoot", "right"), ("right_ankle", "right"), ("R_Toe", "right"),
+    ("rfoot", "right"), ("pelvis", None), ("Spine1", None),
+])
+def test_name_side(name, side):
+    assert name_side(name) == side
+
+
+def _names(model, ids):
+    return [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, b) for b in ids]
+
+
+def test_both_bundled_models():
+    assert _names(load("humanoid"), find_feet(load("humanoid"))) == ["left_foot", "right_foot"]
+    assert _names(load("mujoco_humanoid"), find_feet(load("mujoco_humanoid"))) == ["foot_left", "foot_right"]
+
+
+def test_roles_win_over_names():
+    model = load("humanoid")
+    left, right = find_feet(model, {"left_ankle": "left_shin", "right_ankle": "right_shin"})
+    assert _names(model, (left, right)) == ["left_shin", "right_shin"]
+    with pytest.raises(UnknownNameError, match="valid"):
+        find_feet(model, {"left_ankle": "nope"})
+
+
+def test_sidecar_roles():
+    assert roles_from_sidecar(MODELS["humanoid"]).get("left_ankle") == "left_foot"
+    assert roles_from_sidecar(None) == {}
+
+
+LEGS = """
+<mujoco><worldbody><geom type="plane" size="1 1 .1"/>
+  <body name="a" pos="0 0 1"><freejoint/><geom size=".1"/>
+    <body name="b" pos="0 .1 -.5"><joint type="hinge"/><geom type="capsule" fromto="0 0 0 0 0 -.4" size=".05"/></body>
+    <body name="c" pos="0 -.1 -.5"><joint type="hinge"/><geom type="capsule" fromto="0 0 0 0 0 -.4" size=".05"/></body>
+  </body></worldbody></mujoco>"""
+
+
+def test_unnamed_legs_found_by_geometry_left_is_plus_y():
+    model = mujoco.MjModel.from_xml_string(LEGS)
+    assert _names(model, find_feet(model)) == ["b", "c"]
+
+
+def test_no_feet_is_a_model_error():
+    model = mujoco.MjModel.from_xml_string(
+        '<mujoco><worldbody><body name="a"><freejoint/><geom size=".1"/></body></worldbody></mujoco>')
+    with pytest.raises(ModelError, match="no feet"):
+        find_feet(model)

@@ -1,0 +1,37 @@
+"""The JSON form of a report."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+from validation_cases import FPS, load, planted, standing
+
+from retarget.validation import ValidationConfig, to_json, validate
+
+
+def test_json_has_verdict_every_check_and_no_nan():
+    model = load("humanoid")
+    qpos = standing(model, 30)
+    qpos[:, 2] -= 0.1
+    report = validate(model, qpos, FPS, planted(30), ValidationConfig())
+    payload = to_json(report)
+    text = json.dumps(payload, allow_nan=False)
+    back = json.loads(text)
+    assert back["verdict"] == "fail" and "floor_penetration" in back["failed"]
+    assert {c["name"] for c in back["checks"]} == {
+        "floor_penetration", "self_penetration", "floating", "foot_skate", "joint_limits", "speeds",
+        "root_residual", "torque_limits", "rollout"}
+    assert len(back["kinematic"]["per_frame"]["penetration_m"]) == 30
+    assert np.allclose(back["kinematic"]["per_frame"]["penetration_m"], 0.1)
+    for section in ("kinematic", "dynamic", "rollout"):
+        assert back[section]["summary"]
+    assert "per_frame" not in to_json(report, per_frame=False)["kinematic"]
+
+
+def test_skipped_rollout_is_reported_as_skipped():
+    model = load("humanoid")
+    report = validate(model, standing(model, 10), FPS, planted(10), ValidationConfig().without_rollout())
+    rollout = [c for c in to_json(report)["checks"] if c["name"] == "rollout"][0]
+    assert rollout["skipped"] and rollout["passed"]
+    assert report.rollout is None and report.verdict == "pass"
