@@ -56,6 +56,21 @@ MOVING_TRANSLATION_M = 1e-9
 #: Frame rate given to a clip of one frame (no step to measure) [1/s].
 SINGLE_FRAME_FPS = 30.0
 _MAGIC = b"\x89MCAP0\r\n"
+
+try:  # mcap decompresses chunks with zstandard when it is installed
+    from zstandard import ZstdError as _ZstdError
+    from zstandard import frame_content_size
+except ImportError:  # pragma: no cover - without zstandard, mcap refuses zstd chunks itself
+    class _ZstdError(Exception):
+        pass
+
+    def frame_content_size(data: bytes) -> int:
+        return -1
+
+#: What the mcap library and its decompressors raise on damaged bytes (lz4 raises RuntimeError,
+#: bad UTF-8 strings UnicodeDecodeError, a ValueError).
+_DAMAGE_ERRORS = (McapError, _ZstdError, struct.error, ValueError, KeyError, IndexError, OverflowError,
+                  MemoryError, RuntimeError)
 _MAX_CHUNK_BYTES = 4 * 2**30
 
 
@@ -101,9 +116,41 @@ def _is_candidate(scan: _Scan, channel: Channel, topic: str | None) -> bool:
     return schema is not None and schema.name in TRANSFORM_SCHEMAS
 
 
+class _ClampedReader:
+    """A file whose `read(n)` never asks for more than what is left (a damaged record length
+    would otherwise make the buffered reader allocate that many bytes)."""
+
+    def __init__(self, handle: BinaryIO, size: int):
+        self._handle = handle
+        self._size = size
+
+    def read(self, length: int = -1) -> bytes:
+        left = max(self._size - self._handle.tell(), 0)
+        return self._handle.read(left if length < 0 else min(length, left))
+
+    def tell(self) -> int:
+        return self._handle.tell()
+
+
+def _check_chunk_size(path: str, chunk: Chunk) -> None:
+    """Refuse implausible chunk sizes before decompressing (a damaged size would be allocated)."""
+    declared = chunk.uncompressed_size
+    if chunk.compression == "zstd":
+        try:
+            in_frame = frame_content_size(chunk.data)
+        except _ZstdError as exc:
+            raise McapReadError(path, f"corrupted MCAP: a zstd chunk has a bad frame header ({exc})") from None
+        if in_frame >= 0 and in_frame != declared:
+            raise McapReadError(path, f"corrupted MCAP: a chunk declares {declared} uncompressed bytes, "
+                                      f"its zstd frame {in_frame}")
+    if declared > _MAX_CHUNK_BYTES:
+        raise McapReadError(path, f"corrupted MCAP: a chunk declares {declared} uncompressed bytes")
+
+
 def _scan(path: str, stream: BinaryIO, size: int, topic: str | None) -> _Scan:
     """Read every record once, checking CRCs; raises McapReadError on any damage."""
     scan = _Scan()
+    stream = _ClampedReader(stream, size)
     reader = StreamReader(stream, emit_chunks=True, validate_crcs=True, record_size_limit=size)
     data_ended = False
 
@@ -130,8 +177,7 @@ def _scan(path: str, stream: BinaryIO, size: int, topic: str | None) -> _Scan:
                 if record.compression not in ("", "zstd", "lz4"):
                     raise McapReadError(path, f"unsupported chunk compression {record.compression!r} "
                                               "(readable: none, zstd, lz4)")
-                if record.uncompressed_size > _MAX_CHUNK_BYTES:
-                    raise McapReadError(path, f"corrupted MCAP: a chunk claims {record.uncompressed_size} bytes")
+                _check_chunk_size(path, record)
                 for inner in breakup_chunk(record, validate_crc=True):
                     take(inner)
             else:
@@ -139,13 +185,11 @@ def _scan(path: str, stream: BinaryIO, size: int, topic: str | None) -> _Scan:
     except McapReadError:
         raise
     except EndOfFile:
-        raise McapReadError(path, f"truncated MCAP: the file ends inside a record after {stream.tell()} "
-                                  f"of {size} bytes (no footer)") from None
+        raise McapReadError(path, f"truncated or corrupted MCAP: a record runs past the end of the file "
+                                  f"(at byte {stream.tell()} of {size}, before the footer)") from None
     except CRCValidationError as exc:
         raise McapReadError(path, f"corrupted MCAP: {exc}") from None
-    except (McapError, struct.error, ValueError, KeyError, IndexError, OverflowError, MemoryError,
-            RuntimeError) as exc:
-        # zstandard.ZstdError and lz4's errors derive from these; so do bad UTF-8 strings.
+    except _DAMAGE_ERRORS as exc:
         raise McapReadError(path, f"corrupted MCAP: {type(exc).__name__}: {exc}") from None
     return scan
 
