@@ -48,6 +48,23 @@ def test_bandai_frametransforms_match_the_bvh(shared_dir):
     assert np.abs(pos_mcap - pos_bvh[:, order]).max() < 1e-6  # [m]; measured 2.6e-10
 
 
+@pytest.mark.parametrize("mcap_name, bvh_name, encoding", [
+    ("mixamo_free_frametransforms.mcap", "mixamo_free_lf.bvh", "protobuf"),
+    ("tiny_2joint_frametransforms_json.mcap", "tiny_2joint_crlf.bvh", "json"),
+])
+def test_bundled_fixtures_match_their_bvh(repo_dir, mcap_name, bvh_name, encoding):
+    """Files written by other MCAP writers (see tests/data/make_mcap_fixtures.py), on fresh clones."""
+    from retarget.io.bvh import load_bvh
+
+    data = repo_dir / "tests" / "data"
+    clip, bvh = load_mcap(data / mcap_name), load_bvh(data / bvh_name)
+    assert clip.encoding == encoding
+    assert clip.skeleton.names == bvh.skeleton.names
+    np.testing.assert_array_equal(clip.skeleton.end_site, bvh.skeleton.end_site)
+    assert clip.motion.fps == pytest.approx(bvh.motion.fps, rel=1e-6)
+    assert np.abs(forward_kinematics(clip.motion)[0] - forward_kinematics(bvh.motion)[0]).max() < 1e-9  # [m]
+
+
 @pytest.mark.parametrize("encoding", ["protobuf", "json"])
 def test_own_output_reads_back(tmp_path, encoding):
     result = make_result(frames=20, fps=24.0, seed=5)
