@@ -194,6 +194,10 @@ def _scan(path: str, stream: BinaryIO, size: int, topic: str | None) -> _Scan:
     return scan
 
 
+#: Message encodings of the MCAP format registry (others are flagged "unknown" in messages).
+_KNOWN_ENCODINGS = ("ros1", "cdr", "protobuf", "flatbuffer", "capnproto", "cbor", "msgpack", "json")
+
+
 def _describe_topics(scan: _Scan) -> str:
     parts = []
     for channel in sorted(scan.channels.values(), key=lambda c: c.topic):
@@ -203,10 +207,6 @@ def _describe_topics(scan: _Scan) -> str:
         parts.append(f"{channel.topic} [{schema_text}, {known}message encoding {channel.message_encoding!r}, "
                      f"{scan.counts[channel.id]} messages]")
     return "; ".join(parts) if parts else "none"
-
-
-#: Message encodings of the MCAP format registry (others are flagged "unknown" in messages).
-_KNOWN_ENCODINGS = ("ros1", "cdr", "protobuf", "flatbuffer", "capnproto", "cbor", "msgpack", "json")
 
 
 def _select_channels(path: str, scan: _Scan, topic: str | None) -> list[Channel]:

@@ -152,6 +152,9 @@ class McapMotionWriter:
             schema_id = register_schema(self._writer, message_type)
             message_encoding = MessageEncoding.Protobuf
         else:
+            if schema_name not in _JSON_SCHEMA_FILES:
+                raise ValidationError(f"MCAP topic {topic} (JSON)", f"a message with a bundled JSON schema "
+                                      f"({', '.join(_JSON_SCHEMA_FILES)})", schema_name)
             schema_id = self._writer.register_schema(
                 name=schema_name, encoding=SchemaEncoding.JSONSchema, data=json_schema_bytes(schema_name)
             )
