@@ -111,6 +111,21 @@ def test_scale_multiplies_lengths(tmp_path):
         load_mcap(path, scale=0.0)
 
 
+def test_up_y_turns_data_into_z_up(tmp_path):
+    from retarget.conventions import R_ZUP_FROM_YUP
+    from retarget.errors import UnknownNameError
+
+    path = tmp_path / "out.mcap"
+    result = make_result(frames=3)
+    write_result_mcap(path, result)
+    clip = load_mcap(path, up="y")
+    assert clip.up_axis == "Y"
+    pos, _ = forward_kinematics(clip.motion)
+    np.testing.assert_allclose(pos, result.body_pos[:, 1:] @ R_ZUP_FROM_YUP.T, atol=1e-12)
+    with pytest.raises(UnknownNameError, match="up axis"):
+        load_mcap(path, up="W")
+
+
 # --- hand-written files ------------------------------------------------------------------------
 
 

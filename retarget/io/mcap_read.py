@@ -17,7 +17,8 @@ What is read:
 - fps from the log times: every step must lie within `FRAME_STEP_TOLERANCE` (5 %) of the median
   step, else `McapReadError` (dropped or duplicated frames); the rate is the mean step over the
   clip. A single frame gets `SINGLE_FRAME_FPS`.
-- Foxglove data are Z-up metres already: `scale` (metres per file unit) defaults to 1.
+- Foxglove data are Z-up metres already: `scale` (metres per file unit) defaults to 1 and `up`
+  to "Z"; ``up="Y"`` turns Y-up data into Z-up (offsets C v, rotations C R C^T).
 
 Every problem is a `McapReadError` with one line: not MCAP, truncated or corrupted (chunk and
 data-section CRCs are checked), no transform topic (the topics and schemas found are listed),
@@ -43,6 +44,7 @@ from mcap_protobuf.decoder import DecoderFactory
 
 from ..errors import McapReadError, RetargetError
 from ..skeleton import Motion, Skeleton
+from ..units import basis_to_zup, conjugate_quats
 
 FRAME_TRANSFORMS = "foxglove.FrameTransforms"
 FRAME_TRANSFORM = "foxglove.FrameTransform"
@@ -81,7 +83,7 @@ class McapClip:
     skeleton / motion: Z-up, metres, radians, (w, x, y, z); joint names are the frame ids.
     scale_m: metres per file unit applied (1 unless `scale` was given).
     units: "m" (Foxglove's convention) or "given".
-    up_axis: "Z" (Foxglove's convention).
+    up_axis: the data's up axis: "Z" (Foxglove's convention) unless `up` said otherwise.
     path: the file read; topic / schema_name / encoding: where the transforms came from
         (encoding is the message encoding, "protobuf" or "json").
     frame_time_s: mean time between frames [s].
@@ -408,16 +410,33 @@ def _motion(path: str, topic: str, times: np.ndarray, frames: list[dict[str, tup
     return Motion(skeleton, _fps(path, topic, times), trans[:, 0], quat, trans if moving else None)
 
 
-def load_mcap(path: str | Path, topic: str | None = None, scale: float | None = None) -> McapClip:
+def _to_zup(motion: Motion, basis: np.ndarray) -> Motion:
+    """`motion` expressed in Z-up axes: v' = C v, R' = C R C^T (see retarget.units)."""
+    skel = motion.skeleton
+    local = motion.local_translations
+    return Motion(
+        Skeleton(skel.names, skel.parents, skel.offsets @ basis.T, skel.end_site),
+        motion.fps,
+        motion.root_translation @ basis.T,
+        conjugate_quats(motion.local_rotations, basis),
+        None if local is None else local @ basis.T,
+    )
+
+
+def load_mcap(path: str | Path, topic: str | None = None, scale: float | None = None,
+              up: str | None = None) -> McapClip:
     """Read skeletal motion from the `foxglove.FrameTransforms` topic of an MCAP file.
 
     topic: the topic to read; None picks the transform topic with the most messages.
     scale: metres per file length unit (None: 1, Foxglove data are in metres).
+    up: the data's up axis, "Z" (None: Foxglove's convention) or "Y" (turned into Z-up).
     Raises `McapReadError` (one line naming the file) on any unreadable input.
     """
     path_text = str(path)
     if scale is not None and not (np.isfinite(scale) and scale > 0):
         raise McapReadError(path_text, f"scale must be a positive number of metres per unit, got {scale!r}")
+    up_axis = "Z" if up is None else str(up).upper()
+    basis = basis_to_zup(up_axis)  # UnknownNameError listing the valid axes
     try:
         handle = open(path, "rb")
     except OSError as exc:
@@ -438,6 +457,8 @@ def load_mcap(path: str | Path, topic: str | None = None, scale: float | None = 
     times, frames = _frames(path_text, scan, channels)
     try:
         motion = _motion(path_text, channels[0].topic, times, frames, 1.0 if scale is None else float(scale))
+        if up_axis != "Z":
+            motion = _to_zup(motion, basis)
     except McapReadError:
         raise
     except RetargetError as exc:  # a Skeleton / Motion invariant the data break
@@ -451,6 +472,6 @@ def load_mcap(path: str | Path, topic: str | None = None, scale: float | None = 
         encoding=channels[0].message_encoding,
         scale_m=1.0 if scale is None else float(scale),
         units="m" if scale is None else "given",
-        up_axis="Z",
+        up_axis=up_axis,
         frame_time_s=1.0 / motion.fps,
     )
