@@ -401,7 +401,8 @@ def _follow_bend_planes(tree: KinematicTree, pairs: RolePairs, src_pos: np.ndarr
         u = _unit(to_upper @ (tgt_pos[bm] - tgt_pos[bu]))
         l0 = _unit(to_upper @ (tgt_pos[bl] - tgt_pos[bm]))
         h = _unit(to_upper @ tgt_rot[bm] @ tree.jnt_axis[j])
-        if not (u.any() and l0.any() and h.any()) or abs(np.dot(u, h)) > 0.2:
+        # Only a hinge square to the upper bone ties the bend plane to the twist exactly.
+        if not (u.any() and l0.any() and h.any()) or abs(np.dot(u, h)) > 0.01:
             continue
         lo, hi = _joint_range(tree, j)
         mid = 0.5 * (max(lo, -np.pi) + min(hi, np.pi))
