@@ -35,3 +35,13 @@ def test_skipped_rollout_is_reported_as_skipped():
     rollout = [c for c in to_json(report)["checks"] if c["name"] == "rollout"][0]
     assert rollout["skipped"] and rollout["passed"]
     assert report.rollout is None and report.verdict == "pass"
+
+
+def test_per_frame_metrics_are_one_value_per_frame():
+    from retarget.validation import per_frame_metrics
+
+    model = load("humanoid")
+    report = validate(model, standing(model, 12), FPS, planted(12), ValidationConfig().without_rollout())
+    series = per_frame_metrics(report)
+    assert "residual_force" in series and "left_foot_height_m" in series
+    assert all(np.shape(v) == (12,) for v in series.values())

@@ -9,11 +9,12 @@ from .config import (DynamicThresholds, KinematicThresholds, RolloutSettings, Va
                      config_from_dict, load_config)
 from .inputs import load_result_file, resolve_target, validate_result
 from .pipeline import validate
-from .report import ValidationReport, to_json
+from .report import ValidationReport, per_frame_metrics, to_json
 from .verdict import Check
 
 __all__ = [
     "Check", "DynamicThresholds", "KinematicThresholds", "RolloutSettings", "ValidationConfig",
-    "ValidationReport", "config_from_dict", "load_config", "load_result_file", "resolve_target",
+    "ValidationReport", "config_from_dict", "load_config", "load_result_file", "per_frame_metrics",
+    "resolve_target",
     "to_json", "validate", "validate_result",
 ]

@@ -107,3 +107,24 @@ def to_json(report: ValidationReport, per_frame: bool = True) -> dict:
                 "head_height_error_m": roll.head_height_error_m,
             }
     return _clean(out)
+
+
+def per_frame_metrics(report: ValidationReport) -> dict[str, np.ndarray]:
+    """(F,) series by name, e.g. for `write_result_mcap(..., validation=...)`."""
+    kin = report.kinematic
+    out = {
+        "penetration_m": kin.penetration_m,
+        "self_penetration_m": kin.self_penetration_m,
+        "left_foot_height_m": kin.foot_height_m[:, 0],
+        "right_foot_height_m": kin.foot_height_m[:, 1],
+        "left_skate_cm_s": kin.skate_cm_s[:, 0],
+        "right_skate_cm_s": kin.skate_cm_s[:, 1],
+        "limit_excess_rad": kin.limit_excess_rad,
+        "body_speed_m_s": kin.body_speed_m_s,
+        "joint_speed_rad_s": kin.joint_speed_rad_s,
+    }
+    if report.dynamic is not None:
+        out.update(residual_force=report.dynamic.residual_force,
+                   residual_torque=report.dynamic.residual_torque,
+                   torque_ratio=report.dynamic.torque_ratio)
+    return out
