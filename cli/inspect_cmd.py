@@ -13,6 +13,7 @@ from retarget.resources import sample_path
 from retarget.units import standing_height_m
 
 from .main import add_command
+from .options import add_reader_options
 
 DESCRIPTION = """\
 Print a clip's frames, frame rate, duration, joints and End Sites, the hierarchy as a tree, the
@@ -20,23 +21,10 @@ channel layout, the units and up axis (detected unless given), the standing heig
 the joint map that matched its joint names."""
 
 
-def _auto_or(convert):
-    def parse(text: str):
-        return None if text.lower() == "auto" else convert(text)
-
-    parse.__name__ = convert.__name__
-    return parse
-
-
 def register(subparsers) -> None:
     parser = add_command(subparsers, "inspect", help="describe a BVH or MCAP clip", description=DESCRIPTION)
     parser.add_argument("clip", nargs="?", default=str(sample_path()), metavar="CLIP", help="clip file (.bvh, .mcap)")
-    parser.add_argument("--scale", type=_auto_or(float), default="auto", metavar="S",
-                        help="metres per file length unit, or 'auto' to detect it from the standing height")
-    parser.add_argument("--up", type=_auto_or(str.upper), default="auto", choices=("Y", "Z", None),
-                        metavar="{Y,Z,auto}", help="the file's up axis, or 'auto' to detect it")
-    parser.add_argument("--map", type=Path, default=None, metavar="FILE",
-                        help="joint map TOML to apply instead of picking one from the joint names")
+    add_reader_options(parser)
     parser.add_argument("--json", action="store_true", help="print one JSON object instead of text")
     parser.set_defaults(handler=run)
 

@@ -1,0 +1,42 @@
+"""`retarget cleanup CLIP -o OUT.bvh`: plant a clip's feet on its own skeleton."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from retarget.cleanup import cleanup_file
+from retarget.errors import RetargetError
+
+from .main import add_command
+from .options import add_reader_options
+
+DESCRIPTION = """\
+Detect foot contacts in a BVH clip, plant the feet (each planted foot becomes the fixed base of
+the solve for its whole contact phase), re-solve legs and pelvis on the clip's own skeleton and
+write BVH with the same hierarchy, channel layout, units and up axis. The upper body keeps its
+rotations. Prints foot skate before and after."""
+
+
+def register(subparsers) -> None:
+    parser = add_command(subparsers, "cleanup", help="remove foot slide from a BVH clip", description=DESCRIPTION)
+    parser.add_argument("clip", metavar="CLIP", help="BVH clip")
+    parser.add_argument("-o", "--output", type=Path, required=True, metavar="OUT.bvh", help="cleaned BVH")
+    add_reader_options(parser)
+    parser.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    parser.set_defaults(handler=run)
+
+
+def run(args) -> int:
+    if args.output.suffix.lower() != ".bvh":
+        raise RetargetError(f"{args.output}: cleanup writes BVH; expected a .bvh output, got {args.output.suffix!r}")
+    out = cleanup_file(args.clip, args.output, scale=args.scale, up=args.up,
+                       map_path=str(args.map) if args.map else None)
+    if args.json:
+        print(json.dumps(out.summary))
+        return 0
+    for side, skate in out.summary["cleanup"].items():
+        print(f"{side} foot skate during contact: {skate['skate_before_cm_s']:.3f} cm/s -> "
+              f"{skate['skate_after_cm_s']:.3f} cm/s")
+    print(f"wrote {args.output}")
+    return 0

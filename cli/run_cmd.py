@@ -1,0 +1,68 @@
+"""`retarget run [CLIP]`: retarget a clip onto a MuJoCo model and write NPZ / BVH / MCAP."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from retarget.export import check_output_paths, write_outputs
+from retarget.pipeline import retarget_clip
+from retarget.resources import sample_path
+from retarget.summary import format_summary
+
+from .main import add_command
+from .options import add_reader_options, add_run_options, run_options_from_args
+
+DESCRIPTION = """\
+Retarget CLIP (BVH or MCAP; default: the bundled CMU sample) onto a MuJoCo model (default: the
+bundled humanoid). The output format follows each -o file's extension (.npz, .bvh, .mcap);
+-o may be repeated. Without -o the result goes to <clip>_<target>.npz in the current folder."""
+
+
+def register(subparsers) -> None:
+    parser = add_command(subparsers, "run", help="retarget a clip onto a MuJoCo model", description=DESCRIPTION)
+    parser.add_argument("clip", nargs="?", default=str(sample_path()), metavar="CLIP", help="clip file (.bvh, .mcap)")
+    parser.add_argument("-o", "--output", action="append", type=Path, default=None, metavar="OUT",
+                        help="output file (.npz, .bvh, .mcap); repeat for several")
+    add_reader_options(parser)
+    add_run_options(parser)
+    parser.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    parser.set_defaults(handler=run)
+
+
+def default_output(clip: Path, target: Path) -> Path:
+    return Path(f"{clip.stem}_{target.stem}.npz")
+
+
+def validation_payload(result, target):
+    """(verdict dict, per-frame metrics) of `retarget validate` on a fresh result."""
+    from retarget.validation import per_frame_metrics, to_json, validate_result
+
+    report, _ = validate_result(result, target)
+    payload = to_json(report, per_frame=False)
+    return payload, per_frame_metrics(report)
+
+
+def run(args) -> int:
+    options = run_options_from_args(args)
+    outputs = check_output_paths(args.output or [default_output(Path(args.clip), Path(args.target))])
+    run_out = retarget_clip(args.clip, options)
+    summary = dict(run_out.summary)
+    per_frame = None
+    if args.validate:
+        verdict, per_frame = validation_payload(run_out.result, args.target)
+        summary["validation"] = verdict
+    mcap = {"encoding": args.mcap_encoding, "include_source": args.mcap_source, "validation": per_frame}
+    written = write_outputs(run_out.result, run_out.tree, outputs, mcap_options=mcap)
+    summary["outputs"] = [str(p) for p in written]
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        print(format_summary(summary, [str(p) for p in written]))
+        if args.validate:
+            print(f"validation: {summary['validation']['verdict']}"
+                  + (f" ({', '.join(summary['validation'].get('failed', []))})"
+                     if summary["validation"].get("failed") else ""))
+    if args.validate and summary["validation"]["verdict"] != "pass":
+        return 1
+    return 0

@@ -1,0 +1,331 @@
+"""`retarget run`: a clip onto a MuJoCo model, end to end.
+
+Stages: joint maps -> limb-length scaling of the source -> rest-pose alignment and rotation
+transfer (the initial guess of every frame) -> foot contacts on the scaled source -> support
+plan (which body is the fixed base of each frame, where planted feet stay) -> effector targets
+-> CCD solve of the whole clip -> `RetargetResult` and a summary.
+
+Default priority (paper 9.1): support foot (the base) > swing foot > pelvis > head > hands.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from . import __version__
+from .contacts import ContactOptions, detect_feet_contacts
+from .errors import RetargetError, UnknownNameError
+from .ik import Effector, SolverOptions, solve
+from .io import load_clip
+from .jointmap import SourceMap, TargetMap, load_target_map, resolve_source_map
+from .kinematics import forward_kinematics
+from .mjcf import KinematicTree, compile_mjcf, forward_kinematics as tree_fk, load_model
+from .planting import SupportPlan, blend_toward_planted, plan_support
+from .resources import sample_path, skeleton_path
+from .result import RetargetResult, Support
+from .rolepairs import rest_offsets, rest_positions, target_rest
+from .scaling import scale_source
+from .skeleton import Motion
+from .summary import summarise
+from .transfer import align_rest_poses, transfer_rotations
+
+PRIORITY_GROUPS = ("support_foot", "swing_foot", "pelvis", "head", "hands")
+FOOT_ROLES = ("left_ankle", "right_ankle")
+TOE_ROLES = ("left_toe", "right_toe")
+HAND_ROLES = ("left_wrist", "right_wrist")
+
+
+@dataclass(frozen=True)
+class RunOptions:
+    """Options of a run; every default is what `retarget run` uses.
+
+    target: MJCF path (None = the bundled humanoid). map_path: joint map TOML (None = detect).
+    scale, up, topic: reader options (None = auto-detect / auto-select).
+    priorities: most important first; "support_foot" is always the base (it is listed for
+        clarity and must come first); the others are "swing_foot", "pelvis", "head", "hands".
+    reroot: plant the support foot as the fixed base (False: the pelvis is always the base).
+    reach_windows, comfort_regions: use the target sidecar's [solver.joints] hints.
+    foot_orientation_weight, pelvis_orientation_weight: orientation vs position trade-off of
+        those effectors (see `Effector.orientation_weight`).
+    blend_s: swing feet ease into landings / out of take-offs over this long [s].
+    upper_body: solve head and hands (False: the upper body keeps the transferred rotations;
+        used by `cleanup`).
+    flat_feet: planted feet rest sole-flat on the floor (the target's rest pose defines
+        "flat"); False keeps each phase's mean foot pose (a skeleton cleaned on itself).
+    """
+
+    target: str | None = None
+    map_path: str | None = None
+    scale: float | None = None
+    up: str | None = None
+    topic: str | None = None
+    priorities: tuple[str, ...] = PRIORITY_GROUPS
+    reroot: bool = True
+    reach_windows: bool = True
+    comfort_regions: bool = True
+    foot_orientation_weight: float = 0.1
+    pelvis_orientation_weight: float = 0.05
+    blend_s: float = 0.1
+    upper_body: bool = True
+    flat_feet: bool = True
+    contact: ContactOptions = field(default_factory=ContactOptions)
+    solver: SolverOptions = field(default_factory=lambda: SolverOptions(warm_start=False))
+
+    def __post_init__(self) -> None:
+        priorities = tuple(self.priorities)
+        unknown = [p for p in priorities if p not in PRIORITY_GROUPS]
+        if unknown:
+            raise UnknownNameError("priority group", unknown[0], PRIORITY_GROUPS)
+        missing = [p for p in PRIORITY_GROUPS if p not in priorities]
+        if missing or len(set(priorities)) != len(priorities) or priorities[0] != "support_foot":
+            raise RetargetError(
+                f"priorities must list each of {', '.join(PRIORITY_GROUPS)} once, support_foot first; "
+                f"got {', '.join(priorities)}"
+            )
+        object.__setattr__(self, "priorities", priorities)
+
+    def describe(self) -> dict:
+        """JSON-ready view of the options (for the result's info and `/retarget/info`)."""
+        out = asdict(self)
+        out["solver"] = {k: (v.value if hasattr(v, "value") else v) for k, v in asdict(self.solver).items()}
+        return out
+
+
+@dataclass(frozen=True, eq=False)
+class RunOutput:
+    """What a run produced: the result, its summary, and the models it used."""
+
+    result: RetargetResult
+    summary: dict
+    tree: KinematicTree
+    source_motion: Motion
+    vertical_shift: float = 0.0
+
+
+def _role_joint(motion: Motion, source_map: SourceMap, role: str) -> int:
+    return motion.skeleton.index(source_map.roles[role])
+
+
+def _toe_joint(motion: Motion, source_map: SourceMap, foot_role: str, toe_role: str) -> int:
+    if toe_role in source_map.roles:
+        return _role_joint(motion, source_map, toe_role)
+    ankle = _role_joint(motion, source_map, foot_role)
+    children = motion.skeleton.children(ankle)
+    return children[0] if children else ankle
+
+
+def sole_heights(model: mujoco.MjModel, tree: KinematicTree, bodies: list[int]) -> np.ndarray:
+    """Height of each body's origin above the lowest point of its subtree's geoms at qpos0 [m]."""
+    data = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, data)
+    out = []
+    for body in bodies:
+        subtree = [b for b in range(model.nbody) if _is_in_subtree(tree, body, b)]
+        lowest = np.inf
+        for g in np.flatnonzero(np.isin(model.geom_bodyid, subtree)):
+            center, half = model.geom_aabb[g, :3], model.geom_aabb[g, 3:]
+            corners = center + half * np.array(np.meshgrid([-1, 1], [-1, 1], [-1, 1])).reshape(3, -1).T
+            world = data.geom_xpos[g] + corners @ data.geom_xmat[g].reshape(3, 3).T
+            lowest = min(lowest, float(world[:, 2].min()))
+        out.append(data.xpos[body, 2] - (lowest if np.isfinite(lowest) else 0.0))
+    return np.array(out)
+
+
+def _is_in_subtree(tree: KinematicTree, root: int, body: int) -> bool:
+    while body > 0:
+        if body == root:
+            return True
+        body = int(tree.body_parent[body])
+    return root == 0
+
+
+def place_bases(tree: KinematicTree, qpos: np.ndarray, base_body: np.ndarray, base_pos: np.ndarray,
+                base_quat: np.ndarray, frames: np.ndarray) -> np.ndarray:
+    """qpos with the free joint moved so that `base_body[f]` sits at (base_pos, base_quat)[f]."""
+    from scipy.spatial.transform import Rotation
+
+    joint = tree.root_free_joint()
+    if joint is None or frames.size == 0:
+        return qpos
+    adr = tree.jnt_qposadr[joint]
+    qpos = qpos.copy()
+    xpos, xquat = tree_fk(tree, qpos[frames])
+    idx = np.arange(frames.size)
+    r_base = Rotation.from_quat(xquat[idx, base_body[frames]], scalar_first=True)
+    r_goal = Rotation.from_quat(base_quat[frames], scalar_first=True)
+    r_root = Rotation.from_quat(qpos[frames, adr + 3:adr + 7], scalar_first=True)
+    turn = r_goal * r_base.inv()
+    root_pos = qpos[frames, adr:adr + 3]
+    qpos[frames, adr:adr + 3] = base_pos[frames] + turn.apply(root_pos - xpos[idx, base_body[frames]])
+    qpos[frames, adr + 3:adr + 7] = (turn * r_root).as_quat(canonical=True, scalar_first=True)
+    return qpos
+
+
+def solver_hints(tree: KinematicTree, target_map: TargetMap, options: RunOptions) -> SolverOptions:
+    """Reach windows and comfort regions from the target sidecar's [solver.joints] table.
+
+    `reach_deg` / `comfort_deg` windows become solver reach windows (a joint stops there and
+    passes the motion on: knees never lock straight, elbows stay relaxed); `comfort_m` becomes
+    a comfort region (the joint rests while its effectors are within that distance).
+    """
+    joints = dict(target_map.solver.get("joints", {})) if target_map.solver else {}
+    windows: dict[str, tuple[float, float]] = {}
+    comfort: dict[str, float] = {}
+    for name, spec in joints.items():
+        lo, hi = tree.jnt_range[tree.joint(name)] if tree.jnt_limited[tree.joint(name)] else (-np.inf, np.inf)
+        for key in ("reach_deg", "comfort_deg"):
+            if key in spec:
+                a, b = np.radians(spec[key])
+                lo, hi = max(lo, a), min(hi, b)
+        if options.reach_windows and np.isfinite(lo) and np.isfinite(hi) and (
+                "reach_deg" in spec or "comfort_deg" in spec):
+            windows[name] = (float(lo), float(hi))
+        if options.comfort_regions and "comfort_m" in spec:
+            comfort[name] = float(spec["comfort_m"])
+    return replace(options.solver, reach_windows=windows, comfort_regions=comfort)
+
+
+#: Effector, its role, and the roles it may hang from: the target's torso need not have the
+#: source's shape (shoulders higher or wider), so hands and head keep the source's
+#: shoulder->wrist and neck->head vectors (already scaled to the target's lengths) but hang them
+#: from the target's own shoulder / neck in the transferred pose.
+ANCHOR_LENGTH_TOLERANCE = 0.05
+REANCHORED = (("head", "head", ("neck", "chest")), ("left_hand", "left_wrist", ("left_shoulder",)),
+              ("right_hand", "right_wrist", ("right_shoulder",)))
+
+
+def reanchored_target(src_pos: np.ndarray, body_pos: np.ndarray, src: Motion, source_map: SourceMap,
+                      tree: KinematicTree, target_map: TargetMap, role: str, anchors: tuple[str, ...]) -> np.ndarray:
+    """(F, 3) world target of `role`: source vector from the first shared anchor, hung on the target."""
+    joint = _role_joint(src, source_map, role)
+    source_rest = rest_positions(src.skeleton, rest_offsets(src))
+    target_rest_pos, _ = target_rest(tree)
+    body = tree.body(target_map.roles[role])
+    for anchor in anchors:
+        if anchor not in source_map.roles or anchor not in target_map.roles:
+            continue
+        anchor_joint = _role_joint(src, source_map, anchor)
+        anchor_body = tree.body(target_map.roles[anchor])
+        source_length = np.linalg.norm(source_rest[joint] - source_rest[anchor_joint])
+        target_length = np.linalg.norm(target_rest_pos[body] - target_rest_pos[anchor_body])
+        # Only an anchor whose span the scaling matched keeps the target reachable.
+        if abs(source_length - target_length) <= ANCHOR_LENGTH_TOLERANCE * max(target_length, 1e-6):
+            return body_pos[:, anchor_body] + (src_pos[:, joint] - src_pos[:, anchor_joint])
+    return src_pos[:, joint]
+
+
+def build_effectors(tree: KinematicTree, target_map: TargetMap, options: RunOptions) -> list[Effector]:
+    """Feet, pelvis, head and hands at their role bodies' origins, prioritised per options."""
+    rank = {group: i for i, group in enumerate(options.priorities[1:])}
+    roles = target_map.roles
+    effectors = [
+        Effector("left_foot", roles["left_ankle"], priority=rank["swing_foot"],
+                 orientation_weight=options.foot_orientation_weight),
+        Effector("right_foot", roles["right_ankle"], priority=rank["swing_foot"],
+                 orientation_weight=options.foot_orientation_weight),
+        Effector("pelvis", roles["pelvis"], priority=rank["pelvis"],
+                 orientation_weight=options.pelvis_orientation_weight),
+    ]
+    if options.upper_body:
+        effectors += [
+            Effector("head", roles["head"], priority=rank["head"]),
+            Effector("left_hand", roles["left_wrist"], priority=rank["hands"]),
+            Effector("right_hand", roles["right_wrist"], priority=rank["hands"]),
+        ]
+    return effectors
+
+
+def retarget_motion(motion: Motion, source_map: SourceMap, tree: KinematicTree, target_map: TargetMap,
+                    model: mujoco.MjModel, options: RunOptions = RunOptions(), source_path: str = "") -> RunOutput:
+    """Retarget an in-memory clip; see the module docstring for the stages."""
+    started = time.perf_counter()
+    scaled = scale_source(motion, source_map, tree, target_map)
+    src = scaled.motion
+    src_pos, _ = forward_kinematics(src)
+    alignment = align_rest_poses(src.skeleton, source_map, tree, target_map)
+    qpos_transfer = transfer_rotations(src, alignment, tree)
+    body_pos, body_quat = tree_fk(tree, qpos_transfer)
+
+    ankles = [_role_joint(src, source_map, r) for r in FOOT_ROLES]
+    toes = [_toe_joint(src, source_map, f, t) for f, t in zip(FOOT_ROLES, TOE_ROLES)]
+    feet = detect_feet_contacts(src_pos[:, ankles], src_pos[:, toes], src.fps, ground_height=0.0,
+                                options=options.contact)
+    contacts = feet.contacts if options.reroot else np.zeros((src.num_frames, 2), bool)
+
+    foot_bodies = [tree.body(target_map.roles[r]) for r in FOOT_ROLES]
+    _, rest_quat = tree_fk(tree, tree.qpos0[None])
+    rest_heights = sole_heights(model, tree, foot_bodies)
+    if options.flat_feet:
+        plan = plan_support(contacts, src_pos[:, ankles], body_quat[:, foot_bodies], rest_heights,
+                            rest_quat[0, foot_bodies])
+    else:
+        plan = plan_support(contacts, body_pos[:, foot_bodies], body_quat[:, foot_bodies])
+
+    effectors = build_effectors(tree, target_map, options)
+    names = [e.name for e in effectors]
+    frames = src.num_frames
+    target_pos = np.zeros((frames, len(effectors), 3))
+    target_quat = np.tile([1.0, 0, 0, 0], (frames, len(effectors), 1))
+    blend = max(1, int(round(options.blend_s * src.fps)))
+    for k, name in enumerate(("left_foot", "right_foot")):
+        target_pos[:, k], target_quat[:, k] = blend_toward_planted(
+            src_pos[:, ankles[k]], body_quat[:, foot_bodies[k]], plan, k, blend)
+    pelvis_body = tree.body(target_map.roles["pelvis"])
+    target_pos[:, 2], target_quat[:, 2] = body_pos[:, pelvis_body], body_quat[:, pelvis_body]
+    for name, role, anchors in REANCHORED:
+        if name in names:
+            target_pos[:, names.index(name)] = reanchored_target(
+                src_pos, body_pos, src, source_map, tree, target_map, role, anchors)
+
+    active = np.ones((frames, len(effectors)), bool)
+    base_body = np.full(frames, pelvis_body)
+    base_pos, base_quat = body_pos[:, pelvis_body].copy(), body_quat[:, pelvis_body].copy()
+    for k in range(2):
+        on = plan.base_foot == k
+        active[on, k] = False
+        base_body[on] = foot_bodies[k]
+        base_pos[on], base_quat[on] = plan.planted_pos[on, k], plan.planted_quat[on, k]
+    active[plan.base_foot < 0, 2] = False  # in flight the pelvis is the base itself
+    qpos_init = place_bases(tree, qpos_transfer, base_body, base_pos, base_quat, np.arange(frames))
+
+    solved = solve(tree, effectors, target_pos, target_quat, active, base_body, qpos_init,
+                   solver_hints(tree, target_map, options))
+    xpos, xquat = tree_fk(tree, solved.qpos)
+    elapsed = time.perf_counter() - started
+
+    result = RetargetResult(
+        fps=src.fps, qpos=solved.qpos, joint_names=tree.joint_names, body_names=tree.body_names,
+        body_parents=tree.body_parent, body_pos=xpos, body_quat=xquat, contacts=contacts,
+        support=plan.support, effector_names=tuple(names), effector_error=solved.error_m,
+        effector_targets=target_pos, target_model=tree.model_path, target_sha256=tree.model_sha256,
+        source_path=source_path, joint_map=source_map.name, source_names=src.skeleton.names,
+        source_parents=src.skeleton.parents, source_pos=src_pos,
+        info={"tool": f"retarget {__version__}", "source": source_path, "target_model": tree.model_path,
+              "joint_map": source_map.name, "target_map": target_map.name, "options": options.describe(),
+              "leg_ratio": scaled.leg_ratio, "foot_bodies": [tree.body_names[b] for b in foot_bodies]},
+    )
+    summary = summarise(result, tree, plan, src_pos[:, ankles], solved, qpos_transfer, elapsed,
+                        foot_bodies, rest_heights if options.flat_feet else None)
+    result = replace(result, info={**result.info, "summary": summary})
+    return RunOutput(result=result, summary=summary, tree=tree, source_motion=src,
+                     vertical_shift=scaled.vertical_shift)
+
+
+def retarget_clip(path: str | Path | None = None, options: RunOptions = RunOptions()) -> RunOutput:
+    """Read a clip (default: the bundled sample) and retarget it onto `options.target`."""
+    path = Path(path) if path is not None else sample_path()
+    reader = {k: v for k, v in (("scale", options.scale), ("up", options.up)) if v is not None}
+    if options.topic is not None and path.suffix.lower() == ".mcap":
+        reader["topic"] = options.topic
+    clip = load_clip(path, **reader)
+    target = Path(options.target) if options.target else skeleton_path()
+    model = load_model(target)
+    tree = compile_mjcf(target)
+    source_map = resolve_source_map(clip.skeleton.names, options.map_path)
+    target_map = load_target_map(tree, options.map_path)
+    return retarget_motion(clip.motion, source_map, tree, target_map, model, options, str(path))

@@ -1,0 +1,126 @@
+"""Support-foot planning: which body is the fixed base of each frame, and where planted feet stay.
+
+While a foot is in contact it is re-rooted (paper 13): it becomes the fixed base of the solve,
+held at ONE world pose for its whole contact phase, sole flat on the ground (z = 0) and turned
+only about the vertical. In flight the pelvis (the model's free-joint body) is the base. In
+double support the foot planted first stays the base and the other is held by the top-priority
+effector. Swing-foot targets are blended into and out of the planted pose over a few frames so
+that a change of base never pops.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial.transform import Rotation, Slerp
+
+from .contacts import contact_phases
+from .result import Support
+
+
+@dataclass(frozen=True, eq=False)
+class SupportPlan:
+    """Per-frame support of a clip.
+
+    support: (F,) `Support` code.
+    base_foot: (F,) 0 left / 1 right foot is the base, -1 when the pelvis is.
+    planted_pos: (F, 2, 3) world pose of each foot body while planted [m] (NaN when not).
+    planted_quat: (F, 2, 4) world (w,x,y,z) of each planted foot body (NaN when not).
+    phases: per foot, the contact phases as (start, end_exclusive).
+    """
+
+    support: np.ndarray
+    base_foot: np.ndarray
+    planted_pos: np.ndarray
+    planted_quat: np.ndarray
+    phases: tuple[list[tuple[int, int]], list[tuple[int, int]]]
+
+
+def _yaw(rotations: Rotation) -> np.ndarray:
+    forward = rotations.apply([1.0, 0.0, 0.0])
+    return np.arctan2(forward[:, 1], forward[:, 0])
+
+
+def plan_support(contacts: np.ndarray, foot_pos: np.ndarray, foot_quat: np.ndarray,
+                 rest_height_m: np.ndarray | None = None, rest_quat: np.ndarray | None = None) -> SupportPlan:
+    """Plan the base of every frame and the planted pose of every contact phase.
+
+    contacts: (F, 2) bool, left/right foot in contact.
+    foot_pos: (F, 2, 3) world positions the foot bodies would have without planting [m].
+    foot_quat: (F, 2, 4) their world orientations (w,x,y,z).
+    rest_height_m: (2,) height of each foot body above the floor with the sole flat [m].
+    rest_quat: (2, 4) world orientation of each foot body with the sole flat (the rest pose).
+    Without rest_height_m / rest_quat (a skeleton with no notion of a flat sole, e.g. a source
+    cleaned on itself) a planted foot keeps its mean height and mean orientation of the phase.
+    """
+    contacts = np.asarray(contacts, bool)
+    frames = contacts.shape[0]
+    planted_pos = np.full((frames, 2, 3), np.nan)
+    planted_quat = np.full((frames, 2, 4), np.nan)
+    phase_start = np.full((frames, 2), -1)
+    phases = (contact_phases(contacts[:, 0]), contact_phases(contacts[:, 1]))
+    flatten = rest_height_m is not None and rest_quat is not None
+    for foot in range(2):
+        for start, end in phases[foot]:
+            seen = Rotation.from_quat(foot_quat[start:end, foot], scalar_first=True)
+            if flatten:
+                rest = Rotation.from_quat(rest_quat[foot], scalar_first=True)
+                yaw = _yaw(seen * rest.inv())
+                mean_yaw = np.arctan2(np.sin(yaw).mean(), np.cos(yaw).mean())
+                pose = Rotation.from_euler("z", mean_yaw) * rest
+                height = rest_height_m[foot]
+            else:
+                pose = seen.mean()
+                height = foot_pos[start:end, foot, 2].mean()
+            planted_pos[start:end, foot, :2] = foot_pos[start:end, foot, :2].mean(axis=0)
+            planted_pos[start:end, foot, 2] = height
+            planted_quat[start:end, foot] = pose.as_quat(scalar_first=True)
+            phase_start[start:end, foot] = start
+    support = np.full(frames, int(Support.PELVIS))
+    support[contacts[:, 0] & ~contacts[:, 1]] = Support.LEFT
+    support[contacts[:, 1] & ~contacts[:, 0]] = Support.RIGHT
+    support[contacts[:, 0] & contacts[:, 1]] = Support.BOTH
+    base_foot = np.full(frames, -1)
+    base_foot[support == Support.LEFT] = 0
+    base_foot[support == Support.RIGHT] = 1
+    both = support == Support.BOTH
+    base_foot[both] = np.where(phase_start[both, 1] < phase_start[both, 0], 1, 0)
+    return SupportPlan(support, base_foot, planted_pos, planted_quat, phases)
+
+
+def blend_toward_planted(target_pos: np.ndarray, target_quat: np.ndarray, plan: SupportPlan, foot: int,
+                         blend_frames: int) -> tuple[np.ndarray, np.ndarray]:
+    """Swing-foot targets (F, 3), (F, 4) eased into each landing and out of each take-off.
+
+    Inside a contact phase the target is the planted pose; within `blend_frames` before a
+    landing or after a take-off it is interpolated (smoothstep) between the free target and the
+    planted pose, so the foot arrives exactly where it will be held.
+    """
+    pos = np.array(target_pos, float)
+    quat = np.array(target_quat, float)
+    frames = pos.shape[0]
+    for start, end in plan.phases[foot]:
+        pos[start:end] = plan.planted_pos[start:end, foot]
+        quat[start:end] = plan.planted_quat[start:end, foot]
+        anchor_pos = plan.planted_pos[start, foot]
+        anchor_quat = plan.planted_quat[start, foot]
+        landing = np.arange(max(0, start - blend_frames), start)
+        take_off = np.arange(end, min(frames, end + blend_frames))
+        windows = [(landing, start), (take_off, end - 1)]
+        for idx, edge in windows:
+            if idx.size == 0:
+                continue
+            distance = np.abs(idx - edge) / (blend_frames + 1)
+            weight = 1.0 - distance
+            weight = weight * weight * (3.0 - 2.0 * weight)
+            free = [i for i in idx if not np.isfinite(plan.planted_pos[i, foot, 0])]
+            if not free:
+                continue
+            free = np.array(free)
+            w = weight[np.searchsorted(idx, free)]
+            pos[free] = (1.0 - w[:, None]) * pos[free] + w[:, None] * anchor_pos
+            for i, wi in zip(free, w):
+                pair = Rotation.from_quat(np.stack([quat[i], anchor_quat]), scalar_first=True)
+                quat[i] = Slerp([0.0, 1.0], pair)([wi]).as_quat(scalar_first=True)[0]
+    return pos, quat

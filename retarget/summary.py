@@ -1,0 +1,112 @@
+"""The one-screen summary of a run: timing, contacts, foot skate, effector errors, limits."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .contacts import foot_skate
+from .mjcf import HINGE, SLIDE, KinematicTree
+from .result import RetargetResult
+
+FOOT_NAMES = ("left", "right")
+
+
+def scalar_joint_columns(tree: KinematicTree) -> tuple[np.ndarray, np.ndarray]:
+    """qpos addresses of hinge/slide joints and their joint indices."""
+    joints = np.flatnonzero(np.isin(tree.jnt_type, (HINGE, SLIDE)))
+    return tree.jnt_qposadr[joints], joints
+
+
+def limit_violations(tree: KinematicTree, qpos: np.ndarray, tol: float = 1e-9) -> tuple[int, float]:
+    """Count of (frame, joint) entries outside their range, and the largest excess [rad or m]."""
+    cols, joints = scalar_joint_columns(tree)
+    limited = tree.jnt_limited[joints]
+    lo, hi = tree.jnt_range[joints, 0], tree.jnt_range[joints, 1]
+    q = qpos[:, cols]
+    excess = np.maximum(lo - q, q - hi) * limited
+    return int(np.count_nonzero(excess > tol)), float(max(0.0, excess.max(initial=0.0)))
+
+
+def max_joint_step(tree: KinematicTree, qpos: np.ndarray) -> float:
+    """Largest frame-to-frame change of a hinge/slide joint [rad or m]."""
+    cols, _ = scalar_joint_columns(tree)
+    if qpos.shape[0] < 2 or cols.size == 0:
+        return 0.0
+    return float(np.abs(np.diff(qpos[:, cols], axis=0)).max())
+
+
+def error_stats_mm(errors_m: np.ndarray, mask: np.ndarray | None = None) -> dict:
+    values = errors_m if mask is None else errors_m[mask]
+    if values.size == 0:
+        return {"median_mm": 0.0, "p95_mm": 0.0, "max_mm": 0.0}
+    return {"median_mm": round(float(np.median(values)) * 1e3, 3),
+            "p95_mm": round(float(np.percentile(values, 95)) * 1e3, 3),
+            "max_mm": round(float(values.max()) * 1e3, 3)}
+
+
+def summarise(result: RetargetResult, tree: KinematicTree, plan, source_feet: np.ndarray, solved,
+              qpos_transfer: np.ndarray, elapsed_s: float, foot_bodies: list[int],
+              rest_heights: np.ndarray | None) -> dict:
+    """Summary figures of a run (JSON-ready)."""
+    frames = result.num_frames
+    feet = {}
+    for k, name in enumerate(FOOT_NAMES):
+        mask = result.contacts[:, k]
+        foot = result.body_pos[:, foot_bodies[k]]
+        reference = rest_heights[k] if rest_heights is not None else np.median(foot[mask, 2]) if mask.any() else 0
+        height_err = np.abs(foot[mask, 2] - reference) if mask.any() else np.zeros(1)
+        feet[name] = {
+            "contact_phases": len(plan.phases[k]),
+            "contact_fraction": round(float(mask.mean()), 3),
+            "skate_source_cm_s": round(foot_skate(source_feet[:, k], mask, result.fps) * 100, 3),
+            "skate_result_cm_s": round(foot_skate(foot, mask, result.fps) * 100, 3),
+            "contact_height_error_max_mm": round(float(height_err.max()) * 1e3, 3),
+        }
+    effectors = {}
+    for e, name in enumerate(result.effector_names):
+        active = result.effector_error[:, e] > 0
+        effectors[name] = error_stats_mm(result.effector_error[:, e], active if active.any() else None)
+    violations, worst = limit_violations(tree, result.qpos)
+    return {
+        "frames": frames,
+        "fps": result.fps,
+        "duration_s": round(frames / result.fps, 3),
+        "time_s": round(elapsed_s, 3),
+        "frames_per_s": round(frames / max(elapsed_s, 1e-9), 1),
+        "feet": feet,
+        "support_frames": {name: int(np.count_nonzero(result.support == code))
+                           for code, name in enumerate(("flight", "left", "right", "double"))},
+        "effector_error": effectors,
+        "solved_fraction": round(float(np.mean(solved.success)), 4),
+        "joint_limit_violations": violations,
+        "joint_limit_worst_excess": worst,
+        "max_joint_step_rad": round(max_joint_step(tree, result.qpos), 4),
+        "max_joint_step_transfer_rad": round(max_joint_step(tree, qpos_transfer), 4),
+    }
+
+
+def format_summary(summary: dict, written: list[str]) -> str:
+    """Human-readable summary (one screen)."""
+    lines = [
+        f"frames {summary['frames']} at {summary['fps']:g} fps ({summary['duration_s']:.2f} s of motion), "
+        f"solved in {summary['time_s']:.2f} s ({summary['frames_per_s']:.0f} frames/s)",
+    ]
+    for name, foot in summary["feet"].items():
+        lines.append(
+            f"{name} foot: {foot['contact_phases']} contact phases ({foot['contact_fraction']:.0%} of frames); "
+            f"skate {foot['skate_source_cm_s']:.2f} cm/s in the scaled source -> "
+            f"{foot['skate_result_cm_s']:.3f} cm/s retargeted; height error <= {foot['contact_height_error_max_mm']:.1f} mm"
+        )
+    sup = summary["support_frames"]
+    lines.append(f"support frames: left {sup['left']}, right {sup['right']}, double {sup['double']}, "
+                 f"flight {sup['flight']}")
+    lines.append("effector error [mm]     median      p95      max")
+    for name, err in summary["effector_error"].items():
+        lines.append(f"  {name:<18} {err['median_mm']:>8.2f} {err['p95_mm']:>8.2f} {err['max_mm']:>8.2f}")
+    lines.append(f"frames with every effector within tolerance: {summary['solved_fraction']:.1%}")
+    lines.append(f"joint-limit violations: {summary['joint_limit_violations']}; largest joint step "
+                 f"{summary['max_joint_step_rad']:.3f} rad (rotation transfer: "
+                 f"{summary['max_joint_step_transfer_rad']:.3f} rad)")
+    for path in written:
+        lines.append(f"wrote {path}")
+    return "\n".join(lines)
