@@ -1,0 +1,83 @@
+"""Support planning: bases per frame, one planted pose per contact phase, blended swing targets."""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from retarget.planting import blend_toward_planted, plan_support
+from retarget.result import Support
+
+FRAMES = 40
+
+
+def walk_contacts() -> np.ndarray:
+    contacts = np.zeros((FRAMES, 2), bool)
+    contacts[0:15, 0] = True  # left stance
+    contacts[10:30, 1] = True  # right lands at 10 (double support 10-14), left lifts at 15
+    contacts[25:40, 0] = True  # left lands again at 25 (double support 25-29)
+    return contacts
+
+
+def sliding_feet(seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    rng = np.random.default_rng(seed)
+    pos = np.zeros((FRAMES, 2, 3))
+    pos[:, :, 0] = np.linspace(0.0, 0.4, FRAMES)[:, None]  # slides forward 1 cm per frame
+    pos[:, 1, 1] = -0.2
+    pos[:, :, 2] = 0.09 + 0.003 * rng.standard_normal((FRAMES, 2))
+    yaw = 0.1 + 0.02 * rng.standard_normal((FRAMES, 2))
+    pitch = 0.05 * rng.standard_normal((FRAMES, 2))
+    quat = Rotation.from_euler("zy", np.stack([yaw, pitch], -1).reshape(-1, 2)).as_quat(scalar_first=True)
+    return pos, quat.reshape(FRAMES, 2, 4)
+
+
+def test_support_codes_and_base_follow_the_contacts():
+    pos, quat = sliding_feet()
+    plan = plan_support(walk_contacts(), pos, quat, np.array([0.08, 0.08]), np.tile([1.0, 0, 0, 0], (2, 1)))
+    assert plan.support[5] == Support.LEFT and plan.base_foot[5] == 0
+    assert plan.support[12] == Support.BOTH and plan.base_foot[12] == 0  # left was planted first
+    assert plan.support[20] == Support.RIGHT and plan.base_foot[20] == 1
+    assert plan.support[27] == Support.BOTH and plan.base_foot[27] == 1  # right was planted first now
+    assert plan.support[35] == Support.LEFT
+    assert [len(p) for p in plan.phases] == [2, 1]
+
+
+def test_planted_pose_is_constant_flat_and_on_the_floor_for_the_whole_phase():
+    pos, quat = sliding_feet()
+    plan = plan_support(walk_contacts(), pos, quat, np.array([0.08, 0.07]), np.tile([1.0, 0, 0, 0], (2, 1)))
+    for foot, (start, end) in ((0, (0, 15)), (1, (10, 30)), (0, (25, 40))):
+        held = plan.planted_pos[start:end, foot]
+        np.testing.assert_array_equal(held, np.broadcast_to(held[0], held.shape))
+        assert held[0, 2] == [0.08, 0.07][foot]
+        np.testing.assert_allclose(held[0, :2], pos[start:end, foot, :2].mean(axis=0), atol=1e-12)
+        turned = Rotation.from_quat(plan.planted_quat[start, foot], scalar_first=True)
+        tilt = np.degrees(np.arccos(np.clip(turned.apply([0, 0, 1])[2], -1, 1)))
+        assert tilt < 1e-6  # sole flat: only a turn about the vertical is kept
+        yaw = turned.as_euler("zyx")[0]
+        assert abs(yaw - 0.1) < 0.02  # the phase's mean heading (noise 0.02 rad per frame)
+    assert np.all(np.isnan(plan.planted_pos[15:25, 0]))
+
+
+def test_without_a_rest_pose_the_phase_mean_pose_is_kept():
+    pos, quat = sliding_feet(seed=2)
+    plan = plan_support(walk_contacts(), pos, quat)
+    np.testing.assert_allclose(plan.planted_pos[0, 0, 2], pos[0:15, 0, 2].mean(), atol=1e-12)
+    mean = Rotation.from_quat(quat[0:15, 0], scalar_first=True).mean()
+    got = Rotation.from_quat(plan.planted_quat[0, 0], scalar_first=True)
+    assert (got * mean.inv()).magnitude() < 1e-9
+
+
+def test_swing_targets_arrive_exactly_at_the_planted_pose_without_a_jump():
+    pos, quat = sliding_feet()
+    plan = plan_support(walk_contacts(), pos, quat, np.array([0.08, 0.08]), np.tile([1.0, 0, 0, 0], (2, 1)))
+    target, target_quat = blend_toward_planted(pos[:, 0], quat[:, 0], plan, foot=0, blend_frames=4)
+    np.testing.assert_allclose(target[0:15], plan.planted_pos[0:15, 0], atol=0.0)
+    np.testing.assert_allclose(target[25:40], plan.planted_pos[25:40, 0], atol=0.0)
+    np.testing.assert_allclose(target[20], pos[20, 0], atol=0.0)  # mid-swing: the free target
+    steps = np.linalg.norm(np.diff(target, axis=0), axis=1)
+    free_steps = np.linalg.norm(np.diff(pos[:, 0], axis=0), axis=1)
+    # Around landing and take-off the eased target never jumps more than the free motion plus
+    # a share of the planted offset spread over the blend window.
+    offset = np.linalg.norm(plan.planted_pos[25, 0] - pos[24, 0])
+    assert steps[14:25].max() <= free_steps.max() + offset / 2 + 1e-9
+    assert np.all(np.isfinite(target_quat)) and np.allclose(np.linalg.norm(target_quat, axis=1), 1.0)
