@@ -1,0 +1,168 @@
+"""Compiled forward kinematics equal to `mj_kinematics`, plus base placement for re-rooting.
+
+`forward` fills world body poses and each joint's world anchor, axis and pre-joint frame
+(the body frame just before the joint is applied; ball joints need it to convert a world
+rotation into the joint's local rotation). `place_base` then moves the free-joint subtree
+rigidly so that the base body sits at its requested world pose, and writes the matching free
+joint into qpos: this is how a solution found "from a planted foot" becomes a pelvis-rooted
+MuJoCo qpos.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from ..mjcf import BALL, FREE, HINGE, SLIDE
+from .rotmath import (axis_angle_matrix, matmul3, matmul3_nt, matrix_to_quat, quat_angle, quat_to_matrix,
+                      rotate_mat, rotate_vec)
+
+_FREE, _BALL, _SLIDE, _HINGE = FREE, BALL, SLIDE, HINGE
+
+
+@njit(cache=True)
+def forward(b_parent, b_pos, b_mat, b_jntadr, b_jntnum, j_type, j_qadr, j_pos, j_axis, j_q0,
+            qpos, xpos, xmat, janchor, jaxis, jframe, scratch):
+    """World poses for qpos (model arrays as in `ModelArrays`). scratch: (3, 3, 3) work matrices.
+
+    Plain arrays, not the namedtuple: numba increfs every member of a tuple argument.
+    """
+    nb = b_parent.shape[0]
+    for i in range(3):
+        xpos[0, i] = 0.0
+        for k in range(3):
+            xmat[0, i, k] = 1.0 if i == k else 0.0
+    mat = scratch[0]
+    rloc = scratch[1]
+    tmp = scratch[2]
+    for b in range(1, nb):
+        p = b_parent[b]
+        px = xpos[p, 0] + xmat[p, 0, 0] * b_pos[b, 0] + xmat[p, 0, 1] * b_pos[b, 1] + xmat[p, 0, 2] * b_pos[b, 2]
+        py = xpos[p, 1] + xmat[p, 1, 0] * b_pos[b, 0] + xmat[p, 1, 1] * b_pos[b, 1] + xmat[p, 1, 2] * b_pos[b, 2]
+        pz = xpos[p, 2] + xmat[p, 2, 0] * b_pos[b, 0] + xmat[p, 2, 1] * b_pos[b, 1] + xmat[p, 2, 2] * b_pos[b, 2]
+        matmul3(xmat[p], b_mat[b], mat)
+        start = b_jntadr[b]
+        for j in range(start, start + b_jntnum[b]):
+            t = j_type[j]
+            a = j_qadr[j]
+            if t == _FREE:
+                px, py, pz = qpos[a], qpos[a + 1], qpos[a + 2]
+                quat_to_matrix(qpos[a + 3:a + 7], mat)
+                janchor[j, 0], janchor[j, 1], janchor[j, 2] = px, py, pz
+                for i in range(3):
+                    jaxis[j, i] = 0.0
+                    for k in range(3):
+                        jframe[j, i, k] = mat[i, k]
+                continue
+            jp = j_pos[j]
+            ax = px + mat[0, 0] * jp[0] + mat[0, 1] * jp[1] + mat[0, 2] * jp[2]
+            ay = py + mat[1, 0] * jp[0] + mat[1, 1] * jp[1] + mat[1, 2] * jp[2]
+            az = pz + mat[2, 0] * jp[0] + mat[2, 1] * jp[1] + mat[2, 2] * jp[2]
+            janchor[j, 0], janchor[j, 1], janchor[j, 2] = ax, ay, az
+            la = j_axis[j]
+            for i in range(3):
+                jaxis[j, i] = mat[i, 0] * la[0] + mat[i, 1] * la[1] + mat[i, 2] * la[2]
+                for k in range(3):
+                    jframe[j, i, k] = mat[i, k]
+            if t == _SLIDE:
+                d = qpos[a] - j_q0[j]
+                px += jaxis[j, 0] * d
+                py += jaxis[j, 1] * d
+                pz += jaxis[j, 2] * d
+                continue
+            if t == _HINGE:
+                axis_angle_matrix(la, qpos[a] - j_q0[j], rloc)
+            else:
+                quat_to_matrix(qpos[a:a + 4], rloc)
+            matmul3(mat, rloc, tmp)
+            for i in range(3):
+                for k in range(3):
+                    mat[i, k] = tmp[i, k]
+            px = ax - (mat[0, 0] * jp[0] + mat[0, 1] * jp[1] + mat[0, 2] * jp[2])
+            py = ay - (mat[1, 0] * jp[0] + mat[1, 1] * jp[1] + mat[1, 2] * jp[2])
+            pz = az - (mat[2, 0] * jp[0] + mat[2, 1] * jp[1] + mat[2, 2] * jp[2])
+        xpos[b, 0], xpos[b, 1], xpos[b, 2] = px, py, pz
+        for i in range(3):
+            for k in range(3):
+                xmat[b, i, k] = mat[i, k]
+
+
+@njit(cache=True)
+def place_base(free_jnt, free_body, free_sub, b_jntadr, b_jntnum, j_qadr, base, base_pos, base_mat, qpos,
+               xpos, xmat, janchor, jaxis, jframe, scratch):
+    """Move the free-joint subtree rigidly so body `base` has world pose (base_pos, base_mat).
+
+    Updates qpos's free joint accordingly. No-op for a fixed-base model (base is the world).
+    """
+    if free_jnt < 0:
+        return
+    rc = scratch[0]
+    matmul3_nt(base_mat, xmat[base], rc)
+    pc = np.empty(3)
+    for i in range(3):
+        pc[i] = base_pos[i] - (rc[i, 0] * xpos[base, 0] + rc[i, 1] * xpos[base, 1] + rc[i, 2] * xpos[base, 2])
+    for idx in range(free_sub.shape[0]):
+        b = free_sub[idx]
+        rotate_vec(rc, xpos[b])
+        for i in range(3):
+            xpos[b, i] += pc[i]
+        rotate_mat(rc, xmat[b])
+        start = b_jntadr[b]
+        for j in range(start, start + b_jntnum[b]):
+            rotate_vec(rc, janchor[j])
+            for i in range(3):
+                janchor[j, i] += pc[i]
+            rotate_vec(rc, jaxis[j])
+            rotate_mat(rc, jframe[j])
+    fb = free_body
+    a = j_qadr[free_jnt]
+    for i in range(3):
+        qpos[a + i] = xpos[fb, i]
+    matrix_to_quat(xmat[fb], qpos[a + 3:a + 7])
+
+
+@njit(cache=True)
+def effector_state(e_body, e_point, xpos, xmat, pe, re):
+    """World effector points pe (E, 3) and frames re (E, 3, 3)."""
+    for e in range(e_body.shape[0]):
+        b = e_body[e]
+        pt = e_point[e]
+        for i in range(3):
+            pe[e, i] = xpos[b, i] + xmat[b, i, 0] * pt[0] + xmat[b, i, 1] * pt[1] + xmat[b, i, 2] * pt[2]
+            for k in range(3):
+                re[e, i, k] = xmat[b, i, k]
+
+
+@njit(cache=True)
+def effector_errors(pe, re, pt, rt, act, has_quat, err, oerr, scratch):
+    """Position error err (E,) [m] and orientation error oerr (E,) [rad]; 0 when inactive."""
+    rel = scratch[0]
+    q = np.empty(4)
+    for e in range(pe.shape[0]):
+        if not act[e]:
+            err[e] = 0.0
+            oerr[e] = 0.0
+            continue
+        dx = pe[e, 0] - pt[e, 0]
+        dy = pe[e, 1] - pt[e, 1]
+        dz = pe[e, 2] - pt[e, 2]
+        err[e] = math.sqrt(dx * dx + dy * dy + dz * dz)
+        if has_quat:
+            matmul3_nt(rt[e], re[e], rel)
+            matrix_to_quat(rel, q)
+            oerr[e] = quat_angle(q)
+        else:
+            oerr[e] = 0.0
+
+
+@njit(cache=True)
+def refresh(m, st, base, bpos, bmat, pt, rt, act, has_quat):
+    """Forward kinematics from st.q, base placement, effector state and errors."""
+    forward(m.b_parent, m.b_pos, m.b_mat, m.b_jntadr, m.b_jntnum, m.j_type, m.j_qadr, m.j_pos, m.j_axis, m.j_q0,
+            st.q, st.xpos, st.xmat, st.janchor, st.jaxis, st.jframe, st.fk_scratch)
+    place_base(m.free_jnt, m.free_body, m.free_sub, m.b_jntadr, m.b_jntnum, m.j_qadr, base, bpos, bmat, st.q,
+               st.xpos, st.xmat, st.janchor, st.jaxis, st.jframe, st.fk_scratch)
+    effector_state(m.e_body, m.e_point, st.xpos, st.xmat, st.pe, st.re)
+    effector_errors(st.pe, st.re, pt, rt, act, has_quat, st.err, st.oerr, st.fk_scratch)

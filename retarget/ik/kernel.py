@@ -1,0 +1,262 @@
+"""The compiled per-clip driver: frames in order, warm start, sweeps, polish, restarts.
+
+Per frame: start from the previous frame's solution (or the frame's own init), clamp into the
+ranges, place the base, optionally set knees/elbows analytically (law of cosines), then run CCD
+sweeps -- one forward-kinematics pass per sweep, every priority level once -- until every active
+effector is within tolerance or the sweep cap. Frames still out of tolerance get the LM polish,
+and, when a joint of an unsatisfied chain sits on a limit, up to `restarts` further attempts from
+randomly perturbed poses (paper 7) seeded per frame, keeping the best.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import namedtuple
+
+import numpy as np
+from numba import njit
+
+from ..mjcf import BALL, HINGE, SLIDE
+from .ccd import satisfied, sweep
+from .limits import best_hinge_step, clamp, clamp_ball
+from .fk import refresh
+from .polish import LEVEL_WEIGHT, polish
+from .rotmath import quat_angle, quat_mul, quat_normalize, rotvec_to_quat
+
+_BALL, _HINGE, _SLIDE = BALL, HINGE, SLIDE
+
+State = namedtuple("State", [
+    "q", "xpos", "xmat", "janchor", "jaxis", "jframe", "pe", "re", "err", "oerr",
+    "s33", "fk_scratch", "v3", "v3b", "v3c", "v3d", "v3e", "q4", "q4b", "q4c", "q4d",
+])
+
+Opts = namedtuple("Opts", [
+    "max_sweeps", "orientation_tolerance_rad", "bounce", "smart_threshold_rad", "bias", "bias_feedback_m",
+    "bias_min", "bias_max", "max_step_rad", "max_step_m", "restarts", "restart_spread", "seed", "polish",
+    "polish_iterations", "polish_damping", "two_bone_init", "warm_start",
+])
+
+
+def make_state(nq: int, nb: int, nj: int, ne: int) -> State:
+    return State(
+        q=np.zeros(nq), xpos=np.zeros((nb, 3)), xmat=np.zeros((nb, 3, 3)), janchor=np.zeros((nj, 3)),
+        jaxis=np.zeros((nj, 3)), jframe=np.zeros((nj, 3, 3)), pe=np.zeros((ne, 3)), re=np.zeros((ne, 3, 3)),
+        err=np.zeros(ne), oerr=np.zeros(ne), s33=np.zeros((4, 3, 3)), fk_scratch=np.zeros((3, 3, 3)),
+        v3=np.zeros(3), v3b=np.zeros(3), v3c=np.zeros(3), v3d=np.zeros(3), v3e=np.zeros(3),
+        q4=np.zeros(4), q4b=np.zeros(4), q4c=np.zeros(4), q4d=np.zeros(4),
+    )
+
+
+@njit(cache=True)
+def clamp_into_range(m, q):
+    for j in range(m.j_type.shape[0]):
+        t = m.j_type[j]
+        a = m.j_qadr[j]
+        if t == _HINGE or t == _SLIDE:
+            q[a] = clamp(q[a], m.j_lo[j], m.j_hi[j])
+        elif t == _BALL:
+            quat_normalize(q[a:a + 4])
+            if m.j_limited[j]:
+                clamp_ball(q[a:a + 4], m.j_twist_axis[j], m.j_swing_max[j], m.j_twist_max[j], m.j_total_max[j])
+
+
+@njit(cache=True)
+def two_bone(m, pl, slot, st, pt, act):
+    """Set each effector's knee-like hinge so |hip - effector| = |hip - target| (law of cosines).
+
+    With h = hip - knee and p = effector - knee split into parts along the knee axis a and
+    perpendicular to it, |hip - effector|^2 = |h_a - p_a|^2 + |h_p|^2 + |p_p|^2 - 2 |h_p||p_p| cos(g)
+    with g the angle between h_p and p_p; the bend keeping the current bend direction (and the
+    range) wins. Returns True when a knee moved (the caller refreshes the kinematics).
+    """
+    moved = False
+    ne = m.e_body.shape[0]
+    for e in range(ne):
+        kj = pl.knee[e]
+        hj = pl.hip[e]
+        if kj < 0 or not act[e] or pl.side[slot, kj] < 0 or pl.side[slot, hj] < 0:
+            continue
+        if not (pl.infl[slot, kj, e] and pl.infl[slot, hj, e]):
+            continue
+        claimed = False
+        for e2 in range(e):
+            if pl.knee[e2] == kj and act[e2]:
+                claimed = True
+        if claimed:
+            continue
+        a = st.jaxis[kj]
+        kp = st.janchor[kj]
+        hp = st.janchor[hj]
+        h = hp - kp
+        p = st.pe[e] - kp
+        ha = h[0] * a[0] + h[1] * a[1] + h[2] * a[2]
+        pa = p[0] * a[0] + p[1] * a[1] + p[2] * a[2]
+        hperp = h - ha * a
+        pperp = p - pa * a
+        nh = math.sqrt(hperp[0] ** 2 + hperp[1] ** 2 + hperp[2] ** 2)
+        npp = math.sqrt(pperp[0] ** 2 + pperp[1] ** 2 + pperp[2] ** 2)
+        if nh < 1e-6 or npp < 1e-6:
+            continue
+        d = pt[e] - hp
+        d2 = d[0] ** 2 + d[1] ** 2 + d[2] ** 2
+        c = (nh * nh + npp * npp + (ha - pa) ** 2 - d2) / (2.0 * nh * npp)
+        c = clamp(c, -1.0, 1.0)
+        g_des = math.atan2(math.sqrt(max(0.0, 1.0 - c * c)), c)
+        cr = hperp[1] * pperp[2] - hperp[2] * pperp[1], hperp[2] * pperp[0] - hperp[0] * pperp[2], \
+            hperp[0] * pperp[1] - hperp[1] * pperp[0]
+        g_cur = math.atan2(cr[0] * a[0] + cr[1] * a[1] + cr[2] * a[2],
+                           hperp[0] * pperp[0] + hperp[1] * pperp[1] + hperp[2] * pperp[2])
+        qa = m.j_qadr[kj]
+        cur = st.q[qa]
+        best = 0.0
+        best_score = 1e300
+        for sgn in (-1.0, 1.0):
+            step = best_hinge_step(sgn * g_des - g_cur, m.j_lo[kj] - cur, m.j_hi[kj] - cur)
+            # Residual bend error after the (range-limited) step, plus a small preference for
+            # small steps so the bend direction is kept when both reach.
+            score = abs(math.cos(g_cur + step) - c) + 1e-3 * abs(step)
+            if score < best_score:
+                best_score = score
+                best = step
+        if abs(best) > 1e-12:
+            st.q[qa] = cur + best
+            moved = True
+    return moved
+
+
+@njit(cache=True)
+def all_done(m, st, act, has_quat, otol):
+    for e in range(m.e_body.shape[0]):
+        if not satisfied(m, e, st, act, has_quat, otol):
+            return False
+    return True
+
+
+@njit(cache=True)
+def frame_cost(m, st, act, has_quat, otol, guard):
+    """Weighted squared excess over tolerance (0 for a solved frame); restarts keep the least."""
+    cost = 0.0
+    for e in range(m.e_body.shape[0]):
+        if not act[e]:
+            continue
+        scale = LEVEL_WEIGHT ** m.e_level[e] if guard else 1.0
+        x = max(0.0, st.err[e] - m.e_tol[e])
+        cost += m.e_weight[e] * scale * x * x
+        if has_quat and m.e_ow[e] > 0.0:
+            y = max(0.0, st.oerr[e] - otol)
+            cost += m.e_weight[e] * m.e_ow[e] * scale * y * y
+    return cost
+
+
+@njit(cache=True)
+def stuck_at_limit(m, pl, slot, st, act, has_quat, otol):
+    """An unsatisfied effector has a joint of its chain on a range end."""
+    for e in range(m.e_body.shape[0]):
+        if satisfied(m, e, st, act, has_quat, otol):
+            continue
+        for j in range(m.j_type.shape[0]):
+            if not pl.infl[slot, j, e]:
+                continue
+            t = m.j_type[j]
+            a = m.j_qadr[j]
+            if t == _HINGE or t == _SLIDE:
+                if st.q[a] <= m.j_lo[j] + 1e-6 or st.q[a] >= m.j_hi[j] - 1e-6:
+                    return True
+            elif t == _BALL and m.j_limited[j]:
+                if quat_angle(st.q[a:a + 4]) >= m.j_total_max[j] - 1e-6:
+                    return True
+    return False
+
+
+@njit(cache=True)
+def perturb(m, pl, slot, st, act, has_quat, otol, spread):
+    """Random offsets (uniform, +-spread of the range) on joints of unsatisfied chains."""
+    nj = m.j_type.shape[0]
+    rv = np.empty(3)
+    dq = np.empty(4)
+    qn = np.empty(4)
+    for j in range(nj):
+        serve = False
+        for e in range(m.e_body.shape[0]):
+            if pl.infl[slot, j, e] and not satisfied(m, e, st, act, has_quat, otol):
+                serve = True
+        if not serve:
+            continue
+        t = m.j_type[j]
+        a = m.j_qadr[j]
+        if t == _HINGE or t == _SLIDE:
+            width = min(m.j_hi[j] - m.j_lo[j], 2.0 * math.pi if t == _HINGE else 1.0)
+            st.q[a] = clamp(st.q[a] + spread * width * (2.0 * np.random.random() - 1.0), m.j_lo[j], m.j_hi[j])
+        elif t == _BALL:
+            for i in range(3):
+                rv[i] = spread * m.j_total_max[j] * (2.0 * np.random.random() - 1.0)
+            rotvec_to_quat(rv, dq)
+            quat_mul(dq, st.q[a:a + 4], qn)
+            st.q[a:a + 4] = qn
+    clamp_into_range(m, st.q)
+
+
+@njit(cache=True)
+def attempt(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard, update_axes):
+    """Two-bone init, sweeps and polish from st.q; returns iterations used."""
+    otol = opt.orientation_tolerance_rad
+    refresh(m, st, base, bpos, bmat, pt, rt, act, has_quat)
+    if opt.two_bone_init and not all_done(m, st, act, has_quat, otol):
+        if two_bone(m, pl, slot, st, pt, act):
+            refresh(m, st, base, bpos, bmat, pt, rt, act, has_quat)
+    iters = 0
+    while iters < opt.max_sweeps and not all_done(m, st, act, has_quat, otol):
+        sweep(m, pl, slot, st, pt, rt, act, has_quat, opt, guard, update_axes)
+        iters += 1
+        refresh(m, st, base, bpos, bmat, pt, rt, act, has_quat)
+    if opt.polish and not all_done(m, st, act, has_quat, otol):
+        iters += polish(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard)
+    return iters
+
+
+@njit(cache=True)
+def solve_frames(m, pl, opt, guard, update_axes, slots, base_pos, base_mat, targets, tmats, active, has_quat,
+                 qinit, st, qout, err_out, oerr_out, iters_out, succ_out):
+    """Solve frames in order; outputs qout (F, nq), err_out/oerr_out (F, E), iters_out, succ_out (F,)."""
+    nf = targets.shape[0]
+    nq = qinit.shape[1]
+    otol = opt.orientation_tolerance_rad
+    best_q = np.empty(nq)
+    for f in range(nf):
+        slot = slots[f]
+        base = pl.base_body[slot]
+        src = qout[f - 1] if (opt.warm_start and f > 0) else qinit[f]
+        for i in range(nq):
+            st.q[i] = src[i]
+        clamp_into_range(m, st.q)
+        pt = targets[f]
+        rt = tmats[f]
+        act = active[f]
+        iters = attempt(m, pl, slot, st, base, base_pos[f], base_mat[f], pt, rt, act, has_quat, opt, guard,
+                        update_axes)
+        if opt.restarts > 0 and not all_done(m, st, act, has_quat, otol) and \
+                stuck_at_limit(m, pl, slot, st, act, has_quat, otol):
+            np.random.seed((opt.seed * 1000003 + f) % 2147483647)
+            best_cost = frame_cost(m, st, act, has_quat, otol, guard)
+            best_q[:] = st.q
+            for _ in range(opt.restarts):
+                perturb(m, pl, slot, st, act, has_quat, otol, opt.restart_spread)
+                iters += attempt(m, pl, slot, st, base, base_pos[f], base_mat[f], pt, rt, act, has_quat, opt,
+                                 guard, update_axes)
+                c = frame_cost(m, st, act, has_quat, otol, guard)
+                if c < best_cost:
+                    best_cost = c
+                    best_q[:] = st.q
+                if best_cost <= 0.0:
+                    break
+                st.q[:] = best_q
+                refresh(m, st, base, base_pos[f], base_mat[f], pt, rt, act, has_quat)
+            st.q[:] = best_q
+            refresh(m, st, base, base_pos[f], base_mat[f], pt, rt, act, has_quat)
+        for i in range(nq):
+            qout[f, i] = st.q[i]
+        for e in range(m.e_body.shape[0]):
+            err_out[f, e] = st.err[e]
+            oerr_out[f, e] = st.oerr[e]
+        iters_out[f] = iters
+        succ_out[f] = all_done(m, st, act, has_quat, otol)

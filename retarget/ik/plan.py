@@ -1,0 +1,219 @@
+"""Flatten a `KinematicTree`, the effectors and the options into the arrays the kernels take.
+
+`ModelArrays` and `Plan` are namedtuples of plain arrays (numba passes them by reference and
+caches kernels typed on them). Nothing here runs per frame.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import namedtuple
+from collections.abc import Sequence
+
+import numpy as np
+
+from ..errors import UnknownNameError, ValidationError
+from ..mjcf import BALL, FREE, HINGE, SLIDE, KinematicTree, forward_kinematics
+from ..conventions import quat_to_matrix
+from .problem import Effector, Order, PriorityMode, SolverOptions
+from .reroot import ancestors, base_tables, dof_path, subtree_mask
+
+#: Stand-in for an unlimited range end (finite so that range arithmetic never makes inf - inf).
+UNLIMITED = 1e9
+
+ModelArrays = namedtuple("ModelArrays", [
+    "b_parent", "b_pos", "b_mat", "b_jntadr", "b_jntnum",
+    "free_jnt", "free_body", "free_sub",
+    "j_type", "j_body", "j_qadr", "j_axis", "j_pos", "j_q0", "j_lo", "j_hi", "j_mlo", "j_mhi",
+    "j_limited", "j_twist_axis", "j_swing_max", "j_twist_max", "j_total_max", "j_comfort",
+    "e_body", "e_point", "e_weight", "e_level", "e_ow", "e_tol", "nlevels",
+])
+
+Plan = namedtuple("Plan", [
+    "base_body", "side", "moves", "infl", "lev_order", "lev_len", "mdof", "mdof_len", "knee", "hip",
+])
+
+
+def _bone_axis(tree: KinematicTree, joint: int) -> np.ndarray:
+    """Twist axis of a ball joint in its body frame: towards the first child body, else +z."""
+    body = int(tree.jnt_body[joint])
+    children = np.flatnonzero(tree.body_parent == body)
+    for child in children:
+        d = tree.body_pos[child] - tree.jnt_pos[joint]
+        n = np.linalg.norm(d)
+        if n > 1e-9:
+            return d / n
+    return np.array([0.0, 0.0, 1.0])
+
+
+def model_arrays(tree: KinematicTree, effectors: Sequence[Effector], options: SolverOptions) -> ModelArrays:
+    nj = len(tree.jnt_type)
+    free = tree.root_free_joint()
+    free_body = int(tree.jnt_body[free]) if free is not None else 0
+    in_sub = subtree_mask(tree.body_parent)
+    free_sub = np.flatnonzero(in_sub[:, free_body]) if free is not None else np.zeros(0, dtype=np.int64)
+
+    j_q0 = np.zeros(nj)
+    lo = np.full(nj, -UNLIMITED)
+    hi = np.full(nj, UNLIMITED)
+    twist_axis = np.tile([0.0, 0.0, 1.0], (nj, 1))
+    swing_max = np.full(nj, math.pi)
+    twist_max = np.full(nj, math.pi)
+    total_max = np.full(nj, math.pi)
+    for j in range(nj):
+        t = int(tree.jnt_type[j])
+        adr = int(tree.jnt_qposadr[j])
+        if t in (HINGE, SLIDE):
+            j_q0[j] = tree.qpos0[adr]
+            if tree.jnt_limited[j]:
+                lo[j], hi[j] = tree.jnt_range[j]
+        elif t == BALL:
+            twist_axis[j] = _bone_axis(tree, j)
+            if tree.jnt_limited[j]:
+                limit = float(min(tree.jnt_range[j, 1], math.pi))
+                swing_max[j] = twist_max[j] = total_max[j] = limit
+    mlo, mhi = lo.copy(), hi.copy()
+
+    def joint_index(name: str, kinds: tuple[int, ...], what: str) -> int:
+        valid = [n for n, t in zip(tree.joint_names, tree.jnt_type) if int(t) in kinds]
+        if name not in valid:
+            raise UnknownNameError(f"{what} joint", name, valid)
+        return tree.joint_names.index(name)
+
+    for name, (wlo, whi) in options.reach_windows:
+        j = joint_index(name, (HINGE, SLIDE), "reach-window (hinge/slide)")
+        lo[j] = max(lo[j], wlo)
+        hi[j] = min(hi[j], whi)
+        if lo[j] > hi[j]:
+            raise ValidationError(f"reach_windows[{name!r}]", f"overlapping the joint range {tree.jnt_range[j]}",
+                                  repr((wlo, whi)))
+    comfort = np.zeros(nj)
+    for name, dist in options.comfort_regions:
+        comfort[joint_index(name, (HINGE, SLIDE, BALL), "comfort-region")] = dist
+    for name, limit in options.ball_twist_limits:
+        twist_max[joint_index(name, (BALL,), "ball")] = min(limit, math.pi)
+
+    priorities = sorted({int(e.priority) for e in effectors})
+    if options.priority_mode is PriorityMode.EQUAL:
+        level = np.zeros(len(effectors), dtype=np.int64)
+    else:
+        level = np.array([priorities.index(int(e.priority)) for e in effectors], dtype=np.int64)
+    tol = np.array([options.tolerance if options.tolerance is not None else e.tolerance_m for e in effectors])
+    return ModelArrays(
+        b_parent=np.ascontiguousarray(tree.body_parent, dtype=np.int64),
+        b_pos=np.ascontiguousarray(tree.body_pos, dtype=float),
+        b_mat=np.ascontiguousarray(quat_to_matrix(tree.body_quat)),
+        b_jntadr=np.ascontiguousarray(tree.body_jntadr, dtype=np.int64),
+        b_jntnum=np.ascontiguousarray(tree.body_jntnum, dtype=np.int64),
+        free_jnt=-1 if free is None else int(free),
+        free_body=free_body,
+        free_sub=np.ascontiguousarray(free_sub, dtype=np.int64),
+        j_type=np.ascontiguousarray(tree.jnt_type, dtype=np.int64),
+        j_body=np.ascontiguousarray(tree.jnt_body, dtype=np.int64),
+        j_qadr=np.ascontiguousarray(tree.jnt_qposadr, dtype=np.int64),
+        j_axis=np.ascontiguousarray(tree.jnt_axis, dtype=float),
+        j_pos=np.ascontiguousarray(tree.jnt_pos, dtype=float),
+        j_q0=j_q0, j_lo=lo, j_hi=hi, j_mlo=mlo, j_mhi=mhi,
+        j_limited=np.ascontiguousarray(tree.jnt_limited, dtype=np.bool_),
+        j_twist_axis=np.ascontiguousarray(twist_axis), j_swing_max=swing_max, j_twist_max=twist_max,
+        j_total_max=total_max, j_comfort=comfort,
+        e_body=np.array([tree.body(e.body) for e in effectors], dtype=np.int64),
+        e_point=np.array([e.point for e in effectors], dtype=float).reshape(len(effectors), 3),
+        e_weight=np.array([e.weight for e in effectors], dtype=float),
+        e_level=level,
+        e_ow=np.array([e.orientation_weight for e in effectors], dtype=float),
+        e_tol=tol,
+        nlevels=int(level.max()) + 1 if len(effectors) else 1,
+    )
+
+
+def _two_bone_pairs(tree: KinematicTree, m: ModelArrays, root: int) -> tuple[np.ndarray, np.ndarray]:
+    """(knee, hip) joint per effector, or -1: the hinge whose bend sets the hip-to-effector distance.
+
+    Found at the reference pose: among the hinges on the effector's chain from the root, the one
+    whose perpendicular lever arms towards the preceding joint (the "hip") and towards the
+    effector are both long and balanced (ratio >= 0.5), e.g. knees and elbows.
+    """
+    ne = len(m.e_body)
+    knee = np.full(ne, -1, dtype=np.int64)
+    hip = np.full(ne, -1, dtype=np.int64)
+    xpos, xquat = forward_kinematics(tree, tree.qpos0[None])
+    xpos, xmat = xpos[0], quat_to_matrix(xquat[0])
+    for e in range(ne):
+        chain = [j for j, s in dof_path(tree, root, int(m.e_body[e])) if s > 0]
+        p_eff = xpos[m.e_body[e]] + xmat[m.e_body[e]] @ m.e_point[e]
+        best = 0.0
+        for i in range(1, len(chain)):
+            j = chain[i]
+            if m.j_type[j] != HINGE or m.j_hi[j] - m.j_lo[j] < 1.5:
+                continue
+            first_of_body = next(k for k in range(i + 1) if m.j_body[chain[k]] == m.j_body[j])
+            if first_of_body == 0:
+                continue
+            h_j = chain[first_of_body - 1]
+            b, hb = int(m.j_body[j]), int(m.j_body[h_j])
+            anchor = xpos[b] + xmat[b] @ m.j_pos[j]
+            axis = xmat[b] @ m.j_axis[j]
+            hip_point = xpos[hb] + xmat[hb] @ m.j_pos[h_j]
+            lever_h = hip_point - anchor
+            lever_p = p_eff - anchor
+            perp_h = np.linalg.norm(lever_h - (lever_h @ axis) * axis)
+            perp_p = np.linalg.norm(lever_p - (lever_p @ axis) * axis)
+            longest = max(np.linalg.norm(lever_h), np.linalg.norm(lever_p))
+            if longest < 1e-9 or min(perp_h, perp_p) < 0.5 * longest:
+                continue
+            if min(perp_h, perp_p) > best:
+                best = min(perp_h, perp_p)
+                knee[e], hip[e] = j, h_j
+    return knee, hip
+
+
+def build_plan(tree: KinematicTree, m: ModelArrays, effectors: Sequence[Effector], options: SolverOptions,
+               bases: Sequence[int]) -> Plan:
+    """Per-base tables for the distinct base bodies `bases` (slot s <-> bases[s])."""
+    nj = len(m.j_type)
+    ne = len(m.e_body)
+    ns = len(bases)
+    nl = m.nlevels
+    free_subtree = np.ones(tree.num_bodies, dtype=bool)
+    if m.free_jnt >= 0:
+        free_subtree[:] = False
+        free_subtree[m.free_sub] = True
+    link_limits = np.array([e.link_limit or 0 for e in effectors], dtype=np.int64)
+    side = np.ones((ns, nj), dtype=np.int64)
+    moves = np.zeros((ns, nj, ne), dtype=np.bool_)
+    infl = np.zeros((ns, nj, ne), dtype=np.bool_)
+    lev_order = np.zeros((ns, nl, nj), dtype=np.int64)
+    lev_len = np.zeros((ns, nl), dtype=np.int64)
+    mdof = np.zeros((ns, nj, nj), dtype=np.int64)
+    mdof_len = np.zeros((ns, nj), dtype=np.int64)
+    for s, base in enumerate(bases):
+        t = base_tables(tree, int(base), m.e_body, link_limits, free_subtree)
+        side[s], moves[s], infl[s] = t["side"], t["moves"], t["influence"]
+        for j in range(nj):
+            ks = np.flatnonzero(t["moved_joints"][j])
+            mdof[s, j, :len(ks)] = ks
+            mdof_len[s, j] = len(ks)
+        for lvl in range(nl):
+            effs = m.e_level == lvl
+            joints = [j for j in range(nj) if m.j_type[j] != FREE and infl[s, j, effs].any()]
+            # Backward: far from the base first (leaf to base); ties by joint index, distal first.
+            joints.sort(key=lambda j: (t["depth"][j], j), reverse=options.order is Order.BACKWARD)
+            lev_order[s, lvl, :len(joints)] = joints
+            lev_len[s, lvl] = len(joints)
+    root = m.free_body if m.free_jnt >= 0 else 0
+    if options.two_bone_init and ne:
+        knee, hip = _two_bone_pairs(tree, m, root)
+    else:
+        knee = np.full(ne, -1, dtype=np.int64)
+        hip = np.full(ne, -1, dtype=np.int64)
+    return Plan(base_body=np.asarray(bases, dtype=np.int64), side=side, moves=moves, infl=infl,
+                lev_order=lev_order, lev_len=lev_len, mdof=mdof, mdof_len=mdof_len, knee=knee, hip=hip)
+
+
+def free_subtree_bodies(tree: KinematicTree) -> set[int]:
+    free = tree.root_free_joint()
+    if free is None:
+        return set(range(tree.num_bodies))
+    body = int(tree.jnt_body[free])
+    return {b for b in range(tree.num_bodies) if body in ancestors(tree.body_parent, b)}

@@ -1,0 +1,269 @@
+"""Damped least-squares polish after the CCD sweeps (a CCD + Jacobian hybrid, paper 17).
+
+CCD converges fast to the neighbourhood of a solution and then crawls, especially when joints
+sit on their limits. For frames still out of tolerance after the sweeps we take a few
+Levenberg-Marquardt steps over the same joints. The Jacobian columns are what a CCD update
+already uses: a hinge with world axis a at anchor p moves an effector at x by side * a x (x - p)
+per radian (side = -1 for joints between the base and the root, see `reroot`); a ball joint has
+three such columns (its pre-joint frame axes); a slide moves it by side * a.
+
+Steps are projected onto the joint ranges (with one active-set round: joints on a bound that
+the step pushes outward are frozen and the step re-solved). A step is accepted only when the
+weighted squared error drops and, with ordered priorities, no effector above the lowest
+priority ends worse than max(its tolerance, its error before the step); otherwise the damping
+grows tenfold. Higher priorities also weigh 100x more per level in the least-squares cost.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from ..mjcf import BALL, HINGE, SLIDE
+from .fk import refresh
+from .limits import clamp, clamp_ball
+from .rotmath import matmul3_nt, matrix_to_rotvec, quat_mul, quat_normalize, rotvec_to_quat
+
+_BALL, _HINGE, _SLIDE = BALL, HINGE, SLIDE
+LEVEL_WEIGHT = 0.01
+
+
+@njit(cache=True)
+def cholesky_solve(a, b, x):
+    """Solve a x = b for symmetric positive definite a (n, n), overwriting a with its factor."""
+    n = a.shape[0]
+    for k in range(n):
+        s = a[k, k]
+        for i in range(k):
+            s -= a[k, i] * a[k, i]
+        if s <= 1e-300:
+            s = 1e-300
+        a[k, k] = math.sqrt(s)
+        for r in range(k + 1, n):
+            s = a[r, k]
+            for i in range(k):
+                s -= a[r, i] * a[k, i]
+            a[r, k] = s / a[k, k]
+    for r in range(n):
+        s = b[r]
+        for i in range(r):
+            s -= a[r, i] * x[i]
+        x[r] = s / a[r, r]
+    for r in range(n - 1, -1, -1):
+        s = x[r]
+        for i in range(r + 1, n):
+            s -= a[i, r] * x[i]
+        x[r] = s / a[r, r]
+
+
+@njit(cache=True)
+def _residual(m, st, pt, rt, act, has_quat, guard, rows_e, rows_kind, r):
+    rv = np.empty(3)
+    rel = np.empty((3, 3))
+    cost = 0.0
+    for row in range(0, rows_e.shape[0], 3):
+        e = rows_e[row]
+        scale = LEVEL_WEIGHT ** m.e_level[e] if guard else 1.0
+        if rows_kind[row] == 0:
+            w = math.sqrt(m.e_weight[e] * scale)
+            for i in range(3):
+                r[row + i] = w * (pt[e, i] - st.pe[e, i])
+        else:
+            w = math.sqrt(m.e_weight[e] * m.e_ow[e] * scale)
+            matmul3_nt(rt[e], st.re[e], rel)
+            matrix_to_rotvec(rel, rv)
+            for i in range(3):
+                r[row + i] = w * rv[i]
+        for i in range(3):
+            cost += r[row + i] * r[row + i]
+    return cost
+
+
+@njit(cache=True)
+def polish(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard):
+    """Up to opt.polish_iterations LM steps on st.q (state refreshed on return); returns steps."""
+    nj = m.j_type.shape[0]
+    ne = m.e_body.shape[0]
+    # Columns: joints serving at least one active effector.
+    col_j = np.empty(3 * nj, dtype=np.int64)
+    col_c = np.empty(3 * nj, dtype=np.int64)
+    nc = 0
+    for j in range(nj):
+        t = m.j_type[j]
+        if t != _HINGE and t != _SLIDE and t != _BALL:
+            continue
+        serve = False
+        for e in range(ne):
+            if act[e] and pl.infl[slot, j, e]:
+                serve = True
+        if not serve:
+            continue
+        for c in range(3 if t == _BALL else 1):
+            col_j[nc] = j
+            col_c[nc] = c
+            nc += 1
+    nr = 0
+    for e in range(ne):
+        if act[e]:
+            nr += 6 if (has_quat and m.e_ow[e] > 0.0) else 3
+    if nc == 0 or nr == 0:
+        return 0
+    rows_e = np.empty(nr, dtype=np.int64)
+    rows_kind = np.empty(nr, dtype=np.int64)
+    k = 0
+    for e in range(ne):
+        if act[e]:
+            for i in range(3):
+                rows_e[k], rows_kind[k] = e, 0
+                k += 1
+            if has_quat and m.e_ow[e] > 0.0:
+                for i in range(3):
+                    rows_e[k], rows_kind[k] = e, 1
+                    k += 1
+    jac = np.zeros((nr, nc))
+    r = np.empty(nr)
+    a = np.empty((nc, nc))
+    g = np.empty(nc)
+    dx = np.empty(nc)
+    frozen = np.zeros(nc, dtype=np.bool_)
+    q_old = st.q.copy()
+    err_old = st.err.copy()
+    rv = np.empty(3)
+    dq = np.empty(4)
+    qn = np.empty(4)
+    qc = np.empty(4)
+    lam = opt.polish_damping
+    cost = _residual(m, st, pt, rt, act, has_quat, guard, rows_e, rows_kind, r)
+    steps = 0
+    while steps < opt.polish_iterations:
+        steps += 1
+        # Jacobian of the weighted residual target - effector w.r.t. the joint coordinates.
+        for row in range(nr):
+            e = rows_e[row]
+            for col in range(nc):
+                jac[row, col] = 0.0
+        for col in range(nc):
+            j = col_j[col]
+            t = m.j_type[j]
+            side = pl.side[slot, j]
+            if t == _BALL:
+                ax0 = st.jframe[j, 0, col_c[col]]
+                ax1 = st.jframe[j, 1, col_c[col]]
+                ax2 = st.jframe[j, 2, col_c[col]]
+            else:
+                ax0, ax1, ax2 = st.jaxis[j, 0], st.jaxis[j, 1], st.jaxis[j, 2]
+            p = st.janchor[j]
+            for row in range(0, nr, 3):
+                e = rows_e[row]
+                if not pl.moves[slot, j, e]:
+                    continue
+                scale = LEVEL_WEIGHT ** m.e_level[e] if guard else 1.0
+                if rows_kind[row] == 0:
+                    w = side * math.sqrt(m.e_weight[e] * scale)
+                    if t == _SLIDE:
+                        jac[row, col] = w * ax0
+                        jac[row + 1, col] = w * ax1
+                        jac[row + 2, col] = w * ax2
+                    else:
+                        dx0 = st.pe[e, 0] - p[0]
+                        dx1 = st.pe[e, 1] - p[1]
+                        dx2 = st.pe[e, 2] - p[2]
+                        jac[row, col] = w * (ax1 * dx2 - ax2 * dx1)
+                        jac[row + 1, col] = w * (ax2 * dx0 - ax0 * dx2)
+                        jac[row + 2, col] = w * (ax0 * dx1 - ax1 * dx0)
+                elif t != _SLIDE:
+                    w = side * math.sqrt(m.e_weight[e] * m.e_ow[e] * scale)
+                    jac[row, col] = w * ax0
+                    jac[row + 1, col] = w * ax1
+                    jac[row + 2, col] = w * ax2
+        for i in range(nc):
+            frozen[i] = False
+        improved = False
+        for attempt in range(2):
+            # Normal equations with frozen columns removed; one active-set round on the bounds.
+            for i in range(nc):
+                s = 0.0
+                if not frozen[i]:
+                    for row in range(nr):
+                        s += jac[row, i] * r[row]
+                g[i] = s
+                for c2 in range(i, nc):
+                    s = 0.0
+                    if not frozen[i] and not frozen[c2]:
+                        for row in range(nr):
+                            s += jac[row, i] * jac[row, c2]
+                    a[i, c2] = s
+                    a[c2, i] = s
+                a[i, i] += lam if not frozen[i] else 1.0
+            cholesky_solve(a, g, dx)
+            again = False
+            for col in range(nc):
+                j = col_j[col]
+                t = m.j_type[j]
+                if frozen[col] or t == _BALL:
+                    continue
+                qv = q_old[m.j_qadr[j]]
+                if (qv <= m.j_lo[j] + 1e-9 and dx[col] < 0.0) or (qv >= m.j_hi[j] - 1e-9 and dx[col] > 0.0):
+                    frozen[col] = True
+                    again = True
+            if not again:
+                break
+        # Apply the step to a copy of the start configuration.
+        for i in range(q_old.shape[0]):
+            st.q[i] = q_old[i]
+        col = 0
+        while col < nc:
+            j = col_j[col]
+            t = m.j_type[j]
+            qa = m.j_qadr[j]
+            if t == _BALL:
+                for i in range(3):
+                    rv[i] = 0.0 if frozen[col + i] else dx[col + i]
+                rotvec_to_quat(rv, dq)
+                for i in range(4):
+                    qc[i] = st.q[qa + i]
+                quat_normalize(qc)
+                quat_mul(dq, qc, qn)
+                quat_normalize(qn)
+                if m.j_limited[j]:
+                    clamp_ball(qn, m.j_twist_axis[j], m.j_swing_max[j], m.j_twist_max[j], m.j_total_max[j])
+                for i in range(4):
+                    st.q[qa + i] = qn[i]
+                col += 3
+            else:
+                if not frozen[col]:
+                    st.q[qa] = clamp(st.q[qa] + dx[col], m.j_lo[j], m.j_hi[j])
+                col += 1
+        refresh(m, st, base, bpos, bmat, pt, rt, act, has_quat)
+        new_cost = _residual(m, st, pt, rt, act, has_quat, guard, rows_e, rows_kind, r)
+        ok = new_cost < cost
+        if ok and guard:
+            for e in range(ne):
+                if act[e] and m.e_level[e] < m.nlevels - 1 and st.err[e] > max(m.e_tol[e], err_old[e]) + 1e-12:
+                    ok = False
+        if ok:
+            cost = new_cost
+            improved = True
+            lam = max(lam * 0.3, 1e-9)
+            for i in range(q_old.shape[0]):
+                q_old[i] = st.q[i]
+            for e in range(ne):
+                err_old[e] = st.err[e]
+            done = True
+            for e in range(ne):
+                if act[e] and (st.err[e] > m.e_tol[e] or
+                               (has_quat and m.e_ow[e] > 0.0 and st.oerr[e] > opt.orientation_tolerance_rad)):
+                    done = False
+            if done:
+                break
+        else:
+            lam *= 10.0
+            for i in range(q_old.shape[0]):
+                st.q[i] = q_old[i]
+            refresh(m, st, base, bpos, bmat, pt, rt, act, has_quat)
+            cost = _residual(m, st, pt, rt, act, has_quat, guard, rows_e, rows_kind, r)
+        if not improved and lam > 1e6:
+            break
+    return steps

@@ -1,0 +1,270 @@
+"""Allocation-free 3D rotation primitives for the compiled CCD kernels.
+
+Every routine writes into an `out` array supplied by the caller so that the inner loops never
+allocate. Quaternions are (w, x, y, z); matrices are 3x3 row-major with `R @ v` rotating v.
+Nothing here can produce NaN from finite input: no acos/asin, no division by a length that was
+not checked first.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+#: Lengths / sines below this count as zero (vectors are in metres or unit vectors).
+TINY = 1e-12
+
+
+@njit(cache=True)
+def axis_angle_matrix(axis: np.ndarray, angle: float, out: np.ndarray) -> None:
+    """Rotation by `angle` [rad] about the unit `axis` (3,) into out (3, 3) (Rodrigues)."""
+    c = math.cos(angle)
+    s = math.sin(angle)
+    t = 1.0 - c
+    x, y, z = axis[0], axis[1], axis[2]
+    out[0, 0] = t * x * x + c
+    out[0, 1] = t * x * y - s * z
+    out[0, 2] = t * x * z + s * y
+    out[1, 0] = t * x * y + s * z
+    out[1, 1] = t * y * y + c
+    out[1, 2] = t * y * z - s * x
+    out[2, 0] = t * x * z - s * y
+    out[2, 1] = t * y * z + s * x
+    out[2, 2] = t * z * z + c
+
+
+@njit(cache=True)
+def rotvec_matrix(rotvec: np.ndarray, out: np.ndarray) -> None:
+    """Rotation matrix of a rotation vector (3,) [rad]; identity for a zero vector."""
+    angle = math.sqrt(rotvec[0] ** 2 + rotvec[1] ** 2 + rotvec[2] ** 2)
+    if angle < TINY:
+        for i in range(3):
+            for k in range(3):
+                out[i, k] = 1.0 if i == k else 0.0
+        return
+    ax = np.empty(3)
+    for i in range(3):
+        ax[i] = rotvec[i] / angle
+    axis_angle_matrix(ax, angle, out)
+
+
+@njit(cache=True)
+def matmul3(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
+    """out = a @ b for 3x3 matrices (out must not alias a or b)."""
+    for i in range(3):
+        for k in range(3):
+            out[i, k] = a[i, 0] * b[0, k] + a[i, 1] * b[1, k] + a[i, 2] * b[2, k]
+
+
+@njit(cache=True)
+def matmul3_tn(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
+    """out = a.T @ b for 3x3 matrices."""
+    for i in range(3):
+        for k in range(3):
+            out[i, k] = a[0, i] * b[0, k] + a[1, i] * b[1, k] + a[2, i] * b[2, k]
+
+
+@njit(cache=True)
+def matmul3_nt(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
+    """out = a @ b.T for 3x3 matrices."""
+    for i in range(3):
+        for k in range(3):
+            out[i, k] = a[i, 0] * b[k, 0] + a[i, 1] * b[k, 1] + a[i, 2] * b[k, 2]
+
+
+@njit(cache=True)
+def rotate_about(rot: np.ndarray, pivot: np.ndarray, point: np.ndarray) -> None:
+    """point <- pivot + rot @ (point - pivot), in place."""
+    dx = point[0] - pivot[0]
+    dy = point[1] - pivot[1]
+    dz = point[2] - pivot[2]
+    for i in range(3):
+        point[i] = pivot[i] + rot[i, 0] * dx + rot[i, 1] * dy + rot[i, 2] * dz
+
+
+@njit(cache=True)
+def rotate_vec(rot: np.ndarray, vec: np.ndarray) -> None:
+    """vec <- rot @ vec, in place."""
+    x, y, z = vec[0], vec[1], vec[2]
+    for i in range(3):
+        vec[i] = rot[i, 0] * x + rot[i, 1] * y + rot[i, 2] * z
+
+
+@njit(cache=True)
+def rotate_mat(rot: np.ndarray, mat: np.ndarray) -> None:
+    """mat <- rot @ mat, in place."""
+    for k in range(3):
+        x, y, z = mat[0, k], mat[1, k], mat[2, k]
+        for i in range(3):
+            mat[i, k] = rot[i, 0] * x + rot[i, 1] * y + rot[i, 2] * z
+
+
+@njit(cache=True)
+def quat_to_matrix(q: np.ndarray, out: np.ndarray) -> None:
+    """Matrix of quaternion q (4,), normalised on the fly; identity for a zero quaternion."""
+    n = q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]
+    if n < TINY:
+        for i in range(3):
+            for k in range(3):
+                out[i, k] = 1.0 if i == k else 0.0
+        return
+    s = 2.0 / n
+    w, x, y, z = q[0], q[1], q[2], q[3]
+    out[0, 0] = 1.0 - s * (y * y + z * z)
+    out[0, 1] = s * (x * y - w * z)
+    out[0, 2] = s * (x * z + w * y)
+    out[1, 0] = s * (x * y + w * z)
+    out[1, 1] = 1.0 - s * (x * x + z * z)
+    out[1, 2] = s * (y * z - w * x)
+    out[2, 0] = s * (x * z - w * y)
+    out[2, 1] = s * (y * z + w * x)
+    out[2, 2] = 1.0 - s * (x * x + y * y)
+
+
+@njit(cache=True)
+def matrix_to_quat(m: np.ndarray, out: np.ndarray) -> None:
+    """Unit quaternion (w >= 0) of rotation matrix m (Shepperd's method, no sqrt of negatives)."""
+    tr = m[0, 0] + m[1, 1] + m[2, 2]
+    if tr > 0.0:
+        s = 2.0 * math.sqrt(tr + 1.0)
+        w = 0.25 * s
+        x = (m[2, 1] - m[1, 2]) / s
+        y = (m[0, 2] - m[2, 0]) / s
+        z = (m[1, 0] - m[0, 1]) / s
+    elif m[0, 0] > m[1, 1] and m[0, 0] > m[2, 2]:
+        s = 2.0 * math.sqrt(max(1.0 + m[0, 0] - m[1, 1] - m[2, 2], TINY))
+        w = (m[2, 1] - m[1, 2]) / s
+        x = 0.25 * s
+        y = (m[0, 1] + m[1, 0]) / s
+        z = (m[0, 2] + m[2, 0]) / s
+    elif m[1, 1] > m[2, 2]:
+        s = 2.0 * math.sqrt(max(1.0 + m[1, 1] - m[0, 0] - m[2, 2], TINY))
+        w = (m[0, 2] - m[2, 0]) / s
+        x = (m[0, 1] + m[1, 0]) / s
+        y = 0.25 * s
+        z = (m[1, 2] + m[2, 1]) / s
+    else:
+        s = 2.0 * math.sqrt(max(1.0 + m[2, 2] - m[0, 0] - m[1, 1], TINY))
+        w = (m[1, 0] - m[0, 1]) / s
+        x = (m[0, 2] + m[2, 0]) / s
+        y = (m[1, 2] + m[2, 1]) / s
+        z = 0.25 * s
+    n = math.sqrt(w * w + x * x + y * y + z * z)
+    sign = 1.0 if w >= 0.0 else -1.0
+    out[0] = sign * w / n
+    out[1] = sign * x / n
+    out[2] = sign * y / n
+    out[3] = sign * z / n
+
+
+@njit(cache=True)
+def quat_mul(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
+    """Hamilton product out = a * b (out must not alias a or b)."""
+    out[0] = a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3]
+    out[1] = a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2]
+    out[2] = a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1]
+    out[3] = a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0]
+
+
+@njit(cache=True)
+def quat_normalize(q: np.ndarray) -> None:
+    """Normalise q in place; a zero quaternion becomes the identity."""
+    n = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+    if n < TINY:
+        q[0], q[1], q[2], q[3] = 1.0, 0.0, 0.0, 0.0
+        return
+    for i in range(4):
+        q[i] /= n
+
+
+@njit(cache=True)
+def rotvec_to_quat(rotvec: np.ndarray, out: np.ndarray) -> None:
+    """Unit quaternion of a rotation vector [rad]."""
+    angle = math.sqrt(rotvec[0] ** 2 + rotvec[1] ** 2 + rotvec[2] ** 2)
+    out[0] = math.cos(0.5 * angle)
+    if angle < TINY:
+        for i in range(3):
+            out[i + 1] = 0.5 * rotvec[i]
+        quat_normalize(out)
+        return
+    s = math.sin(0.5 * angle) / angle
+    for i in range(3):
+        out[i + 1] = s * rotvec[i]
+
+
+@njit(cache=True)
+def quat_angle(q: np.ndarray) -> float:
+    """Rotation angle [rad] in [0, pi] of a (not necessarily unit) quaternion."""
+    v = math.sqrt(q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+    return 2.0 * math.atan2(v, abs(q[0]))
+
+
+@njit(cache=True)
+def matrix_to_rotvec(m: np.ndarray, out: np.ndarray) -> None:
+    """Rotation vector [rad] (angle in [0, pi]) of rotation matrix m."""
+    q = np.empty(4)
+    matrix_to_quat(m, q)
+    v = math.sqrt(q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+    if v < TINY:
+        for i in range(3):
+            out[i] = 2.0 * q[i + 1]
+        return
+    angle = 2.0 * math.atan2(v, q[0])
+    for i in range(3):
+        out[i] = q[i + 1] / v * angle
+
+
+@njit(cache=True)
+def relative_angle(a: np.ndarray, b: np.ndarray) -> float:
+    """Angle [rad] in [0, pi] of the rotation between matrices a and b (robust, via quaternion)."""
+    rel = np.empty((3, 3))
+    matmul3_tn(a, b, rel)
+    q = np.empty(4)
+    matrix_to_quat(rel, q)
+    return quat_angle(q)
+
+
+@njit(cache=True)
+def corrective_rotation(u: np.ndarray, v: np.ndarray, out: np.ndarray) -> bool:
+    """Rotation vector turning direction u onto direction v (paper Eq. 1), robustly.
+
+    The angle is atan2(|u x v|, u . v), never acos; the cross product is normalised only when
+    it is not (near) zero. Zero-length u or v, or parallel vectors, give a zero rotation; exactly
+    opposite vectors give pi about a deterministic perpendicular axis. Returns False when no
+    rotation is defined (zero-length input).
+    """
+    nu = math.sqrt(u[0] ** 2 + u[1] ** 2 + u[2] ** 2)
+    nv = math.sqrt(v[0] ** 2 + v[1] ** 2 + v[2] ** 2)
+    out[0] = 0.0
+    out[1] = 0.0
+    out[2] = 0.0
+    if nu < TINY or nv < TINY:
+        return False
+    cx = u[1] * v[2] - u[2] * v[1]
+    cy = u[2] * v[0] - u[0] * v[2]
+    cz = u[0] * v[1] - u[1] * v[0]
+    s = math.sqrt(cx * cx + cy * cy + cz * cz)
+    d = u[0] * v[0] + u[1] * v[1] + u[2] * v[2]
+    angle = math.atan2(s, d)
+    if s > TINY * nu * nv:
+        out[0] = cx / s * angle
+        out[1] = cy / s * angle
+        out[2] = cz / s * angle
+        return True
+    if d > 0.0:
+        return True
+    # Opposite directions: any perpendicular axis works; take the one least aligned with u.
+    ax, ay, az = abs(u[0]), abs(u[1]), abs(u[2])
+    if ax <= ay and ax <= az:
+        px, py, pz = 0.0, -u[2], u[1]
+    elif ay <= az:
+        px, py, pz = u[2], 0.0, -u[0]
+    else:
+        px, py, pz = -u[1], u[0], 0.0
+    n = math.sqrt(px * px + py * py + pz * pz)
+    out[0] = px / n * math.pi
+    out[1] = py / n * math.pi
+    out[2] = pz / n * math.pi
+    return True

@@ -1,0 +1,139 @@
+"""`solve`: validate a clip's IK problem, run the compiled CCD kernel, return an `IKResult`."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from ..conventions import quat_to_matrix
+from ..errors import SolverInputError, UnknownNameError
+from ..mjcf import KinematicTree, forward_kinematics
+from .kernel import Opts, make_state, solve_frames
+from .plan import build_plan, free_subtree_bodies, model_arrays
+from .problem import Bounce, Effector, IKResult, Order, PriorityMode, SolverOptions
+
+_BOUNCE_CODE = {Bounce.NONE: 0, Bounce.BOUNCE: 1, Bounce.SMART: 2}
+
+
+def _array(name: str, value, shape: tuple[int, ...], shape_text: str) -> np.ndarray:
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise SolverInputError(name, f"a numeric array of shape {shape_text}", type(value).__name__) from None
+    if arr.shape != shape:
+        raise SolverInputError(name, f"shape {shape_text} = {shape}", f"shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        bad = np.argwhere(~np.isfinite(arr))[0]
+        raise SolverInputError(name, "finite values (no NaN or inf)", f"{arr[tuple(bad)]} at index {tuple(bad)}")
+    return np.ascontiguousarray(arr)
+
+
+def _opts(options: SolverOptions) -> Opts:
+    return Opts(
+        max_sweeps=int(options.max_sweeps), orientation_tolerance_rad=float(options.orientation_tolerance_rad),
+        bounce=_BOUNCE_CODE[options.bounce], smart_threshold_rad=float(options.smart_threshold_rad),
+        bias=float(options.bias), bias_feedback_m=float(options.bias_feedback_m), bias_min=float(options.bias_min),
+        bias_max=float(options.bias_max), max_step_rad=float(options.max_step_rad),
+        max_step_m=float(options.max_step_m), restarts=int(options.restarts),
+        restart_spread=float(options.restart_spread), seed=int(options.seed), polish=bool(options.polish),
+        polish_iterations=int(options.polish_iterations), polish_damping=float(options.polish_damping),
+        two_bone_init=bool(options.two_bone_init), warm_start=bool(options.warm_start),
+    )
+
+
+def solve(tree: KinematicTree, effectors: Sequence[Effector], target_pos, target_quat=None, active=None,
+          base_body=None, qpos_init=None, options: SolverOptions = SolverOptions()) -> IKResult:
+    """Solve a clip's IK with CCD, frames in order.
+
+    tree: the target model. effectors: E effectors (names unique).
+    target_pos: (F, E, 3) world [m]. target_quat: (F, E, 4) world (w,x,y,z) body orientation
+        targets, used by effectors with orientation_weight > 0; None = position only.
+    active: (F, E) bool, False switches an effector off for a frame (default all on).
+    base_body: (F,) body index per frame whose world pose is held at its pose in qpos_init[f]
+        (e.g. a planted foot; paper 13). Default: the free joint's body (the model's root), or
+        the world for a fixed-base model.
+    qpos_init: (F, nq) per-frame initial pose (e.g. from rotation transfer); default qpos0. It
+        always fixes the base pose of each frame. With options.warm_start (default) the other
+        joints start from the previous frame's solution (frame 0 from qpos_init[0]); without,
+        each frame starts from its own qpos_init[f].
+    Returns IKResult with qpos (F, nq) in MuJoCo order whose free joint places the base where
+    asked; joints are always inside their MJCF ranges (and reach windows).
+    """
+    effectors = list(effectors)
+    if not effectors:
+        raise SolverInputError("effectors", "at least one Effector", "none")
+    names = [e.name for e in effectors]
+    if len(set(names)) != len(names):
+        raise SolverInputError("effectors", "unique names", repr(names))
+    for e in effectors:
+        if not isinstance(e, Effector):
+            raise SolverInputError("effectors", "Effector instances", type(e).__name__)
+        tree.body(e.body)  # UnknownNameError listing the bodies
+    tp = np.asarray(target_pos, dtype=float) if not isinstance(target_pos, np.ndarray) else target_pos
+    if tp.ndim != 3:
+        raise SolverInputError("target_pos", "shape (F, E, 3)", f"shape {np.shape(tp)}")
+    nf, ne = tp.shape[0], len(effectors)
+    tp = _array("target_pos", tp, (nf, ne, 3), "(F, E, 3)")
+    has_quat = target_quat is not None
+    if has_quat:
+        tq = _array("target_quat", target_quat, (nf, ne, 4), "(F, E, 4)")
+        norms = np.linalg.norm(tq, axis=-1)
+        if np.any(norms < 1e-9):
+            bad = np.argwhere(norms < 1e-9)[0]
+            raise SolverInputError("target_quat", "non-zero quaternions", f"zero at index {tuple(bad)}")
+        tmats = np.ascontiguousarray(quat_to_matrix(tq / norms[..., None]))
+    else:
+        tmats = np.zeros((nf, ne, 3, 3))
+    if active is None:
+        act = np.ones((nf, ne), dtype=np.bool_)
+    else:
+        act = np.asarray(active)
+        if act.shape != (nf, ne) or act.dtype != np.bool_:
+            raise SolverInputError("active", f"bool array of shape (F, E) = {(nf, ne)}",
+                                   f"{act.dtype} array of shape {act.shape}")
+        act = np.ascontiguousarray(act)
+    nq = tree.nq
+    if qpos_init is None:
+        qinit = np.ascontiguousarray(np.tile(tree.qpos0, (nf, 1)), dtype=float)
+    else:
+        qinit = _array("qpos_init", qpos_init, (nf, nq), "(F, nq)")
+    free = tree.root_free_joint()
+    default_base = int(tree.jnt_body[free]) if free is not None else 0
+    if base_body is None:
+        bases = np.full(nf, default_base, dtype=np.int64)
+    else:
+        bases = np.asarray(base_body)
+        if bases.shape != (nf,) or not np.issubdtype(bases.dtype, np.integer):
+            raise SolverInputError("base_body", f"integer array of shape (F,) = ({nf},)",
+                                   f"{bases.dtype} array of shape {bases.shape}")
+        movable = free_subtree_bodies(tree) if free is not None else {0}
+        for b in np.unique(bases):
+            if int(b) not in movable:
+                valid = [tree.body_names[i] for i in sorted(movable)]
+                raise UnknownNameError("base body (index %d)" % int(b), tree.body_names[int(b)]
+                                       if 0 <= b < tree.num_bodies else str(int(b)), valid)
+    uniq = [int(b) for b in np.unique(bases)]
+    slots = np.ascontiguousarray(np.searchsorted(uniq, bases), dtype=np.int64)
+
+    m = model_arrays(tree, effectors, options)
+    pl = build_plan(tree, m, effectors, options, uniq)
+    xpos, xquat = forward_kinematics(tree, qinit)
+    idx = np.arange(nf)
+    base_pos = np.ascontiguousarray(xpos[idx, bases])
+    base_mat = np.ascontiguousarray(quat_to_matrix(xquat[idx, bases]))
+
+    guard = options.priority_mode is PriorityMode.ORDERED and m.nlevels > 1
+    update_axes = options.order is Order.FORWARD or options.bounce is not Bounce.NONE or m.nlevels > 1
+    st = make_state(nq, tree.num_bodies, len(tree.jnt_type), ne)
+    qout = np.zeros((nf, nq))
+    err = np.zeros((nf, ne))
+    oerr = np.zeros((nf, ne))
+    iters = np.zeros(nf, dtype=np.int64)
+    succ = np.zeros(nf, dtype=np.bool_)
+    solve_frames(m, pl, _opts(options), guard, update_axes, slots, base_pos, base_mat, tp, tmats, act, has_quat,
+                 qinit, st, qout, err, oerr, iters, succ)
+    for arr in (qout, err, oerr):
+        if not np.all(np.isfinite(arr)):  # defensive: the kernels are built never to produce NaN
+            raise FloatingPointError("CCD kernel produced a non-finite value; please report this problem")
+    return IKResult(qpos=qout, error_m=err, orientation_error_rad=oerr, iterations=iters, success=succ)
