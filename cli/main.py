@@ -14,7 +14,7 @@ import sys
 from retarget import __version__
 from retarget.errors import RetargetError
 
-SUBCOMMANDS = ["inspect", "run", "cleanup", "validate"]
+SUBCOMMANDS = ["inspect", "run", "cleanup", "validate", "batch"]
 
 
 class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):

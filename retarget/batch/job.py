@@ -1,0 +1,125 @@
+"""One clip of a batch: retarget it, write its outputs, return a small JSON-ready record.
+
+`process_clip` is the work function sent to local worker processes and to Dask workers alike;
+it never raises for a bad clip (the record says "error" and why), so one bad clip never stops
+the others. Outputs are written into a staging folder first and renamed into place only when
+every format is complete, so an interrupted worker leaves nothing half-written in the tree.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from ..errors import RetargetError
+from ..export import write_outputs
+from ..pipeline import RunOptions, retarget_clip
+from .manifest import file_sha256
+
+
+class Status:
+    """Values of a record's "status"."""
+
+    OK = "ok"
+    FAILED_VALIDATION = "failed_validation"
+    ERROR = "error"
+    SKIPPED = "skipped"
+
+
+@dataclass(frozen=True)
+class ClipJob:
+    """Everything a worker needs for one clip (picklable, no open resources).
+
+    name: the clip's output name (see `discover.Clip`); source: clip file; outputs: final
+    output files (absolute, extension = format); out_dir: the batch's output folder (output
+    paths in the record are relative to it); staging: a private folder for the temporary files.
+    """
+
+    name: str
+    source: str
+    outputs: tuple[str, ...]
+    out_dir: str
+    staging: str
+    options: RunOptions = field(default_factory=RunOptions)
+    validate: bool = False
+    mcap_encoding: str = "protobuf"
+    mcap_source: bool = False
+
+
+def one_line(text: str) -> str:
+    return " ".join(str(text).split())
+
+
+def error_message(exc: BaseException) -> str:
+    """A RetargetError's own message; anything else as "ExceptionType: message"."""
+    if isinstance(exc, RetargetError):
+        return one_line(str(exc))
+    return one_line(f"{type(exc).__name__}: {exc}")
+
+
+def summary_fields(summary: dict) -> dict:
+    """Flat record fields from a run summary: skate per foot, effector error median / p95."""
+    out = {"frames": summary["frames"], "fps": round(float(summary["fps"]), 6)}
+    for foot, values in summary.get("feet", {}).items():
+        out[f"skate_{foot}_source_cm_s"] = values["skate_source_cm_s"]
+        out[f"skate_{foot}_result_cm_s"] = values["skate_result_cm_s"]
+    for effector, values in summary.get("effector_error", {}).items():
+        out[f"error_{effector}_median_mm"] = values["median_mm"]
+        out[f"error_{effector}_p95_mm"] = values["p95_mm"]
+    out["solved_fraction"] = summary.get("solved_fraction")
+    return out
+
+
+def _validate(result, target: str | None) -> tuple[dict, dict]:
+    """(verdict dict, per-frame metrics) as `retarget run --validate` computes them."""
+    from ..validation import per_frame_metrics, to_json, validate_result
+
+    report, _ = validate_result(result, target)
+    return to_json(report, per_frame=False), per_frame_metrics(report)
+
+
+def _publish(job: ClipJob, staged: list[Path]) -> dict[str, str]:
+    """Rename the staged files onto the final outputs; {relative path: sha256}."""
+    out_dir = Path(job.out_dir)
+    digests = {}
+    for tmp, final in zip(staged, map(Path, job.outputs)):
+        digests[final.relative_to(out_dir).as_posix()] = file_sha256(tmp)
+        final.parent.mkdir(parents=True, exist_ok=True)
+        os.replace(tmp, final)
+    return digests
+
+
+def process_clip(job: ClipJob) -> dict:
+    """Retarget and write one clip; the record of how it went (see `summary.COLUMNS`)."""
+    started = time.perf_counter()
+    record: dict = {"clip": job.name, "source": job.source, "status": Status.ERROR, "message": ""}
+    staging = Path(job.staging)
+    try:
+        run = retarget_clip(job.source, job.options)
+        record.update(summary_fields(run.summary))
+        per_frame = None
+        if job.validate:
+            verdict, per_frame = _validate(run.result, job.options.target)
+            record["validation"] = verdict["verdict"]
+            record["validation_failed"] = list(verdict.get("failed", []))
+        staging.mkdir(parents=True, exist_ok=True)
+        staged = [staging / Path(path).name for path in job.outputs]
+        mcap = {"encoding": job.mcap_encoding, "include_source": job.mcap_source, "validation": per_frame}
+        write_outputs(run.result, run.tree, staged, mcap_options=mcap)
+        record["outputs"] = _publish(job, staged)
+        failed = job.validate and record["validation"] != "pass"
+        record["status"] = Status.FAILED_VALIDATION if failed else Status.OK
+        if failed:
+            record["message"] = "validation failed: " + ", ".join(record["validation_failed"])
+    except Exception as exc:  # one bad clip must not stop the batch: report it instead
+        record["status"] = Status.ERROR
+        record["message"] = error_message(exc)
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
+    record["time_s"] = round(time.perf_counter() - started, 3)
+    if record.get("frames"):
+        record["frames_per_s"] = round(record["frames"] / max(record["time_s"], 1e-9), 1)
+    return record
