@@ -64,8 +64,11 @@ def forward(b_parent, b_pos, b_mat, b_jntadr, b_jntnum, j_type, j_qadr, j_pos, j
             la = j_axis[j]
             for i in range(3):
                 jaxis[j, i] = mat[i, 0] * la[0] + mat[i, 1] * la[1] + mat[i, 2] * la[2]
-                for k in range(3):
-                    jframe[j, i, k] = mat[i, k]
+            if t == _BALL:
+                # Only ball joints use their pre-joint frame (hinge/slide frames stay unset).
+                for i in range(3):
+                    for k in range(3):
+                        jframe[j, i, k] = mat[i, k]
             if t == _SLIDE:
                 d = qpos[a] - j_q0[j]
                 px += jaxis[j, 0] * d
@@ -166,3 +169,22 @@ def refresh(m, st, base, bpos, bmat, pt, rt, act, has_quat):
                st.xpos, st.xmat, st.janchor, st.jaxis, st.jframe, st.fk_scratch)
     effector_state(m.e_body, m.e_point, st.xpos, st.xmat, st.pe, st.re)
     effector_errors(st.pe, st.re, pt, rt, act, has_quat, st.err, st.oerr, st.fk_scratch)
+
+
+@njit(cache=True)
+def body_poses(b_parent, b_pos, b_mat, b_jntadr, b_jntnum, j_type, j_qadr, j_pos, j_axis, j_q0, qpos, bodies,
+               out_pos, out_mat):
+    """World pose of body bodies[f] for each frame qpos[f]: out_pos (F, 3), out_mat (F, 3, 3)."""
+    nb = b_parent.shape[0]
+    nj = j_type.shape[0]
+    xpos = np.zeros((nb, 3))
+    xmat = np.zeros((nb, 3, 3))
+    janchor = np.zeros((nj, 3))
+    jaxis = np.zeros((nj, 3))
+    jframe = np.zeros((nj, 3, 3))
+    scratch = np.zeros((3, 3, 3))
+    for f in range(qpos.shape[0]):
+        forward(b_parent, b_pos, b_mat, b_jntadr, b_jntnum, j_type, j_qadr, j_pos, j_axis, j_q0, qpos[f], xpos,
+                xmat, janchor, jaxis, jframe, scratch)
+        out_pos[f] = xpos[bodies[f]]
+        out_mat[f] = xmat[bodies[f]]

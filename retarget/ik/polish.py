@@ -86,9 +86,12 @@ def polish(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard)
     """Up to opt.polish_iterations LM steps on st.q (state refreshed on return); returns steps."""
     nj = m.j_type.shape[0]
     ne = m.e_body.shape[0]
-    # Columns: joints serving at least one active effector.
+    # Columns: joints serving an active effector that is still out of tolerance; rows: every
+    # active effector those joints move (so satisfied ones are held, not ignored).
+    otol = opt.orientation_tolerance_rad
     col_j = np.empty(3 * nj, dtype=np.int64)
     col_c = np.empty(3 * nj, dtype=np.int64)
+    row_on = np.zeros(ne, dtype=np.bool_)
     nc = 0
     for j in range(nj):
         t = m.j_type[j]
@@ -96,17 +99,21 @@ def polish(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard)
             continue
         serve = False
         for e in range(ne):
-            if act[e] and pl.infl[slot, j, e]:
+            if act[e] and pl.infl[slot, j, e] and (
+                    st.err[e] > m.e_tol[e] or (has_quat and m.e_ow[e] > 0.0 and st.oerr[e] > otol)):
                 serve = True
         if not serve:
             continue
+        for e in range(ne):
+            if act[e] and pl.moves[slot, j, e]:
+                row_on[e] = True
         for c in range(3 if t == _BALL else 1):
             col_j[nc] = j
             col_c[nc] = c
             nc += 1
     nr = 0
     for e in range(ne):
-        if act[e]:
+        if row_on[e]:
             nr += 6 if (has_quat and m.e_ow[e] > 0.0) else 3
     if nc == 0 or nr == 0:
         return 0
@@ -114,7 +121,7 @@ def polish(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard)
     rows_kind = np.empty(nr, dtype=np.int64)
     k = 0
     for e in range(ne):
-        if act[e]:
+        if row_on[e]:
             for i in range(3):
                 rows_e[k], rows_kind[k] = e, 0
                 k += 1

@@ -137,7 +137,7 @@ class SolverOptions:
         always comes from qpos_init[f]. Without it every frame starts from qpos_init[f].
     """
 
-    max_sweeps: int = 12
+    max_sweeps: int = 2
     tolerance: float | None = None
     orientation_tolerance_rad: float = 0.02
     order: Order = Order.BACKWARD
@@ -150,14 +150,14 @@ class SolverOptions:
     bias_max: float = 1.5
     max_step_rad: float = 0.6
     max_step_m: float = 0.1
-    restarts: int = 2
+    restarts: int = 1
     restart_spread: float = 0.3
     seed: int = 0
     reach_windows: Mapping[str, tuple[float, float]] | tuple = field(default=())
     comfort_regions: Mapping[str, float] | tuple = field(default=())
     ball_twist_limits: Mapping[str, float] | tuple = field(default=())
     polish: bool = True
-    polish_iterations: int = 6
+    polish_iterations: int = 4
     polish_damping: float = 1e-2
     two_bone_init: bool = True
     warm_start: bool = True

@@ -8,7 +8,8 @@ import numpy as np
 
 from ..conventions import quat_to_matrix
 from ..errors import SolverInputError, UnknownNameError
-from ..mjcf import KinematicTree, forward_kinematics
+from ..mjcf import KinematicTree
+from .fk import body_poses
 from .kernel import Opts, make_state, solve_frames
 from .plan import build_plan, free_subtree_bodies, model_arrays
 from .problem import Bounce, Effector, IKResult, Order, PriorityMode, SolverOptions
@@ -118,10 +119,10 @@ def solve(tree: KinematicTree, effectors: Sequence[Effector], target_pos, target
 
     m = model_arrays(tree, effectors, options)
     pl = build_plan(tree, m, effectors, options, uniq)
-    xpos, xquat = forward_kinematics(tree, qinit)
-    idx = np.arange(nf)
-    base_pos = np.ascontiguousarray(xpos[idx, bases])
-    base_mat = np.ascontiguousarray(quat_to_matrix(xquat[idx, bases]))
+    base_pos = np.zeros((nf, 3))
+    base_mat = np.zeros((nf, 3, 3))
+    body_poses(m.b_parent, m.b_pos, m.b_mat, m.b_jntadr, m.b_jntnum, m.j_type, m.j_qadr, m.j_pos, m.j_axis,
+               m.j_q0, qinit, bases, base_pos, base_mat)
 
     guard = options.priority_mode is PriorityMode.ORDERED and m.nlevels > 1
     update_axes = options.order is Order.FORWARD or options.bounce is not Bounce.NONE or m.nlevels > 1
