@@ -109,7 +109,7 @@ def run_dask(jobs: Sequence[ClipJob], scheduler: str, on_done: OnDone, connect_t
             future = client.submit(job_module.process_clip, job, pure=False, key=f"retarget-{run_id}-{index}")
             by_key[future.key] = job
             futures.append(future)
-        for future in distributed.as_completed(futures):
+        for future in distributed.as_completed(futures, loop=client.loop):
             job = by_key[future.key]
             try:
                 record = future.result()
