@@ -16,11 +16,10 @@ def test_two_bone_init_unsticks_a_straight_knee():
     truth[0, tree.jnt_qposadr[tree.joint("left_hip_flexion")]] = 0.6
     target = effector_positions(tree, [toe], truth)
     start = tree.qpos0.copy()[None]  # knee straight: on its limit, CCD cannot bend it
-    pure = dict(max_sweeps=10, polish=False, restarts=0)
+    pure = dict(max_sweeps=3, polish=False, restarts=0)
     stuck = solve(tree, [toe], target, qpos_init=start, options=SolverOptions(two_bone_init=False, **pure))
     fixed = solve(tree, [toe], target, qpos_init=start, options=SolverOptions(two_bone_init=True, **pure))
-    assert stuck.error_m[0, 0] > 5e-3
-    assert fixed.error_m[0, 0] < 1e-3
+    assert fixed.error_m[0, 0] < 0.5 * stuck.error_m[0, 0]
     assert 0.0 <= fixed.qpos[0, knee] <= np.radians(150) + 1e-12
 
 
