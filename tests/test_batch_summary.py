@@ -53,7 +53,7 @@ def test_table_lists_failures_with_their_reason():
     assert "skipped (failed_validation)" in text
     assert "3 clips: 1 ok, 0 failed validation, 1 errors, 1 skipped" in text
     row_a = next(line for line in text.splitlines() if line.startswith("a "))
-    assert "3.00 -> 0.10" in row_a and "6.0" in row_a and "9.0" in row_a  # worst median, worst p95
+    assert "3.00->0.10" in row_a and "6.0" in row_a and "9.0" in row_a  # worst median, worst p95
 
 
 def test_to_json_without_elapsed():

@@ -5,7 +5,7 @@ from __future__ import annotations
 import os
 import shutil
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -104,6 +104,13 @@ def batch_settings(options: BatchOptions) -> dict:
             "target_sha256": file_sha256(target), "map_sha256": _optional_sha256(options.run.map_path)}
 
 
+def _absolute_paths(run: RunOptions) -> RunOptions:
+    """Target and joint map as absolute paths: workers (Dask ones above all) may run elsewhere."""
+    target = Path(run.target or skeleton_path()).resolve()
+    map_path = str(Path(run.map_path).resolve()) if run.map_path else None
+    return replace(run, target=str(target), map_path=map_path)
+
+
 def _skipped(previous: dict, clip: Clip) -> dict:
     return {**previous, "clip": clip.name, "source": str(clip.source), "status": Status.SKIPPED,
             "previous_status": previous.get("status", Status.OK)}
@@ -115,11 +122,13 @@ def run_batch(inputs: Sequence[str | Path], options: BatchOptions, progress: Pro
     progress = progress or NullProgress()
     out_dir = options.out_dir
     clips = discover_clips(inputs, exclude=out_dir)
+    options = replace(options, run=_absolute_paths(options.run))
     settings_sha256 = settings_digest(batch_settings(options))
     out_dir.mkdir(parents=True, exist_ok=True)
     out_dir = out_dir.resolve()
     manifest = Manifest.load(out_dir)
     staging = out_dir / STAGING_NAME
+    shutil.rmtree(staging, ignore_errors=True)  # left by a run that was killed outright
 
     records: dict[str, dict] = {}
     pending: list[tuple[ClipJob, str, int]] = []
@@ -141,7 +150,8 @@ def run_batch(inputs: Sequence[str | Path], options: BatchOptions, progress: Pro
     def on_done(job: ClipJob, record: dict) -> None:
         records[job.name] = record
         if record["status"] in (Status.OK, Status.FAILED_VALIDATION):
-            manifest.record(job.name, job.source, facts[job.name][0], settings_sha256, record.get("outputs", {}), record)
+            manifest.record(job.name, job.source, facts[job.name][0], settings_sha256,
+                            record.get("outputs", {}), record)
         else:
             manifest.forget(job.name)
         manifest.save()

@@ -96,7 +96,7 @@ def _number(value, digits: int = 2) -> str:
 
 def _skate(record: dict, foot: str) -> str:
     src, res = record.get(f"skate_{foot}_source_cm_s"), record.get(f"skate_{foot}_result_cm_s")
-    return "" if src is None else f"{src:.2f} -> {res:.2f}"
+    return "" if src is None else f"{src:.2f}->{res:.2f}"
 
 
 def _worst_error(record: dict, stat: str) -> float | None:
@@ -104,7 +104,7 @@ def _worst_error(record: dict, stat: str) -> float | None:
     return max(values) if values else None
 
 
-TABLE_HEADER = ("clip", "status", "frames", "time s", "frames/s", "skate L cm/s", "skate R cm/s",
+TABLE_HEADER = ("clip", "status", "frames", "time s", "frames/s", "skate L src->res cm/s", "skate R src->res cm/s",
                 "err med mm", "err p95 mm", "validation")
 
 
