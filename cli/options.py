@@ -34,7 +34,7 @@ def add_reader_options(parser: argparse.ArgumentParser) -> None:
 def add_run_options(parser: argparse.ArgumentParser) -> None:
     """Options of `run` and `batch`: target, solver, priorities, outputs."""
     defaults = RunOptions()
-    solver = SolverOptions()
+    solver = defaults.solver
     parser.add_argument("--target", type=Path, default=skeleton_path(), metavar="MJCF",
                         help="target MuJoCo model")
     parser.add_argument("--topic", default=None, help="MCAP input: the FrameTransforms topic (None: the one with the most messages)")

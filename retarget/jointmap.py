@@ -346,13 +346,23 @@ def _check_solver(tree: KinematicTree, solver: Mapping, where: str) -> None:
                                 f"{', '.join(tree.joint_names)}")
         index = tree.joint_names.index(joint)
         limits = np.degrees(tree.jnt_range[index]) if tree.jnt_limited[index] else np.array([-np.inf, np.inf])
-        reach = _window(spec, "reach_deg", limits, f"{where}: solver.joints.{joint}")
-        _window(spec, "comfort_deg", reach, f"{where}: solver.joints.{joint}")
+        here = f"{where}: solver.joints.{joint}"
+        _window(spec, "reach_deg", limits, here)
+        unknown = sorted(set(spec) - set(SOLVER_JOINT_KEYS))
+        if unknown:
+            raise JointMapError(f"{here}: unknown key(s) {', '.join(unknown)}; valid: {', '.join(SOLVER_JOINT_KEYS)}")
+        comfort = spec.get("comfort_m")
+        if comfort is not None and not (isinstance(comfort, (int, float)) and np.isfinite(comfort) and comfort >= 0):
+            raise JointMapError(f"{here}: comfort_m must be a distance >= 0 [m], got {comfort!r}")
+
+
+#: Keys of a `[solver.joints]` entry (see skeletons/humanoid.toml).
+SOLVER_JOINT_KEYS = ("reach_deg", "comfort_m")
 
 
 def _window(spec, key: str, outer: np.ndarray, where: str) -> np.ndarray:
     if not isinstance(spec, Mapping):
-        raise JointMapError(f"{where}: expected a table with reach_deg / comfort_deg")
+        raise JointMapError(f"{where}: expected a table with {' / '.join(SOLVER_JOINT_KEYS)}")
     value = spec.get(key)
     if value is None:
         return outer

@@ -25,7 +25,7 @@ from .io import load_clip
 from .jointmap import SourceMap, TargetMap, load_target_map, resolve_source_map
 from .kinematics import forward_kinematics
 from .mjcf import KinematicTree, compile_mjcf, forward_kinematics as tree_fk, load_model
-from .planting import SupportPlan, blend_toward_planted, plan_support
+from .planting import REPLANT_GAP_S, SupportPlan, blend_toward_planted, plan_support
 from .resources import sample_path, skeleton_path
 from .result import RetargetResult, Support
 from .rolepairs import rest_offsets, rest_positions, target_rest
@@ -57,6 +57,9 @@ class RunOptions:
         used by `cleanup`).
     flat_feet: planted feet rest sole-flat on the floor (the target's rest pose defines
         "flat"); False keeps each phase's mean foot pose (a skeleton cleaned on itself).
+    solver: CCD options. Every frame starts from its rotation transfer rather than from the
+        previous solution (no warm start): the source's style stays and nothing drifts; random
+        restarts are off because they trade temporal coherence for a few millimetres.
     """
 
     target: str | None = None
@@ -69,12 +72,13 @@ class RunOptions:
     reach_windows: bool = True
     comfort_regions: bool = True
     foot_orientation_weight: float = 0.1
-    pelvis_orientation_weight: float = 0.05
+    pelvis_orientation_weight: float = 0.3
     blend_s: float = 0.1
     upper_body: bool = True
     flat_feet: bool = True
     contact: ContactOptions = field(default_factory=ContactOptions)
-    solver: SolverOptions = field(default_factory=lambda: SolverOptions(warm_start=False))
+    solver: SolverOptions = field(default_factory=lambda: SolverOptions(
+        warm_start=False, restarts=0, max_sweeps=4, polish_iterations=6))
 
     def __post_init__(self) -> None:
         priorities = tuple(self.priorities)
@@ -169,24 +173,15 @@ def place_bases(tree: KinematicTree, qpos: np.ndarray, base_body: np.ndarray, ba
 def solver_hints(tree: KinematicTree, target_map: TargetMap, options: RunOptions) -> SolverOptions:
     """Reach windows and comfort regions from the target sidecar's [solver.joints] table.
 
-    `reach_deg` / `comfort_deg` windows become solver reach windows (a joint stops there and
-    passes the motion on: knees never lock straight, elbows stay relaxed); `comfort_m` becomes
-    a comfort region (the joint rests while its effectors are within that distance).
+    `reach_deg` becomes a solver reach window (paper 10: the joint stops there and passes the
+    motion on; knees never lock straight, elbows stay relaxed); `comfort_m` a comfort region
+    (paper 11: the joint rests while its effectors are within that distance).
     """
     joints = dict(target_map.solver.get("joints", {})) if target_map.solver else {}
-    windows: dict[str, tuple[float, float]] = {}
-    comfort: dict[str, float] = {}
-    for name, spec in joints.items():
-        lo, hi = tree.jnt_range[tree.joint(name)] if tree.jnt_limited[tree.joint(name)] else (-np.inf, np.inf)
-        for key in ("reach_deg", "comfort_deg"):
-            if key in spec:
-                a, b = np.radians(spec[key])
-                lo, hi = max(lo, a), min(hi, b)
-        if options.reach_windows and np.isfinite(lo) and np.isfinite(hi) and (
-                "reach_deg" in spec or "comfort_deg" in spec):
-            windows[name] = (float(lo), float(hi))
-        if options.comfort_regions and "comfort_m" in spec:
-            comfort[name] = float(spec["comfort_m"])
+    windows = {name: tuple(float(v) for v in np.radians(spec["reach_deg"]))
+               for name, spec in joints.items() if "reach_deg" in spec and options.reach_windows}
+    comfort = {name: float(spec["comfort_m"])
+               for name, spec in joints.items() if "comfort_m" in spec and options.comfort_regions}
     return replace(options.solver, reach_windows=windows, comfort_regions=comfort)
 
 
@@ -195,6 +190,9 @@ def solver_hints(tree: KinematicTree, target_map: TargetMap, options: RunOptions
 #: shoulder->wrist and neck->head vectors (already scaled to the target's lengths) but hang them
 #: from the target's own shoulder / neck in the transferred pose.
 ANCHOR_LENGTH_TOLERANCE = 0.05
+#: A planted foot keeps its sole flat: 1 rad of tilt weighs like 0.7 m of position error.
+PLANTED_ORIENTATION_WEIGHT = 0.5
+PLANTED_TOLERANCE_M = 5e-4
 REANCHORED = (("head", "head", ("neck", "chest")), ("left_hand", "left_wrist", ("left_shoulder",)),
               ("right_hand", "right_wrist", ("right_shoulder",)))
 
@@ -219,25 +217,105 @@ def reanchored_target(src_pos: np.ndarray, body_pos: np.ndarray, src: Motion, so
     return src_pos[:, joint]
 
 
+def joints_between(tree: KinematicTree, body: int, top: int) -> int:
+    """Joints on the bodies from `body` up to and including `top` (paper 6: a link limit)."""
+    count = 0
+    while body > 0:
+        count += int(tree.body_jntnum[body])
+        if body == top:
+            return count
+        body = int(tree.body_parent[body])
+    return count
+
+
 def build_effectors(tree: KinematicTree, target_map: TargetMap, options: RunOptions) -> list[Effector]:
-    """Feet, pelvis, head and hands at their role bodies' origins, prioritised per options."""
-    rank = {group: i for i, group in enumerate(options.priorities[1:])}
+    """Feet, pelvis, head and hands at their role bodies' origins, prioritised per options.
+
+    Link limits (paper 6) keep each limb's goal on its own limb: a swing foot moves only its
+    leg (hip to ankle), a hand only its arm (shoulder to wrist), so that a swing foot never
+    drags the pelvis, nor a hand the head; the pelvis and head move the trunk. The last two
+    effectors hold a planted foot that is not the base (double support): they rank with the
+    support foot and may move every joint back to the base, pelvis included.
+    """
+    rank = {group: i for i, group in enumerate(options.priorities)}
     roles = target_map.roles
+    body = {role: tree.body(name) for role, name in roles.items()}
+
+    def limb(end: str, top: str) -> int | None:
+        return max(1, joints_between(tree, body[end], body[top])) if top in body else None
+
+    planted = [
+        Effector(f"{side}_foot_planted", roles[f"{side}_ankle"], priority=rank["support_foot"],
+                 orientation_weight=PLANTED_ORIENTATION_WEIGHT, tolerance_m=PLANTED_TOLERANCE_M)
+        for side in ("left", "right")
+    ]
     effectors = [
         Effector("left_foot", roles["left_ankle"], priority=rank["swing_foot"],
-                 orientation_weight=options.foot_orientation_weight),
+                 orientation_weight=options.foot_orientation_weight, link_limit=limb("left_ankle", "left_hip")),
         Effector("right_foot", roles["right_ankle"], priority=rank["swing_foot"],
-                 orientation_weight=options.foot_orientation_weight),
+                 orientation_weight=options.foot_orientation_weight, link_limit=limb("right_ankle", "right_hip")),
         Effector("pelvis", roles["pelvis"], priority=rank["pelvis"],
                  orientation_weight=options.pelvis_orientation_weight),
     ]
     if options.upper_body:
         effectors += [
             Effector("head", roles["head"], priority=rank["head"]),
-            Effector("left_hand", roles["left_wrist"], priority=rank["hands"]),
-            Effector("right_hand", roles["right_wrist"], priority=rank["hands"]),
+            Effector("left_hand", roles["left_wrist"], priority=rank["hands"],
+                     link_limit=limb("left_wrist", "left_shoulder")),
+            Effector("right_hand", roles["right_wrist"], priority=rank["hands"],
+                     link_limit=limb("right_wrist", "right_shoulder")),
         ]
-    return effectors
+    return effectors + planted
+
+
+def effector_targets(effectors: list[Effector], src: Motion, src_pos: np.ndarray, body_pos: np.ndarray,
+                     body_quat: np.ndarray, plan: SupportPlan, source_map: SourceMap, tree: KinematicTree,
+                     target_map: TargetMap, ankles: list[int], foot_bodies: list[int],
+                     blend_frames: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Targets (F, E, 3), orientations (F, E, 4) and the on/off mask (F, E) of every effector.
+
+    Swing feet follow the scaled source's ankles (eased into landings), with the transferred
+    foot orientation; a planted foot that is not the base is held at its planted pose; the
+    pelvis follows the transferred pelvis (off in flight, when it is the base); head and hands
+    follow the source, re-anchored on the target's trunk.
+    """
+    names = [e.name for e in effectors]
+    frames = src.num_frames
+    target_pos = np.zeros((frames, len(effectors), 3))
+    target_quat = np.tile([1.0, 0, 0, 0], (frames, len(effectors), 1))
+    active = np.ones((frames, len(effectors)), bool)
+    for k, side in enumerate(("left", "right")):
+        swing, held = names.index(f"{side}_foot"), names.index(f"{side}_foot_planted")
+        target_pos[:, swing], target_quat[:, swing] = blend_toward_planted(
+            src_pos[:, ankles[k]], body_quat[:, foot_bodies[k]], plan, k, blend_frames)
+        planted = np.isfinite(plan.planted_pos[:, k, 0])
+        target_pos[planted, held], target_quat[planted, held] = plan.planted_pos[planted, k], plan.planted_quat[planted, k]
+        active[:, swing] = ~planted
+        active[:, held] = planted & (plan.base_foot != k)
+    pelvis = names.index("pelvis")
+    pelvis_body = tree.body(target_map.roles["pelvis"])
+    target_pos[:, pelvis], target_quat[:, pelvis] = body_pos[:, pelvis_body], body_quat[:, pelvis_body]
+    active[plan.base_foot < 0, pelvis] = False
+    for name, role, anchors in REANCHORED:
+        if name in names:
+            target_pos[:, names.index(name)] = reanchored_target(
+                src_pos, body_pos, src, source_map, tree, target_map, role, anchors)
+    return target_pos, target_quat, active
+
+
+def reported_effectors(effectors: list[Effector], error_m: np.ndarray, target_pos: np.ndarray,
+                       active: np.ndarray) -> tuple[list[str], np.ndarray, np.ndarray]:
+    """Effector names, errors (F, E') and targets (F, E', 3) with each foot's swing and planted
+    effectors merged into one column (a base foot has error 0: it is held exactly)."""
+    names = [e.name for e in effectors]
+    keep = [i for i, n in enumerate(names) if not n.endswith("_planted")]
+    errors = error_m[:, keep].copy()
+    targets = target_pos[:, keep].copy()
+    for side in ("left", "right"):
+        out, held = keep.index(names.index(f"{side}_foot")), names.index(f"{side}_foot_planted")
+        errors[active[:, held], out] = error_m[active[:, held], held]
+        targets[active[:, held], out] = target_pos[active[:, held], held]
+    return [names[i] for i in keep], errors, targets
 
 
 def retarget_motion(motion: Motion, source_map: SourceMap, tree: KinematicTree, target_map: TargetMap,
@@ -255,54 +333,44 @@ def retarget_motion(motion: Motion, source_map: SourceMap, tree: KinematicTree, 
     toes = [_toe_joint(src, source_map, f, t) for f, t in zip(FOOT_ROLES, TOE_ROLES)]
     feet = detect_feet_contacts(src_pos[:, ankles], src_pos[:, toes], src.fps, ground_height=0.0,
                                 options=options.contact)
-    contacts = feet.contacts if options.reroot else np.zeros((src.num_frames, 2), bool)
+    frames = src.num_frames
+    contacts = feet.contacts if options.reroot else np.zeros((frames, 2), bool)
 
     foot_bodies = [tree.body(target_map.roles[r]) for r in FOOT_ROLES]
     _, rest_quat = tree_fk(tree, tree.qpos0[None])
     rest_heights = sole_heights(model, tree, foot_bodies)
+    gap = int(round(REPLANT_GAP_S * src.fps))
     if options.flat_feet:
         plan = plan_support(contacts, src_pos[:, ankles], body_quat[:, foot_bodies], rest_heights,
-                            rest_quat[0, foot_bodies])
+                            rest_quat[0, foot_bodies], replant_gap_frames=gap)
     else:
-        plan = plan_support(contacts, body_pos[:, foot_bodies], body_quat[:, foot_bodies])
+        plan = plan_support(contacts, body_pos[:, foot_bodies], body_quat[:, foot_bodies], replant_gap_frames=gap)
+    contacts = plan.contacts
 
     effectors = build_effectors(tree, target_map, options)
-    names = [e.name for e in effectors]
-    frames = src.num_frames
-    target_pos = np.zeros((frames, len(effectors), 3))
-    target_quat = np.tile([1.0, 0, 0, 0], (frames, len(effectors), 1))
-    blend = max(1, int(round(options.blend_s * src.fps)))
-    for k, name in enumerate(("left_foot", "right_foot")):
-        target_pos[:, k], target_quat[:, k] = blend_toward_planted(
-            src_pos[:, ankles[k]], body_quat[:, foot_bodies[k]], plan, k, blend)
     pelvis_body = tree.body(target_map.roles["pelvis"])
-    target_pos[:, 2], target_quat[:, 2] = body_pos[:, pelvis_body], body_quat[:, pelvis_body]
-    for name, role, anchors in REANCHORED:
-        if name in names:
-            target_pos[:, names.index(name)] = reanchored_target(
-                src_pos, body_pos, src, source_map, tree, target_map, role, anchors)
-
-    active = np.ones((frames, len(effectors)), bool)
+    target_pos, target_quat, active = effector_targets(effectors, src, src_pos, body_pos, body_quat, plan,
+                                                       source_map, tree, target_map, ankles, foot_bodies,
+                                                       max(1, int(round(options.blend_s * src.fps))))
     base_body = np.full(frames, pelvis_body)
     base_pos, base_quat = body_pos[:, pelvis_body].copy(), body_quat[:, pelvis_body].copy()
     for k in range(2):
         on = plan.base_foot == k
-        active[on, k] = False
         base_body[on] = foot_bodies[k]
         base_pos[on], base_quat[on] = plan.planted_pos[on, k], plan.planted_quat[on, k]
-    active[plan.base_foot < 0, 2] = False  # in flight the pelvis is the base itself
     qpos_init = place_bases(tree, qpos_transfer, base_body, base_pos, base_quat, np.arange(frames))
 
     solved = solve(tree, effectors, target_pos, target_quat, active, base_body, qpos_init,
                    solver_hints(tree, target_map, options))
+    names, errors, targets = reported_effectors(effectors, solved.error_m, target_pos, active)
     xpos, xquat = tree_fk(tree, solved.qpos)
     elapsed = time.perf_counter() - started
 
     result = RetargetResult(
         fps=src.fps, qpos=solved.qpos, joint_names=tree.joint_names, body_names=tree.body_names,
         body_parents=tree.body_parent, body_pos=xpos, body_quat=xquat, contacts=contacts,
-        support=plan.support, effector_names=tuple(names), effector_error=solved.error_m,
-        effector_targets=target_pos, target_model=tree.model_path, target_sha256=tree.model_sha256,
+        support=plan.support, effector_names=tuple(names), effector_error=errors,
+        effector_targets=targets, target_model=tree.model_path, target_sha256=tree.model_sha256,
         source_path=source_path, joint_map=source_map.name, source_names=src.skeleton.names,
         source_parents=src.skeleton.parents, source_pos=src_pos,
         info={"tool": f"retarget {__version__}", "source": source_path, "target_model": tree.model_path,

@@ -19,10 +19,45 @@ from .contacts import contact_phases
 from .result import Support
 
 
+#: A planted foot whose source drifts farther than this from the phase's mean so far [m], or
+#: turns farther than MAX_TURN_RAD, is lifted for REPLANT_GAP_S and planted again (a pivot or a
+#: shuffle becomes a short step instead of an impossible plant).
+MAX_DRIFT_M = 0.06
+MAX_TURN_RAD = np.radians(25.0)
+REPLANT_GAP_S = 0.05
+
+
+def split_drifting_phases(contacts: np.ndarray, foot_pos: np.ndarray, foot_yaw: np.ndarray,
+                          gap_frames: int, max_drift_m: float = MAX_DRIFT_M,
+                          max_turn_rad: float = MAX_TURN_RAD) -> np.ndarray:
+    """Contacts (F, 2) with drifting phases split into plants separated by `gap_frames`.
+
+    foot_pos: (F, 2, 3) world [m]; foot_yaw: (F, 2) heading about the vertical [rad].
+    """
+    out = np.array(contacts, bool)
+    for foot in range(2):
+        for start, end in contact_phases(out[:, foot]):
+            seg = f = start
+            while f < end:
+                xy = foot_pos[seg:f + 1, foot, :2]
+                yaw = foot_yaw[seg:f + 1, foot]
+                mean_yaw = np.arctan2(np.sin(yaw).mean(), np.cos(yaw).mean())
+                turn = abs(np.angle(np.exp(1j * (yaw[-1] - mean_yaw))))
+                if np.linalg.norm(xy[-1] - xy.mean(axis=0)) > max_drift_m or turn > max_turn_rad:
+                    stop = min(end, f + gap_frames)
+                    out[f:stop, foot] = False
+                    seg = f = stop
+                    continue
+                f += 1
+    return out
+
+
 @dataclass(frozen=True, eq=False)
 class SupportPlan:
     """Per-frame support of a clip.
 
+    contacts: (F, 2) bool, the planted frames of each foot (the detected contacts, with drifting
+        phases split, see `split_drifting_phases`).
     support: (F,) `Support` code.
     base_foot: (F,) 0 left / 1 right foot is the base, -1 when the pelvis is.
     planted_pos: (F, 2, 3) world pose of each foot body while planted [m] (NaN when not).
@@ -35,6 +70,7 @@ class SupportPlan:
     planted_pos: np.ndarray
     planted_quat: np.ndarray
     phases: tuple[list[tuple[int, int]], list[tuple[int, int]]]
+    contacts: np.ndarray
 
 
 def _yaw(rotations: Rotation) -> np.ndarray:
@@ -43,7 +79,8 @@ def _yaw(rotations: Rotation) -> np.ndarray:
 
 
 def plan_support(contacts: np.ndarray, foot_pos: np.ndarray, foot_quat: np.ndarray,
-                 rest_height_m: np.ndarray | None = None, rest_quat: np.ndarray | None = None) -> SupportPlan:
+                 rest_height_m: np.ndarray | None = None, rest_quat: np.ndarray | None = None,
+                 replant_gap_frames: int = 0) -> SupportPlan:
     """Plan the base of every frame and the planted pose of every contact phase.
 
     contacts: (F, 2) bool, left/right foot in contact.
@@ -53,8 +90,12 @@ def plan_support(contacts: np.ndarray, foot_pos: np.ndarray, foot_quat: np.ndarr
     rest_quat: (2, 4) world orientation of each foot body with the sole flat (the rest pose).
     Without rest_height_m / rest_quat (a skeleton with no notion of a flat sole, e.g. a source
     cleaned on itself) a planted foot keeps its mean height and mean orientation of the phase.
+    replant_gap_frames: > 0 splits drifting phases (`split_drifting_phases`) with gaps this long.
     """
     contacts = np.asarray(contacts, bool)
+    if replant_gap_frames > 0:
+        yaw = _yaw(Rotation.from_quat(foot_quat.reshape(-1, 4), scalar_first=True)).reshape(-1, 2)
+        contacts = split_drifting_phases(contacts, foot_pos, yaw, replant_gap_frames)
     frames = contacts.shape[0]
     planted_pos = np.full((frames, 2, 3), np.nan)
     planted_quat = np.full((frames, 2, 4), np.nan)
@@ -86,7 +127,7 @@ def plan_support(contacts: np.ndarray, foot_pos: np.ndarray, foot_quat: np.ndarr
     base_foot[support == Support.RIGHT] = 1
     both = support == Support.BOTH
     base_foot[both] = np.where(phase_start[both, 1] < phase_start[both, 0], 1, 0)
-    return SupportPlan(support, base_foot, planted_pos, planted_quat, phases)
+    return SupportPlan(support, base_foot, planted_pos, planted_quat, phases, contacts)
 
 
 def blend_toward_planted(target_pos: np.ndarray, target_quat: np.ndarray, plan: SupportPlan, foot: int,

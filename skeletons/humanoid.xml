@@ -18,7 +18,11 @@
     hip    flexion + (extension -), abduction + (adduction -), internal rotation + (external -)
            flexion -20..120, abduction -30..45, rotation -40..40
     knee   flexion + (0 = straight), 0..150
-    ankle  dorsiflexion + (plantarflexion -) -50..20, inversion + (eversion -) -20..35
+    ankle  dorsiflexion + (plantarflexion -) -50..45, inversion + (eversion -) -20..35
+           (dorsiflexion: AAOS gives 20 deg, measured non-weight-bearing with the knee straight;
+           loaded with the knee bent, as in a landing or a deep squat, it reaches 35-50 deg: weight-
+           bearing lunge test, Bennell et al. 1998, Aust J Physiother 44(3):175-180; the CMU
+           jump sample needs 39 deg)
     lumbar + chest (trunk total flexion 60 / extension 25, lateral bending 25, rotation 30, split
            lumbar 40/15, 15, 10 and thoracic 20/10, 10, 20): flexion +, lateral bending toward
            the LEFT +, axial rotation toward the LEFT (counter-clockwise seen from above) +
@@ -183,7 +187,7 @@
           <joint name="left_knee" axis="0 1 0" range="0 150" class="knee"/>
           <geom name="left_shin" fromto="0 0 -0.02 0 0 -0.36" size="0.05" mass="3.35"/>
           <body name="left_foot" pos="0 0 -0.41">
-            <joint name="left_ankle_flexion" axis="0 -1 0" range="-50 20" class="ankle"/>
+            <joint name="left_ankle_flexion" axis="0 -1 0" range="-50 45" class="ankle"/>
             <joint name="left_ankle_inversion" axis="-1 0 0" range="-20 35" class="ankle"/>
             <geom name="left_foot" type="box" pos="0.075 0 -0.055" size="0.13 0.045 0.025" mass="1.05" material="sole"/>
             <site name="left_heel" pos="-0.045 0 -0.08"/>
@@ -201,7 +205,7 @@
           <joint name="right_knee" axis="0 1 0" range="0 150" class="knee"/>
           <geom name="right_shin" fromto="0 0 -0.02 0 0 -0.36" size="0.05" mass="3.35"/>
           <body name="right_foot" pos="0 0 -0.41">
-            <joint name="right_ankle_flexion" axis="0 -1 0" range="-50 20" class="ankle"/>
+            <joint name="right_ankle_flexion" axis="0 -1 0" range="-50 45" class="ankle"/>
             <joint name="right_ankle_inversion" axis="1 0 0" range="-20 35" class="ankle"/>
             <geom name="right_foot" type="box" pos="0.075 0 -0.055" size="0.13 0.045 0.025" mass="1.05" material="sole"/>
             <site name="right_heel" pos="-0.045 0 -0.08"/>

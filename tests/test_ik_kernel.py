@@ -3,24 +3,27 @@
 import numpy as np
 
 from ik_models import HUMANOID, effector_positions, humanoid_effectors, random_qpos
-from retarget.ik import SolverOptions, solve
+from retarget.ik import Effector, SolverOptions, solve
 from retarget.mjcf import compile_mjcf
 
 
 def test_two_bone_init_unsticks_a_straight_knee():
     tree = compile_mjcf(HUMANOID)
-    toe = humanoid_effectors(tree)[0]
+    # The ankle itself (not the toe, which the ankle hinge could swing into place instead):
+    # only the knee can shorten the hip-to-ankle distance.
+    ankle = Effector("left_ankle", "left_foot")
     truth = tree.qpos0.copy()[None]
     knee = tree.jnt_qposadr[tree.joint("left_knee")]
     truth[0, knee] = 1.2
     truth[0, tree.jnt_qposadr[tree.joint("left_hip_flexion")]] = 0.6
-    target = effector_positions(tree, [toe], truth)
+    target = effector_positions(tree, [ankle], truth)
     start = tree.qpos0.copy()[None]  # knee straight: on its limit, CCD cannot bend it
     pure = dict(max_sweeps=3, polish=False, restarts=0)
-    stuck = solve(tree, [toe], target, qpos_init=start, options=SolverOptions(two_bone_init=False, **pure))
-    fixed = solve(tree, [toe], target, qpos_init=start, options=SolverOptions(two_bone_init=True, **pure))
-    assert fixed.error_m[0, 0] < 0.5 * stuck.error_m[0, 0]
-    assert 0.0 <= fixed.qpos[0, knee] <= np.radians(150) + 1e-12
+    stuck = solve(tree, [ankle], target, qpos_init=start, options=SolverOptions(two_bone_init=False, **pure))
+    fixed = solve(tree, [ankle], target, qpos_init=start, options=SolverOptions(two_bone_init=True, **pure))
+    assert stuck.qpos[0, knee] == 0.0 and stuck.error_m[0, 0] > 0.1
+    assert fixed.error_m[0, 0] < 0.6 * stuck.error_m[0, 0]
+    assert 0.3 <= fixed.qpos[0, knee] <= np.radians(150) + 1e-12
 
 
 def test_without_warm_start_each_frame_starts_from_its_init():

@@ -9,7 +9,7 @@ from ik_models import (HUMANOID, branching_tree, chain_tip, chain_tree, effector
                        humanoid_effectors, random_qpos, tree_from_xml, _wrap, chain_xml)
 from retarget.errors import SolverInputError, UnknownNameError
 from retarget.ik import Bounce, Effector, Order, PriorityMode, SolverOptions, solve
-from retarget.mjcf import compile_mjcf
+from retarget.mjcf import compile_mjcf, forward_kinematics
 
 PURE = dict(polish=False, two_bone_init=False, restarts=0)  # plain CCD, for behaviour tests
 
@@ -382,3 +382,4 @@ def test_input_validation(humanoid):
         solve(humanoid, [Effector("x", "no_such_body")], np.zeros((1, 1, 3)))
     with pytest.raises(UnknownNameError):
         solve(humanoid, effs, good, options=SolverOptions(reach_windows={"nope": (0, 1)}))
+

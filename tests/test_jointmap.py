@@ -235,8 +235,9 @@ def test_humanoid_sidecar_agrees_with_the_guess(humanoid):
 
 def test_humanoid_solver_hints_are_data(humanoid):
     joints = load_target_map(humanoid).solver["joints"]
-    assert joints["left_knee"]["comfort_deg"] == [5, 140]
-    assert joints["right_elbow"]["comfort_deg"][0] == 10
+    assert joints["left_knee"]["reach_deg"] == [5, 150]
+    assert joints["right_elbow"]["reach_deg"][0] == 10
+    assert joints["chest_flexion"]["comfort_m"] == 0.02
 
 
 def test_effector_anchor_on_the_sole(humanoid):
@@ -391,7 +392,9 @@ def test_sidecar_beside_the_model_is_authoritative(tmp_path):
 
 
 @pytest.mark.parametrize("solver, fragment", [
-    ('[solver.joints]\nleft_knee = { comfort_deg = [-5, 140] }\n', "inside"),
+    ('[solver.joints]\nleft_knee = { reach_deg = [-5, 140] }\n', "inside"),
+    ('[solver.joints]\nleft_knee = { comfort_deg = [5, 140] }\n', "unknown key.*comfort_deg; valid: reach_deg, comfort_m"),
+    ('[solver.joints]\nleft_knee = { comfort_m = -1 }\n', "comfort_m must be a distance"),
     ('[solver.joints]\nleft_knee = { reach_deg = [10, 5] }\n', "lo <= hi"),
     ('[solver.joints]\nknee = { reach_deg = [0, 5] }\n', "unknown joint 'knee'"),
     ('[effectors]\nleft_hand = "nowhere"\n', "neither a site nor a body"),

@@ -374,20 +374,35 @@ def run_level(level, order, n, mode, infl, moves, side, mdof, mdof_len,
 
 
 @njit(cache=True)
-def sweep(m, pl, slot, st, pt, rt, act, has_quat, opt, guard, update_axes):
-    """Every priority level once, in order (unpacks the tuples once for the hot loop)."""
+def sweep(m, pl, slot, st, pt, rt, act, has_quat, opt, guard, update_axes, explore):
+    """Every priority level once (unpacks the tuples once for the hot loop).
+
+    Ordered priorities (paper 9.1) run the levels most important first with the guard
+    (`run_level`), so that no lower level pulls a higher one off its target. A guard on every
+    update can deadlock, though: when a lower level's effector hangs on joints that also carry a
+    higher one (the planted leg carries the pelvis and, in double support, the other planted
+    foot), every such update is refused. An `explore` sweep therefore first runs the levels
+    least important first and unguarded, so the most important level comes last and repairs
+    what the lower ones displaced; the guarded pass follows. The solver explores on every sweep
+    but the last, so the final state always respects the priorities.
+    Without priorities (one level, or EQUAL) a single unguarded pass is made.
+    """
     infl = pl.infl[slot]
     moves = pl.moves[slot]
     side = pl.side[slot]
     mdof = pl.mdof[slot]
     mdof_len = pl.mdof_len[slot]
-    for level in range(m.nlevels):
-        run_level(level, pl.lev_order[slot, level], pl.lev_len[slot, level], opt.bounce, infl, moves, side, mdof,
-                  mdof_len, m.e_level, m.e_weight, m.e_ow, m.e_tol,
-                  m.j_type, m.j_qadr, m.j_lo, m.j_hi, m.j_comfort, m.j_limited, m.j_twist_axis, m.j_swing_max,
-                  m.j_twist_max, m.j_total_max,
-                  st.q, st.pe, st.re, st.err, st.oerr, st.janchor, st.jaxis, st.jframe,
-                  pt, rt, act, has_quat, opt, guard, update_axes)
+    first = 0 if (guard and explore) else 1
+    for p in range(first, 2):
+        for k in range(m.nlevels):
+            level = m.nlevels - 1 - k if p == 0 else k
+            guarded = guard and p == 1
+            run_level(level, pl.lev_order[slot, level], pl.lev_len[slot, level], opt.bounce, infl, moves, side,
+                      mdof, mdof_len, m.e_level, m.e_weight, m.e_ow, m.e_tol,
+                      m.j_type, m.j_qadr, m.j_lo, m.j_hi, m.j_comfort, m.j_limited, m.j_twist_axis, m.j_swing_max,
+                      m.j_twist_max, m.j_total_max,
+                      st.q, st.pe, st.re, st.err, st.oerr, st.janchor, st.jaxis, st.jframe,
+                      pt, rt, act, has_quat, opt, guarded, update_axes)
 
 
 @njit(cache=True)

@@ -206,7 +206,7 @@ def attempt(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard
             refresh(m, st, base, bpos, bmat, pt, rt, act, has_quat)
     iters = 0
     while iters < opt.max_sweeps and not all_done(m, st, act, has_quat, otol):
-        sweep(m, pl, slot, st, pt, rt, act, has_quat, opt, guard, update_axes)
+        sweep(m, pl, slot, st, pt, rt, act, has_quat, opt, guard, update_axes, iters < opt.max_sweeps - 1)
         iters += 1
         refresh(m, st, base, bpos, bmat, pt, rt, act, has_quat)
     if opt.polish and not all_done(m, st, act, has_quat, otol):

@@ -9,9 +9,10 @@ three such columns (its pre-joint frame axes); a slide moves it by side * a.
 
 Steps are projected onto the joint ranges (with one active-set round: joints on a bound that
 the step pushes outward are frozen and the step re-solved). A step is accepted only when the
-weighted squared error drops and, with ordered priorities, no effector above the lowest
-priority ends worse than max(its tolerance, its error before the step); otherwise the damping
-grows tenfold. Higher priorities also weigh 100x more per level in the least-squares cost.
+weighted squared error drops or, with ordered priorities, when it is better in the
+lexicographic order of the priority levels (`lexicographic_better`); otherwise the damping
+grows tenfold. With priorities, each step serves one level (the focus) with the levels above it held
+(`row_scale`), most important first, each level with its own budget of steps.
 """
 
 from __future__ import annotations
@@ -27,7 +28,23 @@ from .limits import clamp, clamp_ball
 from .rotmath import matmul3_nt, matrix_to_rotvec, quat_mul, quat_normalize, rotvec_to_quat
 
 _BALL, _HINGE, _SLIDE = BALL, HINGE, SLIDE
-LEVEL_WEIGHT = 0.01
+LEVEL_WEIGHT = 0.1
+#: With ordered priorities each step serves the most important unsatisfied level (the focus):
+#: its rows weigh 1, the rows of the levels above weigh this much (they are held where they
+#: are, a soft null-space projection), the levels below are left for later steps.
+HOLD_WEIGHT = 100.0
+#: A level counts as satisfied, when steps are compared, within this multiple of its tolerance.
+SATISFIED_SLACK = 1.0
+#: The focus moves on from a level only once it is within this fraction of its tolerance, so
+#: that serving the next level has room before the held one leaves its tolerance.
+SETTLED_FRACTION = 0.5
+#: A held level out of tolerance may lose this much (relative cost) to serve a lower one.
+HELD_SLACK = 1e-3
+#: ... or this much absolute cost [m^2] (0.1 mm of error), so a held level near zero is not
+#: frozen by round-off-sized changes.
+HELD_SLACK_M2 = 1e-8
+#: Damping at which the focus level is declared stuck and the next level is served.
+STUCK_DAMPING = 10.0
 
 
 @njit(cache=True)
@@ -59,13 +76,25 @@ def cholesky_solve(a, b, x):
 
 
 @njit(cache=True)
-def _residual(m, st, pt, rt, act, has_quat, guard, rows_e, rows_kind, r):
+def row_scale(level, focus, guard, lower):
+    """Squared row weight: with ordered priorities, levels above the focus are held
+    (HOLD_WEIGHT), the focus is served (1), the levels below it come along, each `lower` times
+    less (0: they wait their turn)."""
+    if not guard:
+        return 1.0
+    if level < focus:
+        return HOLD_WEIGHT
+    return lower ** (level - focus)
+
+
+@njit(cache=True)
+def _residual(m, st, pt, rt, act, has_quat, guard, rows_e, rows_kind, r, focus, lower):
     rv = np.empty(3)
     rel = np.empty((3, 3))
     cost = 0.0
     for row in range(0, rows_e.shape[0], 3):
         e = rows_e[row]
-        scale = LEVEL_WEIGHT ** m.e_level[e] if guard else 1.0
+        scale = row_scale(m.e_level[e], focus, guard, lower)
         if rows_kind[row] == 0:
             w = math.sqrt(m.e_weight[e] * scale)
             for i in range(3):
@@ -82,12 +111,68 @@ def _residual(m, st, pt, rt, act, has_quat, guard, rows_e, rows_kind, r):
 
 
 @njit(cache=True)
+def level_costs(m, st, act, has_quat, otol, cost, satisfied, slack=SATISFIED_SLACK):
+    """Per priority level: weighted squared error of its active effectors, and whether all of
+    them are within `slack` times their tolerance."""
+    for level in range(m.nlevels):
+        cost[level] = 0.0
+        satisfied[level] = True
+    for e in range(m.e_body.shape[0]):
+        if not act[e]:
+            continue
+        level = m.e_level[e]
+        c = m.e_weight[e] * st.err[e] * st.err[e]
+        if st.err[e] > slack * m.e_tol[e]:
+            satisfied[level] = False
+        if has_quat and m.e_ow[e] > 0.0:
+            c += m.e_weight[e] * m.e_ow[e] * st.oerr[e] * st.oerr[e]
+            if st.oerr[e] > slack * otol:
+                satisfied[level] = False
+        cost[level] += c
+
+
+@njit(cache=True)
+def first_unsatisfied(satisfied):
+    """Index of the most important level not within tolerance (the number of levels if none)."""
+    for level in range(satisfied.shape[0]):
+        if not satisfied[level]:
+            return level
+    return satisfied.shape[0]
+
+
+@njit(cache=True)
+def lexicographic_better(old, new, satisfied_old, satisfied_new, focus, fallback):
+    """Ordered priorities (paper 9.1) as a lexicographic comparison of level costs.
+
+    Levels above the focus are held: one out of tolerance (before or after) may not get worse
+    by more than HELD_SLACK (relative) or HELD_SLACK_M2 (absolute); one within tolerance on
+    both sides cannot object. The
+    focus level (the one the step served) then decides: it must get better. Ties (a change
+    below a relative 1e-9) pass the decision down, and finally to the total weighted cost.
+    """
+    for level in range(old.shape[0]):
+        eps = 1e-9 * max(old[level], 1e-12)
+        if level < focus:
+            if not (satisfied_old[level] and satisfied_new[level]) and new[level] > old[level] * (1.0 + HELD_SLACK) + HELD_SLACK_M2:
+                return False
+            continue
+        if level > focus and satisfied_old[level] and satisfied_new[level]:
+            continue
+        if new[level] < old[level] - eps:
+            return True
+        if new[level] > old[level] + eps:
+            return False
+    return fallback
+
+
+@njit(cache=True)
 def polish(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard):
     """Up to opt.polish_iterations LM steps on st.q (state refreshed on return); returns steps."""
     nj = m.j_type.shape[0]
     ne = m.e_body.shape[0]
-    # Columns: joints serving an active effector that is still out of tolerance; rows: every
-    # active effector those joints move (so satisfied ones are held, not ignored).
+    # Columns: joints serving an active effector that is out of tolerance -- with priorities,
+    # every joint serving an active effector (a satisfied effector's joints must be free to hold
+    # it while a lower level moves what it hangs on); rows: every active effector they move.
     otol = opt.orientation_tolerance_rad
     col_j = np.empty(3 * nj, dtype=np.int64)
     col_c = np.empty(3 * nj, dtype=np.int64)
@@ -99,8 +184,8 @@ def polish(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard)
             continue
         serve = False
         for e in range(ne):
-            if act[e] and pl.infl[slot, j, e] and (
-                    st.err[e] > m.e_tol[e] or (has_quat and m.e_ow[e] > 0.0 and st.oerr[e] > otol)):
+            if act[e] and pl.infl[slot, j, e] and (guard or st.err[e] > m.e_tol[e] or (
+                    has_quat and m.e_ow[e] > 0.0 and st.oerr[e] > otol)):
                 serve = True
         if not serve:
             continue
@@ -142,10 +227,24 @@ def polish(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard)
     qn = np.empty(4)
     qc = np.empty(4)
     lam = opt.polish_damping
-    cost = _residual(m, st, pt, rt, act, has_quat, guard, rows_e, rows_kind, r)
+    lc_old = np.zeros(m.nlevels)
+    lc_new = np.zeros(m.nlevels)
+    lsat_new = np.zeros(m.nlevels, dtype=np.bool_)
+    lsat_old = np.zeros(m.nlevels, dtype=np.bool_)
+    level_costs(m, st, act, has_quat, otol, lc_old, lsat_old)
+    settled = np.zeros(m.nlevels, dtype=np.bool_)
+    level_costs(m, st, act, has_quat, otol, lc_new, settled, SETTLED_FRACTION)
+    focus = first_unsatisfied(settled)
+    lower = LEVEL_WEIGHT
+    cost = _residual(m, st, pt, rt, act, has_quat, guard, rows_e, rows_kind, r, focus, lower)
     steps = 0
-    while steps < opt.polish_iterations:
+    # With priorities every level gets its own budget of steps, served most important first.
+    budget = opt.polish_iterations * (m.nlevels if guard else 1)
+    level_steps = 0
+    while steps < budget and focus < m.nlevels:
         steps += 1
+        level_steps += 1
+
         # Jacobian of the weighted residual target - effector w.r.t. the joint coordinates.
         for row in range(nr):
             e = rows_e[row]
@@ -166,7 +265,7 @@ def polish(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard)
                 e = rows_e[row]
                 if not pl.moves[slot, j, e]:
                     continue
-                scale = LEVEL_WEIGHT ** m.e_level[e] if guard else 1.0
+                scale = row_scale(m.e_level[e], focus, guard, lower)
                 if rows_kind[row] == 0:
                     w = side * math.sqrt(m.e_weight[e] * scale)
                     if t == _SLIDE:
@@ -203,7 +302,15 @@ def polish(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard)
                             s += jac[row, i] * jac[row, c2]
                     a[i, c2] = s
                     a[c2, i] = s
-                a[i, i] += lam if not frozen[i] else 1.0
+                # With priority levels, Marquardt's scaling (damping relative to each column's
+                # curvature), so that the per-level weights do not leave the lower levels frozen
+                # by a damping sized for the top one.
+                if frozen[i]:
+                    a[i, i] += 1.0
+                elif guard:
+                    a[i, i] += lam * max(a[i, i], 1e-12)
+                else:
+                    a[i, i] += lam
             cholesky_solve(a, g, dx)
             again = False
             for col in range(nc):
@@ -244,12 +351,12 @@ def polish(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard)
                     st.q[qa] = clamp(st.q[qa] + dx[col], m.j_lo[j], m.j_hi[j])
                 col += 1
         refresh(m, st, base, bpos, bmat, pt, rt, act, has_quat)
-        new_cost = _residual(m, st, pt, rt, act, has_quat, guard, rows_e, rows_kind, r)
-        ok = new_cost < cost
-        if ok and guard:
-            for e in range(ne):
-                if act[e] and m.e_level[e] < m.nlevels - 1 and st.err[e] > max(m.e_tol[e], err_old[e]) + 1e-12:
-                    ok = False
+        new_cost = _residual(m, st, pt, rt, act, has_quat, guard, rows_e, rows_kind, r, focus, lower)
+        if guard:
+            level_costs(m, st, act, has_quat, otol, lc_new, lsat_new)
+            ok = lexicographic_better(lc_old, lc_new, lsat_old, lsat_new, focus, new_cost < cost)
+        else:
+            ok = new_cost < cost
         if ok:
             cost = new_cost
             improved = True
@@ -258,6 +365,16 @@ def polish(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard)
                 q_old[i] = st.q[i]
             for e in range(ne):
                 err_old[e] = st.err[e]
+            if guard:
+                lc_old[:] = lc_new
+                lsat_old[:] = lsat_new
+                level_costs(m, st, act, has_quat, otol, lc_new, settled, SETTLED_FRACTION)
+                next_focus = first_unsatisfied(settled)
+                if next_focus != focus:
+                    focus = next_focus
+                    level_steps = 0
+                    lam = opt.polish_damping
+                    cost = _residual(m, st, pt, rt, act, has_quat, guard, rows_e, rows_kind, r, focus, lower)
             done = True
             for e in range(ne):
                 if act[e] and (st.err[e] > m.e_tol[e] or
@@ -267,10 +384,20 @@ def polish(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard)
                 break
         else:
             lam *= 10.0
+            if guard and lam > STUCK_DAMPING and focus < m.nlevels - 1:
+                # The focus cannot improve (a limit, an unreachable target): hold it, serve the next.
+                focus += 1
+                level_steps = 0
+                lam = opt.polish_damping
             for i in range(q_old.shape[0]):
                 st.q[i] = q_old[i]
             refresh(m, st, base, bpos, bmat, pt, rt, act, has_quat)
-            cost = _residual(m, st, pt, rt, act, has_quat, guard, rows_e, rows_kind, r)
-        if not improved and lam > 1e6:
+            cost = _residual(m, st, pt, rt, act, has_quat, guard, rows_e, rows_kind, r, focus, lower)
+        if guard and level_steps >= opt.polish_iterations and focus < m.nlevels:
+            focus += 1  # this level's budget is spent: hold it where it is
+            level_steps = 0
+            lam = opt.polish_damping
+            cost = _residual(m, st, pt, rt, act, has_quat, guard, rows_e, rows_kind, r, focus, lower)
+        elif not improved and lam > 1e6:
             break
     return steps
