@@ -18,7 +18,7 @@ from .io.bvh import BvhClip, load_bvh, save_bvh_clip
 from .jointmap import TargetMap, resolve_source_map
 from .kinematics import forward_kinematics
 from .pipeline import FOOT_ROLES, RunOptions, retarget_motion
-from .selfmodel import qpos_to_motion, skeleton_tree
+from .selfmodel import motion_to_qpos, qpos_to_motion, skeleton_tree
 from .skeleton import Motion
 
 
@@ -39,11 +39,13 @@ def cleanup_motion(clip: BvhClip, map_path: str | None = None, options: RunOptio
     source_map = resolve_source_map(motion.skeleton.names, map_path)
     target_map = TargetMap(name="self", path="", roles=dict(source_map.roles))
     options = replace(options or RunOptions(), upper_body=False, flat_feet=False, reach_windows=False,
-                      comfort_regions=False)
-    run = retarget_motion(motion, source_map, tree, target_map, model, options, clip.path)
+                      comfort_regions=False, drop_reference_frame=False)
+    run = retarget_motion(motion, source_map, tree, target_map, model, options, clip.path,
+                          initial_qpos=lambda scaled: motion_to_qpos(scaled, tree))
     qpos = np.array(run.result.qpos)
     root_adr = tree.jnt_qposadr[tree.root_free_joint()]
-    qpos[:, root_adr + 2] -= run.vertical_shift  # back onto the clip's own ground
+    # Back onto the clip's own ground: the run worked on the clip shifted to z = 0 (scale 1).
+    qpos[:, root_adr:root_adr + 3] -= run.source_motion.root_translation - motion.root_translation
     cleaned = qpos_to_motion(qpos, tree, motion)
     cleaned = replace(cleaned, local_translations=motion.local_translations)
 

@@ -11,6 +11,7 @@ Default priority (paper 9.1): support foot (the base) > swing foot > pelvis > he
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
@@ -50,16 +51,22 @@ class RunOptions:
         clarity and must come first); the others are "swing_foot", "pelvis", "head", "hands".
     reroot: plant the support foot as the fixed base (False: the pelvis is always the base).
     reach_windows, comfort_regions: use the target sidecar's [solver.joints] hints.
-    foot_orientation_weight, pelvis_orientation_weight: orientation vs position trade-off of
-        those effectors (see `Effector.orientation_weight`).
+    foot_orientation_weight, pelvis_orientation_weight, limb_orientation_weight: orientation
+        vs position trade-off of the feet, the pelvis, and head and hands (see
+        `Effector.orientation_weight`); head and hands follow their transferred orientation
+        lightly, which picks the source's arm twist among the many arm poses that reach a point
+        and so keeps shoulders from flipping between them from frame to frame.
     blend_s: swing feet ease into landings / out of take-offs over this long [s].
     upper_body: solve head and hands (False: the upper body keeps the transferred rotations;
         used by `cleanup`).
+    drop_reference_frame: drop a leading frame that is a reference pose (a T-pose that many
+        CMU conversions put at frame 0) rather than motion; see `leading_reference_frame`.
     flat_feet: planted feet rest sole-flat on the floor (the target's rest pose defines
         "flat"); False keeps each phase's mean foot pose (a skeleton cleaned on itself).
     solver: CCD options. Every frame starts from its rotation transfer rather than from the
         previous solution (no warm start): the source's style stays and nothing drifts; random
-        restarts are off because they trade temporal coherence for a few millimetres.
+        restarts are off and joint updates are capped at 0.25 rad because both trade temporal
+        coherence for a few millimetres.
     """
 
     target: str | None = None
@@ -73,12 +80,14 @@ class RunOptions:
     comfort_regions: bool = True
     foot_orientation_weight: float = 0.1
     pelvis_orientation_weight: float = 0.3
+    limb_orientation_weight: float = 0.0
     blend_s: float = 0.1
     upper_body: bool = True
     flat_feet: bool = True
+    drop_reference_frame: bool = True
     contact: ContactOptions = field(default_factory=ContactOptions)
     solver: SolverOptions = field(default_factory=lambda: SolverOptions(
-        warm_start=False, restarts=0, max_sweeps=4, polish_iterations=6))
+        warm_start=False, restarts=0, max_sweeps=4, polish_iterations=6, max_step_rad=0.25))
 
     def __post_init__(self) -> None:
         priorities = tuple(self.priorities)
@@ -108,7 +117,6 @@ class RunOutput:
     summary: dict
     tree: KinematicTree
     source_motion: Motion
-    vertical_shift: float = 0.0
 
 
 def _role_joint(motion: Motion, source_map: SourceMap, role: str) -> int:
@@ -193,6 +201,8 @@ ANCHOR_LENGTH_TOLERANCE = 0.05
 #: A planted foot keeps its sole flat: 1 rad of tilt weighs like 0.7 m of position error.
 PLANTED_ORIENTATION_WEIGHT = 0.5
 PLANTED_TOLERANCE_M = 5e-4
+#: Limb goals are kept this far inside the limb's reach (see `clamp_reach`).
+REACH_MARGIN = 0.995
 REANCHORED = (("head", "head", ("neck", "chest")), ("left_hand", "left_wrist", ("left_shoulder",)),
               ("right_hand", "right_wrist", ("right_shoulder",)))
 
@@ -259,11 +269,11 @@ def build_effectors(tree: KinematicTree, target_map: TargetMap, options: RunOpti
     ]
     if options.upper_body:
         effectors += [
-            Effector("head", roles["head"], priority=rank["head"]),
+            Effector("head", roles["head"], priority=rank["head"], orientation_weight=options.limb_orientation_weight),
             Effector("left_hand", roles["left_wrist"], priority=rank["hands"],
-                     link_limit=limb("left_wrist", "left_shoulder")),
+                     link_limit=limb("left_wrist", "left_shoulder"), orientation_weight=options.limb_orientation_weight),
             Effector("right_hand", roles["right_wrist"], priority=rank["hands"],
-                     link_limit=limb("right_wrist", "right_shoulder")),
+                     link_limit=limb("right_wrist", "right_shoulder"), orientation_weight=options.limb_orientation_weight),
         ]
     return effectors + planted
 
@@ -298,9 +308,38 @@ def effector_targets(effectors: list[Effector], src: Motion, src_pos: np.ndarray
     active[plan.base_foot < 0, pelvis] = False
     for name, role, anchors in REANCHORED:
         if name in names:
-            target_pos[:, names.index(name)] = reanchored_target(
-                src_pos, body_pos, src, source_map, tree, target_map, role, anchors)
+            k = names.index(name)
+            target_pos[:, k] = reanchored_target(src_pos, body_pos, src, source_map, tree, target_map, role, anchors)
+            target_quat[:, k] = body_quat[:, tree.body(target_map.roles[role])]
     return target_pos, target_quat, active
+
+
+LIMBS = (("left_foot", ("left_hip", "left_knee", "left_ankle")), ("right_foot", ("right_hip", "right_knee", "right_ankle")),
+         ("left_hand", ("left_shoulder", "left_elbow", "left_wrist")),
+         ("right_hand", ("right_shoulder", "right_elbow", "right_wrist")))
+
+
+def limb_reach(tree: KinematicTree, target_map: TargetMap, roles: tuple[str, str, str],
+               windows: dict[str, tuple[float, float]]) -> float:
+    """Farthest root-to-end distance of a two-bone limb [m] when its middle joint may not
+    straighten past its reach window (paper 10)."""
+    rest, _ = target_rest(tree)
+    top, mid, end = (tree.body(target_map.roles[r]) for r in roles)
+    a = float(np.linalg.norm(rest[mid] - rest[top]))
+    b = float(np.linalg.norm(rest[end] - rest[mid]))
+    bend = 0.0
+    for j in range(tree.body_jntadr[mid], tree.body_jntadr[mid] + tree.body_jntnum[mid]):
+        lo, hi = windows.get(tree.joint_names[j], (-np.inf, np.inf))
+        bend = max(bend, lo if lo > 0 else (-hi if hi < 0 else 0.0))
+    return float(np.sqrt(a * a + b * b + 2.0 * a * b * np.cos(bend)))
+
+
+def clamp_reach(targets: np.ndarray, anchors: np.ndarray, reach: float) -> np.ndarray:
+    """Targets (F, 3) pulled in along the anchor->target line to at most `reach` [m] away."""
+    offset = targets - anchors
+    length = np.linalg.norm(offset, axis=1, keepdims=True)
+    scale = np.minimum(1.0, reach / np.maximum(length, 1e-12))
+    return anchors + offset * scale
 
 
 def reported_effectors(effectors: list[Effector], error_m: np.ndarray, target_pos: np.ndarray,
@@ -318,15 +357,47 @@ def reported_effectors(effectors: list[Effector], error_m: np.ndarray, target_po
     return [names[i] for i in keep], errors, targets
 
 
+#: Frame 0 is a reference pose, not motion, when some joint turns by more than this between
+#: frames 0 and 1 while no later step of the clip comes near it.
+REFERENCE_JUMP_RAD = 1.0
+MOTION_STEP_RAD = 0.35
+
+
+def leading_reference_frame(motion: Motion) -> bool:
+    """True when frame 0 is a pose added before the motion (a T-pose), not part of it."""
+    if motion.num_frames < 3:
+        return False
+    q = motion.local_rotations
+    dots = np.abs(np.sum(q[1:] * q[:-1], axis=-1)).clip(0.0, 1.0)
+    steps = 2.0 * np.arccos(dots).max(axis=1)  # (F-1,) largest joint turn per step [rad]
+    return bool(steps[0] > REFERENCE_JUMP_RAD and np.percentile(steps[1:], 99.9) < MOTION_STEP_RAD)
+
+
+def without_first_frame(motion: Motion) -> Motion:
+    trans = None if motion.local_translations is None else motion.local_translations[1:]
+    return Motion(skeleton=motion.skeleton, fps=motion.fps, root_translation=motion.root_translation[1:],
+                  local_rotations=motion.local_rotations[1:], local_translations=trans)
+
+
 def retarget_motion(motion: Motion, source_map: SourceMap, tree: KinematicTree, target_map: TargetMap,
-                    model: mujoco.MjModel, options: RunOptions = RunOptions(), source_path: str = "") -> RunOutput:
-    """Retarget an in-memory clip; see the module docstring for the stages."""
+                    model: mujoco.MjModel, options: RunOptions = RunOptions(), source_path: str = "",
+                    initial_qpos: Callable[[Motion], np.ndarray] | None = None) -> RunOutput:
+    """Retarget an in-memory clip; see the module docstring for the stages.
+
+    initial_qpos: maps the scaled clip to the (F, nq) initial guess instead of the rotation
+    transfer (a skeleton cleaned on itself has an exact one, `selfmodel.motion_to_qpos`).
+    """
     started = time.perf_counter()
+    dropped = options.drop_reference_frame and leading_reference_frame(motion)
+    if dropped:
+        motion = without_first_frame(motion)
     scaled = scale_source(motion, source_map, tree, target_map)
     src = scaled.motion
     src_pos, _ = forward_kinematics(src)
-    alignment = align_rest_poses(src.skeleton, source_map, tree, target_map)
-    qpos_transfer = transfer_rotations(src, alignment, tree)
+    if initial_qpos is None:
+        qpos_transfer = transfer_rotations(src, align_rest_poses(src.skeleton, source_map, tree, target_map), tree)
+    else:
+        qpos_transfer = initial_qpos(src)
     body_pos, body_quat = tree_fk(tree, qpos_transfer)
 
     ankles = [_role_joint(src, source_map, r) for r in FOOT_ROLES]
@@ -360,8 +431,18 @@ def retarget_motion(motion: Motion, source_map: SourceMap, tree: KinematicTree, 
         base_pos[on], base_quat[on] = plan.planted_pos[on, k], plan.planted_quat[on, k]
     qpos_init = place_bases(tree, qpos_transfer, base_body, base_pos, base_quat, np.arange(frames))
 
-    solved = solve(tree, effectors, target_pos, target_quat, active, base_body, qpos_init,
-                   solver_hints(tree, target_map, options))
+    hints = solver_hints(tree, target_map, options)
+    names = [e.name for e in effectors]
+    windows = dict(hints.reach_windows)
+    for name, roles in LIMBS:
+        if name in names and all(r in target_map.roles for r in roles):
+            # A goal beyond what the limb reaches without straightening past its window would
+            # leave CCD wandering between arm poses from frame to frame; pull it within reach.
+            k = names.index(name)
+            anchor = body_pos[:, tree.body(target_map.roles[roles[0]])]
+            target_pos[:, k] = clamp_reach(target_pos[:, k], anchor,
+                                           REACH_MARGIN * limb_reach(tree, target_map, roles, windows))
+    solved = solve(tree, effectors, target_pos, target_quat, active, base_body, qpos_init, hints)
     names, errors, targets = reported_effectors(effectors, solved.error_m, target_pos, active)
     xpos, xquat = tree_fk(tree, solved.qpos)
     elapsed = time.perf_counter() - started
@@ -379,9 +460,9 @@ def retarget_motion(motion: Motion, source_map: SourceMap, tree: KinematicTree, 
     )
     summary = summarise(result, tree, plan, src_pos[:, ankles], solved, qpos_transfer, elapsed,
                         foot_bodies, rest_heights if options.flat_feet else None)
+    summary["dropped_reference_frame"] = dropped
     result = replace(result, info={**result.info, "summary": summary})
-    return RunOutput(result=result, summary=summary, tree=tree, source_motion=src,
-                     vertical_shift=scaled.vertical_shift)
+    return RunOutput(result=result, summary=summary, tree=tree, source_motion=src)
 
 
 def retarget_clip(path: str | Path | None = None, options: RunOptions = RunOptions()) -> RunOutput:

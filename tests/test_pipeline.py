@@ -1,0 +1,129 @@
+"""`retarget run` end to end on real clips, with the issue's quality figures as tolerances."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from retarget.errors import RetargetError, UnknownNameError
+from retarget.io import load_clip
+from retarget.pipeline import RunOptions, clamp_reach, leading_reference_frame, retarget_clip
+from retarget.resources import sample_path, skeleton_path
+from retarget.summary import scalar_joint_columns
+
+MIXAMO = "tests/data/mixamo_free_lf.bvh"
+
+
+@pytest.fixture(scope="module")
+def cmu_on_humanoid():
+    return retarget_clip(sample_path(), RunOptions())
+
+
+@pytest.fixture(scope="module")
+def cmu_on_mujoco_humanoid():
+    return retarget_clip(sample_path(), RunOptions(target=str(skeleton_path("mujoco_humanoid.xml"))))
+
+
+@pytest.fixture(scope="module")
+def mixamo_on_humanoid(repo_dir):
+    return retarget_clip(repo_dir / MIXAMO, RunOptions())
+
+
+def check_planted_feet(run, skate_cm_s=0.5, height_mm=5.0):
+    for side, foot in run.summary["feet"].items():
+        assert foot["contact_phases"] >= 2, side
+        assert foot["skate_result_cm_s"] <= skate_cm_s, (side, foot)
+        assert foot["skate_source_cm_s"] > 5 * skate_cm_s, (side, foot)  # the source did slide
+        assert foot["contact_height_error_max_mm"] <= height_mm, (side, foot)
+
+
+def check_sane(run):
+    result = run.result
+    assert np.all(np.isfinite(result.qpos)) and np.all(np.isfinite(result.body_pos))
+    cols, joints = scalar_joint_columns(run.tree)
+    lo, hi = run.tree.jnt_range[joints, 0], run.tree.jnt_range[joints, 1]
+    limited = run.tree.jnt_limited[joints]
+    q = result.qpos[:, cols]
+    assert np.all(~limited | ((q >= lo - 1e-9) & (q <= hi + 1e-9)))
+    assert run.summary["joint_limit_violations"] == 0
+
+
+def test_cmu_jumps_onto_the_bundled_humanoid(cmu_on_humanoid):
+    run = cmu_on_humanoid
+    check_planted_feet(run)
+    check_sane(run)
+    errors = run.summary["effector_error"]
+    for name in ("head", "left_hand", "right_hand"):
+        assert errors[name]["median_mm"] <= 20.0, (name, errors[name])
+    assert errors["pelvis"]["median_mm"] <= 20.0
+    assert run.summary["dropped_reference_frame"] is True  # CMU's added T-pose at frame 0
+    assert run.result.num_frames == 2751
+    # The transfer of the source itself is smooth once the T-pose frame is gone.
+    assert run.summary["max_joint_step_transfer_rad"] < 0.3
+
+
+def test_cmu_onto_the_third_party_mujoco_humanoid(cmu_on_mujoco_humanoid):
+    run = cmu_on_mujoco_humanoid
+    check_planted_feet(run)
+    check_sane(run)
+    errors = run.summary["effector_error"]
+    for name in ("head", "left_hand", "right_hand"):
+        assert errors[name]["median_mm"] <= 20.0, (name, errors[name])
+    assert run.result.body_names[1] == "torso"  # its free root is the torso, not the pelvis
+
+
+def test_mixamo_onto_the_bundled_humanoid(mixamo_on_humanoid):
+    run = mixamo_on_humanoid
+    check_planted_feet(run)
+    check_sane(run)
+    errors = run.summary["effector_error"]
+    for name in ("head", "left_hand", "right_hand"):
+        assert errors[name]["median_mm"] <= 20.0, (name, errors[name])
+    assert run.summary["dropped_reference_frame"] is False
+    assert run.result.joint_map == "mixamo"
+
+
+def test_bandai_walk_keeps_its_feet_planted(shared_dir):
+    run = retarget_clip(shared_dir / "mocap/bvh/bandai_walk_6ch.bvh", RunOptions())
+    check_sane(run)
+    for side, foot in run.summary["feet"].items():
+        assert foot["contact_phases"] >= 4 and foot["skate_result_cm_s"] <= 0.5, (side, foot)
+
+
+def test_result_arrays_describe_the_target(cmu_on_humanoid):
+    result = cmu_on_humanoid.result
+    tree = cmu_on_humanoid.tree
+    assert result.qpos.shape == (result.num_frames, tree.nq)
+    assert result.effector_names == ("left_foot", "right_foot", "pelvis", "head", "left_hand", "right_hand")
+    assert result.contacts.shape == (result.num_frames, 2) and result.support.shape == (result.num_frames,)
+    assert result.target_sha256 == tree.model_sha256 and len(result.target_sha256) == 64
+    assert set(result.info) >= {"tool", "options", "joint_map", "foot_bodies", "summary"}
+
+
+def test_a_planted_foot_is_the_base_and_does_not_move(cmu_on_humanoid):
+    result = cmu_on_humanoid.result
+    foot = result.body_names.index("left_foot")
+    planted = result.support == 1  # left foot is the only support: it is the base
+    both = planted[1:] & planted[:-1]
+    steps = np.linalg.norm(np.diff(result.body_pos[:, foot], axis=0), axis=1)
+    assert both.sum() > 20
+    assert steps[both].max() < 1e-9  # held exactly: one pose per contact phase
+
+
+def test_reference_frame_detection(repo_dir):
+    assert leading_reference_frame(load_clip(sample_path()).motion)
+    assert not leading_reference_frame(load_clip(repo_dir / MIXAMO).motion)
+
+
+def test_clamp_reach_pulls_far_goals_in_along_the_line():
+    anchors = np.zeros((3, 3))
+    targets = np.array([[0.5, 0.0, 0.0], [0.0, 2.0, 0.0], [0.0, 0.0, 0.0]])
+    out = clamp_reach(targets, anchors, 1.0)
+    np.testing.assert_allclose(out, [[0.5, 0, 0], [0, 1.0, 0], [0, 0, 0]], atol=1e-12)
+
+
+def test_priorities_must_name_every_group_once():
+    with pytest.raises(UnknownNameError, match="valid: support_foot, swing_foot, pelvis, head, hands"):
+        RunOptions(priorities=("support_foot", "feet"))
+    with pytest.raises(RetargetError, match="support_foot first"):
+        RunOptions(priorities=("swing_foot", "support_foot", "pelvis", "head", "hands"))
