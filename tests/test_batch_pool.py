@@ -36,7 +36,7 @@ def test_pool_of_two_equals_in_process_run(tmp_path):
     for name in ("mixamo/free", "cmu/walk120"):
         np.testing.assert_array_equal(npz_qpos(tmp_path / "pool" / f"{name}.npz"),
                                       npz_qpos(tmp_path / "inline" / f"{name}.npz"))
-    assert pooled.records[1]["frames"] == 120
+    assert pooled.records[1]["frames"] == 119  # the CMU T-pose added at frame 0 is dropped
 
 
 def test_ctrl_c_keeps_finished_outputs_only_and_exits_130(tmp_path):
