@@ -20,12 +20,13 @@ import numpy as np
 
 from . import __version__
 from .contacts import ContactOptions, detect_feet_contacts
+from .conventions import quat_to_matrix
 from .errors import RetargetError, UnknownNameError
 from .ik import Effector, SolverOptions, solve
 from .io import load_clip
 from .jointmap import SourceMap, TargetMap, load_target_map, resolve_source_map
 from .kinematics import forward_kinematics
-from .mjcf import KinematicTree, compile_mjcf, forward_kinematics as tree_fk, load_model
+from .mjcf import HINGE, SLIDE, KinematicTree, compile_mjcf, forward_kinematics as tree_fk, load_model
 from .planting import REPLANT_GAP_S, SupportPlan, blend_toward_planted, plan_support
 from .resources import sample_path, skeleton_path
 from .result import RetargetResult, Support
@@ -131,21 +132,34 @@ def _toe_joint(motion: Motion, source_map: SourceMap, foot_role: str, toe_role: 
     return children[0] if children else ankle
 
 
-def sole_heights(model: mujoco.MjModel, tree: KinematicTree, bodies: list[int]) -> np.ndarray:
-    """Height of each body's origin above the lowest point of its subtree's geoms at qpos0 [m]."""
+def foot_outlines(model: mujoco.MjModel, tree: KinematicTree, bodies: list[int]) -> list[np.ndarray]:
+    """Per body, the corners (K, 3) of its subtree's geom bounding boxes in the body frame [m]."""
     data = mujoco.MjData(model)
     mujoco.mj_kinematics(model, data)
+    signs = np.array(np.meshgrid([-1, 1], [-1, 1], [-1, 1])).reshape(3, -1).T
     out = []
     for body in bodies:
         subtree = [b for b in range(model.nbody) if _is_in_subtree(tree, body, b)]
-        lowest = np.inf
+        corners = [np.zeros((1, 3))]
         for g in np.flatnonzero(np.isin(model.geom_bodyid, subtree)):
-            center, half = model.geom_aabb[g, :3], model.geom_aabb[g, 3:]
-            corners = center + half * np.array(np.meshgrid([-1, 1], [-1, 1], [-1, 1])).reshape(3, -1).T
-            world = data.geom_xpos[g] + corners @ data.geom_xmat[g].reshape(3, 3).T
-            lowest = min(lowest, float(world[:, 2].min()))
-        out.append(data.xpos[body, 2] - (lowest if np.isfinite(lowest) else 0.0))
-    return np.array(out)
+            local = model.geom_aabb[g, :3] + model.geom_aabb[g, 3:] * signs
+            world = data.geom_xpos[g] + local @ data.geom_xmat[g].reshape(3, 3).T
+            corners.append((world - data.xpos[body]) @ data.xmat[body].reshape(3, 3))
+        out.append(np.concatenate(corners))
+    return out
+
+
+def sole_heights(outlines: list[np.ndarray], rest_quat: np.ndarray) -> np.ndarray:
+    """Height of each foot body above its lowest point in the rest orientation [m]."""
+    return np.array([-float((outline @ quat_to_matrix(q).T)[:, 2].min()) for outline, q in zip(outlines, rest_quat)])
+
+
+def lift_above_floor(pos: np.ndarray, quat: np.ndarray, outline: np.ndarray) -> np.ndarray:
+    """Foot targets (F, 3) raised where the foot, posed at (pos, quat), would dip below z = 0."""
+    lowest = pos[:, 2] + np.einsum("fij,kj->fki", quat_to_matrix(quat), outline)[:, :, 2].min(axis=1)
+    lifted = pos.copy()
+    lifted[:, 2] -= np.minimum(lowest, 0.0)
+    return lifted
 
 
 def _is_in_subtree(tree: KinematicTree, root: int, body: int) -> bool:
@@ -281,7 +295,7 @@ def build_effectors(tree: KinematicTree, target_map: TargetMap, options: RunOpti
 def effector_targets(effectors: list[Effector], src: Motion, src_pos: np.ndarray, body_pos: np.ndarray,
                      body_quat: np.ndarray, plan: SupportPlan, source_map: SourceMap, tree: KinematicTree,
                      target_map: TargetMap, ankles: list[int], foot_bodies: list[int],
-                     blend_frames: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                     blend_frames: int, outlines: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Targets (F, E, 3), orientations (F, E, 4) and the on/off mask (F, E) of every effector.
 
     Swing feet follow the scaled source's ankles (eased into landings), with the transferred
@@ -296,8 +310,10 @@ def effector_targets(effectors: list[Effector], src: Motion, src_pos: np.ndarray
     active = np.ones((frames, len(effectors)), bool)
     for k, side in enumerate(("left", "right")):
         swing, held = names.index(f"{side}_foot"), names.index(f"{side}_foot_planted")
-        target_pos[:, swing], target_quat[:, swing] = blend_toward_planted(
+        swing_pos, target_quat[:, swing] = blend_toward_planted(
             src_pos[:, ankles[k]], body_quat[:, foot_bodies[k]], plan, k, blend_frames)
+        # A swing foot never dips into the floor (the target's foot may be longer than the actor's).
+        target_pos[:, swing] = lift_above_floor(swing_pos, target_quat[:, swing], outlines[k])
         planted = np.isfinite(plan.planted_pos[:, k, 0])
         target_pos[planted, held], target_quat[planted, held] = plan.planted_pos[planted, k], plan.planted_quat[planted, k]
         active[:, swing] = ~planted
@@ -340,6 +356,48 @@ def clamp_reach(targets: np.ndarray, anchors: np.ndarray, reach: float) -> np.nd
     length = np.linalg.norm(offset, axis=1, keepdims=True)
     scale = np.minimum(1.0, reach / np.maximum(length, 1e-12))
     return anchors + offset * scale
+
+
+#: Per-frame joint-step clamp of the upper body (paper 10: clamp large angular displacements
+#: between updates): at most this many radians per frame, nor faster than MAX_JOINT_SPEED_RAD_S,
+#: unless the rotation transfer itself moves faster.
+MAX_JOINT_STEP_RAD = 0.3
+MAX_JOINT_SPEED_RAD_S = 30.0
+
+
+def leg_bodies(tree: KinematicTree, foot_bodies: list[int]) -> set[int]:
+    """Bodies on the paths from the root to each foot, and the feet's subtrees: their joints
+    hold the planted feet and must follow the solver exactly."""
+    legs: set[int] = set()
+    for foot in foot_bodies:
+        b = foot
+        while b > 0:
+            legs.add(b)
+            b = int(tree.body_parent[b])
+    legs |= {b for b in range(1, tree.num_bodies) if any(_is_in_subtree(tree, f, b) for f in foot_bodies)}
+    return legs
+
+
+def clamp_upper_body_steps(tree: KinematicTree, qpos: np.ndarray, qpos_transfer: np.ndarray, fps: float,
+                           foot_bodies: list[int]) -> np.ndarray:
+    """qpos (F, nq) with the hinge/slide joints off the legs rate-limited frame to frame.
+
+    The IK may jump between equivalent arm or neck poses (a nearly straight arm's twist, a head
+    at the edge of its reach); the rotation transfer does not, so each such joint may move per
+    frame at most max(MAX_JOINT_STEP_RAD, the transfer's own step). Leg joints are left alone:
+    they carry the planted feet, and nothing above the pelvis moves a foot or the pelvis.
+    """
+    legs = leg_bodies(tree, foot_bodies)
+    cols = [int(tree.jnt_qposadr[j]) for j in range(len(tree.joint_names))
+            if tree.jnt_type[j] in (HINGE, SLIDE) and int(tree.jnt_body[j]) not in legs]
+    if not cols or qpos.shape[0] < 2:
+        return qpos
+    limit = min(MAX_JOINT_STEP_RAD, MAX_JOINT_SPEED_RAD_S / fps)
+    allowed = np.maximum(limit, np.abs(np.diff(qpos_transfer[:, cols], axis=0)))
+    out = qpos.copy()
+    for f in range(1, qpos.shape[0]):
+        out[f, cols] = out[f - 1, cols] + np.clip(qpos[f, cols] - out[f - 1, cols], -allowed[f - 1], allowed[f - 1])
+    return out
 
 
 def reported_effectors(effectors: list[Effector], error_m: np.ndarray, target_pos: np.ndarray,
@@ -409,7 +467,8 @@ def retarget_motion(motion: Motion, source_map: SourceMap, tree: KinematicTree, 
 
     foot_bodies = [tree.body(target_map.roles[r]) for r in FOOT_ROLES]
     _, rest_quat = tree_fk(tree, tree.qpos0[None])
-    rest_heights = sole_heights(model, tree, foot_bodies)
+    outlines = foot_outlines(model, tree, foot_bodies)
+    rest_heights = sole_heights(outlines, rest_quat[0, foot_bodies])
     gap = int(round(REPLANT_GAP_S * src.fps))
     if options.flat_feet:
         plan = plan_support(contacts, src_pos[:, ankles], body_quat[:, foot_bodies], rest_heights,
@@ -422,7 +481,7 @@ def retarget_motion(motion: Motion, source_map: SourceMap, tree: KinematicTree, 
     pelvis_body = tree.body(target_map.roles["pelvis"])
     target_pos, target_quat, active = effector_targets(effectors, src, src_pos, body_pos, body_quat, plan,
                                                        source_map, tree, target_map, ankles, foot_bodies,
-                                                       max(1, int(round(options.blend_s * src.fps))))
+                                                       max(1, int(round(options.blend_s * src.fps))), outlines)
     base_body = np.full(frames, pelvis_body)
     base_pos, base_quat = body_pos[:, pelvis_body].copy(), body_quat[:, pelvis_body].copy()
     for k in range(2):
@@ -443,12 +502,15 @@ def retarget_motion(motion: Motion, source_map: SourceMap, tree: KinematicTree, 
             target_pos[:, k] = clamp_reach(target_pos[:, k], anchor,
                                            REACH_MARGIN * limb_reach(tree, target_map, roles, windows))
     solved = solve(tree, effectors, target_pos, target_quat, active, base_body, qpos_init, hints)
-    names, errors, targets = reported_effectors(effectors, solved.error_m, target_pos, active)
-    xpos, xquat = tree_fk(tree, solved.qpos)
+    qpos = clamp_upper_body_steps(tree, solved.qpos, qpos_transfer, src.fps, foot_bodies)
+    xpos, xquat = tree_fk(tree, qpos)
+    # Errors of the final pose (every effector sits at its body's origin).
+    error_m = np.linalg.norm(xpos[:, [tree.body(e.body) for e in effectors]] - target_pos, axis=-1) * active
+    names, errors, targets = reported_effectors(effectors, error_m, target_pos, active)
     elapsed = time.perf_counter() - started
 
     result = RetargetResult(
-        fps=src.fps, qpos=solved.qpos, joint_names=tree.joint_names, body_names=tree.body_names,
+        fps=src.fps, qpos=qpos, joint_names=tree.joint_names, body_names=tree.body_names,
         body_parents=tree.body_parent, body_pos=xpos, body_quat=xquat, contacts=contacts,
         support=plan.support, effector_names=tuple(names), effector_error=errors,
         effector_targets=targets, target_model=tree.model_path, target_sha256=tree.model_sha256,
