@@ -109,13 +109,13 @@
 
     <body name="pelvis" pos="0 0 0.97">
       <freejoint name="root"/>
-      <geom name="pelvis" fromto="-0.01 -0.08 0 -0.01 0.08 0" size="0.09" mass="10.2"/>
+      <geom name="pelvis" fromto="-0.01 -0.065 0 -0.01 0.065 0" size="0.09" mass="10.2"/>
 
       <body name="lumbar" pos="0 0 0.07">
         <joint name="lumbar_flexion" axis="0 1 0" range="-15 40" class="spine"/>
         <joint name="lumbar_lateral" axis="-1 0 0" range="-15 15" class="spine"/>
         <joint name="lumbar_rotation" axis="0 0 1" range="-10 10" class="spine"/>
-        <geom name="abdomen" fromto="0 -0.07 0.09 0 0.07 0.09" size="0.085" mass="10.0"/>
+        <geom name="abdomen" fromto="0 -0.045 0.09 0 0.045 0.09" size="0.08" mass="10.0"/>
 
         <body name="chest" pos="0 0 0.17">
           <joint name="chest_flexion" axis="0 1 0" range="-10 20" class="spine"/>
