@@ -358,6 +358,39 @@ def clamp_reach(targets: np.ndarray, anchors: np.ndarray, reach: float) -> np.nd
     return anchors + offset * scale
 
 
+#: A frame whose worst error exceeds both this [m] and OUTLIER_RATIO times its neighbours' is
+#: solved again from the previous frame's solution (a poor start from the transfer).
+OUTLIER_ERROR_M = 0.005
+OUTLIER_RATIO = 2.0
+
+
+def resolve_outliers(tree: KinematicTree, effectors: list[Effector], target_pos: np.ndarray, target_quat: np.ndarray,
+                     active: np.ndarray, base_body: np.ndarray, base_pos: np.ndarray, base_quat: np.ndarray,
+                     options: SolverOptions, solved, rounds: int = 2):
+    """Re-solve isolated bad frames from their predecessor's solution; keep what is better.
+
+    Every frame starts from its own rotation transfer, which is coherent but now and then lands
+    the CCD in a poor minimum for one frame; its neighbour's solution is a start close to the
+    answer. Returns an IKResult-like tuple with the improved frames replaced.
+    """
+    qpos, error = solved.qpos.copy(), solved.error_m.copy()
+    oerr, iters, success = solved.orientation_error_rad.copy(), solved.iterations.copy(), solved.success.copy()
+    for _ in range(rounds):
+        worst = error.max(axis=1)
+        around = np.maximum(np.r_[worst[1:2], worst[:-1]], np.r_[worst[1:], worst[-2:-1]])
+        bad = np.flatnonzero((worst > OUTLIER_ERROR_M) & (worst > OUTLIER_RATIO * around))
+        bad = bad[bad > 0]
+        if bad.size == 0:
+            break
+        start = place_bases(tree, qpos[bad - 1], base_body[bad], base_pos[bad], base_quat[bad], np.arange(bad.size))
+        again = solve(tree, effectors, target_pos[bad], target_quat[bad], active[bad], base_body[bad], start, options)
+        better = again.error_m.max(axis=1) < worst[bad]
+        keep = bad[better]
+        qpos[keep], error[keep] = again.qpos[better], again.error_m[better]
+        oerr[keep], iters[keep], success[keep] = again.orientation_error_rad[better], iters[keep] + again.iterations[better], again.success[better]
+    return type(solved)(qpos, error, oerr, iters, success)
+
+
 #: Per-frame joint-step clamp of the upper body (paper 10: clamp large angular displacements
 #: between updates): at most this many radians per frame, nor faster than MAX_JOINT_SPEED_RAD_S,
 #: unless the rotation transfer itself moves faster.
@@ -502,6 +535,8 @@ def retarget_motion(motion: Motion, source_map: SourceMap, tree: KinematicTree, 
             target_pos[:, k] = clamp_reach(target_pos[:, k], anchor,
                                            REACH_MARGIN * limb_reach(tree, target_map, roles, windows))
     solved = solve(tree, effectors, target_pos, target_quat, active, base_body, qpos_init, hints)
+    solved = resolve_outliers(tree, effectors, target_pos, target_quat, active, base_body, base_pos, base_quat,
+                              hints, solved)
     qpos = clamp_upper_body_steps(tree, solved.qpos, qpos_transfer, src.fps, foot_bodies)
     xpos, xquat = tree_fk(tree, qpos)
     # Errors of the final pose (every effector sits at its body's origin).
