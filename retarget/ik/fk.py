@@ -29,7 +29,14 @@ def forward(b_parent, b_pos, b_mat, b_jntadr, b_jntnum, j_type, j_qadr, j_pos, j
 
     Plain arrays, not the namedtuple: numba increfs every member of a tuple argument.
     """
-    nb = b_parent.shape[0]
+    forward_upto(b_parent, b_pos, b_mat, b_jntadr, b_jntnum, j_type, j_qadr, j_pos, j_axis, j_q0, qpos, xpos, xmat,
+                 janchor, jaxis, jframe, scratch, b_parent.shape[0])
+
+
+@njit(cache=True)
+def forward_upto(b_parent, b_pos, b_mat, b_jntadr, b_jntnum, j_type, j_qadr, j_pos, j_axis, j_q0,
+                 qpos, xpos, xmat, janchor, jaxis, jframe, scratch, nb):
+    """`forward` for bodies 0..nb-1 only (parents precede children; the rest are left as they were)."""
     for i in range(3):
         xpos[0, i] = 0.0
         for k in range(3):
@@ -42,7 +49,10 @@ def forward(b_parent, b_pos, b_mat, b_jntadr, b_jntnum, j_type, j_qadr, j_pos, j
         px = xpos[p, 0] + xmat[p, 0, 0] * b_pos[b, 0] + xmat[p, 0, 1] * b_pos[b, 1] + xmat[p, 0, 2] * b_pos[b, 2]
         py = xpos[p, 1] + xmat[p, 1, 0] * b_pos[b, 0] + xmat[p, 1, 1] * b_pos[b, 1] + xmat[p, 1, 2] * b_pos[b, 2]
         pz = xpos[p, 2] + xmat[p, 2, 0] * b_pos[b, 0] + xmat[p, 2, 1] * b_pos[b, 1] + xmat[p, 2, 2] * b_pos[b, 2]
-        matmul3(xmat[p], b_mat[b], mat)
+        # Scalar indexing throughout (no row views): every view costs an atomic incref/decref pair.
+        for i in range(3):
+            for k in range(3):
+                mat[i, k] = xmat[p, i, 0] * b_mat[b, 0, k] + xmat[p, i, 1] * b_mat[b, 1, k] + xmat[p, i, 2] * b_mat[b, 2, k]
         start = b_jntadr[b]
         for j in range(start, start + b_jntnum[b]):
             t = j_type[j]
@@ -56,14 +66,13 @@ def forward(b_parent, b_pos, b_mat, b_jntadr, b_jntnum, j_type, j_qadr, j_pos, j
                     for k in range(3):
                         jframe[j, i, k] = mat[i, k]
                 continue
-            jp = j_pos[j]
-            ax = px + mat[0, 0] * jp[0] + mat[0, 1] * jp[1] + mat[0, 2] * jp[2]
-            ay = py + mat[1, 0] * jp[0] + mat[1, 1] * jp[1] + mat[1, 2] * jp[2]
-            az = pz + mat[2, 0] * jp[0] + mat[2, 1] * jp[1] + mat[2, 2] * jp[2]
+            jp0, jp1, jp2 = j_pos[j, 0], j_pos[j, 1], j_pos[j, 2]
+            ax = px + mat[0, 0] * jp0 + mat[0, 1] * jp1 + mat[0, 2] * jp2
+            ay = py + mat[1, 0] * jp0 + mat[1, 1] * jp1 + mat[1, 2] * jp2
+            az = pz + mat[2, 0] * jp0 + mat[2, 1] * jp1 + mat[2, 2] * jp2
             janchor[j, 0], janchor[j, 1], janchor[j, 2] = ax, ay, az
-            la = j_axis[j]
             for i in range(3):
-                jaxis[j, i] = mat[i, 0] * la[0] + mat[i, 1] * la[1] + mat[i, 2] * la[2]
+                jaxis[j, i] = mat[i, 0] * j_axis[j, 0] + mat[i, 1] * j_axis[j, 1] + mat[i, 2] * j_axis[j, 2]
             if t == _BALL:
                 # Only ball joints use their pre-joint frame (hinge/slide frames stay unset).
                 for i in range(3):
@@ -76,16 +85,16 @@ def forward(b_parent, b_pos, b_mat, b_jntadr, b_jntnum, j_type, j_qadr, j_pos, j
                 pz += jaxis[j, 2] * d
                 continue
             if t == _HINGE:
-                axis_angle_matrix(la, qpos[a] - j_q0[j], rloc)
+                axis_angle_matrix(j_axis[j], qpos[a] - j_q0[j], rloc)
             else:
                 quat_to_matrix(qpos[a:a + 4], rloc)
             matmul3(mat, rloc, tmp)
             for i in range(3):
                 for k in range(3):
                     mat[i, k] = tmp[i, k]
-            px = ax - (mat[0, 0] * jp[0] + mat[0, 1] * jp[1] + mat[0, 2] * jp[2])
-            py = ay - (mat[1, 0] * jp[0] + mat[1, 1] * jp[1] + mat[1, 2] * jp[2])
-            pz = az - (mat[2, 0] * jp[0] + mat[2, 1] * jp[1] + mat[2, 2] * jp[2])
+            px = ax - (mat[0, 0] * jp0 + mat[0, 1] * jp1 + mat[0, 2] * jp2)
+            py = ay - (mat[1, 0] * jp0 + mat[1, 1] * jp1 + mat[1, 2] * jp2)
+            pz = az - (mat[2, 0] * jp0 + mat[2, 1] * jp1 + mat[2, 2] * jp2)
         xpos[b, 0], xpos[b, 1], xpos[b, 2] = px, py, pz
         for i in range(3):
             for k in range(3):
@@ -160,13 +169,23 @@ def effector_errors(pe, re, pt, rt, act, has_quat, err, oerr, scratch):
             oerr[e] = 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")  # inlined: a call would incref every array of m and st
 def refresh(m, st, base, bpos, bmat, pt, rt, act, has_quat):
     """Forward kinematics from st.q, base placement, effector state and errors."""
-    forward(m.b_parent, m.b_pos, m.b_mat, m.b_jntadr, m.b_jntnum, m.j_type, m.j_qadr, m.j_pos, m.j_axis, m.j_q0,
-            st.q, st.xpos, st.xmat, st.janchor, st.jaxis, st.jframe, st.fk_scratch)
-    place_base(m.free_jnt, m.free_body, m.free_sub, m.b_jntadr, m.b_jntnum, m.j_qadr, base, bpos, bmat, st.q,
-               st.xpos, st.xmat, st.janchor, st.jaxis, st.jframe, st.fk_scratch)
+    if base == m.free_body and m.free_jnt >= 0:
+        # The base is the free joint's own body: writing its pose into the free joint places it
+        # (the rigid move of `place_base` would be the identity after forward kinematics).
+        a = m.j_qadr[m.free_jnt]
+        for i in range(3):
+            st.q[a + i] = bpos[i]
+        matrix_to_quat(bmat, st.q[a + 3:a + 7])
+        forward(m.b_parent, m.b_pos, m.b_mat, m.b_jntadr, m.b_jntnum, m.j_type, m.j_qadr, m.j_pos, m.j_axis,
+                m.j_q0, st.q, st.xpos, st.xmat, st.janchor, st.jaxis, st.jframe, st.fk_scratch)
+    else:
+        forward(m.b_parent, m.b_pos, m.b_mat, m.b_jntadr, m.b_jntnum, m.j_type, m.j_qadr, m.j_pos, m.j_axis,
+                m.j_q0, st.q, st.xpos, st.xmat, st.janchor, st.jaxis, st.jframe, st.fk_scratch)
+        place_base(m.free_jnt, m.free_body, m.free_sub, m.b_jntadr, m.b_jntnum, m.j_qadr, base, bpos, bmat,
+                   st.q, st.xpos, st.xmat, st.janchor, st.jaxis, st.jframe, st.fk_scratch)
     effector_state(m.e_body, m.e_point, st.xpos, st.xmat, st.pe, st.re)
     effector_errors(st.pe, st.re, pt, rt, act, has_quat, st.err, st.oerr, st.fk_scratch)
 
@@ -183,8 +202,11 @@ def body_poses(b_parent, b_pos, b_mat, b_jntadr, b_jntnum, j_type, j_qadr, j_pos
     jaxis = np.zeros((nj, 3))
     jframe = np.zeros((nj, 3, 3))
     scratch = np.zeros((3, 3, 3))
+    upto = 1
+    for f in range(bodies.shape[0]):
+        upto = max(upto, bodies[f] + 1)
     for f in range(qpos.shape[0]):
-        forward(b_parent, b_pos, b_mat, b_jntadr, b_jntnum, j_type, j_qadr, j_pos, j_axis, j_q0, qpos[f], xpos,
-                xmat, janchor, jaxis, jframe, scratch)
+        forward_upto(b_parent, b_pos, b_mat, b_jntadr, b_jntnum, j_type, j_qadr, j_pos, j_axis, j_q0, qpos[f], xpos,
+                     xmat, janchor, jaxis, jframe, scratch, upto)
         out_pos[f] = xpos[bodies[f]]
         out_mat[f] = xmat[bodies[f]]

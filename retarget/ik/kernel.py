@@ -125,9 +125,23 @@ def two_bone(m, pl, slot, st, pt, act):
 
 
 @njit(cache=True)
+def reached(e, act, err, oerr, e_tol, e_ow, has_quat, otol):
+    """`satisfied` on plain arrays: numba increfs every member of a tuple argument on each call,
+    which made these per-effector checks a large share of the solve time."""
+    if not act[e]:
+        return True
+    if err[e] > e_tol[e]:
+        return False
+    if has_quat and e_ow[e] > 0.0 and oerr[e] > otol:
+        return False
+    return True
+
+
+@njit(cache=True)
 def all_done(m, st, act, has_quat, otol):
-    for e in range(m.e_body.shape[0]):
-        if not satisfied(m, e, st, act, has_quat, otol):
+    err, oerr, e_tol, e_ow = st.err, st.oerr, m.e_tol, m.e_ow
+    for e in range(e_tol.shape[0]):
+        if act[e] and (err[e] > e_tol[e] or (has_quat and e_ow[e] > 0.0 and oerr[e] > otol)):
             return False
     return True
 
@@ -152,7 +166,7 @@ def frame_cost(m, st, act, has_quat, otol, guard):
 def stuck_at_limit(m, pl, slot, st, act, has_quat, otol):
     """An unsatisfied effector has a joint of its chain on a range end."""
     for e in range(m.e_body.shape[0]):
-        if satisfied(m, e, st, act, has_quat, otol):
+        if reached(e, act, st.err, st.oerr, m.e_tol, m.e_ow, has_quat, otol):
             continue
         for j in range(m.j_type.shape[0]):
             if not pl.infl[slot, j, e]:
@@ -178,7 +192,7 @@ def perturb(m, pl, slot, st, act, has_quat, otol, spread):
     for j in range(nj):
         serve = False
         for e in range(m.e_body.shape[0]):
-            if pl.infl[slot, j, e] and not satisfied(m, e, st, act, has_quat, otol):
+            if pl.infl[slot, j, e] and not reached(e, act, st.err, st.oerr, m.e_tol, m.e_ow, has_quat, otol):
                 serve = True
         if not serve:
             continue

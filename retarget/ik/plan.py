@@ -13,8 +13,9 @@ from collections.abc import Sequence
 import numpy as np
 
 from ..errors import UnknownNameError, ValidationError
-from ..mjcf import BALL, FREE, HINGE, SLIDE, KinematicTree, forward_kinematics
+from ..mjcf import BALL, FREE, HINGE, SLIDE, KinematicTree
 from ..conventions import quat_to_matrix
+from .fk import forward
 from .problem import Effector, Order, PriorityMode, SolverOptions
 from .reroot import ancestors, base_tables, dof_path, subtree_mask
 
@@ -137,8 +138,11 @@ def _two_bone_pairs(tree: KinematicTree, m: ModelArrays, root: int) -> tuple[np.
     ne = len(m.e_body)
     knee = np.full(ne, -1, dtype=np.int64)
     hip = np.full(ne, -1, dtype=np.int64)
-    xpos, xquat = forward_kinematics(tree, tree.qpos0[None])
-    xpos, xmat = xpos[0], quat_to_matrix(xquat[0])
+    nb, nj = tree.num_bodies, len(m.j_type)
+    xpos, xmat = np.zeros((nb, 3)), np.zeros((nb, 3, 3))
+    forward(m.b_parent, m.b_pos, m.b_mat, m.b_jntadr, m.b_jntnum, m.j_type, m.j_qadr, m.j_pos, m.j_axis, m.j_q0,
+            np.ascontiguousarray(tree.qpos0, dtype=float), xpos, xmat, np.zeros((nj, 3)), np.zeros((nj, 3)),
+            np.zeros((nj, 3, 3)), np.zeros((3, 3, 3)))
     for e in range(ne):
         chain = [j for j, s in dof_path(tree, root, int(m.e_body[e])) if s > 0]
         p_eff = xpos[m.e_body[e]] + xmat[m.e_body[e]] @ m.e_point[e]

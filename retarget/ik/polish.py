@@ -87,7 +87,7 @@ def row_scale(level, focus, guard, lower):
     return lower ** (level - focus)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")  # inlined: a call would incref every array of m and st
 def _residual(m, st, pt, rt, act, has_quat, guard, rows_e, rows_kind, r, focus, lower):
     rv = np.empty(3)
     rel = np.empty((3, 3))
@@ -174,23 +174,28 @@ def polish(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard)
     # every joint serving an active effector (a satisfied effector's joints must be free to hold
     # it while a lower level moves what it hangs on); rows: every active effector they move.
     otol = opt.orientation_tolerance_rad
+    # Tuple members bound once: numba increfs a member on every access inside the loops.
+    j_type, j_qadr, j_lo, j_hi = m.j_type, m.j_qadr, m.j_lo, m.j_hi
+    e_level, e_weight, e_ow, e_tol = m.e_level, m.e_weight, m.e_ow, m.e_tol
+    q, pe, err, oerr, jaxis, jframe = st.q, st.pe, st.err, st.oerr, st.jaxis, st.jframe
+    side_s, moves_s, infl_s = pl.side[slot], pl.moves[slot], pl.infl[slot]
     col_j = np.empty(3 * nj, dtype=np.int64)
     col_c = np.empty(3 * nj, dtype=np.int64)
     row_on = np.zeros(ne, dtype=np.bool_)
     nc = 0
     for j in range(nj):
-        t = m.j_type[j]
+        t = j_type[j]
         if t != _HINGE and t != _SLIDE and t != _BALL:
             continue
         serve = False
         for e in range(ne):
-            if act[e] and pl.infl[slot, j, e] and (guard or st.err[e] > m.e_tol[e] or (
-                    has_quat and m.e_ow[e] > 0.0 and st.oerr[e] > otol)):
+            if act[e] and infl_s[j, e] and (guard or err[e] > e_tol[e] or (
+                    has_quat and e_ow[e] > 0.0 and oerr[e] > otol)):
                 serve = True
         if not serve:
             continue
         for e in range(ne):
-            if act[e] and pl.moves[slot, j, e]:
+            if act[e] and moves_s[j, e]:
                 row_on[e] = True
         for c in range(3 if t == _BALL else 1):
             col_j[nc] = j
@@ -199,7 +204,7 @@ def polish(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard)
     nr = 0
     for e in range(ne):
         if row_on[e]:
-            nr += 6 if (has_quat and m.e_ow[e] > 0.0) else 3
+            nr += 6 if (has_quat and e_ow[e] > 0.0) else 3
     if nc == 0 or nr == 0:
         return 0
     rows_e = np.empty(nr, dtype=np.int64)
@@ -210,7 +215,7 @@ def polish(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard)
             for i in range(3):
                 rows_e[k], rows_kind[k] = e, 0
                 k += 1
-            if has_quat and m.e_ow[e] > 0.0:
+            if has_quat and e_ow[e] > 0.0:
                 for i in range(3):
                     rows_e[k], rows_kind[k] = e, 1
                     k += 1
@@ -252,35 +257,35 @@ def polish(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard)
                 jac[row, col] = 0.0
         for col in range(nc):
             j = col_j[col]
-            t = m.j_type[j]
-            side = pl.side[slot, j]
+            t = j_type[j]
+            side = side_s[j]
             if t == _BALL:
-                ax0 = st.jframe[j, 0, col_c[col]]
-                ax1 = st.jframe[j, 1, col_c[col]]
-                ax2 = st.jframe[j, 2, col_c[col]]
+                ax0 = jframe[j, 0, col_c[col]]
+                ax1 = jframe[j, 1, col_c[col]]
+                ax2 = jframe[j, 2, col_c[col]]
             else:
-                ax0, ax1, ax2 = st.jaxis[j, 0], st.jaxis[j, 1], st.jaxis[j, 2]
-            p = st.janchor[j]
+                ax0, ax1, ax2 = jaxis[j, 0], jaxis[j, 1], jaxis[j, 2]
+            p0, p1, p2 = st.janchor[j, 0], st.janchor[j, 1], st.janchor[j, 2]
             for row in range(0, nr, 3):
                 e = rows_e[row]
-                if not pl.moves[slot, j, e]:
+                if not moves_s[j, e]:
                     continue
-                scale = row_scale(m.e_level[e], focus, guard, lower)
+                scale = row_scale(e_level[e], focus, guard, lower)
                 if rows_kind[row] == 0:
-                    w = side * math.sqrt(m.e_weight[e] * scale)
+                    w = side * math.sqrt(e_weight[e] * scale)
                     if t == _SLIDE:
                         jac[row, col] = w * ax0
                         jac[row + 1, col] = w * ax1
                         jac[row + 2, col] = w * ax2
                     else:
-                        dx0 = st.pe[e, 0] - p[0]
-                        dx1 = st.pe[e, 1] - p[1]
-                        dx2 = st.pe[e, 2] - p[2]
+                        dx0 = pe[e, 0] - p0
+                        dx1 = pe[e, 1] - p1
+                        dx2 = pe[e, 2] - p2
                         jac[row, col] = w * (ax1 * dx2 - ax2 * dx1)
                         jac[row + 1, col] = w * (ax2 * dx0 - ax0 * dx2)
                         jac[row + 2, col] = w * (ax0 * dx1 - ax1 * dx0)
                 elif t != _SLIDE:
-                    w = side * math.sqrt(m.e_weight[e] * m.e_ow[e] * scale)
+                    w = side * math.sqrt(e_weight[e] * e_ow[e] * scale)
                     jac[row, col] = w * ax0
                     jac[row + 1, col] = w * ax1
                     jac[row + 2, col] = w * ax2
@@ -315,40 +320,40 @@ def polish(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard)
             again = False
             for col in range(nc):
                 j = col_j[col]
-                t = m.j_type[j]
+                t = j_type[j]
                 if frozen[col] or t == _BALL:
                     continue
-                qv = q_old[m.j_qadr[j]]
-                if (qv <= m.j_lo[j] + 1e-9 and dx[col] < 0.0) or (qv >= m.j_hi[j] - 1e-9 and dx[col] > 0.0):
+                qv = q_old[j_qadr[j]]
+                if (qv <= j_lo[j] + 1e-9 and dx[col] < 0.0) or (qv >= j_hi[j] - 1e-9 and dx[col] > 0.0):
                     frozen[col] = True
                     again = True
             if not again:
                 break
         # Apply the step to a copy of the start configuration.
         for i in range(q_old.shape[0]):
-            st.q[i] = q_old[i]
+            q[i] = q_old[i]
         col = 0
         while col < nc:
             j = col_j[col]
-            t = m.j_type[j]
-            qa = m.j_qadr[j]
+            t = j_type[j]
+            qa = j_qadr[j]
             if t == _BALL:
                 for i in range(3):
                     rv[i] = 0.0 if frozen[col + i] else dx[col + i]
                 rotvec_to_quat(rv, dq)
                 for i in range(4):
-                    qc[i] = st.q[qa + i]
+                    qc[i] = q[qa + i]
                 quat_normalize(qc)
                 quat_mul(dq, qc, qn)
                 quat_normalize(qn)
                 if m.j_limited[j]:
                     clamp_ball(qn, m.j_twist_axis[j], m.j_swing_max[j], m.j_twist_max[j], m.j_total_max[j])
                 for i in range(4):
-                    st.q[qa + i] = qn[i]
+                    q[qa + i] = qn[i]
                 col += 3
             else:
                 if not frozen[col]:
-                    st.q[qa] = clamp(st.q[qa] + dx[col], m.j_lo[j], m.j_hi[j])
+                    q[qa] = clamp(q[qa] + dx[col], j_lo[j], j_hi[j])
                 col += 1
         refresh(m, st, base, bpos, bmat, pt, rt, act, has_quat)
         new_cost = _residual(m, st, pt, rt, act, has_quat, guard, rows_e, rows_kind, r, focus, lower)
@@ -362,9 +367,9 @@ def polish(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard)
             improved = True
             lam = max(lam * 0.3, 1e-9)
             for i in range(q_old.shape[0]):
-                q_old[i] = st.q[i]
+                q_old[i] = q[i]
             for e in range(ne):
-                err_old[e] = st.err[e]
+                err_old[e] = err[e]
             if guard:
                 lc_old[:] = lc_new
                 lsat_old[:] = lsat_new
@@ -377,8 +382,8 @@ def polish(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard)
                     cost = _residual(m, st, pt, rt, act, has_quat, guard, rows_e, rows_kind, r, focus, lower)
             done = True
             for e in range(ne):
-                if act[e] and (st.err[e] > m.e_tol[e] or
-                               (has_quat and m.e_ow[e] > 0.0 and st.oerr[e] > opt.orientation_tolerance_rad)):
+                if act[e] and (err[e] > e_tol[e] or
+                               (has_quat and e_ow[e] > 0.0 and oerr[e] > opt.orientation_tolerance_rad)):
                     done = False
             if done:
                 break
@@ -390,7 +395,7 @@ def polish(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard)
                 level_steps = 0
                 lam = opt.polish_damping
             for i in range(q_old.shape[0]):
-                st.q[i] = q_old[i]
+                q[i] = q_old[i]
             refresh(m, st, base, bpos, bmat, pt, rt, act, has_quat)
             cost = _residual(m, st, pt, rt, act, has_quat, guard, rows_e, rows_kind, r, focus, lower)
         if guard and level_steps >= opt.polish_iterations and focus < m.nlevels:
