@@ -84,27 +84,28 @@ def two_bone(m, pl, slot, st, pt, act):
                 claimed = True
         if claimed:
             continue
-        a = st.jaxis[kj]
-        kp = st.janchor[kj]
-        hp = st.janchor[hj]
-        h = hp - kp
-        p = st.pe[e] - kp
-        ha = h[0] * a[0] + h[1] * a[1] + h[2] * a[2]
-        pa = p[0] * a[0] + p[1] * a[1] + p[2] * a[2]
-        hperp = h - ha * a
-        pperp = p - pa * a
+        # Scalars, not small arrays: no allocation or refcounting per effector.
+        a0, a1, a2 = st.jaxis[kj, 0], st.jaxis[kj, 1], st.jaxis[kj, 2]
+        k0, k1, k2 = st.janchor[kj, 0], st.janchor[kj, 1], st.janchor[kj, 2]
+        hp0, hp1, hp2 = st.janchor[hj, 0], st.janchor[hj, 1], st.janchor[hj, 2]
+        h0, h1, h2 = hp0 - k0, hp1 - k1, hp2 - k2
+        p0, p1, p2 = st.pe[e, 0] - k0, st.pe[e, 1] - k1, st.pe[e, 2] - k2
+        ha = h0 * a0 + h1 * a1 + h2 * a2
+        pa = p0 * a0 + p1 * a1 + p2 * a2
+        hperp = (h0 - ha * a0, h1 - ha * a1, h2 - ha * a2)
+        pperp = (p0 - pa * a0, p1 - pa * a1, p2 - pa * a2)
         nh = math.sqrt(hperp[0] ** 2 + hperp[1] ** 2 + hperp[2] ** 2)
         npp = math.sqrt(pperp[0] ** 2 + pperp[1] ** 2 + pperp[2] ** 2)
         if nh < 1e-6 or npp < 1e-6:
             continue
-        d = pt[e] - hp
+        d = (pt[e, 0] - hp0, pt[e, 1] - hp1, pt[e, 2] - hp2)
         d2 = d[0] ** 2 + d[1] ** 2 + d[2] ** 2
         c = (nh * nh + npp * npp + (ha - pa) ** 2 - d2) / (2.0 * nh * npp)
         c = clamp(c, -1.0, 1.0)
         g_des = math.atan2(math.sqrt(max(0.0, 1.0 - c * c)), c)
         cr = hperp[1] * pperp[2] - hperp[2] * pperp[1], hperp[2] * pperp[0] - hperp[0] * pperp[2], \
             hperp[0] * pperp[1] - hperp[1] * pperp[0]
-        g_cur = math.atan2(cr[0] * a[0] + cr[1] * a[1] + cr[2] * a[2],
+        g_cur = math.atan2(cr[0] * a0 + cr[1] * a1 + cr[2] * a2,
                            hperp[0] * pperp[0] + hperp[1] * pperp[1] + hperp[2] * pperp[2])
         qa = m.j_qadr[kj]
         cur = st.q[qa]
