@@ -317,6 +317,13 @@ def polish(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard)
                 else:
                     a[i, i] += lam
             cholesky_solve(a, g, dx)
+            # The same cap per update as the CCD sweeps (paper 10: clamp large angular steps).
+            biggest = 0.0
+            for col in range(nc):
+                biggest = max(biggest, abs(dx[col]))
+            if biggest > opt.max_step_rad:
+                for col in range(nc):
+                    dx[col] *= opt.max_step_rad / biggest
             again = False
             for col in range(nc):
                 j = col_j[col]
