@@ -33,6 +33,9 @@ LEVEL_WEIGHT = 0.1
 #: its rows weigh 1, the rows of the levels above weigh this much (they are held where they
 #: are, a soft null-space projection), the levels below are left for later steps.
 HOLD_WEIGHT = 100.0
+#: Marquardt's scaled damping gets this floor [m^2/rad^2] (a 3 cm moment arm): a joint that
+#: barely moves its effectors (the twist of a nearly straight arm) must not take a huge step.
+DAMPING_FLOOR = 1e-3
 #: A level counts as satisfied, when steps are compared, within this multiple of its tolerance.
 SATISFIED_SLACK = 1.0
 #: The focus moves on from a level only once it is within this fraction of its tolerance, so
@@ -221,6 +224,14 @@ def polish(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard)
                     k += 1
     jac = np.zeros((nr, nc))
     r = np.empty(nr)
+    r_try = np.empty(nr)
+    # Without priorities the damping is a plain lam I, so the step can come from the dual normal
+    # equations dx = J^T (J J^T + lam I)^-1 r: the same step, an nr x nr system instead of nc x nc.
+    dual = (not guard) and nr < nc
+    if dual:
+        jjt = np.empty((nr, nr))
+        ad = np.empty((nr, nr))
+        y = np.empty(nr)
     a = np.empty((nc, nc))
     g = np.empty(nc)
     dx = np.empty(nc)
@@ -243,6 +254,11 @@ def polish(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard)
     lower = LEVEL_WEIGHT
     cost = _residual(m, st, pt, rt, act, has_quat, guard, rows_e, rows_kind, r, focus, lower)
     steps = 0
+    # Without priorities a rejected step leaves q, J and r as they were: the next attempt only
+    # raises the damping (no kinematics refresh, no new Jacobian); `stale` marks st as holding
+    # the rejected trial until the end.
+    need_jac = True
+    stale = False
     # With priorities every level gets its own budget of steps, served most important first.
     budget = opt.polish_iterations * (m.nlevels if guard else 1)
     level_steps = 0
@@ -251,11 +267,11 @@ def polish(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard)
         level_steps += 1
 
         # Jacobian of the weighted residual target - effector w.r.t. the joint coordinates.
-        for row in range(nr):
-            e = rows_e[row]
+        build = need_jac or guard
+        for row in range(nr if build else 0):
             for col in range(nc):
                 jac[row, col] = 0.0
-        for col in range(nc):
+        for col in range(nc if build else 0):
             j = col_j[col]
             t = j_type[j]
             side = side_s[j]
@@ -289,12 +305,41 @@ def polish(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard)
                     jac[row, col] = w * ax0
                     jac[row + 1, col] = w * ax1
                     jac[row + 2, col] = w * ax2
+        if dual and build:
+            for i in range(nr):
+                for i2 in range(i, nr):
+                    s = 0.0
+                    for col in range(nc):
+                        s += jac[i, col] * jac[i2, col]
+                    jjt[i, i2] = s
+                    jjt[i2, i] = s
+        need_jac = False
         for i in range(nc):
             frozen[i] = False
         improved = False
         for attempt in range(2):
+            if dual:
+                # J_f J_f^T + lam I with the frozen columns of J left out (their dx is then 0).
+                for i in range(nr):
+                    for i2 in range(i, nr):
+                        s = jjt[i, i2]
+                        if attempt > 0:
+                            s = 0.0
+                            for col in range(nc):
+                                if not frozen[col]:
+                                    s += jac[i, col] * jac[i2, col]
+                        ad[i, i2] = s
+                        ad[i2, i] = s
+                    ad[i, i] += lam
+                cholesky_solve(ad, r, y)
+                for col in range(nc):
+                    s = 0.0
+                    if not frozen[col]:
+                        for row in range(nr):
+                            s += jac[row, col] * y[row]
+                    dx[col] = s
             # Normal equations with frozen columns removed; one active-set round on the bounds.
-            for i in range(nc):
+            for i in range(nc if not dual else 0):
                 s = 0.0
                 if not frozen[i]:
                     for row in range(nr):
@@ -313,10 +358,11 @@ def polish(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard)
                 if frozen[i]:
                     a[i, i] += 1.0
                 elif guard:
-                    a[i, i] += lam * max(a[i, i], 1e-12)
+                    a[i, i] += lam * (a[i, i] + DAMPING_FLOOR)
                 else:
                     a[i, i] += lam
-            cholesky_solve(a, g, dx)
+            if not dual:
+                cholesky_solve(a, g, dx)
             # The same cap per update as the CCD sweeps (paper 10: clamp large angular steps).
             biggest = 0.0
             for col in range(nc):
@@ -363,7 +409,7 @@ def polish(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard)
                     q[qa] = clamp(q[qa] + dx[col], j_lo[j], j_hi[j])
                 col += 1
         refresh(m, st, base, bpos, bmat, pt, rt, act, has_quat)
-        new_cost = _residual(m, st, pt, rt, act, has_quat, guard, rows_e, rows_kind, r, focus, lower)
+        new_cost = _residual(m, st, pt, rt, act, has_quat, guard, rows_e, rows_kind, r_try, focus, lower)
         if guard:
             level_costs(m, st, act, has_quat, otol, lc_new, lsat_new)
             ok = lexicographic_better(lc_old, lc_new, lsat_old, lsat_new, focus, new_cost < cost)
@@ -371,6 +417,10 @@ def polish(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard)
             ok = new_cost < cost
         if ok:
             cost = new_cost
+            for i in range(nr):
+                r[i] = r_try[i]
+            need_jac = True
+            stale = False
             improved = True
             lam = max(lam * 0.3, 1e-9)
             for i in range(q_old.shape[0]):
@@ -401,10 +451,13 @@ def polish(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard)
                 focus += 1
                 level_steps = 0
                 lam = opt.polish_damping
-            for i in range(q_old.shape[0]):
-                q[i] = q_old[i]
-            refresh(m, st, base, bpos, bmat, pt, rt, act, has_quat)
-            cost = _residual(m, st, pt, rt, act, has_quat, guard, rows_e, rows_kind, r, focus, lower)
+            if guard:
+                for i in range(q_old.shape[0]):
+                    q[i] = q_old[i]
+                refresh(m, st, base, bpos, bmat, pt, rt, act, has_quat)
+                cost = _residual(m, st, pt, rt, act, has_quat, guard, rows_e, rows_kind, r, focus, lower)
+            else:
+                stale = True
         if guard and level_steps >= opt.polish_iterations and focus < m.nlevels:
             focus += 1  # this level's budget is spent: hold it where it is
             level_steps = 0
@@ -412,4 +465,8 @@ def polish(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard)
             cost = _residual(m, st, pt, rt, act, has_quat, guard, rows_e, rows_kind, r, focus, lower)
         elif not improved and lam > 1e6:
             break
+    if stale:
+        for i in range(q_old.shape[0]):
+            q[i] = q_old[i]
+        refresh(m, st, base, bpos, bmat, pt, rt, act, has_quat)
     return steps
