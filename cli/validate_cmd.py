@@ -3,11 +3,10 @@
 from __future__ import annotations
 
 import json
-import os
 import sys
-import tempfile
 from pathlib import Path
 
+from retarget.atomic import atomic_write_text
 from retarget.validation import load_config, load_result_file, to_json, validate_result
 
 from .main import add_command
@@ -38,19 +37,6 @@ def register(subparsers) -> None:
     parser.set_defaults(handler=run)
 
 
-def _write_json(path: Path, payload: dict) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as handle:
-            json.dump(payload, handle, indent=1)
-            handle.write("\n")
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
 def _plot_path(plot: Path, result: Path) -> Path:
     if plot.is_dir() or plot.suffix.lower() != ".png":
         return plot / f"{result.stem}.png"
@@ -71,7 +57,7 @@ def run(args) -> int:
     payload = to_json(report)
     payload["input"] = {"result": str(result_path), **facts}
     if args.output is not None:
-        _write_json(args.output, payload)
+        atomic_write_text(args.output, json.dumps(payload, indent=1) + "\n")
     if args.plot is not None:
         from retarget.validation.plot import plot_report
 

@@ -12,14 +12,13 @@ source_parents (Js,), source_pos (F, Js, 3) world [m] of the scaled source.
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from dataclasses import dataclass, field
 from enum import IntEnum
 from pathlib import Path
 
 import numpy as np
 
+from .atomic import atomic_write
 from .errors import ParseError, ValidationError
 
 
@@ -116,18 +115,6 @@ class RetargetResult:
         return self.qpos.shape[0]
 
 
-def _atomic_write(path: Path, write) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as handle:
-            write(handle)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
 def save_npz(path: str | Path, result: RetargetResult) -> None:
     """Write `result` as NPZ, atomically (temporary file, then rename)."""
     arrays = dict(
@@ -155,7 +142,7 @@ def save_npz(path: str | Path, result: RetargetResult) -> None:
             source_parents=result.source_parents,
             source_pos=result.source_pos,
         )
-    _atomic_write(Path(path), lambda handle: np.savez_compressed(handle, **arrays))
+    atomic_write(path, lambda handle: np.savez_compressed(handle, **arrays))
 
 
 REQUIRED_KEYS = ("fps", "qpos", "joint_names", "body_names", "body_pos", "contacts", "support",

@@ -11,7 +11,7 @@ from pathlib import Path
 
 from .. import __version__
 from .job import Status
-from .manifest import atomic_write_text
+from ..atomic import atomic_write_text
 
 LEADING_COLUMNS = ("clip", "status", "previous_status", "frames", "fps", "time_s", "frames_per_s",
                    "skate_left_source_cm_s", "skate_left_result_cm_s",

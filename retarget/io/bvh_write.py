@@ -9,8 +9,6 @@ below 1e-6 rad / 1e-6 m.
 from __future__ import annotations
 
 import math
-import os
-import tempfile
 import warnings
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -18,6 +16,7 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from ..atomic import atomic_write_text
 from ..errors import ValidationError
 from ..skeleton import Motion, Skeleton
 from ..units import basis_to_zup, conjugate_quats
@@ -127,17 +126,6 @@ def _columns(motion: Motion, layout, order: list[int], basis: np.ndarray, scale_
     return columns
 
 
-def _atomic_write(path: Path, text: str) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as out:
-            out.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
 def save_bvh(
     path: str | Path,
     skeleton: Skeleton,
@@ -175,4 +163,4 @@ def save_bvh(
     row = " ".join(formats)
     lines += ["MOTION", f"Frames: {motion.num_frames}", f"Frame Time: {frame_time!r}"]
     lines += [row % tuple(v) for v in values]
-    _atomic_write(Path(path), "\n".join(lines) + "\n")
+    atomic_write_text(Path(path), "\n".join(lines) + "\n")

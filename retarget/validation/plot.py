@@ -5,12 +5,11 @@ matplotlib is an optional extra (`pip install retarget[plot]`), imported only he
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
+from ..atomic import atomic_write
 from ..errors import RetargetError
 from .report import ValidationReport
 
@@ -73,15 +72,8 @@ def plot_report(report: ValidationReport, path: str | Path, title: str = "") -> 
     failed = ", ".join(report.failed) or "none"
     fig.suptitle(f"{title}  verdict: {report.verdict} (failed: {failed})".strip(), fontsize=10)
     fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".png", dir=path.parent)
-    os.close(fd)
     try:
-        fig.savefig(tmp, dpi=100, format="png")
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+        atomic_write(path, lambda stream: fig.savefig(stream, dpi=100, format="png"))
     finally:
         plt.close(fig)
     return path
