@@ -37,6 +37,12 @@ def check_planted_feet(run, skate_cm_s=0.5, height_mm=5.0):
         assert foot["contact_height_error_max_mm"] <= height_mm, (side, foot)
 
 
+def check_head_and_hands(run, median_mm=20.0):
+    errors = run.summary["effector_error"]
+    for name in ("head", "left_hand", "right_hand"):
+        assert errors[name]["median_mm"] <= median_mm, (name, errors[name])
+
+
 def check_sane(run):
     result = run.result
     assert np.all(np.isfinite(result.qpos)) and np.all(np.isfinite(result.body_pos))
@@ -52,10 +58,8 @@ def test_cmu_jumps_onto_the_bundled_humanoid(cmu_on_humanoid):
     run = cmu_on_humanoid
     check_planted_feet(run)
     check_sane(run)
-    errors = run.summary["effector_error"]
-    for name in ("head", "left_hand", "right_hand"):
-        assert errors[name]["median_mm"] <= 20.0, (name, errors[name])
-    assert errors["pelvis"]["median_mm"] <= 20.0
+    check_head_and_hands(run)
+    assert run.summary["effector_error"]["pelvis"]["median_mm"] <= 20.0
     assert run.summary["dropped_reference_frame"] is True  # CMU's added T-pose at frame 0
     assert run.result.num_frames == 2751
     # The transfer of the source itself is smooth once the T-pose frame is gone.
@@ -66,9 +70,7 @@ def test_cmu_onto_the_third_party_mujoco_humanoid(cmu_on_mujoco_humanoid):
     run = cmu_on_mujoco_humanoid
     check_planted_feet(run)
     check_sane(run)
-    errors = run.summary["effector_error"]
-    for name in ("head", "left_hand", "right_hand"):
-        assert errors[name]["median_mm"] <= 20.0, (name, errors[name])
+    check_head_and_hands(run)
     assert run.result.body_names[1] == "torso"  # its free root is the torso, not the pelvis
 
 
@@ -76,9 +78,7 @@ def test_mixamo_onto_the_bundled_humanoid(mixamo_on_humanoid):
     run = mixamo_on_humanoid
     check_planted_feet(run)
     check_sane(run)
-    errors = run.summary["effector_error"]
-    for name in ("head", "left_hand", "right_hand"):
-        assert errors[name]["median_mm"] <= 20.0, (name, errors[name])
+    check_head_and_hands(run)
     assert run.summary["dropped_reference_frame"] is False
     assert run.result.joint_map == "mixamo"
 
