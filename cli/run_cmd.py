@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import json
+import sys
 from pathlib import Path
 
 from retarget.export import check_output_paths, write_outputs
+from retarget.ik import kernels_cached
 from retarget.pipeline import retarget_clip
 from retarget.resources import sample_path
 from retarget.summary import format_summary
@@ -46,6 +48,8 @@ def validation_payload(result, target):
 def run(args) -> int:
     options = run_options_from_args(args)
     outputs = check_output_paths(args.output or [default_output(Path(args.clip), Path(args.target))])
+    if not kernels_cached():
+        print("retarget: compiling the CCD solver (first run only, about half a minute)...", file=sys.stderr)
     run_out = retarget_clip(args.clip, options)
     summary = dict(run_out.summary)
     per_frame = None

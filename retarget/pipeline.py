@@ -20,17 +20,18 @@ import numpy as np
 
 from . import __version__
 from .contacts import ContactOptions, detect_feet_contacts
-from .conventions import quat_to_matrix
 from .errors import RetargetError, UnknownNameError
-from .ik import Effector, SolverOptions, solve
+from .coherence import clamp_upper_body_steps, leading_reference_frame, resolve_outliers, without_first_frame
+from .effectors import (LIMBS, REACH_MARGIN, build_effectors, clamp_reach, effector_targets, foot_outlines,
+                        limb_reach, reported_effectors, role_joint, sole_heights)
+from .ik import SolverOptions, solve
 from .io import load_clip
 from .jointmap import SourceMap, TargetMap, load_target_map, resolve_source_map
 from .kinematics import forward_kinematics
-from .mjcf import HINGE, SLIDE, KinematicTree, compile_mjcf, forward_kinematics as tree_fk, load_model
-from .planting import REPLANT_GAP_S, SupportPlan, blend_toward_planted, plan_support
+from .mjcf import KinematicTree, compile_mjcf, forward_kinematics as tree_fk, load_model
+from .planting import REPLANT_GAP_S, place_bases, plan_support
 from .resources import sample_path, skeleton_path
-from .result import RetargetResult, Support
-from .rolepairs import rest_offsets, rest_positions, target_rest
+from .result import RetargetResult
 from .scaling import scale_source
 from .skeleton import Motion
 from .summary import summarise
@@ -39,7 +40,6 @@ from .transfer import align_rest_poses, transfer_rotations
 PRIORITY_GROUPS = ("support_foot", "swing_foot", "pelvis", "head", "hands")
 FOOT_ROLES = ("left_ankle", "right_ankle")
 TOE_ROLES = ("left_toe", "right_toe")
-HAND_ROLES = ("left_wrist", "right_wrist")
 
 
 @dataclass(frozen=True)
@@ -120,76 +120,12 @@ class RunOutput:
     source_motion: Motion
 
 
-def _role_joint(motion: Motion, source_map: SourceMap, role: str) -> int:
-    return motion.skeleton.index(source_map.roles[role])
-
-
 def _toe_joint(motion: Motion, source_map: SourceMap, foot_role: str, toe_role: str) -> int:
     if toe_role in source_map.roles:
-        return _role_joint(motion, source_map, toe_role)
-    ankle = _role_joint(motion, source_map, foot_role)
+        return role_joint(motion, source_map, toe_role)
+    ankle = role_joint(motion, source_map, foot_role)
     children = motion.skeleton.children(ankle)
     return children[0] if children else ankle
-
-
-def foot_outlines(model: mujoco.MjModel, tree: KinematicTree, bodies: list[int]) -> list[np.ndarray]:
-    """Per body, the corners (K, 3) of its subtree's geom bounding boxes in the body frame [m]."""
-    data = mujoco.MjData(model)
-    mujoco.mj_kinematics(model, data)
-    signs = np.array(np.meshgrid([-1, 1], [-1, 1], [-1, 1])).reshape(3, -1).T
-    out = []
-    for body in bodies:
-        subtree = [b for b in range(model.nbody) if _is_in_subtree(tree, body, b)]
-        corners = [np.zeros((1, 3))]
-        for g in np.flatnonzero(np.isin(model.geom_bodyid, subtree)):
-            local = model.geom_aabb[g, :3] + model.geom_aabb[g, 3:] * signs
-            world = data.geom_xpos[g] + local @ data.geom_xmat[g].reshape(3, 3).T
-            corners.append((world - data.xpos[body]) @ data.xmat[body].reshape(3, 3))
-        out.append(np.concatenate(corners))
-    return out
-
-
-def sole_heights(outlines: list[np.ndarray], rest_quat: np.ndarray) -> np.ndarray:
-    """Height of each foot body above its lowest point in the rest orientation [m]."""
-    return np.array([-float((outline @ quat_to_matrix(q).T)[:, 2].min()) for outline, q in zip(outlines, rest_quat)])
-
-
-def lift_above_floor(pos: np.ndarray, quat: np.ndarray, outline: np.ndarray) -> np.ndarray:
-    """Foot targets (F, 3) raised where the foot, posed at (pos, quat), would dip below z = 0."""
-    lowest = pos[:, 2] + np.einsum("fij,kj->fki", quat_to_matrix(quat), outline)[:, :, 2].min(axis=1)
-    lifted = pos.copy()
-    lifted[:, 2] -= np.minimum(lowest, 0.0)
-    return lifted
-
-
-def _is_in_subtree(tree: KinematicTree, root: int, body: int) -> bool:
-    while body > 0:
-        if body == root:
-            return True
-        body = int(tree.body_parent[body])
-    return root == 0
-
-
-def place_bases(tree: KinematicTree, qpos: np.ndarray, base_body: np.ndarray, base_pos: np.ndarray,
-                base_quat: np.ndarray, frames: np.ndarray) -> np.ndarray:
-    """qpos with the free joint moved so that `base_body[f]` sits at (base_pos, base_quat)[f]."""
-    from scipy.spatial.transform import Rotation
-
-    joint = tree.root_free_joint()
-    if joint is None or frames.size == 0:
-        return qpos
-    adr = tree.jnt_qposadr[joint]
-    qpos = qpos.copy()
-    xpos, xquat = tree_fk(tree, qpos[frames])
-    idx = np.arange(frames.size)
-    r_base = Rotation.from_quat(xquat[idx, base_body[frames]], scalar_first=True)
-    r_goal = Rotation.from_quat(base_quat[frames], scalar_first=True)
-    r_root = Rotation.from_quat(qpos[frames, adr + 3:adr + 7], scalar_first=True)
-    turn = r_goal * r_base.inv()
-    root_pos = qpos[frames, adr:adr + 3]
-    qpos[frames, adr:adr + 3] = base_pos[frames] + turn.apply(root_pos - xpos[idx, base_body[frames]])
-    qpos[frames, adr + 3:adr + 7] = (turn * r_root).as_quat(canonical=True, scalar_first=True)
-    return qpos
 
 
 def solver_hints(tree: KinematicTree, target_map: TargetMap, options: RunOptions) -> SolverOptions:
@@ -205,269 +141,6 @@ def solver_hints(tree: KinematicTree, target_map: TargetMap, options: RunOptions
     comfort = {name: float(spec["comfort_m"])
                for name, spec in joints.items() if "comfort_m" in spec and options.comfort_regions}
     return replace(options.solver, reach_windows=windows, comfort_regions=comfort)
-
-
-#: Effector, its role, and the roles it may hang from: the target's torso need not have the
-#: source's shape (shoulders higher or wider), so hands and head keep the source's
-#: shoulder->wrist and neck->head vectors (already scaled to the target's lengths) but hang them
-#: from the target's own shoulder / neck in the transferred pose.
-ANCHOR_LENGTH_TOLERANCE = 0.05
-#: A planted foot keeps its sole flat: 1 rad of tilt weighs like 0.7 m of position error.
-PLANTED_ORIENTATION_WEIGHT = 0.5
-PLANTED_TOLERANCE_M = 5e-4
-#: Limb goals are kept this far inside the limb's reach (see `clamp_reach`).
-REACH_MARGIN = 0.995
-REANCHORED = (("head", "head", ("neck", "chest")), ("left_hand", "left_wrist", ("left_shoulder",)),
-              ("right_hand", "right_wrist", ("right_shoulder",)))
-
-
-def reanchored_target(src_pos: np.ndarray, body_pos: np.ndarray, src: Motion, source_map: SourceMap,
-                      tree: KinematicTree, target_map: TargetMap, role: str, anchors: tuple[str, ...]) -> np.ndarray:
-    """(F, 3) world target of `role`: source vector from the first shared anchor, hung on the target."""
-    joint = _role_joint(src, source_map, role)
-    source_rest = rest_positions(src.skeleton, rest_offsets(src))
-    target_rest_pos, _ = target_rest(tree)
-    body = tree.body(target_map.roles[role])
-    for anchor in anchors:
-        if anchor not in source_map.roles or anchor not in target_map.roles:
-            continue
-        anchor_joint = _role_joint(src, source_map, anchor)
-        anchor_body = tree.body(target_map.roles[anchor])
-        source_length = np.linalg.norm(source_rest[joint] - source_rest[anchor_joint])
-        target_length = np.linalg.norm(target_rest_pos[body] - target_rest_pos[anchor_body])
-        # Only an anchor whose span the scaling matched keeps the target reachable.
-        if abs(source_length - target_length) <= ANCHOR_LENGTH_TOLERANCE * max(target_length, 1e-6):
-            return body_pos[:, anchor_body] + (src_pos[:, joint] - src_pos[:, anchor_joint])
-    return src_pos[:, joint]
-
-
-def joints_between(tree: KinematicTree, body: int, top: int) -> int:
-    """Joints on the bodies from `body` up to and including `top` (paper 6: a link limit)."""
-    count = 0
-    while body > 0:
-        count += int(tree.body_jntnum[body])
-        if body == top:
-            return count
-        body = int(tree.body_parent[body])
-    return count
-
-
-def build_effectors(tree: KinematicTree, target_map: TargetMap, options: RunOptions) -> list[Effector]:
-    """Feet, pelvis, head and hands at their role bodies' origins, prioritised per options.
-
-    Link limits (paper 6) keep each limb's goal on its own limb: a swing foot moves only its
-    leg (hip to ankle), a hand only its arm (shoulder to wrist), so that a swing foot never
-    drags the pelvis, nor a hand the head; the pelvis and head move the trunk. The last two
-    effectors hold a planted foot that is not the base (double support): they rank with the
-    support foot and may move every joint back to the base, pelvis included.
-    """
-    rank = {group: i for i, group in enumerate(options.priorities)}
-    roles = target_map.roles
-    body = {role: tree.body(name) for role, name in roles.items()}
-
-    def limb(end: str, top: str) -> int | None:
-        return max(1, joints_between(tree, body[end], body[top])) if top in body else None
-
-    planted = [
-        Effector(f"{side}_foot_planted", roles[f"{side}_ankle"], priority=rank["support_foot"],
-                 orientation_weight=PLANTED_ORIENTATION_WEIGHT, tolerance_m=PLANTED_TOLERANCE_M)
-        for side in ("left", "right")
-    ]
-    effectors = [
-        Effector("left_foot", roles["left_ankle"], priority=rank["swing_foot"],
-                 orientation_weight=options.foot_orientation_weight, link_limit=limb("left_ankle", "left_hip")),
-        Effector("right_foot", roles["right_ankle"], priority=rank["swing_foot"],
-                 orientation_weight=options.foot_orientation_weight, link_limit=limb("right_ankle", "right_hip")),
-        Effector("pelvis", roles["pelvis"], priority=rank["pelvis"],
-                 orientation_weight=options.pelvis_orientation_weight),
-    ]
-    if options.upper_body:
-        effectors += [
-            Effector("head", roles["head"], priority=rank["head"], orientation_weight=options.limb_orientation_weight),
-            Effector("left_hand", roles["left_wrist"], priority=rank["hands"],
-                     link_limit=limb("left_wrist", "left_shoulder"), orientation_weight=options.limb_orientation_weight),
-            Effector("right_hand", roles["right_wrist"], priority=rank["hands"],
-                     link_limit=limb("right_wrist", "right_shoulder"), orientation_weight=options.limb_orientation_weight),
-        ]
-    return effectors + planted
-
-
-def effector_targets(effectors: list[Effector], src: Motion, src_pos: np.ndarray, body_pos: np.ndarray,
-                     body_quat: np.ndarray, plan: SupportPlan, source_map: SourceMap, tree: KinematicTree,
-                     target_map: TargetMap, ankles: list[int], foot_bodies: list[int],
-                     blend_frames: int, outlines: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Targets (F, E, 3), orientations (F, E, 4) and the on/off mask (F, E) of every effector.
-
-    Swing feet follow the scaled source's ankles (eased into landings), with the transferred
-    foot orientation; a planted foot that is not the base is held at its planted pose; the
-    pelvis follows the transferred pelvis (off in flight, when it is the base); head and hands
-    follow the source, re-anchored on the target's trunk.
-    """
-    names = [e.name for e in effectors]
-    frames = src.num_frames
-    target_pos = np.zeros((frames, len(effectors), 3))
-    target_quat = np.tile([1.0, 0, 0, 0], (frames, len(effectors), 1))
-    active = np.ones((frames, len(effectors)), bool)
-    for k, side in enumerate(("left", "right")):
-        swing, held = names.index(f"{side}_foot"), names.index(f"{side}_foot_planted")
-        swing_pos, target_quat[:, swing] = blend_toward_planted(
-            src_pos[:, ankles[k]], body_quat[:, foot_bodies[k]], plan, k, blend_frames)
-        # A swing foot never dips into the floor (the target's foot may be longer than the actor's).
-        target_pos[:, swing] = lift_above_floor(swing_pos, target_quat[:, swing], outlines[k])
-        planted = np.isfinite(plan.planted_pos[:, k, 0])
-        target_pos[planted, held], target_quat[planted, held] = plan.planted_pos[planted, k], plan.planted_quat[planted, k]
-        active[:, swing] = ~planted
-        active[:, held] = planted & (plan.base_foot != k)
-    pelvis = names.index("pelvis")
-    pelvis_body = tree.body(target_map.roles["pelvis"])
-    target_pos[:, pelvis], target_quat[:, pelvis] = body_pos[:, pelvis_body], body_quat[:, pelvis_body]
-    active[plan.base_foot < 0, pelvis] = False
-    for name, role, anchors in REANCHORED:
-        if name in names:
-            k = names.index(name)
-            target_pos[:, k] = reanchored_target(src_pos, body_pos, src, source_map, tree, target_map, role, anchors)
-            target_quat[:, k] = body_quat[:, tree.body(target_map.roles[role])]
-    return target_pos, target_quat, active
-
-
-LIMBS = (("left_foot", ("left_hip", "left_knee", "left_ankle")), ("right_foot", ("right_hip", "right_knee", "right_ankle")),
-         ("left_hand", ("left_shoulder", "left_elbow", "left_wrist")),
-         ("right_hand", ("right_shoulder", "right_elbow", "right_wrist")))
-
-
-def limb_reach(tree: KinematicTree, target_map: TargetMap, roles: tuple[str, str, str],
-               windows: dict[str, tuple[float, float]]) -> float:
-    """Farthest root-to-end distance of a two-bone limb [m] when its middle joint may not
-    straighten past its reach window (paper 10)."""
-    rest, _ = target_rest(tree)
-    top, mid, end = (tree.body(target_map.roles[r]) for r in roles)
-    a = float(np.linalg.norm(rest[mid] - rest[top]))
-    b = float(np.linalg.norm(rest[end] - rest[mid]))
-    bend = 0.0
-    for j in range(tree.body_jntadr[mid], tree.body_jntadr[mid] + tree.body_jntnum[mid]):
-        lo, hi = windows.get(tree.joint_names[j], (-np.inf, np.inf))
-        bend = max(bend, lo if lo > 0 else (-hi if hi < 0 else 0.0))
-    return float(np.sqrt(a * a + b * b + 2.0 * a * b * np.cos(bend)))
-
-
-def clamp_reach(targets: np.ndarray, anchors: np.ndarray, reach: float) -> np.ndarray:
-    """Targets (F, 3) pulled in along the anchor->target line to at most `reach` [m] away."""
-    offset = targets - anchors
-    length = np.linalg.norm(offset, axis=1, keepdims=True)
-    scale = np.minimum(1.0, reach / np.maximum(length, 1e-12))
-    return anchors + offset * scale
-
-
-#: A frame whose worst error exceeds both this [m] and OUTLIER_RATIO times its neighbours' is
-#: solved again from the previous frame's solution (a poor start from the transfer).
-OUTLIER_ERROR_M = 0.005
-OUTLIER_RATIO = 2.0
-
-
-def resolve_outliers(tree: KinematicTree, effectors: list[Effector], target_pos: np.ndarray, target_quat: np.ndarray,
-                     active: np.ndarray, base_body: np.ndarray, base_pos: np.ndarray, base_quat: np.ndarray,
-                     options: SolverOptions, solved, rounds: int = 2):
-    """Re-solve isolated bad frames from their predecessor's solution; keep what is better.
-
-    Every frame starts from its own rotation transfer, which is coherent but now and then lands
-    the CCD in a poor minimum for one frame; its neighbour's solution is a start close to the
-    answer. Returns an IKResult-like tuple with the improved frames replaced.
-    """
-    qpos, error = solved.qpos.copy(), solved.error_m.copy()
-    oerr, iters, success = solved.orientation_error_rad.copy(), solved.iterations.copy(), solved.success.copy()
-    for _ in range(rounds):
-        worst = error.max(axis=1)
-        around = np.maximum(np.r_[worst[1:2], worst[:-1]], np.r_[worst[1:], worst[-2:-1]])
-        bad = np.flatnonzero((worst > OUTLIER_ERROR_M) & (worst > OUTLIER_RATIO * around))
-        bad = bad[bad > 0]
-        if bad.size == 0:
-            break
-        start = place_bases(tree, qpos[bad - 1], base_body[bad], base_pos[bad], base_quat[bad], np.arange(bad.size))
-        again = solve(tree, effectors, target_pos[bad], target_quat[bad], active[bad], base_body[bad], start, options)
-        better = again.error_m.max(axis=1) < worst[bad]
-        keep = bad[better]
-        qpos[keep], error[keep] = again.qpos[better], again.error_m[better]
-        oerr[keep], iters[keep], success[keep] = again.orientation_error_rad[better], iters[keep] + again.iterations[better], again.success[better]
-    return type(solved)(qpos, error, oerr, iters, success)
-
-
-#: Per-frame joint-step clamp of the upper body (paper 10: clamp large angular displacements
-#: between updates): at most this many radians per frame, nor faster than MAX_JOINT_SPEED_RAD_S,
-#: unless the rotation transfer itself moves faster.
-MAX_JOINT_STEP_RAD = 0.3
-MAX_JOINT_SPEED_RAD_S = 30.0
-
-
-def leg_bodies(tree: KinematicTree, foot_bodies: list[int]) -> set[int]:
-    """Bodies on the paths from the root to each foot, and the feet's subtrees: their joints
-    hold the planted feet and must follow the solver exactly."""
-    legs: set[int] = set()
-    for foot in foot_bodies:
-        b = foot
-        while b > 0:
-            legs.add(b)
-            b = int(tree.body_parent[b])
-    legs |= {b for b in range(1, tree.num_bodies) if any(_is_in_subtree(tree, f, b) for f in foot_bodies)}
-    return legs
-
-
-def clamp_upper_body_steps(tree: KinematicTree, qpos: np.ndarray, qpos_transfer: np.ndarray, fps: float,
-                           foot_bodies: list[int]) -> np.ndarray:
-    """qpos (F, nq) with the hinge/slide joints off the legs rate-limited frame to frame.
-
-    The IK may jump between equivalent arm or neck poses (a nearly straight arm's twist, a head
-    at the edge of its reach); the rotation transfer does not, so each such joint may move per
-    frame at most max(MAX_JOINT_STEP_RAD, the transfer's own step). Leg joints are left alone:
-    they carry the planted feet, and nothing above the pelvis moves a foot or the pelvis.
-    """
-    legs = leg_bodies(tree, foot_bodies)
-    cols = [int(tree.jnt_qposadr[j]) for j in range(len(tree.joint_names))
-            if tree.jnt_type[j] in (HINGE, SLIDE) and int(tree.jnt_body[j]) not in legs]
-    if not cols or qpos.shape[0] < 2:
-        return qpos
-    limit = min(MAX_JOINT_STEP_RAD, MAX_JOINT_SPEED_RAD_S / fps)
-    allowed = np.maximum(limit, np.abs(np.diff(qpos_transfer[:, cols], axis=0)))
-    out = qpos.copy()
-    for f in range(1, qpos.shape[0]):
-        out[f, cols] = out[f - 1, cols] + np.clip(qpos[f, cols] - out[f - 1, cols], -allowed[f - 1], allowed[f - 1])
-    return out
-
-
-def reported_effectors(effectors: list[Effector], error_m: np.ndarray, target_pos: np.ndarray,
-                       active: np.ndarray) -> tuple[list[str], np.ndarray, np.ndarray]:
-    """Effector names, errors (F, E') and targets (F, E', 3) with each foot's swing and planted
-    effectors merged into one column (a base foot has error 0: it is held exactly)."""
-    names = [e.name for e in effectors]
-    keep = [i for i, n in enumerate(names) if not n.endswith("_planted")]
-    errors = error_m[:, keep].copy()
-    targets = target_pos[:, keep].copy()
-    for side in ("left", "right"):
-        out, held = keep.index(names.index(f"{side}_foot")), names.index(f"{side}_foot_planted")
-        errors[active[:, held], out] = error_m[active[:, held], held]
-        targets[active[:, held], out] = target_pos[active[:, held], held]
-    return [names[i] for i in keep], errors, targets
-
-
-#: Frame 0 is a reference pose, not motion, when some joint turns by more than this between
-#: frames 0 and 1 while no later step of the clip comes near it.
-REFERENCE_JUMP_RAD = 1.0
-MOTION_STEP_RAD = 0.35
-
-
-def leading_reference_frame(motion: Motion) -> bool:
-    """True when frame 0 is a pose added before the motion (a T-pose), not part of it."""
-    if motion.num_frames < 3:
-        return False
-    q = motion.local_rotations
-    dots = np.abs(np.sum(q[1:] * q[:-1], axis=-1)).clip(0.0, 1.0)
-    steps = 2.0 * np.arccos(dots).max(axis=1)  # (F-1,) largest joint turn per step [rad]
-    return bool(steps[0] > REFERENCE_JUMP_RAD and np.percentile(steps[1:], 99.9) < MOTION_STEP_RAD)
-
-
-def without_first_frame(motion: Motion) -> Motion:
-    trans = None if motion.local_translations is None else motion.local_translations[1:]
-    return Motion(skeleton=motion.skeleton, fps=motion.fps, root_translation=motion.root_translation[1:],
-                  local_rotations=motion.local_rotations[1:], local_translations=trans)
 
 
 def retarget_motion(motion: Motion, source_map: SourceMap, tree: KinematicTree, target_map: TargetMap,
@@ -491,7 +164,7 @@ def retarget_motion(motion: Motion, source_map: SourceMap, tree: KinematicTree, 
         qpos_transfer = initial_qpos(src)
     body_pos, body_quat = tree_fk(tree, qpos_transfer)
 
-    ankles = [_role_joint(src, source_map, r) for r in FOOT_ROLES]
+    ankles = [role_joint(src, source_map, r) for r in FOOT_ROLES]
     toes = [_toe_joint(src, source_map, f, t) for f, t in zip(FOOT_ROLES, TOE_ROLES)]
     feet = detect_feet_contacts(src_pos[:, ankles], src_pos[:, toes], src.fps, ground_height=0.0,
                                 options=options.contact)

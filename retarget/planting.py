@@ -16,6 +16,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation, Slerp
 
 from .contacts import contact_phases
+from .mjcf import KinematicTree, forward_kinematics as tree_fk
 from .result import Support
 
 
@@ -165,3 +166,23 @@ def blend_toward_planted(target_pos: np.ndarray, target_quat: np.ndarray, plan: 
                 pair = Rotation.from_quat(np.stack([quat[i], anchor_quat]), scalar_first=True)
                 quat[i] = Slerp([0.0, 1.0], pair)([wi]).as_quat(scalar_first=True)[0]
     return pos, quat
+
+
+def place_bases(tree: KinematicTree, qpos: np.ndarray, base_body: np.ndarray, base_pos: np.ndarray,
+                base_quat: np.ndarray, frames: np.ndarray) -> np.ndarray:
+    """qpos with the free joint moved so that `base_body[f]` sits at (base_pos, base_quat)[f]."""
+    joint = tree.root_free_joint()
+    if joint is None or frames.size == 0:
+        return qpos
+    adr = tree.jnt_qposadr[joint]
+    qpos = qpos.copy()
+    xpos, xquat = tree_fk(tree, qpos[frames])
+    idx = np.arange(frames.size)
+    r_base = Rotation.from_quat(xquat[idx, base_body[frames]], scalar_first=True)
+    r_goal = Rotation.from_quat(base_quat[frames], scalar_first=True)
+    r_root = Rotation.from_quat(qpos[frames, adr + 3:adr + 7], scalar_first=True)
+    turn = r_goal * r_base.inv()
+    root_pos = qpos[frames, adr:adr + 3]
+    qpos[frames, adr:adr + 3] = base_pos[frames] + turn.apply(root_pos - xpos[idx, base_body[frames]])
+    qpos[frames, adr + 3:adr + 7] = (turn * r_root).as_quat(canonical=True, scalar_first=True)
+    return qpos

@@ -17,7 +17,7 @@ import numpy as np
 from numba import njit
 
 from ..mjcf import BALL, HINGE, SLIDE
-from .ccd import satisfied, sweep
+from .ccd import sweep
 from .limits import best_hinge_step, clamp, clamp_ball
 from .fk import refresh
 from .polish import LEVEL_WEIGHT, polish

@@ -1,0 +1,108 @@
+"""Temporal coherence of a run: a leading reference frame, isolated bad frames, joint steps."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .effectors import is_in_subtree
+from .ik import Effector, SolverOptions, solve
+from .mjcf import HINGE, SLIDE, KinematicTree
+from .planting import place_bases
+from .skeleton import Motion
+
+
+#: A frame whose worst error exceeds both this [m] and OUTLIER_RATIO times its neighbours' is
+#: solved again from the previous frame's solution (a poor start from the transfer).
+OUTLIER_ERROR_M = 0.005
+OUTLIER_RATIO = 2.0
+
+
+def resolve_outliers(tree: KinematicTree, effectors: list[Effector], target_pos: np.ndarray, target_quat: np.ndarray,
+                     active: np.ndarray, base_body: np.ndarray, base_pos: np.ndarray, base_quat: np.ndarray,
+                     options: SolverOptions, solved, rounds: int = 2):
+    """Re-solve isolated bad frames from their predecessor's solution; keep what is better.
+
+    Every frame starts from its own rotation transfer, which is coherent but now and then lands
+    the CCD in a poor minimum for one frame; its neighbour's solution is a start close to the
+    answer. Returns an IKResult-like tuple with the improved frames replaced.
+    """
+    qpos, error = solved.qpos.copy(), solved.error_m.copy()
+    oerr, iters, success = solved.orientation_error_rad.copy(), solved.iterations.copy(), solved.success.copy()
+    for _ in range(rounds):
+        worst = error.max(axis=1)
+        around = np.maximum(np.r_[worst[1:2], worst[:-1]], np.r_[worst[1:], worst[-2:-1]])
+        bad = np.flatnonzero((worst > OUTLIER_ERROR_M) & (worst > OUTLIER_RATIO * around))
+        bad = bad[bad > 0]
+        if bad.size == 0:
+            break
+        start = place_bases(tree, qpos[bad - 1], base_body[bad], base_pos[bad], base_quat[bad], np.arange(bad.size))
+        again = solve(tree, effectors, target_pos[bad], target_quat[bad], active[bad], base_body[bad], start, options)
+        better = again.error_m.max(axis=1) < worst[bad]
+        keep = bad[better]
+        qpos[keep], error[keep] = again.qpos[better], again.error_m[better]
+        oerr[keep], iters[keep], success[keep] = again.orientation_error_rad[better], iters[keep] + again.iterations[better], again.success[better]
+    return type(solved)(qpos, error, oerr, iters, success)
+
+
+#: Per-frame joint-step clamp of the upper body (paper 10: clamp large angular displacements
+#: between updates): at most this many radians per frame, nor faster than MAX_JOINT_SPEED_RAD_S,
+#: unless the rotation transfer itself moves faster.
+MAX_JOINT_STEP_RAD = 0.3
+MAX_JOINT_SPEED_RAD_S = 30.0
+
+
+def leg_bodies(tree: KinematicTree, foot_bodies: list[int]) -> set[int]:
+    """Bodies on the paths from the root to each foot, and the feet's subtrees: their joints
+    hold the planted feet and must follow the solver exactly."""
+    legs: set[int] = set()
+    for foot in foot_bodies:
+        b = foot
+        while b > 0:
+            legs.add(b)
+            b = int(tree.body_parent[b])
+    legs |= {b for b in range(1, tree.num_bodies) if any(is_in_subtree(tree, f, b) for f in foot_bodies)}
+    return legs
+
+
+def clamp_upper_body_steps(tree: KinematicTree, qpos: np.ndarray, qpos_transfer: np.ndarray, fps: float,
+                           foot_bodies: list[int]) -> np.ndarray:
+    """qpos (F, nq) with the hinge/slide joints off the legs rate-limited frame to frame.
+
+    The IK may jump between equivalent arm or neck poses (a nearly straight arm's twist, a head
+    at the edge of its reach); the rotation transfer does not, so each such joint may move per
+    frame at most max(MAX_JOINT_STEP_RAD, the transfer's own step). Leg joints are left alone:
+    they carry the planted feet, and nothing above the pelvis moves a foot or the pelvis.
+    """
+    legs = leg_bodies(tree, foot_bodies)
+    cols = [int(tree.jnt_qposadr[j]) for j in range(len(tree.joint_names))
+            if tree.jnt_type[j] in (HINGE, SLIDE) and int(tree.jnt_body[j]) not in legs]
+    if not cols or qpos.shape[0] < 2:
+        return qpos
+    limit = min(MAX_JOINT_STEP_RAD, MAX_JOINT_SPEED_RAD_S / fps)
+    allowed = np.maximum(limit, np.abs(np.diff(qpos_transfer[:, cols], axis=0)))
+    out = qpos.copy()
+    for f in range(1, qpos.shape[0]):
+        out[f, cols] = out[f - 1, cols] + np.clip(qpos[f, cols] - out[f - 1, cols], -allowed[f - 1], allowed[f - 1])
+    return out
+
+
+#: Frame 0 is a reference pose, not motion, when some joint turns by more than this between
+#: frames 0 and 1 while no later step of the clip comes near it.
+REFERENCE_JUMP_RAD = 1.0
+MOTION_STEP_RAD = 0.35
+
+
+def leading_reference_frame(motion: Motion) -> bool:
+    """True when frame 0 is a pose added before the motion (a T-pose), not part of it."""
+    if motion.num_frames < 3:
+        return False
+    q = motion.local_rotations
+    dots = np.abs(np.sum(q[1:] * q[:-1], axis=-1)).clip(0.0, 1.0)
+    steps = 2.0 * np.arccos(dots).max(axis=1)  # (F-1,) largest joint turn per step [rad]
+    return bool(steps[0] > REFERENCE_JUMP_RAD and np.percentile(steps[1:], 99.9) < MOTION_STEP_RAD)
+
+
+def without_first_frame(motion: Motion) -> Motion:
+    trans = None if motion.local_translations is None else motion.local_translations[1:]
+    return Motion(skeleton=motion.skeleton, fps=motion.fps, root_translation=motion.root_translation[1:],
+                  local_rotations=motion.local_rotations[1:], local_translations=trans)
