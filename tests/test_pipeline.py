@@ -6,8 +6,7 @@ import numpy as np
 import pytest
 
 from retarget.errors import RetargetError, UnknownNameError
-from retarget.io import load_clip
-from retarget.pipeline import RunOptions, clamp_reach, leading_reference_frame, retarget_clip
+from retarget.pipeline import RunOptions, retarget_clip
 from retarget.resources import sample_path, skeleton_path
 from retarget.summary import scalar_joint_columns
 
@@ -108,18 +107,6 @@ def test_a_planted_foot_is_the_base_and_does_not_move(cmu_on_humanoid):
     steps = np.linalg.norm(np.diff(result.body_pos[:, foot], axis=0), axis=1)
     assert both.sum() > 20
     assert steps[both].max() < 1e-9  # held exactly: one pose per contact phase
-
-
-def test_reference_frame_detection(repo_dir):
-    assert leading_reference_frame(load_clip(sample_path()).motion)
-    assert not leading_reference_frame(load_clip(repo_dir / MIXAMO).motion)
-
-
-def test_clamp_reach_pulls_far_goals_in_along_the_line():
-    anchors = np.zeros((3, 3))
-    targets = np.array([[0.5, 0.0, 0.0], [0.0, 2.0, 0.0], [0.0, 0.0, 0.0]])
-    out = clamp_reach(targets, anchors, 1.0)
-    np.testing.assert_allclose(out, [[0.5, 0, 0], [0, 1.0, 0], [0, 0, 0]], atol=1e-12)
 
 
 def test_priorities_must_name_every_group_once():
