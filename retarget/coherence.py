@@ -106,3 +106,40 @@ def without_first_frame(motion: Motion) -> Motion:
     trans = None if motion.local_translations is None else motion.local_translations[1:]
     return Motion(skeleton=motion.skeleton, fps=motion.fps, root_translation=motion.root_translation[1:],
                   local_rotations=motion.local_rotations[1:], local_translations=trans)
+
+
+#: Where the pelvis misses its goal by more than this [m] (the planted feet forbid it), the
+#: pelvis goals around it are replaced by the smoothed path it did reach, and re-solved, so the
+#: legs do not jump when the conflict ends (a base switch, a take-off).
+PELVIS_CONFLICT_M = 0.01
+CONFLICT_WINDOW_S = 0.15
+CONFLICT_SMOOTHING_S = 0.04
+
+
+def ease_pelvis_conflicts(tree: KinematicTree, effectors: list[Effector], target_pos: np.ndarray,
+                          target_quat: np.ndarray, active: np.ndarray, base_body: np.ndarray, qpos_init: np.ndarray,
+                          options: SolverOptions, solved, fps: float):
+    """Re-solve the frames around pelvis conflicts with eased pelvis goals (see above)."""
+    from scipy.ndimage import binary_dilation, gaussian_filter1d
+
+    from .mjcf import forward_kinematics as tree_fk
+
+    names = [e.name for e in effectors]
+    if "pelvis" not in names:
+        return solved, target_pos
+    k = names.index("pelvis")
+    conflict = active[:, k] & (solved.error_m[:, k] > PELVIS_CONFLICT_M)
+    if not conflict.any():
+        return solved, target_pos
+    window = binary_dilation(conflict, iterations=max(1, int(round(CONFLICT_WINDOW_S * fps))))
+    reached, _ = tree_fk(tree, solved.qpos)
+    path = gaussian_filter1d(reached[:, tree.body(effectors[k].body)], CONFLICT_SMOOTHING_S * fps, axis=0, mode="nearest")
+    eased = target_pos.copy()
+    eased[window, k] = path[window]
+    frames = np.flatnonzero(window)
+    again = solve(tree, effectors, eased[frames], target_quat[frames], active[frames], base_body[frames],
+                  qpos_init[frames], options)
+    fields = [np.array(a) for a in solved]
+    for field, new in zip(fields, again):
+        field[frames] = new
+    return type(solved)(*fields), eased

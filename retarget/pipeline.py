@@ -21,7 +21,8 @@ import numpy as np
 from . import __version__
 from .contacts import ContactOptions, detect_feet_contacts
 from .errors import RetargetError, UnknownNameError
-from .coherence import clamp_upper_body_steps, leading_reference_frame, resolve_outliers, without_first_frame
+from .coherence import (clamp_upper_body_steps, ease_pelvis_conflicts, leading_reference_frame, resolve_outliers,
+                        without_first_frame)
 from .effectors import (LIMBS, REACH_MARGIN, build_effectors, clamp_reach, effector_targets, foot_outlines,
                         limb_reach, reported_effectors, role_joint, sole_heights)
 from .ik import SolverOptions, solve
@@ -208,6 +209,8 @@ def retarget_motion(motion: Motion, source_map: SourceMap, tree: KinematicTree, 
             target_pos[:, k] = clamp_reach(target_pos[:, k], anchor,
                                            REACH_MARGIN * limb_reach(tree, target_map, roles, windows))
     solved = solve(tree, effectors, target_pos, target_quat, active, base_body, qpos_init, hints)
+    solved, _ = ease_pelvis_conflicts(tree, effectors, target_pos, target_quat, active, base_body, qpos_init,
+                                               hints, solved, src.fps)
     solved = resolve_outliers(tree, effectors, target_pos, target_quat, active, base_body, base_pos, base_quat,
                               hints, solved)
     qpos = clamp_upper_body_steps(tree, solved.qpos, qpos_transfer, src.fps, foot_bodies)
