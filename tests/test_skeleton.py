@@ -94,7 +94,8 @@ def test_random_unit_quaternions_are_accepted_and_renormalised(frames, seed):
 @given(st.floats(1e-4, 10.0), st.booleans())
 def test_non_unit_quaternions_are_rejected(error, shrink):
     quats = identity(2, 3)
-    quats[1, 2, 0] = 1 - error if shrink else 1 + error
+    # Shrinking w by exactly 2 gives -1, a unit quaternion again: scale the norm instead.
+    quats[1, 2, 0] = 1 / (1 + error) if shrink else 1 + error
     with pytest.raises(ValidationError, match="unit quaternions"):
         Motion(chain(), 30, np.zeros((2, 3)), quats)
 
