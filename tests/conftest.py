@@ -21,3 +21,13 @@ def shared_dir() -> Path:
     if not (SHARED / "mocap").is_dir():
         pytest.skip("../shared/mocap is not present (fresh clone): test needs the shared clips")
     return SHARED
+
+
+try:
+    from hypothesis import settings
+
+    # Property tests draw the same examples on every run: a failure is reproducible, not luck.
+    settings.register_profile("deterministic", derandomize=True)
+    settings.load_profile("deterministic")
+except ImportError:  # hypothesis comes with the test extra
+    pass
