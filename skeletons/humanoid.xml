@@ -39,8 +39,10 @@
   Contacts: every body geom touches the floor, body geoms do not collide with each other
   (contype 2 / conaffinity 1 against the floor's 1 / 2); change the bits to enable self-contact.
   Actuators: one position servo per hinge, ctrlrange = joint range (inheritrange), kp and
-  forcerange scaled to the joint (forcerange in N m: hip 300, knee 250, ankle 150, spine 200,
-  shoulder 100, elbow 80, neck 50, wrist 20).
+  forcerange scaled to the joint (forcerange in N m: hip 300, knee 300, ankle 250, spine 200,
+  shoulder 100, elbow 80, neck 50, wrist 20). Knee and ankle are sized for jumping and landing:
+  peak knee extension moments reach about 4 N m/kg and ankle plantarflexion about 3 N m/kg in a
+  countermovement jump (e.g. Vanezis & Lees 2005, Ergonomics 48:1594-1603), 220-290 N m at 72 kg.
 -->
 <mujoco model="retarget_humanoid">
   <compiler angle="degree" autolimits="true"/>
@@ -79,7 +81,7 @@
     </default>
     <default class="knee">
       <joint damping="5" armature="0.05"/>
-      <position kp="600" forcerange="-250 250"/>
+      <position kp="600" forcerange="-300 300"/>
     </default>
     <default class="ankle">
       <joint damping="2" armature="0.02"/>
@@ -87,7 +89,7 @@
            pendulum (m g h = 72 * 9.81 * 0.95 = 670 N m/rad) standing on the ankle, knee and hip
            servos in series; with ankles at 800 it tips backwards within 5 s, at 1500 it stands
            (measured over 10 s with hips and knees at 600). -->
-      <position kp="1500" forcerange="-150 150"/>
+      <position kp="1500" forcerange="-250 250"/>
     </default>
     <default class="shoulder">
       <joint damping="2" armature="0.02"/>
