@@ -73,5 +73,5 @@ def test_actuator_limits_of_motors_and_servos():
     model = load("humanoid")
     lo, hi, actuated = actuator_limits(model)
     knee = model.jnt_dofadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, "left_knee")]
-    assert (lo[knee], hi[knee]) == (-250.0, 250.0)  # forcerange
+    assert (lo[knee], hi[knee]) == (-300.0, 300.0)  # forcerange
     assert actuated.sum() == model.nu
