@@ -44,6 +44,8 @@ def add_run_options(parser: argparse.ArgumentParser) -> None:
                         help="keep the pelvis as the base in every frame (no support-foot planting)")
     parser.add_argument("--no-reach-windows", action="store_true", help="ignore the target's reach windows")
     parser.add_argument("--no-comfort", action="store_true", help="ignore the target's comfort regions")
+    parser.add_argument("--balance", action="store_true",
+                        help="keep the centre of mass over the support polygon in stance (moves the pelvis)")
     parser.add_argument("--sweeps", type=int, default=solver.max_sweeps, help="CCD sweeps per frame")
     parser.add_argument("--order", choices=[o.value for o in Order], default=solver.order.value,
                         help="CCD joint order")
@@ -67,5 +69,6 @@ def run_options_from_args(args: argparse.Namespace) -> RunOptions:
         target=str(args.target), map_path=str(args.map) if args.map else None, scale=args.scale, up=args.up,
         topic=args.topic, priorities=tuple(p.strip() for p in args.priorities.split(",") if p.strip()),
         reroot=not args.no_reroot, reach_windows=not args.no_reach_windows, comfort_regions=not args.no_comfort,
+        balance=args.balance,
         solver=solver,
     )

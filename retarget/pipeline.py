@@ -19,6 +19,7 @@ import mujoco
 import numpy as np
 
 from . import __version__
+from .balance import balance_shift, centre_of_mass, support_margins
 from .contacts import ContactOptions, detect_feet_contacts
 from .errors import RetargetError, UnknownNameError
 from .coherence import (clamp_upper_body_steps, ease_pelvis_conflicts, leading_reference_frame, resolve_outliers,
@@ -61,6 +62,8 @@ class RunOptions:
     blend_s: swing feet ease into landings / out of take-offs over this long [s].
     upper_body: solve head and hands (False: the upper body keeps the transferred rotations;
         used by `cleanup`).
+    balance: the balance goal (`retarget.balance`): in stance the centre of mass is kept over
+        the support polygon by moving the pelvis; its margin is reported per run either way.
     drop_reference_frame: drop a leading frame that is a reference pose (a T-pose that many
         CMU conversions put at frame 0) rather than motion; see `leading_reference_frame`.
     flat_feet: planted feet rest sole-flat on the floor (the target's rest pose defines
@@ -85,6 +88,7 @@ class RunOptions:
     limb_orientation_weight: float = 0.0
     blend_s: float = 0.1
     upper_body: bool = True
+    balance: bool = False
     flat_feet: bool = True
     drop_reference_frame: bool = True
     contact: ContactOptions = field(default_factory=ContactOptions)
@@ -142,6 +146,42 @@ def solver_hints(tree: KinematicTree, target_map: TargetMap, options: RunOptions
     comfort = {name: float(spec["comfort_m"])
                for name, spec in joints.items() if "comfort_m" in spec and options.comfort_regions}
     return replace(options.solver, reach_windows=windows, comfort_regions=comfort)
+
+
+def keep_balance(tree: KinematicTree, effectors, target_pos: np.ndarray, target_quat: np.ndarray,
+                 active: np.ndarray, base_body: np.ndarray, qpos_init: np.ndarray, hints: SolverOptions, solved,
+                 plan, outlines: list[np.ndarray], rounds: int = 2):
+    """The balance goal: shift the pelvis goal of stance frames whose centre of mass leaves the
+    support polygon (see `retarget.balance`) and solve them again."""
+    names = [e.name for e in effectors]
+    pelvis = names.index("pelvis")
+    goals = target_pos.copy()
+    for _ in range(rounds):
+        xpos, xquat = tree_fk(tree, solved.qpos)
+        com = centre_of_mass(tree, xpos, xquat)[:, :2]
+        shift = balance_shift(plan, outlines, com, support_margins(plan, outlines, com))
+        frames = np.flatnonzero(np.any(shift != 0.0, axis=1) & active[:, pelvis])
+        if frames.size == 0:
+            break
+        goals[frames, pelvis, :2] += shift[frames]
+        again = solve(tree, effectors, goals[frames], target_quat[frames], active[frames], base_body[frames],
+                      qpos_init[frames], hints)
+        fields = [np.array(a) for a in solved]
+        for field, new in zip(fields, again):
+            field[frames] = new
+        solved = type(solved)(*fields)
+    return solved
+
+
+def balance_summary(margin: np.ndarray, goal: bool) -> dict:
+    """Share of stance frames whose centre of mass is over the support polygon, and the worst margin."""
+    stance = np.isfinite(margin)
+    return {
+        "goal": goal,
+        "stance_frames": int(stance.sum()),
+        "com_inside_fraction": round(float(np.mean(margin[stance] >= 0.0)), 4) if stance.any() else 1.0,
+        "min_margin_mm": round(float(margin[stance].min()) * 1e3, 1) if stance.any() else 0.0,
+    }
 
 
 def retarget_motion(motion: Motion, source_map: SourceMap, tree: KinematicTree, target_map: TargetMap,
@@ -213,6 +253,9 @@ def retarget_motion(motion: Motion, source_map: SourceMap, tree: KinematicTree, 
                                                hints, solved, src.fps)
     solved = resolve_outliers(tree, effectors, target_pos, target_quat, active, base_body, base_pos, base_quat,
                               hints, solved)
+    if options.balance:
+        solved = keep_balance(tree, effectors, target_pos, target_quat, active, base_body, qpos_init, hints,
+                              solved, plan, outlines)
     qpos = clamp_upper_body_steps(tree, solved.qpos, qpos_transfer, src.fps, foot_bodies)
     xpos, xquat = tree_fk(tree, qpos)
     # Errors of the final pose (every effector sits at its body's origin).
@@ -233,8 +276,11 @@ def retarget_motion(motion: Motion, source_map: SourceMap, tree: KinematicTree, 
     )
     summary = summarise(result, tree, plan, src_pos[:, ankles], solved, qpos_transfer, elapsed,
                         foot_bodies, rest_heights if options.flat_feet else None)
+    com = centre_of_mass(tree, xpos, xquat)
+    margin = support_margins(plan, outlines, com[:, :2])
     summary["dropped_reference_frame"] = dropped
-    result = replace(result, info={**result.info, "summary": summary})
+    summary["balance"] = balance_summary(margin, options.balance)
+    result = replace(result, com_margin=margin, info={**result.info, "summary": summary})
     return RunOutput(result=result, summary=summary, tree=tree, source_motion=src)
 
 

@@ -6,7 +6,8 @@ world [m], body_quat (F, B, 4) world (w,x,y,z), contacts (F, 2) bool (left, righ
 support (F,) int (see `Support`), effector_names (E,), effector_error (F, E) [m],
 effector_targets (F, E, 3) world [m], target_model (MJCF path), target_sha256, source_path,
 joint_map, info_json (options and summary as JSON), and, when present, source_names (Js,),
-source_parents (Js,), source_pos (F, Js, 3) world [m] of the scaled source.
+source_parents (Js,), source_pos (F, Js, 3) world [m] of the scaled source, and com_margin (F,)
+[m] (centre of mass inside the support polygon, NaN in flight).
 """
 
 from __future__ import annotations
@@ -51,6 +52,8 @@ class RetargetResult:
     effector_names: (E,); effector_error: (F, E) [m]; effector_targets: (F, E, 3) world [m].
     target_model: MJCF path; target_sha256: hex digest of the MJCF bytes.
     source_*: the scaled source skeleton, world positions (F, Js, 3) [m], for side-by-side views.
+    com_margin: (F,) signed distance of the centre of mass's ground projection to the support
+        polygon [m], positive inside; NaN in flight (see `retarget.balance`).
     info: JSON-serialisable dict (source path, joint map, options, summary figures).
     """
 
@@ -73,6 +76,7 @@ class RetargetResult:
     source_names: tuple[str, ...] = ()
     source_parents: np.ndarray | None = None
     source_pos: np.ndarray | None = None
+    com_margin: np.ndarray | None = None
     info: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -93,6 +97,8 @@ class RetargetResult:
             "effector_error": (self.effector_error, (f, e), float),
             "effector_targets": (self.effector_targets, (f, e, 3), float),
         }
+        if self.com_margin is not None:
+            expected["com_margin"] = (self.com_margin, (f,), float)
         if self.source_pos is not None:
             js = len(self.source_names)
             expected["source_pos"] = (self.source_pos, (f, js, 3), float)
@@ -136,6 +142,8 @@ def save_npz(path: str | Path, result: RetargetResult) -> None:
         joint_map=np.array(result.joint_map),
         info_json=np.array(json.dumps(result.info)),
     )
+    if result.com_margin is not None:
+        arrays["com_margin"] = result.com_margin
     if result.source_pos is not None:
         arrays.update(
             source_names=np.array(result.source_names, dtype=str),
@@ -184,5 +192,6 @@ def load_npz(path: str | Path) -> RetargetResult:
             source_names=tuple(data["source_names"].tolist()) if has_source else (),
             source_parents=data["source_parents"] if has_source else None,
             source_pos=data["source_pos"] if has_source else None,
+            com_margin=data["com_margin"] if "com_margin" in data.files else None,
             info=json.loads(str(get("info_json", "{}"))),
         )

@@ -107,6 +107,11 @@ def format_summary(summary: dict, written: list[str]) -> str:
     lines.append(f"joint-limit violations: {summary['joint_limit_violations']}; largest joint step "
                  f"{summary['max_joint_step_rad']:.3f} rad (rotation transfer: "
                  f"{summary['max_joint_step_transfer_rad']:.3f} rad)")
+    balance = summary.get("balance")
+    if balance:
+        lines.append(f"centre of mass over the support polygon in {balance['com_inside_fraction']:.1%} of "
+                     f"{balance['stance_frames']} stance frames (worst {balance['min_margin_mm']:.0f} mm)"
+                     + (", balance goal on" if balance["goal"] else ""))
     for path in written:
         lines.append(f"wrote {path}")
     return "\n".join(lines)

@@ -114,3 +114,16 @@ def test_priorities_must_name_every_group_once():
         RunOptions(priorities=("support_foot", "feet"))
     with pytest.raises(RetargetError, match="support_foot first"):
         RunOptions(priorities=("swing_foot", "support_foot", "pelvis", "head", "hands"))
+
+
+def test_balance_goal_keeps_the_centre_of_mass_over_the_feet(cmu_on_humanoid):
+    without = cmu_on_humanoid.summary["balance"]
+    with_goal = retarget_clip(sample_path(), RunOptions(balance=True))
+    balanced = with_goal.summary["balance"]
+    assert without["goal"] is False and balanced["goal"] is True
+    assert balanced["com_inside_fraction"] >= without["com_inside_fraction"] + 0.05
+    assert balanced["min_margin_mm"] > without["min_margin_mm"]
+    check_planted_feet(with_goal)  # the feet stay planted while the pelvis moves
+    margin = with_goal.result.com_margin
+    assert margin.shape == (with_goal.result.num_frames,)
+    np.testing.assert_array_equal(np.isnan(margin), with_goal.result.support == 0)  # NaN in flight only
