@@ -17,6 +17,7 @@ from pathlib import Path
 
 import mujoco
 import numpy as np
+from scipy.ndimage import gaussian_filter1d
 
 from . import __version__
 from .balance import balance_shift, centre_of_mass, support_margins
@@ -148,9 +149,13 @@ def solver_hints(tree: KinematicTree, target_map: TargetMap, options: RunOptions
     return replace(options.solver, reach_windows=windows, comfort_regions=comfort)
 
 
+#: Time scale [s] over which balance shifts of the pelvis goal are smoothed.
+BALANCE_SMOOTHING_S = 0.1
+
+
 def keep_balance(tree: KinematicTree, effectors, target_pos: np.ndarray, target_quat: np.ndarray,
                  active: np.ndarray, base_body: np.ndarray, qpos_init: np.ndarray, hints: SolverOptions, solved,
-                 plan, outlines: list[np.ndarray], rounds: int = 2):
+                 plan, outlines: list[np.ndarray], fps: float, rounds: int = 2):
     """The balance goal: shift the pelvis goal of stance frames whose centre of mass leaves the
     support polygon (see `retarget.balance`) and solve them again."""
     names = [e.name for e in effectors]
@@ -160,7 +165,9 @@ def keep_balance(tree: KinematicTree, effectors, target_pos: np.ndarray, target_
         xpos, xquat = tree_fk(tree, solved.qpos)
         com = centre_of_mass(tree, xpos, xquat)[:, :2]
         shift = balance_shift(plan, outlines, com, support_margins(plan, outlines, com))
-        frames = np.flatnonzero(np.any(shift != 0.0, axis=1) & active[:, pelvis])
+        # Smoothed over time: a shift that switches on in one frame would make the body jump.
+        shift = gaussian_filter1d(shift, BALANCE_SMOOTHING_S * fps, axis=0, mode="nearest")
+        frames = np.flatnonzero((np.abs(shift).max(axis=1) > 1e-4) & active[:, pelvis])
         if frames.size == 0:
             break
         goals[frames, pelvis, :2] += shift[frames]
@@ -255,7 +262,7 @@ def retarget_motion(motion: Motion, source_map: SourceMap, tree: KinematicTree, 
                               hints, solved)
     if options.balance:
         solved = keep_balance(tree, effectors, target_pos, target_quat, active, base_body, qpos_init, hints,
-                              solved, plan, outlines)
+                              solved, plan, outlines, src.fps)
     qpos = clamp_upper_body_steps(tree, solved.qpos, qpos_transfer, src.fps, foot_bodies)
     xpos, xquat = tree_fk(tree, qpos)
     # Errors of the final pose (every effector sits at its body's origin).
