@@ -139,7 +139,12 @@ def ease_pelvis_conflicts(tree: KinematicTree, effectors: list[Effector], target
     frames = np.flatnonzero(window)
     again = solve(tree, effectors, eased[frames], target_quat[frames], active[frames], base_body[frames],
                   qpos_init[frames], options)
+    return replace_frames(solved, frames, again), eased
+
+
+def replace_frames(solved, frames: np.ndarray, again):
+    """`solved` (an IKResult) with the given frames taken from `again`, solved for those frames."""
     fields = [np.array(a) for a in solved]
     for field, new in zip(fields, again):
         field[frames] = new
-    return type(solved)(*fields), eased
+    return type(solved)(*fields)

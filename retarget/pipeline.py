@@ -17,10 +17,9 @@ from pathlib import Path
 
 import mujoco
 import numpy as np
-from scipy.ndimage import gaussian_filter1d
 
 from . import __version__
-from .balance import balance_shift, centre_of_mass, support_margins
+from .balance import balance_summary, centre_of_mass, keep_balance, support_margins
 from .contacts import ContactOptions, detect_feet_contacts
 from .errors import RetargetError, UnknownNameError
 from .coherence import (clamp_upper_body_steps, ease_pelvis_conflicts, leading_reference_frame, resolve_outliers,
@@ -147,48 +146,6 @@ def solver_hints(tree: KinematicTree, target_map: TargetMap, options: RunOptions
     comfort = {name: float(spec["comfort_m"])
                for name, spec in joints.items() if "comfort_m" in spec and options.comfort_regions}
     return replace(options.solver, reach_windows=windows, comfort_regions=comfort)
-
-
-#: Time scale [s] over which balance shifts of the pelvis goal are smoothed.
-BALANCE_SMOOTHING_S = 0.1
-
-
-def keep_balance(tree: KinematicTree, effectors, target_pos: np.ndarray, target_quat: np.ndarray,
-                 active: np.ndarray, base_body: np.ndarray, qpos_init: np.ndarray, hints: SolverOptions, solved,
-                 plan, outlines: list[np.ndarray], fps: float, rounds: int = 2):
-    """The balance goal: shift the pelvis goal of stance frames whose centre of mass leaves the
-    support polygon (see `retarget.balance`) and solve them again."""
-    names = [e.name for e in effectors]
-    pelvis = names.index("pelvis")
-    goals = target_pos.copy()
-    for _ in range(rounds):
-        xpos, xquat = tree_fk(tree, solved.qpos)
-        com = centre_of_mass(tree, xpos, xquat)[:, :2]
-        shift = balance_shift(plan, outlines, com, support_margins(plan, outlines, com))
-        # Smoothed over time: a shift that switches on in one frame would make the body jump.
-        shift = gaussian_filter1d(shift, BALANCE_SMOOTHING_S * fps, axis=0, mode="nearest")
-        frames = np.flatnonzero((np.abs(shift).max(axis=1) > 1e-4) & active[:, pelvis])
-        if frames.size == 0:
-            break
-        goals[frames, pelvis, :2] += shift[frames]
-        again = solve(tree, effectors, goals[frames], target_quat[frames], active[frames], base_body[frames],
-                      qpos_init[frames], hints)
-        fields = [np.array(a) for a in solved]
-        for field, new in zip(fields, again):
-            field[frames] = new
-        solved = type(solved)(*fields)
-    return solved
-
-
-def balance_summary(margin: np.ndarray, goal: bool) -> dict:
-    """Share of stance frames whose centre of mass is over the support polygon, and the worst margin."""
-    stance = np.isfinite(margin)
-    return {
-        "goal": goal,
-        "stance_frames": int(stance.sum()),
-        "com_inside_fraction": round(float(np.mean(margin[stance] >= 0.0)), 4) if stance.any() else 1.0,
-        "min_margin_mm": round(float(margin[stance].min()) * 1e3, 1) if stance.any() else 0.0,
-    }
 
 
 def retarget_motion(motion: Motion, source_map: SourceMap, tree: KinematicTree, target_map: TargetMap,

@@ -1,6 +1,5 @@
 """Planning tables: two-bone detection, windows, names."""
 
-import numpy as np
 import pytest
 
 from ik_models import HUMANOID, chain_tip, chain_tree, humanoid_effectors

@@ -9,7 +9,7 @@ from ik_models import (HUMANOID, branching_tree, chain_tip, chain_tree, effector
                        humanoid_effectors, random_qpos, tree_from_xml, _wrap, chain_xml)
 from retarget.errors import SolverInputError, UnknownNameError
 from retarget.ik import Bounce, Effector, Order, PriorityMode, SolverOptions, solve
-from retarget.mjcf import compile_mjcf, forward_kinematics
+from retarget.mjcf import compile_mjcf
 
 PURE = dict(polish=False, two_bone_init=False, restarts=0)  # plain CCD, for behaviour tests
 
