@@ -91,6 +91,23 @@ def ball_step(j, side, omega, q, j_qadr, j_limited, j_twist_axis, j_swing_max, j
     return quat_angle(dq)
 
 
+@njit(cache=True, inline="always")
+def rotation_keeps_higher_levels(level, j, rot, px, py, pz, act, e_level, moves, pe, pt, e_tol, err):
+    """The guard of ordered priorities: turning joint j's moved side by `rot` about (px, py, pz)
+    leaves every active higher-priority effector it moves within max(its tolerance, its error)."""
+    for h in range(e_level.shape[0]):
+        if not act[h] or e_level[h] >= level or not moves[j, h]:
+            continue
+        dx, dy, dz = pe[h, 0] - px, pe[h, 1] - py, pe[h, 2] - pz
+        nx = px + rot[0, 0] * dx + rot[0, 1] * dy + rot[0, 2] * dz - pt[h, 0]
+        ny = py + rot[1, 0] * dx + rot[1, 1] * dy + rot[1, 2] * dz - pt[h, 1]
+        nz = pz + rot[2, 0] * dx + rot[2, 1] * dy + rot[2, 2] * dz - pt[h, 2]
+        allowed = max(e_tol[h], err[h]) + 1e-12
+        if nx * nx + ny * ny + nz * nz > allowed * allowed:
+            return False
+    return True
+
+
 @njit(cache=True)
 def run_level(level, order, n, mode, infl, moves, side, mdof, mdof_len,
               e_level, e_weight, e_ow, e_tol,
@@ -184,18 +201,8 @@ def run_level(level, order, n, mode, infl, moves, side, mdof, mdof_len,
                     ok = True
                     if guard:
                         for _ in range(GUARD_TRIES):
-                            ok = True
-                            for h in range(ne):
-                                if not act[h] or e_level[h] >= level or not moves[j, h]:
-                                    continue
-                                dx, dy, dz = pe[h, 0] - px, pe[h, 1] - py, pe[h, 2] - pz
-                                nx = px + rot[0, 0] * dx + rot[0, 1] * dy + rot[0, 2] * dz - pt[h, 0]
-                                ny = py + rot[1, 0] * dx + rot[1, 1] * dy + rot[1, 2] * dz - pt[h, 1]
-                                nz = pz + rot[2, 0] * dx + rot[2, 1] * dy + rot[2, 2] * dz - pt[h, 2]
-                                allowed = max(e_tol[h], err[h]) + 1e-12
-                                if nx * nx + ny * ny + nz * nz > allowed * allowed:
-                                    ok = False
-                                    break
+                            ok = rotation_keeps_higher_levels(level, j, rot, px, py, pz, act, e_level, moves, pe,
+                                                              pt, e_tol, err)
                             if ok:
                                 break
                             phi *= 0.5
@@ -286,19 +293,8 @@ def run_level(level, order, n, mode, infl, moves, side, mdof, mdof_len,
                     for attempt in range(GUARD_TRIES + 1):
                         angle = ball_step(j, s, omega, q, j_qadr, j_limited, j_twist_axis, j_swing_max,
                                           j_twist_max, j_total_max, jframe, rot, qn)
-                        ok = True
-                        if guard:
-                            for h in range(ne):
-                                if not act[h] or e_level[h] >= level or not moves[j, h]:
-                                    continue
-                                dx, dy, dz = pe[h, 0] - px, pe[h, 1] - py, pe[h, 2] - pz
-                                nx = px + rot[0, 0] * dx + rot[0, 1] * dy + rot[0, 2] * dz - pt[h, 0]
-                                ny = py + rot[1, 0] * dx + rot[1, 1] * dy + rot[1, 2] * dz - pt[h, 1]
-                                nz = pz + rot[2, 0] * dx + rot[2, 1] * dy + rot[2, 2] * dz - pt[h, 2]
-                                allowed = max(e_tol[h], err[h]) + 1e-12
-                                if nx * nx + ny * ny + nz * nz > allowed * allowed:
-                                    ok = False
-                                    break
+                        ok = not guard or rotation_keeps_higher_levels(level, j, rot, px, py, pz, act, e_level,
+                                                                       moves, pe, pt, e_tol, err)
                         if ok:
                             break
                         for c in range(3):
