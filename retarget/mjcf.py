@@ -217,3 +217,26 @@ def forward_kinematics(tree: KinematicTree, qpos: np.ndarray) -> tuple[np.ndarra
         xpos[:, b] = pos
         xquat[:, b] = quat
     return xpos, xquat
+
+
+def joint_limit_excess(model, qpos: np.ndarray) -> np.ndarray:
+    """(F, J) how far each limited joint is past its range [rad or m], 0 inside it.
+
+    model: a `KinematicTree` or a `mujoco.MjModel` (both carry jnt_type, jnt_limited,
+    jnt_range and jnt_qposadr). Hinges and slides compare their value; a ball joint, which
+    MuJoCo limits by its rotation angle, compares that angle with range[1].
+    """
+    qpos = np.atleast_2d(np.asarray(qpos, dtype=float))
+    excess = np.zeros((qpos.shape[0], len(model.jnt_type)))
+    for j, jtype in enumerate(np.asarray(model.jnt_type, dtype=int)):
+        if not model.jnt_limited[j]:
+            continue
+        adr = int(model.jnt_qposadr[j])
+        lo, hi = model.jnt_range[j]
+        if jtype in (HINGE, SLIDE):
+            excess[:, j] = np.maximum(lo - qpos[:, adr], qpos[:, adr] - hi)
+        elif jtype == BALL:
+            quat = qpos[:, adr:adr + 4]
+            w = np.abs(quat[:, 0]) / np.maximum(np.linalg.norm(quat, axis=1), 1e-12)
+            excess[:, j] = 2.0 * np.arccos(np.clip(w, 0.0, 1.0)) - hi
+    return np.maximum(excess, 0.0)

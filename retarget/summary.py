@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from .contacts import foot_skate
-from .mjcf import HINGE, SLIDE, KinematicTree
+from .mjcf import HINGE, SLIDE, KinematicTree, joint_limit_excess
 from .result import RetargetResult
 
 FOOT_NAMES = ("left", "right")
@@ -19,12 +19,8 @@ def scalar_joint_columns(tree: KinematicTree) -> tuple[np.ndarray, np.ndarray]:
 
 def limit_violations(tree: KinematicTree, qpos: np.ndarray, tol: float = 1e-9) -> tuple[int, float]:
     """Count of (frame, joint) entries outside their range, and the largest excess [rad or m]."""
-    cols, joints = scalar_joint_columns(tree)
-    limited = tree.jnt_limited[joints]
-    lo, hi = tree.jnt_range[joints, 0], tree.jnt_range[joints, 1]
-    q = qpos[:, cols]
-    excess = np.maximum(lo - q, q - hi) * limited
-    return int(np.count_nonzero(excess > tol)), float(max(0.0, excess.max(initial=0.0)))
+    excess = joint_limit_excess(tree, qpos)
+    return int(np.count_nonzero(excess > tol)), float(excess.max(initial=0.0))
 
 
 def max_joint_step(tree: KinematicTree, qpos: np.ndarray) -> float:

@@ -29,7 +29,7 @@ from numba import njit
 
 from ..mjcf import BALL, HINGE, SLIDE
 from .limits import best_hinge_step, clamp, clamp_ball
-from .rotmath import (TINY, axis_angle_matrix, corrective_rotation, matmul3, matmul3_nt, matrix_to_quat,
+from .rotmath import (TINY, axis_angle_matrix, corrective_rotation, matmul3, matmul3_nt, matrix_to_quat, quat_mul_conj,
                       quat_angle, quat_mul, quat_normalize, quat_to_matrix, rotvec_to_quat)
 
 _BALL, _HINGE, _SLIDE = BALL, HINGE, SLIDE
@@ -74,12 +74,7 @@ def ball_step(j, side, omega, q, j_qadr, j_limited, j_twist_axis, j_swing_max, j
     quat_normalize(qn)
     if j_limited[j]:
         clamp_ball(qn, j_twist_axis[j], j_swing_max[j], j_twist_max[j], j_total_max[j])
-    conj = np.empty(4)
-    conj[0] = qcur[0]
-    conj[1] = -qcur[1]
-    conj[2] = -qcur[2]
-    conj[3] = -qcur[3]
-    quat_mul(qn, conj, dq)
+    quat_mul_conj(qn, qcur, dq)
     d = np.empty((3, 3))
     quat_to_matrix(dq, d)
     tmp = np.empty((3, 3))

@@ -20,7 +20,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .rotmath import TINY, quat_angle, quat_mul
+from .rotmath import TINY, quat_angle, quat_mul, quat_mul_conj
 
 TWO_PI = 2.0 * math.pi
 
@@ -83,12 +83,7 @@ def swing_twist(q: np.ndarray, twist_axis: np.ndarray, swing: np.ndarray, twist:
         twist[1] = proj * twist_axis[0] / n
         twist[2] = proj * twist_axis[1] / n
         twist[3] = proj * twist_axis[2] / n
-    conj = np.empty(4)
-    conj[0] = twist[0]
-    conj[1] = -twist[1]
-    conj[2] = -twist[2]
-    conj[3] = -twist[3]
-    quat_mul(q, conj, swing)
+    quat_mul_conj(q, twist, swing)
 
 
 @njit(cache=True)

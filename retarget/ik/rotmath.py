@@ -169,6 +169,17 @@ def quat_mul(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
 
 
 @njit(cache=True)
+def quat_mul_conj(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
+    """out = a * conj(b), i.e. a * b^-1 for unit quaternions (w, x, y, z)."""
+    conj = np.empty(4)
+    conj[0] = b[0]
+    conj[1] = -b[1]
+    conj[2] = -b[2]
+    conj[3] = -b[3]
+    quat_mul(a, conj, out)
+
+
+@njit(cache=True)
 def quat_normalize(q: np.ndarray) -> None:
     """Normalise q in place; a zero quaternion becomes the identity."""
     n = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])

@@ -11,10 +11,10 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from ..mjcf import joint_limit_excess
 from .config import KinematicThresholds
 from .prepared import PreparedModel
 
-_J = mujoco.mjtJoint
 
 
 @dataclass(frozen=True, eq=False)
@@ -133,27 +133,6 @@ def _skate(prep: PreparedModel, kp: KinematicPass, lowest: np.ndarray, contacts:
     return speed, evaluated
 
 
-def _limit_excess(model: mujoco.MjModel, qpos: np.ndarray) -> np.ndarray:
-    f = qpos.shape[0]
-    excess = np.zeros(f)
-    for j in range(model.njnt):
-        if not model.jnt_limited[j]:
-            continue
-        adr, jtype = int(model.jnt_qposadr[j]), int(model.jnt_type[j])
-        lo, hi = model.jnt_range[j]
-        if jtype in (_J.mjJNT_HINGE, _J.mjJNT_SLIDE):
-            q = qpos[:, adr]
-            e = np.maximum(lo - q, q - hi)
-        elif jtype == _J.mjJNT_BALL:  # MuJoCo limits a ball joint's rotation angle by range[1]
-            quat = qpos[:, adr:adr + 4]
-            w = np.abs(quat[:, 0]) / np.maximum(np.linalg.norm(quat, axis=1), 1e-12)
-            e = 2.0 * np.arccos(np.clip(w, 0.0, 1.0)) - hi
-        else:
-            continue
-        excess = np.maximum(excess, e)
-    return np.maximum(excess, 0.0)
-
-
 def _fraction(mask: np.ndarray, of: np.ndarray | None = None) -> float:
     total = int(of.sum()) if of is not None else mask.size
     return float(mask.sum()) / total if total else 0.0
@@ -173,7 +152,7 @@ def kinematic_checks(prep: PreparedModel, kp: KinematicPass, qpos: np.ndarray, f
     planted = np.asarray(contacts, bool) if given else heights <= th.float_height_m
     floating = planted & (heights > th.float_height_m)
     skate, evaluated = _skate(prep, kp, lowest, planted, fps)
-    excess = _limit_excess(prep.model, qpos)
+    excess = joint_limit_excess(prep.model, qpos).max(axis=1, initial=0.0)
     body_speed = np.zeros(f)
     joint_speed = np.zeros(f)
     if f > 1:
