@@ -72,7 +72,8 @@ def keep_balance(tree: KinematicTree, effectors, target_pos: np.ndarray, target_
                  active: np.ndarray, base_body: np.ndarray, qpos_init: np.ndarray, hints: SolverOptions, solved,
                  plan, outlines: list[np.ndarray], fps: float, rounds: int = 2):
     """The balance goal: shift the pelvis goal of stance frames whose centre of mass leaves the
-    support polygon (see `retarget.balance`) and solve them again."""
+    support polygon (see `retarget.balance`) and solve them again. Returns the result and the
+    goals it was solved for."""
     names = [e.name for e in effectors]
     pelvis = names.index("pelvis")
     goals = target_pos.copy()
@@ -89,7 +90,7 @@ def keep_balance(tree: KinematicTree, effectors, target_pos: np.ndarray, target_
         again = solve(tree, effectors, goals[frames], target_quat[frames], active[frames], base_body[frames],
                       qpos_init[frames], hints)
         solved = replace_frames(solved, frames, again)
-    return solved
+    return solved, goals
 
 
 def balance_summary(margin: np.ndarray, goal: bool) -> dict:

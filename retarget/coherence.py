@@ -1,11 +1,12 @@
-"""Temporal coherence of a run: a leading reference frame, isolated bad frames, joint steps."""
+"""Temporal coherence of a run: a leading reference frame, isolated bad frames, pelvis conflicts,
+and joint steps limited frame to frame."""
 
 from __future__ import annotations
 
 import numpy as np
 
 from .effectors import is_in_subtree
-from .ik import Effector, SolverOptions, solve
+from .ik import Effector, SolverOptions, solve, solve_step_limited
 from .mjcf import HINGE, SLIDE, KinematicTree
 from .planting import place_bases
 from .skeleton import Motion
@@ -44,16 +45,19 @@ def resolve_outliers(tree: KinematicTree, effectors: list[Effector], target_pos:
     return type(solved)(qpos, error, oerr, iters, success)
 
 
-#: Per-frame joint-step clamp of the upper body (paper 10: clamp large angular displacements
-#: between updates): at most this many radians per frame, nor faster than MAX_JOINT_SPEED_RAD_S,
-#: unless the rotation transfer itself moves faster.
+#: Per-frame joint-step limit (paper 10: clamp large angular displacements between updates):
+#: at most this many radians per frame, nor faster than MAX_JOINT_SPEED_RAD_S (under the
+#: validator's 40 rad/s), unless the rotation transfer itself moves faster; joints off the legs
+#: may also move at most DEVIATION_SPEED_RAD_S faster than the transfer (an arm reaching a goal
+#: need not swing, while legs must follow the planted feet).
 MAX_JOINT_STEP_RAD = 0.3
-MAX_JOINT_SPEED_RAD_S = 30.0
+MAX_JOINT_SPEED_RAD_S = 36.0
+DEVIATION_SPEED_RAD_S = 12.0
 
 
 def leg_bodies(tree: KinematicTree, foot_bodies: list[int]) -> set[int]:
     """Bodies on the paths from the root to each foot, and the feet's subtrees: their joints
-    hold the planted feet and must follow the solver exactly."""
+    carry the planted feet."""
     legs: set[int] = set()
     for foot in foot_bodies:
         b = foot
@@ -64,26 +68,33 @@ def leg_bodies(tree: KinematicTree, foot_bodies: list[int]) -> set[int]:
     return legs
 
 
-def clamp_upper_body_steps(tree: KinematicTree, qpos: np.ndarray, qpos_transfer: np.ndarray, fps: float,
-                           foot_bodies: list[int]) -> np.ndarray:
-    """qpos (F, nq) with the hinge/slide joints off the legs rate-limited frame to frame.
-
-    The IK may jump between equivalent arm or neck poses (a nearly straight arm's twist, a head
-    at the edge of its reach); the rotation transfer does not, so each such joint may move per
-    frame at most max(MAX_JOINT_STEP_RAD, the transfer's own step). Leg joints are left alone:
-    they carry the planted feet, and nothing above the pelvis moves a foot or the pelvis.
-    """
-    legs = leg_bodies(tree, foot_bodies)
-    cols = [int(tree.jnt_qposadr[j]) for j in range(len(tree.joint_names))
-            if tree.jnt_type[j] in (HINGE, SLIDE) and int(tree.jnt_body[j]) not in legs]
-    if not cols or qpos.shape[0] < 2:
-        return qpos
+def joint_step_allowance(qpos_transfer: np.ndarray, fps: float, cols: np.ndarray, upper: np.ndarray) -> np.ndarray:
+    """(F-1, C) largest step each joint column may take per frame: MAX_JOINT_STEP_RAD (or
+    MAX_JOINT_SPEED_RAD_S at low frame rates), or the rotation transfer's own step where the
+    source itself moves faster. Upper-body columns (`upper`, (C,) bool) may in addition move
+    away from the transfer's step by at most DEVIATION_SPEED_RAD_S."""
     limit = min(MAX_JOINT_STEP_RAD, MAX_JOINT_SPEED_RAD_S / fps)
-    allowed = np.maximum(limit, np.abs(np.diff(qpos_transfer[:, cols], axis=0)))
-    out = qpos.copy()
-    for f in range(1, qpos.shape[0]):
-        out[f, cols] = out[f - 1, cols] + np.clip(qpos[f, cols] - out[f - 1, cols], -allowed[f - 1], allowed[f - 1])
-    return out
+    source = np.abs(np.diff(qpos_transfer[:, cols], axis=0))
+    capped = np.where(upper, np.minimum(limit, source + DEVIATION_SPEED_RAD_S / fps), limit)
+    return np.maximum(source, capped)
+
+
+def limit_joint_steps(tree: KinematicTree, effectors: list[Effector], target_pos: np.ndarray, target_quat: np.ndarray,
+                      active: np.ndarray, base_body: np.ndarray, qpos_init: np.ndarray, options: SolverOptions,
+                      solved, qpos_transfer: np.ndarray, fps: float, foot_bodies: list[int]):
+    """Spread joint jumps over frames (`solve_step_limited` with `joint_step_allowance`).
+
+    A jump is CCD changing branch between two frames (a base switch, a goal leaving or entering
+    reach, a redundant arm turning the other way); re-solving with every joint bounded near the
+    previous frame lets the priorities decide what gives way for those frames.
+    """
+    joints = np.flatnonzero(np.isin(tree.jnt_type, (HINGE, SLIDE)))
+    legs = leg_bodies(tree, foot_bodies)
+    upper = np.array([int(tree.jnt_body[j]) not in legs for j in joints], dtype=bool)
+    allowed = joint_step_allowance(qpos_transfer, fps, tree.jnt_qposadr[joints], upper)
+    limited, _ = solve_step_limited(tree, effectors, target_pos, target_quat, active, base_body, qpos_init, solved,
+                                    allowed, options)
+    return limited
 
 
 #: Frame 0 is a reference pose, not motion, when some joint turns by more than this between

@@ -22,7 +22,7 @@ from . import __version__
 from .balance import balance_summary, centre_of_mass, keep_balance, support_margins
 from .contacts import ContactOptions, detect_feet_contacts
 from .errors import RetargetError, UnknownNameError
-from .coherence import (clamp_upper_body_steps, ease_pelvis_conflicts, leading_reference_frame, resolve_outliers,
+from .coherence import (ease_pelvis_conflicts, leading_reference_frame, limit_joint_steps, resolve_outliers,
                         without_first_frame)
 from .effectors import (LIMBS, REACH_MARGIN, build_effectors, clamp_reach, effector_targets, foot_outlines,
                         limb_reach, reported_effectors, role_joint, sole_heights)
@@ -34,7 +34,7 @@ from .mjcf import KinematicTree, compile_mjcf, forward_kinematics as tree_fk, lo
 from .planting import REPLANT_GAP_S, place_bases, plan_support
 from .resources import sample_path, skeleton_path
 from .result import RetargetResult
-from .scaling import scale_source
+from .scaling import scale_source, stance_height_offset
 from .skeleton import Motion
 from .summary import summarise
 from .transfer import align_rest_poses, transfer_rotations
@@ -133,6 +133,15 @@ def _toe_joint(motion: Motion, source_map: SourceMap, foot_role: str, toe_role: 
     return children[0] if children else ankle
 
 
+def _raised(tree: KinematicTree, qpos: np.ndarray, dz: float) -> np.ndarray:
+    free = tree.root_free_joint()
+    if free is None or dz == 0.0:
+        return qpos
+    out = qpos.copy()
+    out[:, tree.jnt_qposadr[free] + 2] += dz
+    return out
+
+
 def solver_hints(tree: KinematicTree, target_map: TargetMap, options: RunOptions) -> SolverOptions:
     """Reach windows and comfort regions from the target sidecar's [solver.joints] table.
 
@@ -180,6 +189,10 @@ def retarget_motion(motion: Motion, source_map: SourceMap, tree: KinematicTree, 
     _, rest_quat = tree_fk(tree, tree.qpos0[None])
     outlines = foot_outlines(model, tree, foot_bodies)
     rest_heights = sole_heights(outlines, rest_quat[0, foot_bodies])
+    if options.flat_feet:
+        dz = stance_height_offset(contacts, src_pos[:, ankles, 2], rest_heights)
+        src_pos, body_pos = src_pos + [0.0, 0.0, dz], body_pos + [0.0, 0.0, dz]
+        qpos_transfer = _raised(tree, qpos_transfer, dz)
     gap = int(round(REPLANT_GAP_S * src.fps))
     if options.flat_feet:
         plan = plan_support(contacts, src_pos[:, ankles], body_quat[:, foot_bodies], rest_heights,
@@ -214,13 +227,16 @@ def retarget_motion(motion: Motion, source_map: SourceMap, tree: KinematicTree, 
                                            REACH_MARGIN * limb_reach(tree, target_map, roles, windows))
     solved = solve(tree, effectors, target_pos, target_quat, active, base_body, qpos_init, hints)
     solved, _ = ease_pelvis_conflicts(tree, effectors, target_pos, target_quat, active, base_body, qpos_init,
-                                               hints, solved, src.fps)
+                                      hints, solved, src.fps)
     solved = resolve_outliers(tree, effectors, target_pos, target_quat, active, base_body, base_pos, base_quat,
                               hints, solved)
-    if options.balance:
-        solved = keep_balance(tree, effectors, target_pos, target_quat, active, base_body, qpos_init, hints,
-                              solved, plan, outlines, src.fps)
-    qpos = clamp_upper_body_steps(tree, solved.qpos, qpos_transfer, src.fps, foot_bodies)
+    goals = target_pos
+    if options.balance:  # its shifted pelvis goals are kept by the step limit below
+        solved, goals = keep_balance(tree, effectors, target_pos, target_quat, active, base_body, qpos_init, hints,
+                                     solved, plan, outlines, src.fps)
+    solved = limit_joint_steps(tree, effectors, goals, target_quat, active, base_body, qpos_init, hints, solved,
+                               qpos_transfer, src.fps, foot_bodies)
+    qpos = solved.qpos
     xpos, xquat = tree_fk(tree, qpos)
     # Errors of the final pose (every effector sits at its body's origin).
     error_m = np.linalg.norm(xpos[:, [tree.body(e.body) for e in effectors]] - target_pos, axis=-1) * active

@@ -169,3 +169,18 @@ def _leg_ratio(lengths: dict[str, tuple[float, float]], ratios: dict[str, float]
     if sides:
         return float(np.mean(sides))
     return float(np.mean(list(ratios.values()))) if ratios else 1.0
+
+
+def stance_height_offset(contacts: np.ndarray, ankle_z: np.ndarray, target_ankle_heights: np.ndarray) -> float:
+    """Metres to add to a scaled clip so that its planted ankles stand as high above the floor
+    as the target's ankles do at rest.
+
+    Legs are scaled hip to ankle, but the ankle's height above the sole differs between
+    skeletons (MuJoCo's humanoid stands on 3 cm of foot, a person on 8): without this the hips
+    would ride that difference too high or too low and the legs could not bend as the source's.
+    contacts: (F, 2) bool; ankle_z: (F, 2) source ankle heights [m]; target_ankle_heights: (2,) [m].
+    0 when no foot is ever in contact.
+    """
+    offsets = [float(target_ankle_heights[k] - np.median(ankle_z[contacts[:, k], k]))
+               for k in range(2) if contacts[:, k].any()]
+    return float(np.mean(offsets)) if offsets else 0.0

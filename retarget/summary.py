@@ -31,6 +31,21 @@ def max_joint_step(tree: KinematicTree, qpos: np.ndarray) -> float:
     return float(np.abs(np.diff(qpos[:, cols], axis=0)).max())
 
 
+#: A joint jumps when it moves more than this between two frames [rad] (issue 4's criterion).
+JUMP_RAD = 0.3
+
+
+def joint_jumps(tree: KinematicTree, qpos: np.ndarray, qpos_transfer: np.ndarray) -> int:
+    """(frame, joint) steps of hinge/slide joints above JUMP_RAD that the rotation transfer
+    (the source's own motion on the target's joints) does not make there too."""
+    cols, _ = scalar_joint_columns(tree)
+    if qpos.shape[0] < 2 or cols.size == 0:
+        return 0
+    steps = np.abs(np.diff(qpos[:, cols], axis=0))
+    source = np.abs(np.diff(qpos_transfer[:, cols], axis=0))
+    return int(np.count_nonzero((steps > JUMP_RAD) & (steps > source + 1e-9)))
+
+
 def error_stats_mm(errors_m: np.ndarray, mask: np.ndarray | None = None) -> dict:
     values = errors_m if mask is None else errors_m[mask]
     if values.size == 0:
@@ -78,6 +93,7 @@ def summarise(result: RetargetResult, tree: KinematicTree, plan, source_feet: np
         "joint_limit_worst_excess": worst,
         "max_joint_step_rad": round(max_joint_step(tree, result.qpos), 4),
         "max_joint_step_transfer_rad": round(max_joint_step(tree, qpos_transfer), 4),
+        "joint_jumps": joint_jumps(tree, result.qpos, qpos_transfer),
     }
 
 
@@ -102,7 +118,8 @@ def format_summary(summary: dict, written: list[str]) -> str:
     lines.append(f"frames with every effector within tolerance: {summary['solved_fraction']:.1%}")
     lines.append(f"joint-limit violations: {summary['joint_limit_violations']}; largest joint step "
                  f"{summary['max_joint_step_rad']:.3f} rad (rotation transfer: "
-                 f"{summary['max_joint_step_transfer_rad']:.3f} rad)")
+                 f"{summary['max_joint_step_transfer_rad']:.3f} rad); jumps over {JUMP_RAD} rad the source does "
+                 f"not make: {summary['joint_jumps']}")
     balance = summary.get("balance")
     if balance:
         lines.append(f"centre of mass over the support polygon in {balance['com_inside_fraction']:.1%} of "

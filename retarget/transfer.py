@@ -15,7 +15,9 @@ D fixes twist as well: the pelvis aligns its up direction exactly and its hip ax
 possible (two vectors), the chest its neck direction and shoulder axis; hips, knees, shoulders
 and elbows use the bend plane of the limb when both rest poses have a bent knee / elbow; every
 other bone takes the minimal rotation after the character's heading change (the yaw between the
-two rest poses' hip axes), so a straight bone keeps the twist of the body as a whole. A mapped
+two rest poses' hip axes), so a straight bone keeps the twist of the body as a whole. Where that
+twist disagrees with the clip's own bend planes by more than 20 deg on average (a rest pose that
+cannot show it, e.g. every bone along local X), the upper bone turns by that mean first. A mapped
 role with no mapped child (head, wrist, toe) reuses its nearest mapped ancestor's D.
 
 Transfer: target world rotations for mapped bodies as above; an unmapped target body with
@@ -80,6 +82,18 @@ LATERAL_AXES: dict[str, tuple[tuple[str, str], ...]] = {
 #: A bend plane is used only when the limb is bent by more than this in both rest poses.
 MIN_BEND_SIN = np.sin(np.radians(10.0))
 MIN_BONE_M = 1e-6
+#: A source bend plane is followed fully when within 60 deg of the transferred hinge axis
+#: (cosine above this), less the further it turns, and not at all beyond 90 deg.
+PLANE_AGREEMENT = 0.5
+#: |cos| between a knee or elbow hinge and its upper bone up to which the bend plane sets the
+#: twist frame by frame (square), and up to which it corrects the twist as a whole (6 deg off
+#: square: MuJoCo's humanoid tilts its thighs by 1.4 deg); the correction applies when the
+#: clip's bend planes disagree with the rest alignment's twist by more than the minimum.
+SQUARE_HINGE_COS = 0.01
+MAX_HINGE_TILT_COS = 0.1
+MIN_TWIST_CORRECTION_RAD = np.radians(20.0)
+#: Bent frames (weighted) needed before a limb's twist is taken from the clip's bend planes.
+MIN_TWIST_EVIDENCE = 5.0
 
 
 def _unit(v: np.ndarray) -> np.ndarray:
@@ -401,8 +415,7 @@ def _follow_bend_planes(tree: KinematicTree, pairs: RolePairs, src_pos: np.ndarr
         u = _unit(to_upper @ (tgt_pos[bm] - tgt_pos[bu]))
         l0 = _unit(to_upper @ (tgt_pos[bl] - tgt_pos[bm]))
         h = _unit(to_upper @ tgt_rot[bm] @ tree.jnt_axis[j])
-        # Only a hinge square to the upper bone ties the bend plane to the twist exactly.
-        if not (u.any() and l0.any() and h.any()) or abs(np.dot(u, h)) > 0.01:
+        if not (u.any() and l0.any() and h.any()) or abs(np.dot(u, h)) > MAX_HINGE_TILT_COS:
             continue
         lo, hi = _joint_range(tree, j)
         mid = 0.5 * (max(lo, -np.pi) + min(hi, np.pi))
@@ -420,12 +433,46 @@ def _follow_bend_planes(tree: KinematicTree, pairs: RolePairs, src_pos: np.ndarr
         if not np.any(weight > 0):
             continue
         current = mapped[bu] @ tgt_rot[bu]
+        # The rest poses fix the bone's twist only as well as they show it (a source whose
+        # bones all lie along local X at rest does not): the clip's bent frames show it, so
+        # the upper bone first turns by the mean twist between hinge axis and bend normal.
+        twist = _mean_plane_twist(current @ h, sign * normal, d_u, weight)
+        if abs(twist) > MIN_TWIST_CORRECTION_RAD:
+            current = current @ Rotation.from_rotvec(u * twist).as_matrix()
+        if abs(np.dot(u, h)) > SQUARE_HINGE_COS:  # a tilted hinge ties the plane to the twist only roughly
+            mapped[bu] = current @ tgt_rot[bu].T
+            continue
         # Where the limb is straight the plane is undefined (weight 0): keep the current one.
         secondary = np.where((bend_sin > 1e-6)[:, None], sign * normal, current @ h)
+        # A source bend plane more than 90 deg from the hinge axis is the source limb bending
+        # backwards (hyperextension, or noise of a nearly straight limb): a hinge cannot do
+        # that, and following it would flip the upper bone's twist by half a turn.
+        agreement = np.sum(_unit_rows(secondary) * (current @ h), axis=1)
+        weight = weight * np.clip(agreement / PLANE_AGREEMENT, 0.0, 1.0)
+        if not np.any(weight > 0):
+            mapped[bu] = current @ tgt_rot[bu].T
+            continue
         world_plane = _frames_from(d_u, secondary) @ _frames_from(u, h).T
         mapped[bu] = _slerp_world(current, world_plane, 1.0) if np.all(weight == 1.0) else \
             _slerp_per_frame(current, world_plane, weight)
         mapped[bu] = mapped[bu] @ tgt_rot[bu].T
+
+
+def _mean_plane_twist(axis: np.ndarray, normal: np.ndarray, bone: np.ndarray, weight: np.ndarray) -> float:
+    """Weighted circular mean [rad] of the angle about the bone (F, 3) from the hinge axis to
+    the bend normal (both (F, 3)); 0 when fewer than MIN_TWIST_EVIDENCE frames are bent."""
+    if weight.sum() < MIN_TWIST_EVIDENCE:
+        return 0.0
+    a = axis - bone * np.sum(axis * bone, axis=1, keepdims=True)
+    b = normal - bone * np.sum(normal * bone, axis=1, keepdims=True)
+    sin = np.sum(np.cross(a, b) * bone, axis=1)
+    cos = np.sum(a * b, axis=1)
+    norm = np.maximum(np.hypot(sin, cos), 1e-12)
+    return float(np.arctan2(np.sum(weight * sin / norm), np.sum(weight * cos / norm)))
+
+
+def _unit_rows(v: np.ndarray) -> np.ndarray:
+    return v / np.maximum(np.linalg.norm(v, axis=-1, keepdims=True), 1e-12)
 
 
 def _slerp_per_frame(a: np.ndarray, b: np.ndarray, fraction: np.ndarray) -> np.ndarray:

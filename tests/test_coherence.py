@@ -1,10 +1,10 @@
-"""Temporal coherence: reference-frame detection and the upper-body joint-step clamp."""
+"""Temporal coherence: reference-frame detection and the frame-to-frame joint-step limit."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from retarget.coherence import clamp_upper_body_steps, leading_reference_frame, without_first_frame
+from retarget.coherence import joint_step_allowance, leading_reference_frame, leg_bodies, without_first_frame
 from retarget.io import load_clip
 from retarget.mjcf import compile_mjcf
 from retarget.resources import sample_path, skeleton_path
@@ -18,20 +18,21 @@ def test_cmu_t_pose_frame_is_detected_and_dropped(repo_dir):
     assert not leading_reference_frame(load_clip(repo_dir / "tests/data/mixamo_free_lf.bvh").motion)
 
 
-def test_upper_body_steps_are_rate_limited_and_legs_left_alone():
+def test_joint_step_allowance_follows_the_source_and_caps_the_rest():
+    transfer = np.zeros((4, 2))
+    transfer[2:, 0] = 1.0  # the source itself turns joint 0 by 1 rad between frames 1 and 2
+    upper = np.array([False, True])
+    allowed = joint_step_allowance(transfer, 120.0, np.array([0, 1]), upper)
+    np.testing.assert_allclose(allowed[:, 0], [0.3, 1.0, 0.3])  # rad: leg joint, 0.3 or the source's step
+    np.testing.assert_allclose(allowed[:, 1], [0.1, 0.1, 0.1])  # 12 rad/s at 120 fps off the legs
+    slow = joint_step_allowance(transfer, 30.0, np.array([0, 1]), np.array([False, False]))
+    np.testing.assert_allclose(slow[[0, 2]], 0.3)  # 36 rad/s at 30 fps is 1.2 rad: 0.3 still caps
+
+
+def test_leg_bodies_are_the_paths_to_the_feet():
     tree = compile_mjcf(skeleton_path())
-    feet = [tree.body("left_foot"), tree.body("right_foot")]
-    frames = 6
-    qpos = np.tile(tree.qpos0, (frames, 1))
-    elbow = tree.jnt_qposadr[tree.joint("left_elbow")]
-    knee = tree.jnt_qposadr[tree.joint("left_knee")]
-    qpos[3:, elbow] = 1.5  # the IK flipped the elbow in one frame
-    qpos[3:, knee] = 1.0  # a leg joint jump must stay: it holds a planted foot
-    transfer = np.tile(tree.qpos0, (frames, 1))
-    out = clamp_upper_body_steps(tree, qpos, transfer, fps=30.0, foot_bodies=feet)
-    np.testing.assert_allclose(np.diff(out[:, elbow]), [0.0, 0.0, 0.3, 0.3, 0.3], atol=1e-12)
-    np.testing.assert_array_equal(out[:, knee], qpos[:, knee])
-    # A source that moves fast itself is followed: the transfer's own step is allowed.
-    transfer[3:, elbow] = 1.5
-    fast = clamp_upper_body_steps(tree, qpos, transfer, fps=30.0, foot_bodies=feet)
-    np.testing.assert_array_equal(fast[:, elbow], qpos[:, elbow])
+    legs = leg_bodies(tree, [tree.body("left_foot"), tree.body("right_foot")])
+    names = {tree.body_names[b] for b in legs}
+    assert {"pelvis", "left_thigh", "left_shin", "left_foot", "right_foot"} <= names
+    assert not names & {"head", "left_upper_arm", "left_hand", "chest"}
+

@@ -8,7 +8,7 @@ import pytest
 from ik_models import (HUMANOID, branching_tree, chain_tip, chain_tree, effector_positions, hinge_values,
                        humanoid_effectors, random_qpos, tree_from_xml, _wrap, chain_xml)
 from retarget.errors import SolverInputError, UnknownNameError
-from retarget.ik import Bounce, Effector, Order, PriorityMode, SolverOptions, solve
+from retarget.ik import Bounce, Effector, Order, PriorityMode, SolverOptions, solve, solve_step_limited
 from retarget.mjcf import compile_mjcf
 
 PURE = dict(polish=False, two_bone_init=False, restarts=0)  # plain CCD, for behaviour tests
@@ -383,3 +383,33 @@ def test_input_validation(humanoid):
     with pytest.raises(UnknownNameError):
         solve(humanoid, effs, good, options=SolverOptions(reach_windows={"nope": (0, 1)}))
 
+
+
+# ---- step-limited re-solve ---------------------------------------------------------------
+
+def test_step_limited_solve_spreads_a_jump_over_frames_and_rejoins_the_goal():
+    tree = chain_tree(3, length=3.0)
+    tip = chain_tip(3, length=3.0)
+    frames, jump = 20, 5
+    target = np.tile([1.2, 1.8, 0.0], (frames, 1, 1))
+    target[jump:, 0, 1] = -1.8  # the goal crosses to the other side in one frame
+    options = SolverOptions(max_sweeps=50, warm_start=False)
+    solved = solve(tree, [tip], target, options=options)
+    steps = np.abs(np.diff(solved.qpos, axis=0))
+    assert steps[jump - 1].max() > 1.0  # rad: the plain solve jumps
+    allowed = np.full((frames - 1, 3), 0.3)
+    limited, count = solve_step_limited(tree, [tip], target, None, None, None, None, solved, allowed, options)
+    assert np.abs(np.diff(limited.qpos, axis=0)).max() <= 0.3 + 1e-12  # rad
+    np.testing.assert_array_equal(limited.qpos[:jump], solved.qpos[:jump])  # frames before the jump untouched
+    assert 2 <= count < frames - jump
+    assert limited.error_m[jump, 0] > 0.1  # m: the goal is given up for a few frames...
+    assert np.all(limited.error_m[-5:, 0] < 1e-3)  # ...and reached again
+
+
+def test_step_limited_solve_checks_the_allowance_shape():
+    tree = chain_tree(3, length=3.0)
+    tip = chain_tip(3, length=3.0)
+    target = np.tile([1.2, 1.8, 0.0], (4, 1, 1))
+    solved = solve(tree, [tip], target)
+    with pytest.raises(SolverInputError, match=r"allowed.*\(F-1, hinge/slide joints\)"):
+        solve_step_limited(tree, [tip], target, None, None, None, None, solved, np.full((4, 3), 0.3))

@@ -51,6 +51,8 @@ def check_sane(run):
     q = result.qpos[:, cols]
     assert np.all(~limited | ((q >= lo - 1e-9) & (q <= hi + 1e-9)))
     assert run.summary["joint_limit_violations"] == 0
+    # No frame-to-frame jump over 0.3 rad that the source's own motion (its transfer) lacks.
+    assert run.summary["joint_jumps"] == 0
 
 
 def test_cmu_jumps_onto_the_bundled_humanoid(cmu_on_humanoid):
@@ -82,11 +84,23 @@ def test_mixamo_onto_the_bundled_humanoid(mixamo_on_humanoid):
     assert run.result.joint_map == "mixamo"
 
 
-def test_bandai_walk_keeps_its_feet_planted(shared_dir):
-    run = retarget_clip(shared_dir / "mocap/bvh/bandai_walk_6ch.bvh", RunOptions())
+def test_mixamo_onto_the_third_party_mujoco_humanoid(repo_dir):
+    run = retarget_clip(repo_dir / MIXAMO, RunOptions(target=str(skeleton_path("mujoco_humanoid.xml"))))
+    check_planted_feet(run)
     check_sane(run)
+    check_head_and_hands(run)
+    # Its ankles stand 3 cm above the floor, Mixamo's 8: the clip is lowered to match.
+    assert run.summary["effector_error"]["pelvis"]["median_mm"] <= 20.0
+
+
+@pytest.mark.parametrize("target", ["humanoid.xml", "mujoco_humanoid.xml"])
+def test_bandai_walk_onto_both_targets(shared_dir, target):
+    run = retarget_clip(shared_dir / "mocap/bvh/bandai_walk_6ch.bvh", RunOptions(target=str(skeleton_path(target))))
+    check_sane(run)
+    check_head_and_hands(run)
     for side, foot in run.summary["feet"].items():
         assert foot["contact_phases"] >= 4 and foot["skate_result_cm_s"] <= 0.5, (side, foot)
+        assert foot["contact_height_error_max_mm"] <= 5.0, (side, foot)
 
 
 def test_result_arrays_describe_the_target(cmu_on_humanoid):
@@ -123,7 +137,9 @@ def test_balance_goal_keeps_the_centre_of_mass_over_the_feet(cmu_on_humanoid):
     assert without["goal"] is False and balanced["goal"] is True
     assert balanced["com_inside_fraction"] >= without["com_inside_fraction"] + 0.05
     assert balanced["min_margin_mm"] > without["min_margin_mm"]
-    check_planted_feet(with_goal)  # the feet stay planted while the pelvis moves
+    # The feet stay planted while the pelvis moves; 6 mm, not 5: at CMU frames 2018-2019 the
+    # landing right foot and the toe-off left foot are further apart than the legs reach.
+    check_planted_feet(with_goal, height_mm=6.0)
     margin = with_goal.result.com_margin
     assert margin.shape == (with_goal.result.num_frames,)
     np.testing.assert_array_equal(np.isnan(margin), with_goal.result.support == 0)  # NaN in flight only

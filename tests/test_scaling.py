@@ -14,7 +14,7 @@ from retarget.jointmap import load_target_map, resolve_source_map
 from retarget.kinematics import forward_kinematics
 from retarget.mjcf import compile_mjcf
 from retarget.rolepairs import rest_positions
-from retarget.scaling import scale_source
+from retarget.scaling import scale_source, stance_height_offset
 from retarget.selfmodel import skeleton_tree
 from retarget.skeleton import Motion, Skeleton
 
@@ -125,3 +125,12 @@ def test_pelvis_must_be_mapped(cmu, target):
     no_pelvis = SimpleNamespace(roles={r: n for r, n in smap.roles.items() if r != "pelvis"})
     with pytest.raises(JointMapError):
         scale_source(clip.motion, no_pelvis, tree, tmap)
+
+
+def test_stance_height_offset_matches_planted_ankles_to_the_targets():
+    contacts = np.array([[True, False], [True, True], [False, True], [False, False]])
+    ankle_z = np.array([[0.08, 0.30], [0.09, 0.07], [0.20, 0.08], [0.25, 0.25]])  # m
+    target = np.array([0.03, 0.03])
+    # Left stands at median 0.085, right at 0.075: lower the clip by the mean of 0.055 and 0.045.
+    assert stance_height_offset(contacts, ankle_z, target) == pytest.approx(-0.05, abs=1e-12)
+    assert stance_height_offset(np.zeros((4, 2), bool), ankle_z, target) == 0.0

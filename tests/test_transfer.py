@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
 from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from scipy.spatial.transform import Rotation
 
 from retarget.conventions import matrix_to_quat, quat_to_matrix
 from retarget.io.bvh import load_bvh
@@ -37,6 +39,10 @@ def mujoco_humanoid(repo_dir):
 def cmu(repo_dir):
     clip = load_bvh(repo_dir / "mocap_samples" / "cmu_01_01_walk.bvh")
     return clip, resolve_source_map(clip.skeleton.names)
+
+
+def _unit_vector(v):
+    return np.asarray(v, float) / np.linalg.norm(v)
 
 
 def source_from_target(tree, qpos, fps=30.0, offsets_override=None):
@@ -203,3 +209,35 @@ def test_ball_joints_take_the_rotation(cmu):
     tgt, _ = tree_fk(tree, qpos)
     for name in ("LeftLeg", "LeftFoot", "LeftForeArm", "Head"):
         np.testing.assert_allclose(tgt[:, tree.body(name)], src[:, clip.skeleton.index(name)], atol=1e-6)
+
+
+def test_a_rest_pose_that_gets_a_limb_twist_wrong_is_corrected_from_the_clips_bend_planes(humanoid):
+    """A source whose rest pose cannot show the upper arm's twist (Bandai: every bone along local
+    X) aligns it wrongly; the frames where the elbow bends show the true twist."""
+    tree, tmap = humanoid
+    frames = 60
+    qpos = np.tile(tree.qpos0, (frames, 1))
+    elbow = tree.jnt_qposadr[tree.joint("right_elbow")]
+    rotation = tree.jnt_qposadr[tree.joint("right_shoulder_rotation")]
+    qpos[:, elbow] = np.linspace(1.2, 0.0, frames)  # bent, then straightening through the fade band
+    qpos[:, rotation] = 0.4
+    source = source_from_target(tree, qpos)
+    good = align_rest_poses(source.skeleton, same_names(tmap), tree, tmap)
+    role = "right_shoulder"
+    bone = _unit_vector(tree.body_pos[tree.body("right_forearm")])  # the upper arm in its own frame
+    twist = Rotation.from_rotvec(np.radians(150.0) * bone).as_matrix()
+    wrong = replace(good, offsets={**good.offsets, role: good.offsets[role] @ twist})
+    out = transfer_rotations(source, wrong, tree)
+    np.testing.assert_allclose(out[:, rotation], 0.4, atol=1e-6)  # rad, straight frames included
+    np.testing.assert_allclose(out[:, elbow], qpos[:, elbow], atol=1e-6)
+
+
+def test_bandai_arms_turn_as_smoothly_as_the_source(shared_dir, humanoid, mujoco_humanoid):
+    clip = load_bvh(shared_dir / "mocap/bvh/bandai_walk_6ch.bvh")
+    smap = resolve_source_map(clip.skeleton.names)
+    for tree, tmap in (humanoid, mujoco_humanoid):
+        scaled = scale_source(clip.motion, smap, tree, tmap)
+        qpos = transfer_rotations(scaled.motion, align_rest_poses(scaled.motion.skeleton, smap, tree, tmap), tree)
+        arms = [j for j, n in enumerate(tree.joint_names) if "shoulder" in n or "elbow" in n]
+        steps = np.abs(np.diff(qpos[:, tree.jnt_qposadr[arms]], axis=0))
+        assert steps.max() < 0.3, tree.model_path  # rad per frame at 30 fps; the source's arms turn <= 0.1

@@ -6,7 +6,10 @@ import numpy as np
 import pytest
 from validation_cases import FPS, FRAMES, load, planted, standing
 
+from retarget.pipeline import RunOptions, retarget_clip
+from retarget.resources import sample_path
 from retarget.validation import ValidationConfig, validate
+from retarget.validation.inputs import validate_result
 
 NAMES = ["humanoid", "mujoco_humanoid"]
 NO_ROLLOUT = ValidationConfig().without_rollout()
@@ -145,3 +148,13 @@ def test_contacts_detected_when_not_given():
     assert not report.kinematic.contacts_given
     assert report.kinematic.contacts.all()
     assert report.verdict == "pass"
+
+
+def test_the_retargeted_bundled_sample_passes():
+    report, facts = validate_result(retarget_clip(sample_path(), RunOptions()).result)
+    assert report.verdict == "pass", [c.reason for c in report.checks if not c.passed]
+    assert facts["sha256_matches_result"]
+    assert report.kinematic.joint_speed_rad_s.max() <= 36.0 + 1e-6  # rad/s: the run's own step limit
+    assert report.kinematic.body_speed_m_s.max() < 15.0  # m/s
+    assert report.rollout.summary["tracked_s"] >= 2.0  # s
+    assert report.dynamic.summary["residual_force_median"] < 0.01  # of m g

@@ -3,9 +3,10 @@
 from pathlib import Path
 
 from .problem import Bounce, Effector, IKResult, Order, PriorityMode, SolverOptions
-from .solve import solve
+from .solve import solve, solve_step_limited
 
-__all__ = ["Bounce", "Effector", "IKResult", "Order", "PriorityMode", "SolverOptions", "kernels_cached", "solve"]
+__all__ = ["Bounce", "Effector", "IKResult", "Order", "PriorityMode", "SolverOptions", "kernels_cached", "solve",
+           "solve_step_limited"]
 
 
 def kernels_cached() -> bool:

@@ -5,7 +5,8 @@ ranges, place the base, optionally set knees/elbows analytically (law of cosines
 sweeps -- one forward-kinematics pass per sweep, every priority level once -- until every active
 effector is within tolerance or the sweep cap. Frames still out of tolerance get the LM polish,
 and, when a joint of an unsatisfied chain sits on a limit, up to `restarts` further attempts from
-randomly perturbed poses (paper 7) seeded per frame, keeping the best.
+randomly perturbed poses (paper 7) seeded per frame, keeping the best. `limit_steps` solves
+frames of a finished clip again with every joint bounded near the previous frame's value.
 """
 
 from __future__ import annotations
@@ -24,6 +25,8 @@ from .polish import LEVEL_WEIGHT, polish
 from .rotmath import quat_angle, quat_mul, quat_normalize, rotvec_to_quat
 
 _BALL, _HINGE, _SLIDE = BALL, HINGE, SLIDE
+#: Bounded re-solves keep this share of the allowance, so solver rounding never crosses it.
+STEP_MARGIN = 0.98
 
 State = namedtuple("State", [
     "q", "xpos", "xmat", "janchor", "jaxis", "jframe", "pe", "re", "err", "oerr",
@@ -230,48 +233,88 @@ def attempt(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard
 
 
 @njit(cache=True)
+def solve_loaded_frame(m, pl, opt, guard, update_axes, f, slot, bpos, bmat, pt, rt, act, has_quat, st, best_q,
+                       qout, err_out, oerr_out, iters_out, succ_out):
+    """Solve frame f from the pose already in st.q; write its row of the outputs."""
+    otol = opt.orientation_tolerance_rad
+    base = pl.base_body[slot]
+    clamp_into_range(m, st.q)
+    iters = attempt(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard, update_axes)
+    if opt.restarts > 0 and not all_done(m, st, act, has_quat, otol) and \
+            stuck_at_limit(m, pl, slot, st, act, has_quat, otol):
+        np.random.seed((opt.seed * 1000003 + f) % 2147483647)
+        best_cost = frame_cost(m, st, act, has_quat, otol, guard)
+        best_q[:] = st.q
+        for _ in range(opt.restarts):
+            perturb(m, pl, slot, st, act, has_quat, otol, opt.restart_spread)
+            iters += attempt(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard, update_axes)
+            c = frame_cost(m, st, act, has_quat, otol, guard)
+            if c < best_cost:
+                best_cost = c
+                best_q[:] = st.q
+            if best_cost <= 0.0:
+                break
+            st.q[:] = best_q
+            refresh(m, st, base, bpos, bmat, pt, rt, act, has_quat)
+        st.q[:] = best_q
+        refresh(m, st, base, bpos, bmat, pt, rt, act, has_quat)
+    for i in range(st.q.shape[0]):
+        qout[f, i] = st.q[i]
+    for e in range(m.e_body.shape[0]):
+        err_out[f, e] = st.err[e]
+        oerr_out[f, e] = st.oerr[e]
+    iters_out[f] = iters
+    succ_out[f] = all_done(m, st, act, has_quat, otol)
+
+
+@njit(cache=True)
 def solve_frames(m, pl, opt, guard, update_axes, slots, base_pos, base_mat, targets, tmats, active, has_quat,
                  qinit, st, qout, err_out, oerr_out, iters_out, succ_out):
     """Solve frames in order; outputs qout (F, nq), err_out/oerr_out (F, E), iters_out, succ_out (F,)."""
-    nf = targets.shape[0]
-    nq = qinit.shape[1]
-    otol = opt.orientation_tolerance_rad
-    best_q = np.empty(nq)
-    for f in range(nf):
-        slot = slots[f]
-        base = pl.base_body[slot]
+    best_q = np.empty(qinit.shape[1])
+    for f in range(targets.shape[0]):
         src = qout[f - 1] if (opt.warm_start and f > 0) else qinit[f]
-        for i in range(nq):
-            st.q[i] = src[i]
-        clamp_into_range(m, st.q)
-        pt = targets[f]
-        rt = tmats[f]
-        act = active[f]
-        iters = attempt(m, pl, slot, st, base, base_pos[f], base_mat[f], pt, rt, act, has_quat, opt, guard,
-                        update_axes)
-        if opt.restarts > 0 and not all_done(m, st, act, has_quat, otol) and \
-                stuck_at_limit(m, pl, slot, st, act, has_quat, otol):
-            np.random.seed((opt.seed * 1000003 + f) % 2147483647)
-            best_cost = frame_cost(m, st, act, has_quat, otol, guard)
-            best_q[:] = st.q
-            for _ in range(opt.restarts):
-                perturb(m, pl, slot, st, act, has_quat, otol, opt.restart_spread)
-                iters += attempt(m, pl, slot, st, base, base_pos[f], base_mat[f], pt, rt, act, has_quat, opt,
-                                 guard, update_axes)
-                c = frame_cost(m, st, act, has_quat, otol, guard)
-                if c < best_cost:
-                    best_cost = c
-                    best_q[:] = st.q
-                if best_cost <= 0.0:
-                    break
-                st.q[:] = best_q
-                refresh(m, st, base, base_pos[f], base_mat[f], pt, rt, act, has_quat)
-            st.q[:] = best_q
-            refresh(m, st, base, base_pos[f], base_mat[f], pt, rt, act, has_quat)
-        for i in range(nq):
-            qout[f, i] = st.q[i]
-        for e in range(m.e_body.shape[0]):
-            err_out[f, e] = st.err[e]
-            oerr_out[f, e] = st.oerr[e]
-        iters_out[f] = iters
-        succ_out[f] = all_done(m, st, act, has_quat, otol)
+        st.q[:] = src
+        solve_loaded_frame(m, pl, opt, guard, update_axes, f, slots[f], base_pos[f], base_mat[f], targets[f],
+                           tmats[f], active[f], has_quat, st, best_q, qout, err_out, oerr_out, iters_out, succ_out)
+
+
+@njit(cache=True)
+def limit_steps(m, pl, opt, guard, update_axes, slots, base_pos, base_mat, targets, tmats, active, has_quat,
+                joints, allowed, st, qout, err_out, oerr_out, iters_out, succ_out):
+    """Re-solve, in order, the frames of the solved clip (qout...) whose hinge/slide `joints` step
+    from the previous frame by more than `allowed` (F-1, C): from that frame's own pose moved
+    within the allowance, every such joint bounded to the previous frame's value +- its
+    allowance. Returns how many frames were solved again."""
+    best_q = np.empty(qout.shape[1])
+    lo0 = m.j_lo.copy()
+    hi0 = m.j_hi.copy()
+    count = 0
+    for f in range(1, targets.shape[0]):
+        jump = False
+        for c in range(joints.shape[0]):
+            a = m.j_qadr[joints[c]]
+            if abs(qout[f, a] - qout[f - 1, a]) > allowed[f - 1, c]:
+                jump = True
+                break
+        if not jump:
+            continue
+        st.q[:] = qout[f]
+        for c in range(joints.shape[0]):
+            j = joints[c]
+            a = m.j_qadr[j]
+            prev = qout[f - 1, a]
+            step = STEP_MARGIN * allowed[f - 1, c]
+            lo = max(lo0[j], prev - step)
+            hi = min(hi0[j], prev + step)
+            if lo > hi:
+                lo = hi = clamp(prev, lo0[j], hi0[j])
+            m.j_lo[j] = lo
+            m.j_hi[j] = hi
+            st.q[a] = clamp(st.q[a], lo, hi)
+        solve_loaded_frame(m, pl, opt, guard, update_axes, f, slots[f], base_pos[f], base_mat[f], targets[f],
+                           tmats[f], active[f], has_quat, st, best_q, qout, err_out, oerr_out, iters_out, succ_out)
+        m.j_lo[:] = lo0
+        m.j_hi[:] = hi0
+        count += 1
+    return count

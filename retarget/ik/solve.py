@@ -1,4 +1,5 @@
-"""`solve`: validate a clip's IK problem, run the compiled CCD kernel, return an `IKResult`."""
+"""`solve`: validate a clip's IK problem, run the compiled CCD kernel, return an `IKResult`;
+`solve_step_limited`: the same problem again where the solution jumps between frames."""
 
 from __future__ import annotations
 
@@ -8,9 +9,9 @@ import numpy as np
 
 from ..conventions import quat_to_matrix
 from ..errors import SolverInputError, UnknownNameError
-from ..mjcf import KinematicTree
+from ..mjcf import HINGE, SLIDE, KinematicTree
 from .fk import body_poses
-from .kernel import Opts, make_state, solve_frames
+from .kernel import Opts, limit_steps, make_state, solve_frames
 from .plan import build_plan, free_subtree_bodies, model_arrays
 from .problem import Bounce, Effector, IKResult, Order, PriorityMode, SolverOptions
 
@@ -61,80 +62,117 @@ def solve(tree: KinematicTree, effectors: Sequence[Effector], target_pos, target
     Returns IKResult with qpos (F, nq) in MuJoCo order whose free joint places the base where
     asked; joints are always inside their MJCF ranges (and reach windows).
     """
-    effectors = list(effectors)
-    if not effectors:
-        raise SolverInputError("effectors", "at least one Effector", "none")
-    names = [e.name for e in effectors]
-    if len(set(names)) != len(names):
-        raise SolverInputError("effectors", "unique names", repr(names))
-    for e in effectors:
-        if not isinstance(e, Effector):
-            raise SolverInputError("effectors", "Effector instances", type(e).__name__)
-        tree.body(e.body)  # UnknownNameError listing the bodies
-    tp = np.asarray(target_pos, dtype=float) if not isinstance(target_pos, np.ndarray) else target_pos
-    if tp.ndim != 3:
-        raise SolverInputError("target_pos", "shape (F, E, 3)", f"shape {np.shape(tp)}")
-    nf, ne = tp.shape[0], len(effectors)
-    tp = _array("target_pos", tp, (nf, ne, 3), "(F, E, 3)")
-    has_quat = target_quat is not None
-    if has_quat:
-        tq = _array("target_quat", target_quat, (nf, ne, 4), "(F, E, 4)")
-        norms = np.linalg.norm(tq, axis=-1)
-        if np.any(norms < 1e-9):
-            bad = np.argwhere(norms < 1e-9)[0]
-            raise SolverInputError("target_quat", "non-zero quaternions", f"zero at index {tuple(bad)}")
-        tmats = np.ascontiguousarray(quat_to_matrix(tq / norms[..., None]))
-    else:
-        tmats = np.zeros((nf, ne, 3, 3))
-    if active is None:
-        act = np.ones((nf, ne), dtype=np.bool_)
-    else:
-        act = np.asarray(active)
-        if act.shape != (nf, ne) or act.dtype != np.bool_:
-            raise SolverInputError("active", f"bool array of shape (F, E) = {(nf, ne)}",
-                                   f"{act.dtype} array of shape {act.shape}")
-        act = np.ascontiguousarray(act)
-    nq = tree.nq
-    if qpos_init is None:
-        qinit = np.ascontiguousarray(np.tile(tree.qpos0, (nf, 1)), dtype=float)
-    else:
-        qinit = _array("qpos_init", qpos_init, (nf, nq), "(F, nq)")
-    free = tree.root_free_joint()
-    default_base = int(tree.jnt_body[free]) if free is not None else 0
-    if base_body is None:
-        bases = np.full(nf, default_base, dtype=np.int64)
-    else:
-        bases = np.asarray(base_body)
-        if bases.shape != (nf,) or not np.issubdtype(bases.dtype, np.integer):
-            raise SolverInputError("base_body", f"integer array of shape (F,) = ({nf},)",
-                                   f"{bases.dtype} array of shape {bases.shape}")
-        movable = free_subtree_bodies(tree) if free is not None else {0}
-        for b in np.unique(bases):
-            if int(b) not in movable:
-                valid = [tree.body_names[i] for i in sorted(movable)]
-                raise UnknownNameError("base body (index %d)" % int(b), tree.body_names[int(b)]
-                                       if 0 <= b < tree.num_bodies else str(int(b)), valid)
-    uniq = [int(b) for b in np.unique(bases)]
-    slots = np.ascontiguousarray(np.searchsorted(uniq, bases), dtype=np.int64)
+    p = _Problem(tree, effectors, target_pos, target_quat, active, base_body, qpos_init, options)
+    nf, ne, nq = p.targets.shape[0], p.targets.shape[1], tree.nq
+    qout, err, oerr = np.zeros((nf, nq)), np.zeros((nf, ne)), np.zeros((nf, ne))
+    iters, succ = np.zeros(nf, dtype=np.int64), np.zeros(nf, dtype=np.bool_)
+    solve_frames(*p.kernel_args, p.qinit, p.state, qout, err, oerr, iters, succ)
+    return _checked(qout, err, oerr, iters, succ)
 
-    m = model_arrays(tree, effectors, options)
-    pl = build_plan(tree, m, effectors, options, uniq)
-    base_pos = np.zeros((nf, 3))
-    base_mat = np.zeros((nf, 3, 3))
-    body_poses(m.b_parent, m.b_pos, m.b_mat, m.b_jntadr, m.b_jntnum, m.j_type, m.j_qadr, m.j_pos, m.j_axis,
-               m.j_q0, qinit, bases, base_pos, base_mat)
 
-    guard = options.priority_mode is PriorityMode.ORDERED and m.nlevels > 1
-    update_axes = options.order is Order.FORWARD or options.bounce is not Bounce.NONE or m.nlevels > 1
-    st = make_state(nq, tree.num_bodies, len(tree.jnt_type), ne)
-    qout = np.zeros((nf, nq))
-    err = np.zeros((nf, ne))
-    oerr = np.zeros((nf, ne))
-    iters = np.zeros(nf, dtype=np.int64)
-    succ = np.zeros(nf, dtype=np.bool_)
-    solve_frames(m, pl, _opts(options), guard, update_axes, slots, base_pos, base_mat, tp, tmats, act, has_quat,
-                 qinit, st, qout, err, oerr, iters, succ)
+def solve_step_limited(tree: KinematicTree, effectors: Sequence[Effector], target_pos, target_quat, active,
+                       base_body, qpos_init, solved: IKResult, allowed, options: SolverOptions = SolverOptions()
+                       ) -> tuple[IKResult, int]:
+    """`solved` (a `solve` of the same problem) with its joint jumps spread over frames.
+
+    allowed: (F-1, C) [rad or m] the largest step of each hinge/slide joint, in joint order,
+    from frame f to f+1. In frame order, every frame whose step from the (possibly re-solved)
+    previous frame exceeds it is solved again, starting from its own pose moved within the
+    allowance, with those joints bounded to the previous frame's value +- the allowance (as if
+    reach windows), so priorities still decide what gives way. qpos_init gives the base poses,
+    as in `solve`. Returns the new result and how many frames were solved again.
+    """
+    p = _Problem(tree, effectors, target_pos, target_quat, active, base_body, qpos_init, options)
+    joints = np.flatnonzero(np.isin(tree.jnt_type, (HINGE, SLIDE))).astype(np.int64)
+    nf = p.targets.shape[0]
+    steps = _array("allowed", allowed, (max(nf - 1, 0), joints.size), "(F-1, hinge/slide joints)")
+    if np.any(steps < 0):
+        raise SolverInputError("allowed", "non-negative steps", f"minimum {steps.min()}")
+    out = [np.array(a) for a in solved]
+    if out[0].shape != (nf, tree.nq):
+        raise SolverInputError("solved", f"an IKResult of {nf} frames of nq = {tree.nq}", f"qpos {out[0].shape}")
+    out[3], out[4] = out[3].astype(np.int64), out[4].astype(np.bool_)
+    count = limit_steps(*p.kernel_args, joints, steps, p.state, *out) if nf > 1 and joints.size else 0
+    return _checked(*out), int(count)
+
+
+def _checked(qout, err, oerr, iters, succ) -> IKResult:
     for arr in (qout, err, oerr):
         if not np.all(np.isfinite(arr)):  # defensive: the kernels are built never to produce NaN
             raise FloatingPointError("CCD kernel produced a non-finite value; please report this problem")
     return IKResult(qpos=qout, error_m=err, orientation_error_rad=oerr, iterations=iters, success=succ)
+
+
+class _Problem:
+    """A validated IK problem, as the compiled kernels take it."""
+
+    def __init__(self, tree, effectors, target_pos, target_quat, active, base_body, qpos_init, options):
+        effectors = list(effectors)
+        if not effectors:
+            raise SolverInputError("effectors", "at least one Effector", "none")
+        names = [e.name for e in effectors]
+        if len(set(names)) != len(names):
+            raise SolverInputError("effectors", "unique names", repr(names))
+        for e in effectors:
+            if not isinstance(e, Effector):
+                raise SolverInputError("effectors", "Effector instances", type(e).__name__)
+            tree.body(e.body)  # UnknownNameError listing the bodies
+        tp = np.asarray(target_pos, dtype=float) if not isinstance(target_pos, np.ndarray) else target_pos
+        if tp.ndim != 3:
+            raise SolverInputError("target_pos", "shape (F, E, 3)", f"shape {np.shape(tp)}")
+        nf, ne = tp.shape[0], len(effectors)
+        tp = _array("target_pos", tp, (nf, ne, 3), "(F, E, 3)")
+        has_quat = target_quat is not None
+        if has_quat:
+            tq = _array("target_quat", target_quat, (nf, ne, 4), "(F, E, 4)")
+            norms = np.linalg.norm(tq, axis=-1)
+            if np.any(norms < 1e-9):
+                bad = np.argwhere(norms < 1e-9)[0]
+                raise SolverInputError("target_quat", "non-zero quaternions", f"zero at index {tuple(bad)}")
+            tmats = np.ascontiguousarray(quat_to_matrix(tq / norms[..., None]))
+        else:
+            tmats = np.zeros((nf, ne, 3, 3))
+        if active is None:
+            act = np.ones((nf, ne), dtype=np.bool_)
+        else:
+            act = np.asarray(active)
+            if act.shape != (nf, ne) or act.dtype != np.bool_:
+                raise SolverInputError("active", f"bool array of shape (F, E) = {(nf, ne)}",
+                                       f"{act.dtype} array of shape {act.shape}")
+            act = np.ascontiguousarray(act)
+        nq = tree.nq
+        if qpos_init is None:
+            qinit = np.ascontiguousarray(np.tile(tree.qpos0, (nf, 1)), dtype=float)
+        else:
+            qinit = _array("qpos_init", qpos_init, (nf, nq), "(F, nq)")
+        free = tree.root_free_joint()
+        default_base = int(tree.jnt_body[free]) if free is not None else 0
+        if base_body is None:
+            bases = np.full(nf, default_base, dtype=np.int64)
+        else:
+            bases = np.asarray(base_body)
+            if bases.shape != (nf,) or not np.issubdtype(bases.dtype, np.integer):
+                raise SolverInputError("base_body", f"integer array of shape (F,) = ({nf},)",
+                                       f"{bases.dtype} array of shape {bases.shape}")
+            movable = free_subtree_bodies(tree) if free is not None else {0}
+            for b in np.unique(bases):
+                if int(b) not in movable:
+                    valid = [tree.body_names[i] for i in sorted(movable)]
+                    raise UnknownNameError("base body (index %d)" % int(b), tree.body_names[int(b)]
+                                           if 0 <= b < tree.num_bodies else str(int(b)), valid)
+        uniq = [int(b) for b in np.unique(bases)]
+        slots = np.ascontiguousarray(np.searchsorted(uniq, bases), dtype=np.int64)
+
+        m = model_arrays(tree, effectors, options)
+        pl = build_plan(tree, m, effectors, options, uniq)
+        base_pos = np.zeros((nf, 3))
+        base_mat = np.zeros((nf, 3, 3))
+        body_poses(m.b_parent, m.b_pos, m.b_mat, m.b_jntadr, m.b_jntnum, m.j_type, m.j_qadr, m.j_pos, m.j_axis,
+                   m.j_q0, qinit, bases, base_pos, base_mat)
+
+        guard = options.priority_mode is PriorityMode.ORDERED and m.nlevels > 1
+        update_axes = options.order is Order.FORWARD or options.bounce is not Bounce.NONE or m.nlevels > 1
+        self.targets, self.qinit = tp, qinit
+        self.state = make_state(nq, tree.num_bodies, len(tree.jnt_type), ne)
+        self.kernel_args = (m, pl, _opts(options), guard, update_axes, slots, base_pos, base_mat, tp, tmats, act,
+                            has_quat)
