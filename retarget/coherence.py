@@ -68,21 +68,43 @@ def leg_bodies(tree: KinematicTree, foot_bodies: list[int]) -> set[int]:
     return legs
 
 
-def joint_step_allowance(qpos_transfer: np.ndarray, fps: float, cols: np.ndarray, upper: np.ndarray) -> np.ndarray:
+#: Euler-type hinge angles may turn faster than the joint's rotation does; a transfer step up to
+#: this many times the source's largest joint turn in that frame counts as the source's motion.
+SOURCE_STEP_FACTOR = 2.0
+
+
+def source_steps(tree: KinematicTree, qpos_transfer: np.ndarray, motion: Motion) -> np.ndarray:
+    """(F-1, C) step of each hinge/slide column that the source's own motion accounts for: the
+    rotation transfer's step, but no more than SOURCE_STEP_FACTOR times the source's largest
+    joint turn in that frame (a transfer that flips a decomposition branch while the source
+    barely moves is not the source's motion)."""
+    cols = tree.jnt_qposadr[np.flatnonzero(np.isin(tree.jnt_type, (HINGE, SLIDE)))]
+    transfer = np.abs(np.diff(qpos_transfer[:, cols], axis=0))
+    return np.minimum(transfer, SOURCE_STEP_FACTOR * largest_joint_turns(motion)[:, None])
+
+
+def largest_joint_turns(motion: Motion) -> np.ndarray:
+    """(F-1,) largest local joint rotation between consecutive frames [rad]."""
+    q = motion.local_rotations
+    dots = np.abs(np.sum(q[1:] * q[:-1], axis=-1)).clip(0.0, 1.0)
+    return 2.0 * np.arccos(dots).max(axis=1, initial=0.0)
+
+
+def joint_step_allowance(source: np.ndarray, fps: float, upper: np.ndarray) -> np.ndarray:
     """(F-1, C) largest step each joint column may take per frame: MAX_JOINT_STEP_RAD (or
-    MAX_JOINT_SPEED_RAD_S at low frame rates), or the rotation transfer's own step where the
-    source itself moves faster. Upper-body columns (`upper`, (C,) bool) may in addition move
-    away from the transfer's step by at most DEVIATION_SPEED_RAD_S."""
+    MAX_JOINT_SPEED_RAD_S at low frame rates), or the source's own step (`source_steps`) where
+    it moves faster. Upper-body columns (`upper`, (C,) bool) may in addition move away from the
+    source's step by at most DEVIATION_SPEED_RAD_S."""
     limit = min(MAX_JOINT_STEP_RAD, MAX_JOINT_SPEED_RAD_S / fps)
-    source = np.abs(np.diff(qpos_transfer[:, cols], axis=0))
     capped = np.where(upper, np.minimum(limit, source + DEVIATION_SPEED_RAD_S / fps), limit)
     return np.maximum(source, capped)
 
 
 def limit_joint_steps(tree: KinematicTree, effectors: list[Effector], target_pos: np.ndarray, target_quat: np.ndarray,
                       active: np.ndarray, base_body: np.ndarray, qpos_init: np.ndarray, options: SolverOptions,
-                      solved, qpos_transfer: np.ndarray, fps: float, foot_bodies: list[int]):
-    """Spread joint jumps over frames (`solve_step_limited` with `joint_step_allowance`).
+                      solved, source: np.ndarray, fps: float, foot_bodies: list[int]):
+    """Spread joint jumps over frames (`solve_step_limited` with `joint_step_allowance`);
+    source: (F-1, C) `source_steps`.
 
     A jump is CCD changing branch between two frames (a base switch, a goal leaving or entering
     reach, a redundant arm turning the other way); re-solving with every joint bounded near the
@@ -91,7 +113,7 @@ def limit_joint_steps(tree: KinematicTree, effectors: list[Effector], target_pos
     joints = np.flatnonzero(np.isin(tree.jnt_type, (HINGE, SLIDE)))
     legs = leg_bodies(tree, foot_bodies)
     upper = np.array([int(tree.jnt_body[j]) not in legs for j in joints], dtype=bool)
-    allowed = joint_step_allowance(qpos_transfer, fps, tree.jnt_qposadr[joints], upper)
+    allowed = joint_step_allowance(source, fps, upper)
     limited, _ = solve_step_limited(tree, effectors, target_pos, target_quat, active, base_body, qpos_init, solved,
                                     allowed, options)
     return limited
@@ -107,9 +129,7 @@ def leading_reference_frame(motion: Motion) -> bool:
     """True when frame 0 is a pose added before the motion (a T-pose), not part of it."""
     if motion.num_frames < 3:
         return False
-    q = motion.local_rotations
-    dots = np.abs(np.sum(q[1:] * q[:-1], axis=-1)).clip(0.0, 1.0)
-    steps = 2.0 * np.arccos(dots).max(axis=1)  # (F-1,) largest joint turn per step [rad]
+    steps = largest_joint_turns(motion)
     return bool(steps[0] > REFERENCE_JUMP_RAD and np.percentile(steps[1:], 99.9) < MOTION_STEP_RAD)
 
 

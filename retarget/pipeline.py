@@ -23,7 +23,7 @@ from .balance import balance_summary, centre_of_mass, keep_balance, support_marg
 from .contacts import ContactOptions, detect_feet_contacts
 from .errors import RetargetError, UnknownNameError
 from .coherence import (ease_pelvis_conflicts, leading_reference_frame, limit_joint_steps, resolve_outliers,
-                        without_first_frame)
+                        source_steps, without_first_frame)
 from .effectors import (LIMBS, REACH_MARGIN, build_effectors, clamp_reach, effector_targets, foot_outlines,
                         limb_reach, reported_effectors, role_joint, sole_heights)
 from .ik import SolverOptions, solve
@@ -234,8 +234,9 @@ def retarget_motion(motion: Motion, source_map: SourceMap, tree: KinematicTree, 
     if options.balance:  # its shifted pelvis goals are kept by the step limit below
         solved, goals = keep_balance(tree, effectors, target_pos, target_quat, active, base_body, qpos_init, hints,
                                      solved, plan, outlines, src.fps)
+    steps = source_steps(tree, qpos_transfer, src)
     solved = limit_joint_steps(tree, effectors, goals, target_quat, active, base_body, qpos_init, hints, solved,
-                               qpos_transfer, src.fps, foot_bodies)
+                               steps, src.fps, foot_bodies)
     qpos = solved.qpos
     xpos, xquat = tree_fk(tree, qpos)
     # Errors of the final pose (every effector sits at its body's origin).
@@ -255,7 +256,7 @@ def retarget_motion(motion: Motion, source_map: SourceMap, tree: KinematicTree, 
               "leg_ratio": scaled.leg_ratio, "foot_bodies": [tree.body_names[b] for b in foot_bodies]},
     )
     summary = summarise(result, tree, plan, src_pos[:, ankles], solved, qpos_transfer, elapsed,
-                        foot_bodies, rest_heights if options.flat_feet else None)
+                        foot_bodies, rest_heights if options.flat_feet else None, steps)
     com = centre_of_mass(tree, xpos, xquat)
     margin = support_margins(plan, outlines, com[:, :2])
     summary["dropped_reference_frame"] = dropped

@@ -35,14 +35,13 @@ def max_joint_step(tree: KinematicTree, qpos: np.ndarray) -> float:
 JUMP_RAD = 0.3
 
 
-def joint_jumps(tree: KinematicTree, qpos: np.ndarray, qpos_transfer: np.ndarray) -> int:
-    """(frame, joint) steps of hinge/slide joints above JUMP_RAD that the rotation transfer
-    (the source's own motion on the target's joints) does not make there too."""
+def joint_jumps(tree: KinematicTree, qpos: np.ndarray, source: np.ndarray) -> int:
+    """(frame, joint) steps of hinge/slide joints above JUMP_RAD that the source's own motion
+    (`coherence.source_steps`, (F-1, C)) does not make there too."""
     cols, _ = scalar_joint_columns(tree)
     if qpos.shape[0] < 2 or cols.size == 0:
         return 0
     steps = np.abs(np.diff(qpos[:, cols], axis=0))
-    source = np.abs(np.diff(qpos_transfer[:, cols], axis=0))
     return int(np.count_nonzero((steps > JUMP_RAD) & (steps > source + 1e-9)))
 
 
@@ -57,8 +56,8 @@ def error_stats_mm(errors_m: np.ndarray, mask: np.ndarray | None = None) -> dict
 
 def summarise(result: RetargetResult, tree: KinematicTree, plan, source_feet: np.ndarray, solved,
               qpos_transfer: np.ndarray, elapsed_s: float, foot_bodies: list[int],
-              rest_heights: np.ndarray | None) -> dict:
-    """Summary figures of a run (JSON-ready)."""
+              rest_heights: np.ndarray | None, source_steps: np.ndarray) -> dict:
+    """Summary figures of a run (JSON-ready); source_steps (F-1, C): see `joint_jumps`."""
     frames = result.num_frames
     feet = {}
     for k, name in enumerate(FOOT_NAMES):
@@ -93,7 +92,7 @@ def summarise(result: RetargetResult, tree: KinematicTree, plan, source_feet: np
         "joint_limit_worst_excess": worst,
         "max_joint_step_rad": round(max_joint_step(tree, result.qpos), 4),
         "max_joint_step_transfer_rad": round(max_joint_step(tree, qpos_transfer), 4),
-        "joint_jumps": joint_jumps(tree, result.qpos, qpos_transfer),
+        "joint_jumps": joint_jumps(tree, result.qpos, source_steps),
     }
 
 
