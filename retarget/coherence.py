@@ -47,9 +47,9 @@ def resolve_outliers(tree: KinematicTree, effectors: list[Effector], target_pos:
 
 #: Per-frame joint-step limit (paper 10: clamp large angular displacements between updates):
 #: at most this many radians per frame, nor faster than MAX_JOINT_SPEED_RAD_S (under the
-#: validator's 40 rad/s), unless the rotation transfer itself moves faster; joints off the legs
-#: may also move at most DEVIATION_SPEED_RAD_S faster than the transfer (an arm reaching a goal
-#: need not swing, while legs must follow the planted feet).
+#: validator's 40 rad/s), unless the source itself moves faster (`source_steps`); joints off the
+#: legs may also move at most DEVIATION_SPEED_RAD_S faster than the source (an arm reaching a
+#: goal need not swing, while legs must follow the planted feet).
 MAX_JOINT_STEP_RAD = 0.3
 MAX_JOINT_SPEED_RAD_S = 36.0
 DEVIATION_SPEED_RAD_S = 12.0
