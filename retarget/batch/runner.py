@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import multiprocessing
 import signal
+import sys
 import uuid
 from collections.abc import Callable, Sequence
 from concurrent.futures import Future, ProcessPoolExecutor, as_completed
@@ -54,6 +55,12 @@ def _stop_workers(executor: ProcessPoolExecutor) -> None:
             process.terminate()
     for process in processes:
         process.join(timeout=5)
+    # The executor's threads may still write to the dead workers' pipes; what they report
+    # then (EBADF, "Exception ignored in ...") is the shutdown itself, not a fault to show.
+    sys.unraisablehook = lambda _unraisable: None
+    manager = getattr(executor, "_executor_manager_thread", None)
+    if manager is not None:
+        manager.join(timeout=5)
 
 
 def _outcome(future: Future, job: ClipJob) -> dict:
