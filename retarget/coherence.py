@@ -7,7 +7,7 @@ import numpy as np
 
 from .effectors import is_in_subtree
 from .ik import Effector, SolverOptions, solve, solve_step_limited
-from .mjcf import HINGE, SLIDE, KinematicTree
+from .mjcf import KinematicTree, scalar_joint_columns
 from .planting import place_bases
 from .skeleton import Motion
 
@@ -78,7 +78,7 @@ def source_steps(tree: KinematicTree, qpos_transfer: np.ndarray, motion: Motion)
     rotation transfer's step, but no more than SOURCE_STEP_FACTOR times the source's largest
     joint turn in that frame (a transfer that flips a decomposition branch while the source
     barely moves is not the source's motion)."""
-    cols = tree.jnt_qposadr[np.flatnonzero(np.isin(tree.jnt_type, (HINGE, SLIDE)))]
+    cols, _ = scalar_joint_columns(tree)
     transfer = np.abs(np.diff(qpos_transfer[:, cols], axis=0))
     return np.minimum(transfer, SOURCE_STEP_FACTOR * largest_joint_turns(motion)[:, None])
 
@@ -110,7 +110,7 @@ def limit_joint_steps(tree: KinematicTree, effectors: list[Effector], target_pos
     reach, a redundant arm turning the other way); re-solving with every joint bounded near the
     previous frame lets the priorities decide what gives way for those frames.
     """
-    joints = np.flatnonzero(np.isin(tree.jnt_type, (HINGE, SLIDE)))
+    _, joints = scalar_joint_columns(tree)
     legs = leg_bodies(tree, foot_bodies)
     upper = np.array([int(tree.jnt_body[j]) not in legs for j in joints], dtype=bool)
     allowed = joint_step_allowance(source, fps, upper)

@@ -219,6 +219,12 @@ def forward_kinematics(tree: KinematicTree, qpos: np.ndarray) -> tuple[np.ndarra
     return xpos, xquat
 
 
+def scalar_joint_columns(tree: KinematicTree) -> tuple[np.ndarray, np.ndarray]:
+    """qpos addresses of hinge/slide joints and their joint indices."""
+    joints = np.flatnonzero(np.isin(tree.jnt_type, (HINGE, SLIDE)))
+    return tree.jnt_qposadr[joints], joints
+
+
 def joint_limit_excess(model, qpos: np.ndarray) -> np.ndarray:
     """(F, J) how far each limited joint is past its range [rad or m], 0 inside it.
 

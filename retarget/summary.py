@@ -5,16 +5,10 @@ from __future__ import annotations
 import numpy as np
 
 from .contacts import foot_skate
-from .mjcf import HINGE, SLIDE, KinematicTree, joint_limit_excess
+from .mjcf import KinematicTree, joint_limit_excess, scalar_joint_columns
 from .result import RetargetResult
 
 FOOT_NAMES = ("left", "right")
-
-
-def scalar_joint_columns(tree: KinematicTree) -> tuple[np.ndarray, np.ndarray]:
-    """qpos addresses of hinge/slide joints and their joint indices."""
-    joints = np.flatnonzero(np.isin(tree.jnt_type, (HINGE, SLIDE)))
-    return tree.jnt_qposadr[joints], joints
 
 
 def limit_violations(tree: KinematicTree, qpos: np.ndarray, tol: float = 1e-9) -> tuple[int, float]:

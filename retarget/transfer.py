@@ -425,8 +425,7 @@ def _follow_bend_planes(tree: KinematicTree, pairs: RolePairs, src_pos: np.ndarr
             continue
         d_u = src_pos[:, pairs.joint[middle]] - src_pos[:, pairs.joint[upper]]
         d_l = src_pos[:, pairs.joint[lower]] - src_pos[:, pairs.joint[middle]]
-        d_u /= np.maximum(np.linalg.norm(d_u, axis=1, keepdims=True), 1e-12)
-        d_l /= np.maximum(np.linalg.norm(d_l, axis=1, keepdims=True), 1e-12)
+        d_u, d_l = _unit_rows(d_u), _unit_rows(d_l)
         normal = np.cross(d_u, d_l)
         bend_sin = np.linalg.norm(normal, axis=1)
         weight = np.clip((bend_sin - np.sin(np.radians(5.0))) / (np.sin(np.radians(20.0)) - np.sin(np.radians(5.0))), 0.0, 1.0)

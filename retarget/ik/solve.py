@@ -9,7 +9,7 @@ import numpy as np
 
 from ..conventions import quat_to_matrix
 from ..errors import SolverInputError, UnknownNameError
-from ..mjcf import HINGE, SLIDE, KinematicTree
+from ..mjcf import KinematicTree, scalar_joint_columns
 from .fk import body_poses
 from .kernel import Opts, limit_steps, make_state, solve_frames
 from .plan import build_plan, free_subtree_bodies, model_arrays
@@ -83,7 +83,7 @@ def solve_step_limited(tree: KinematicTree, effectors: Sequence[Effector], targe
     as in `solve`. Returns the new result and how many frames were solved again.
     """
     p = _Problem(tree, effectors, target_pos, target_quat, active, base_body, qpos_init, options)
-    joints = np.flatnonzero(np.isin(tree.jnt_type, (HINGE, SLIDE))).astype(np.int64)
+    joints = scalar_joint_columns(tree)[1].astype(np.int64)
     nf = p.targets.shape[0]
     steps = _array("allowed", allowed, (max(nf - 1, 0), joints.size), "(F-1, hinge/slide joints)")
     if np.any(steps < 0):
