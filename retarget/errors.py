@@ -76,3 +76,7 @@ class ValidationError(RetargetError):
 
 class SolverInputError(ValidationError):
     """An IK problem with NaN/inf or inconsistent shapes."""
+
+
+class ResourceMissingError(RetargetError):
+    """A data file that should ship with the package is missing from the installation."""

@@ -9,7 +9,7 @@ from __future__ import annotations
 from importlib import resources
 from pathlib import Path
 
-from .errors import UnknownNameError
+from .errors import ResourceMissingError, UnknownNameError
 
 DEFAULT_TARGET = "humanoid.xml"
 DEFAULT_SAMPLE = "cmu_01_01_walk.bvh"
@@ -20,9 +20,14 @@ _CHECKOUT = Path(__file__).resolve().parent.parent
 
 def _folder(checkout_name: str, package: str) -> Path:
     local = _CHECKOUT / checkout_name
-    if local.is_dir():
+    if (local / "__init__.py").is_file():
         return local
-    return Path(str(resources.files(package)))
+    # The data folders are regular packages (they have an `__init__.py`), so `files` is a real
+    # folder on disk for a wheel, an sdist and an editable install alike.
+    folder = resources.files(package)
+    if not isinstance(folder, Path) or not folder.is_dir():
+        raise ResourceMissingError(f"the installed package has no data folder {package!r} ({folder!r}); reinstall retarget")
+    return folder
 
 
 def skeletons_dir() -> Path:
