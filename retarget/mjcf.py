@@ -1,8 +1,9 @@
 """Target models: any MJCF compiled through MuJoCo into a kinematic tree of plain arrays.
 
 `KinematicTree` mirrors MuJoCo's compiled model (body 0 is the world body, bodies are in
-topological order, joints belong to bodies in order) so that its forward kinematics reproduces
-`mj_kinematics` exactly while being cheap to hand to compiled kernels.
+topological order, joints belong to bodies in order) as plain read-only arrays that are cheap to
+hand to compiled kernels, and keeps the `MjModel` it came from: forward kinematics outside the
+solver is MuJoCo's own `mj_kinematics`, and a model is compiled once per run.
 """
 
 from __future__ import annotations
@@ -14,7 +15,6 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from .conventions import quat_multiply, quat_to_matrix
 from .errors import ModelError, UnknownNameError
 from .resources import skeleton_path
 
@@ -47,6 +47,7 @@ class KinematicTree:
     model_path: source MJCF path (or "" for a string model); model_sha256: digest of its bytes.
     site_names: (S,) site names; site_body: (S,) owning body; site_pos: (S, 3) [m] and
     site_quat: (S, 4) site frame in the owning body frame (effectors are usually sites).
+    model: the compiled `mujoco.MjModel` the arrays were read from (shared, never modified).
     """
 
     body_names: tuple[str, ...]
@@ -73,6 +74,7 @@ class KinematicTree:
     site_body: np.ndarray = field(default_factory=lambda: _ro(np.zeros(0), np.int64))
     site_pos: np.ndarray = field(default_factory=lambda: _ro(np.zeros((0, 3))))
     site_quat: np.ndarray = field(default_factory=lambda: _ro(np.zeros((0, 4))))
+    model: mujoco.MjModel | None = field(default=None, repr=False)
 
     @property
     def num_bodies(self) -> int:
@@ -144,6 +146,7 @@ class KinematicTree:
             site_body=_ro(model.site_bodyid, np.int64),
             site_pos=_ro(model.site_pos),
             site_quat=_ro(model.site_quat),
+            model=model,
         )
 
 
@@ -177,45 +180,25 @@ def compile_mjcf(path: str | Path) -> KinematicTree:
 
 
 def forward_kinematics(tree: KinematicTree, qpos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """World body positions (F, B, 3) [m] and orientations (F, B, 4) for qpos (F, nq).
+    """World body positions (F, B, 3) [m] and orientations (F, B, 4) (w, x, y, z) for qpos (F, nq).
 
-    Reference implementation following `mj_kinematics`, vectorised over frames.
+    MuJoCo's `mj_kinematics` on the tree's compiled model, one frame after the other.
     """
     qpos = np.atleast_2d(np.asarray(qpos, dtype=float))
     if qpos.shape[-1] != tree.nq:
         raise ModelError(f"qpos has {qpos.shape[-1]} entries per frame, the model has nq={tree.nq}")
-    f = qpos.shape[0]
-    nb = tree.num_bodies
-    xpos = np.zeros((f, nb, 3))
-    xquat = np.zeros((f, nb, 4))
-    xquat[:, 0, 0] = 1.0
-    for b in range(1, nb):
-        p = tree.body_parent[b]
-        pos = xpos[:, p] + np.einsum("fab,b->fa", quat_to_matrix(xquat[:, p]), tree.body_pos[b])
-        quat = quat_multiply(xquat[:, p], tree.body_quat[b])
-        for j in range(tree.body_jntadr[b], tree.body_jntadr[b] + tree.body_jntnum[b]):
-            adr = tree.jnt_qposadr[j]
-            jtype = tree.jnt_type[j]
-            if jtype == FREE:
-                pos = qpos[:, adr:adr + 3].copy()
-                q = qpos[:, adr + 3:adr + 7]
-                quat = q / np.linalg.norm(q, axis=-1, keepdims=True)
-                continue
-            rot = quat_to_matrix(quat)
-            anchor = pos + np.einsum("fab,b->fa", rot, tree.jnt_pos[j])
-            if jtype == SLIDE:
-                pos = pos + np.einsum("fab,b->fa", rot, tree.jnt_axis[j]) * (qpos[:, adr] - tree.qpos0[adr])[:, None]
-                continue
-            if jtype == HINGE:
-                half = 0.5 * (qpos[:, adr] - tree.qpos0[adr])
-                qloc = np.concatenate([np.cos(half)[:, None], np.sin(half)[:, None] * tree.jnt_axis[j]], axis=1)
-            else:  # BALL
-                q = qpos[:, adr:adr + 4]
-                qloc = q / np.linalg.norm(q, axis=-1, keepdims=True)
-            quat = quat_multiply(quat, qloc)
-            pos = anchor - np.einsum("fab,b->fa", quat_to_matrix(quat), tree.jnt_pos[j])
-        xpos[:, b] = pos
-        xquat[:, b] = quat
+    if tree.model is None:
+        raise ModelError("this kinematic tree has no compiled MuJoCo model (build it with KinematicTree.from_model)")
+    model = tree.model
+    data = mujoco.MjData(model)
+    frames = qpos.shape[0]
+    xpos = np.empty((frames, model.nbody, 3))
+    xquat = np.empty((frames, model.nbody, 4))
+    for f in range(frames):
+        data.qpos[:] = qpos[f]
+        mujoco.mj_kinematics(model, data)
+        xpos[f] = data.xpos
+        xquat[f] = data.xquat
     return xpos, xquat
 
 

@@ -30,7 +30,7 @@ from .ik import SolverOptions, solve
 from .io import load_clip
 from .jointmap import SourceMap, TargetMap, load_target_map, resolve_source_map
 from .kinematics import forward_kinematics
-from .mjcf import KinematicTree, compile_mjcf, forward_kinematics as tree_fk, load_model
+from .mjcf import KinematicTree, compile_mjcf, forward_kinematics as tree_fk
 from .planting import REPLANT_GAP_S, place_bases, plan_support
 from .resources import sample_path, skeleton_path
 from .result import RetargetResult
@@ -273,8 +273,7 @@ def retarget_clip(path: str | Path | None = None, options: RunOptions = RunOptio
         reader["topic"] = options.topic
     clip = load_clip(path, **reader)
     target = Path(options.target) if options.target else skeleton_path()
-    model = load_model(target)
     tree = compile_mjcf(target)
     source_map = resolve_source_map(clip.skeleton.names, options.map_path)
     target_map = load_target_map(tree, options.map_path)
-    return retarget_motion(clip.motion, source_map, tree, target_map, model, options, str(path))
+    return retarget_motion(clip.motion, source_map, tree, target_map, tree.model, options, str(path))

@@ -7,6 +7,8 @@ measures the rest poses they are compared in.
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Protocol
@@ -87,12 +89,19 @@ def rest_positions(skeleton: Skeleton, offsets: np.ndarray) -> np.ndarray:
     return pos
 
 
+@lru_cache(maxsize=16)
 def target_rest(tree: KinematicTree) -> tuple[np.ndarray, np.ndarray]:
-    """World body positions (B, 3) [m] and rotation matrices (B, 3, 3) at qpos0."""
+    """World body positions (B, 3) [m] and rotation matrices (B, 3, 3) at qpos0 (read-only).
+
+    Cached per tree (trees compare by identity): every stage of a run asks for it.
+    """
     from .conventions import quat_to_matrix
 
     pos, quat = tree_fk(tree, tree.qpos0[None])
-    return pos[0], quat_to_matrix(quat[0])
+    pos, rot = pos[0], quat_to_matrix(quat[0])
+    pos.flags.writeable = False
+    rot.flags.writeable = False
+    return pos, rot
 
 
 def ancestors(parents: np.ndarray, index: int) -> list[int]:

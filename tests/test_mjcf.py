@@ -58,29 +58,6 @@ def random_qpos(model: mujoco.MjModel, frames: int, rng: np.random.Generator) ->
     return qpos
 
 
-def mujoco_kinematics(model: mujoco.MjModel, qpos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    data = mujoco.MjData(model)
-    xpos, xquat = [], []
-    for q in qpos:
-        data.qpos[:] = q
-        mujoco.mj_kinematics(model, data)
-        xpos.append(data.xpos.copy())
-        xquat.append(data.xquat.copy())
-    return np.array(xpos), np.array(xquat)
-
-
-def assert_fk_matches_mujoco(path: Path, seed: int, frames: int = 40) -> None:
-    model = load_model(path)
-    tree = compile_mjcf(path)
-    qpos = random_qpos(model, frames, np.random.default_rng(seed))
-    pos, quat = forward_kinematics(tree, qpos)
-    ref_pos, ref_quat = mujoco_kinematics(model, qpos)
-    np.testing.assert_allclose(pos, ref_pos, rtol=0, atol=1e-9)  # [m]
-    # q and -q are the same rotation: compare after aligning signs.
-    sign = np.where(np.sum(quat * ref_quat, axis=-1, keepdims=True) < 0, -1.0, 1.0)
-    np.testing.assert_allclose(quat * sign, ref_quat, rtol=0, atol=1e-9)
-
-
 @pytest.fixture()
 def all_joint_types_path(tmp_path: Path) -> Path:
     path = tmp_path / "all_joint_types.xml"
@@ -88,22 +65,19 @@ def all_joint_types_path(tmp_path: Path) -> Path:
     return path
 
 
-def test_fk_equals_mj_kinematics_bundled_humanoid():
-    assert_fk_matches_mujoco(HUMANOID, seed=1)
-
-
-def test_fk_equals_mj_kinematics_mujoco_humanoid(shared_dir):
-    assert_fk_matches_mujoco(shared_dir / "mocap" / "mjcf" / "mujoco_humanoid.xml", seed=2)
-
-
-def test_fk_equals_mj_kinematics_bundled_copy_of_mujoco_humanoid():
-    assert_fk_matches_mujoco(BUNDLED_MUJOCO_HUMANOID, seed=3)
-
-
-def test_fk_equals_mj_kinematics_every_joint_type(all_joint_types_path):
+def test_the_tree_keeps_its_compiled_model_and_fk_is_mj_kinematics(all_joint_types_path):
+    # The solver's own FK is checked against MuJoCo in test_ik_fk.py; outside the solver FK *is*
+    # mj_kinematics on the one compiled model, so a run compiles its target once.
     tree = compile_mjcf(all_joint_types_path)
     assert sorted(set(tree.jnt_type.tolist())) == sorted({FREE, BALL, SLIDE, HINGE})
-    assert_fk_matches_mujoco(all_joint_types_path, seed=4)
+    assert isinstance(tree.model, mujoco.MjModel) and tree.model.nq == tree.nq
+    qpos = random_qpos(tree.model, 5, np.random.default_rng(4))
+    pos, quat = forward_kinematics(tree, qpos)
+    data = mujoco.MjData(tree.model)
+    data.qpos[:] = qpos[3]
+    mujoco.mj_kinematics(tree.model, data)
+    np.testing.assert_allclose(pos[3], data.xpos, rtol=0, atol=1e-12)  # [m]
+    np.testing.assert_allclose(quat[3], data.xquat, rtol=0, atol=1e-12)
 
 
 def test_fk_of_one_pose_has_a_frame_axis():
