@@ -42,7 +42,8 @@ def trajectory(tree, frames: int, fps: float, seed: int) -> np.ndarray:
     """(F, nq) smooth qpos inside the limits: per joint the mean of 3 sinusoids, 0.05-0.5 Hz,
     around a random centre in the middle 40% of the range, reaching up to 90% of the way to the
     nearer limit."""
-    from retarget.conventions import euler_to_quat
+    from scipy.spatial.transform import Rotation
+
     from retarget.mjcf import FREE, HINGE
 
     rng = np.random.default_rng(seed)
@@ -64,7 +65,8 @@ def trajectory(tree, frames: int, fps: float, seed: int) -> np.ndarray:
             q[:, adr + 2] = tree.qpos0[adr + 2] - 0.05 + 0.03 * np.sin(2 * np.pi * 0.3 * t)
             yaw = 0.8 * np.sin(2 * np.pi * 0.05 * t)
             tilt = 0.1 * np.sin(2 * np.pi * 0.2 * t)
-            q[:, adr + 3:adr + 7] = euler_to_quat(np.stack([yaw, tilt, 0.5 * tilt], axis=1), "ZYX")
+            q[:, adr + 3:adr + 7] = Rotation.from_euler("ZYX", np.stack([yaw, tilt, 0.5 * tilt], axis=1)).as_quat(
+                scalar_first=True)
     # Start at the neutral pose and blend into the motion over the first 1.5 s (smoothstep), so
     # that both solvers track from rest instead of jumping to an arbitrary first pose.
     ramp = np.clip(t / 1.5, 0.0, 1.0)

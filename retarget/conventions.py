@@ -55,20 +55,3 @@ def quat_angle(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     )
     return 2.0 * np.arccos(np.clip(dot, 0.0, 1.0))
 
-
-def euler_to_quat(angles_rad: np.ndarray, order: str) -> np.ndarray:
-    """Intrinsic Euler angles (..., 3) in `order` (e.g. "ZYX", BVH's channel order) -> (..., 4).
-
-    BVH channels compose left to right in the parent frame of each successive rotation, which
-    is scipy's intrinsic (upper-case) convention.
-    """
-    angles_rad = np.asarray(angles_rad, dtype=float)
-    flat = Rotation.from_euler(order.upper(), angles_rad.reshape(-1, 3)).as_quat(scalar_first=True)
-    return flat.reshape(angles_rad.shape[:-1] + (4,))
-
-
-def quat_to_euler(quat: np.ndarray, order: str) -> np.ndarray:
-    """(..., 4) quaternions -> intrinsic Euler angles (..., 3) [rad] in `order`."""
-    quat = np.asarray(quat, dtype=float)
-    flat = Rotation.from_quat(quat.reshape(-1, 4), scalar_first=True).as_euler(order.upper())
-    return flat.reshape(quat.shape[:-1] + (3,))

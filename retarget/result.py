@@ -29,7 +29,7 @@ class Support(IntEnum):
     PELVIS = 0  # flight: no foot planted
     LEFT = 1
     RIGHT = 2
-    BOTH = 3  # double support: left is the base, right is held by the top-priority effector
+    BOTH = 3  # double support: the foot planted first is the base, the other is held by the top-priority effector
 
 
 def _ro(a, dtype=None) -> np.ndarray:

@@ -395,13 +395,3 @@ def sweep(m, pl, slot, st, pt, rt, act, has_quat, opt, guard, update_axes, explo
                       st.q, st.pe, st.re, st.err, st.oerr, st.janchor, st.jaxis, st.jframe,
                       pt, rt, act, has_quat, opt, guarded, update_axes)
 
-
-@njit(cache=True)
-def satisfied(m, e, st, act, has_quat, otol):
-    if not act[e]:
-        return True
-    if st.err[e] > m.e_tol[e]:
-        return False
-    if has_quat and m.e_ow[e] > 0.0 and st.oerr[e] > otol:
-        return False
-    return True

@@ -28,9 +28,14 @@ _BALL, _HINGE, _SLIDE = BALL, HINGE, SLIDE
 #: Bounded re-solves keep this share of the allowance, so solver rounding never crosses it.
 STEP_MARGIN = 0.98
 
+#: Per-solve scratch, allocated once and reused for every frame.
+#: q (nq,) the pose being solved; xpos (B, 3) world body positions [m]; xmat (B, 3, 3) world body
+#: rotations; janchor (J, 3) world joint anchors [m]; jaxis (J, 3) world joint axes; jframe
+#: (J, 3, 3) world joint frames (ball joints); pe (E, 3) effector points [m]; re (E, 3, 3)
+#: effector frames; err (E,) position errors [m]; oerr (E,) orientation errors [rad];
+#: fk_scratch (3, 3, 3) temporaries of the forward-kinematics pass.
 State = namedtuple("State", [
-    "q", "xpos", "xmat", "janchor", "jaxis", "jframe", "pe", "re", "err", "oerr",
-    "s33", "fk_scratch", "v3", "v3b", "v3c", "v3d", "v3e", "q4", "q4b", "q4c", "q4d",
+    "q", "xpos", "xmat", "janchor", "jaxis", "jframe", "pe", "re", "err", "oerr", "fk_scratch",
 ])
 
 Opts = namedtuple("Opts", [
@@ -44,9 +49,7 @@ def make_state(nq: int, nb: int, nj: int, ne: int) -> State:
     return State(
         q=np.zeros(nq), xpos=np.zeros((nb, 3)), xmat=np.zeros((nb, 3, 3)), janchor=np.zeros((nj, 3)),
         jaxis=np.zeros((nj, 3)), jframe=np.zeros((nj, 3, 3)), pe=np.zeros((ne, 3)), re=np.zeros((ne, 3, 3)),
-        err=np.zeros(ne), oerr=np.zeros(ne), s33=np.zeros((4, 3, 3)), fk_scratch=np.zeros((3, 3, 3)),
-        v3=np.zeros(3), v3b=np.zeros(3), v3c=np.zeros(3), v3d=np.zeros(3), v3e=np.zeros(3),
-        q4=np.zeros(4), q4b=np.zeros(4), q4c=np.zeros(4), q4d=np.zeros(4),
+        err=np.zeros(ne), oerr=np.zeros(ne), fk_scratch=np.zeros((3, 3, 3)),
     )
 
 

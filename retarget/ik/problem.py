@@ -130,7 +130,8 @@ class SolverOptions:
     ball_twist_limits: ball joint name -> twist limit [rad]; default: the joint's range[1].
     polish: after the CCD sweeps, frames still out of tolerance get a few damped least-squares
         (Levenberg-Marquardt) steps on the same joints (a CCD + Jacobian hybrid).
-    polish_iterations, polish_damping: LM step budget and initial damping lambda [m].
+    polish_iterations, polish_damping: LM step budget and initial damping lambda, added to the
+        diagonal of JᵀJ (units of JᵀJ: m² per rad² of joint step for position rows; not a length).
     two_bone_init: analytic law-of-cosines initialisation of knee/elbow-like hinges before the
         sweeps (for chains hip-knee-ankle whose middle hinge sets the hip-to-ankle distance).
     warm_start: start frame f from frame f-1's solution (temporal coherence); the base pose

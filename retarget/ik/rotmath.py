@@ -36,21 +36,6 @@ def axis_angle_matrix(axis: np.ndarray, angle: float, out: np.ndarray) -> None:
 
 
 @njit(cache=True)
-def rotvec_matrix(rotvec: np.ndarray, out: np.ndarray) -> None:
-    """Rotation matrix of a rotation vector (3,) [rad]; identity for a zero vector."""
-    angle = math.sqrt(rotvec[0] ** 2 + rotvec[1] ** 2 + rotvec[2] ** 2)
-    if angle < TINY:
-        for i in range(3):
-            for k in range(3):
-                out[i, k] = 1.0 if i == k else 0.0
-        return
-    ax = np.empty(3)
-    for i in range(3):
-        ax[i] = rotvec[i] / angle
-    axis_angle_matrix(ax, angle, out)
-
-
-@njit(cache=True)
 def matmul3(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
     """out = a @ b for 3x3 matrices (out must not alias a or b)."""
     for i in range(3):
@@ -72,16 +57,6 @@ def matmul3_nt(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
     for i in range(3):
         for k in range(3):
             out[i, k] = a[i, 0] * b[k, 0] + a[i, 1] * b[k, 1] + a[i, 2] * b[k, 2]
-
-
-@njit(cache=True)
-def rotate_about(rot: np.ndarray, pivot: np.ndarray, point: np.ndarray) -> None:
-    """point <- pivot + rot @ (point - pivot), in place."""
-    dx = point[0] - pivot[0]
-    dy = point[1] - pivot[1]
-    dz = point[2] - pivot[2]
-    for i in range(3):
-        point[i] = pivot[i] + rot[i, 0] * dx + rot[i, 1] * dy + rot[i, 2] * dz
 
 
 @njit(cache=True)
@@ -225,16 +200,6 @@ def matrix_to_rotvec(m: np.ndarray, out: np.ndarray) -> None:
     angle = 2.0 * math.atan2(v, q[0])
     for i in range(3):
         out[i] = q[i + 1] / v * angle
-
-
-@njit(cache=True)
-def relative_angle(a: np.ndarray, b: np.ndarray) -> float:
-    """Angle [rad] in [0, pi] of the rotation between matrices a and b (robust, via quaternion)."""
-    rel = np.empty((3, 3))
-    matmul3_tn(a, b, rel)
-    q = np.empty(4)
-    matrix_to_quat(rel, q)
-    return quat_angle(q)
 
 
 @njit(cache=True)
