@@ -8,8 +8,6 @@ joint = the local rotation quaternion (w, x, y, z).
 
 from __future__ import annotations
 
-import xml.etree.ElementTree as ET
-
 import mujoco
 import numpy as np
 
@@ -20,52 +18,48 @@ from .skeleton import Motion, Skeleton
 BONE_RADIUS_M = 0.02
 
 
-def _body_name(name: str) -> str:
-    # MuJoCo names may hold any character but must be unique; keep the source's names as they are.
-    return name
+def skeleton_spec(skeleton: Skeleton, offsets: np.ndarray | None = None, model_name: str = "source") -> mujoco.MjSpec:
+    """`skeleton` as a MuJoCo model spec: free root, ball joints, End Sites as fixed bodies.
 
-
-def skeleton_to_mjcf(skeleton: Skeleton, offsets: np.ndarray | None = None, model_name: str = "source") -> str:
-    """MJCF text of `skeleton`: free root, ball joints, End Sites as fixed bodies.
-
-    offsets: (J, 3) bone offsets [m] to use instead of `skeleton.offsets` (e.g. a clip's median
-    per-frame offsets when its joints carry position channels).
+    Bodies keep the source's joint names (MuJoCo names may hold any character but must be
+    unique, as BVH names are). offsets: (J, 3) bone offsets [m] to use instead of
+    `skeleton.offsets` (e.g. a clip's median per-frame offsets when its joints carry position
+    channels).
     """
     offsets = skeleton.offsets if offsets is None else np.asarray(offsets, float)
-    root = ET.Element("mujoco", model=model_name)
-    ET.SubElement(root, "compiler", angle="radian")
-    ET.SubElement(root, "option", timestep="0.002")
-    worldbody = ET.SubElement(root, "worldbody")
-    ET.SubElement(worldbody, "geom", name="floor", type="plane", size="20 20 0.1", contype="1", conaffinity="1")
-    elements: list[ET.Element] = []
+    spec = mujoco.MjSpec()
+    spec.modelname = model_name
+    spec.option.timestep = 0.002
+    spec.worldbody.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[20, 20, 0.1],
+                            contype=1, conaffinity=1)
+    bodies = []
     for j, name in enumerate(skeleton.names):
         parent = skeleton.parents[j]
-        container = worldbody if parent < 0 else elements[parent]
-        pos = " ".join(f"{v:.12g}" for v in (offsets[j] if parent >= 0 else np.zeros(3)))
-        body = ET.SubElement(container, "body", name=_body_name(name), pos=pos)
-        elements.append(body)
+        container = spec.worldbody if parent < 0 else bodies[parent]
+        body = container.add_body(name=name, pos=offsets[j] if parent >= 0 else np.zeros(3))
+        bodies.append(body)
         if parent < 0:
-            ET.SubElement(body, "freejoint", name=f"{name}_root")
+            body.add_freejoint(name=f"{name}_root")
         elif not skeleton.end_site[j]:
-            ET.SubElement(body, "joint", name=f"{name}_ball", type="ball", limited="false", damping="1")
-        if parent >= 0:
-            length = float(np.linalg.norm(offsets[j]))
-            parent_body = elements[parent]
-            if length > 1e-6:
-                tail = " ".join(f"{v:.12g}" for v in offsets[j])
-                ET.SubElement(parent_body, "geom", type="capsule", size=f"{BONE_RADIUS_M}",
-                              fromto=f"0 0 0 {tail}", density="500", contype="0", conaffinity="0")
-    for j, body in enumerate(elements):
-        if not any(child.tag == "geom" for child in body):
-            ET.SubElement(body, "geom", type="sphere", size=f"{BONE_RADIUS_M}", density="500",
-                          contype="0", conaffinity="0")
-    return ET.tostring(root, encoding="unicode")
+            body.add_joint(name=f"{name}_ball", type=mujoco.mjtJoint.mjJNT_BALL, damping=1.0)
+    has_geom = np.zeros(skeleton.num_joints, dtype=bool)
+    for j in range(skeleton.num_joints):
+        parent = skeleton.parents[j]
+        if parent >= 0 and np.linalg.norm(offsets[j]) > 1e-6:
+            # The bone from the parent's origin to this joint, owned by the parent.
+            bodies[parent].add_geom(type=mujoco.mjtGeom.mjGEOM_CAPSULE, size=[BONE_RADIUS_M, 0, 0],
+                                    fromto=np.concatenate([np.zeros(3), offsets[j]]), density=500,
+                                    contype=0, conaffinity=0)
+            has_geom[parent] = True
+    for j in np.flatnonzero(~has_geom):
+        bodies[j].add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[BONE_RADIUS_M, 0, 0], density=500,
+                           contype=0, conaffinity=0)
+    return spec
 
 
 def skeleton_tree(skeleton: Skeleton, offsets: np.ndarray | None = None) -> tuple[mujoco.MjModel, KinematicTree]:
-    """Compile `skeleton_to_mjcf` and return the model and its kinematic tree."""
-    xml = skeleton_to_mjcf(skeleton, offsets)
-    model = mujoco.MjModel.from_xml_string(xml)
+    """Compile `skeleton_spec` and return the model and its kinematic tree."""
+    model = skeleton_spec(skeleton, offsets).compile()
     return model, KinematicTree.from_model(model, model_path="", model_sha256="")
 
 
@@ -76,7 +70,7 @@ def motion_to_qpos(motion: Motion, tree: KinematicTree) -> np.ndarray:
     for j, name in enumerate(skel.names):
         if skel.end_site[j]:
             continue
-        body = tree.body(_body_name(name))
+        body = tree.body(name)
         joint = tree.body_jntadr[body]
         adr = tree.jnt_qposadr[joint]
         if skel.parents[j] < 0:
@@ -98,7 +92,7 @@ def qpos_to_motion(qpos: np.ndarray, tree: KinematicTree, template: Motion) -> M
     for j, name in enumerate(skel.names):
         if skel.end_site[j]:
             continue
-        body = tree.body(_body_name(name))
+        body = tree.body(name)
         adr = tree.jnt_qposadr[tree.body_jntadr[body]]
         if skel.parents[j] < 0:
             root = qpos[:, adr:adr + 3]
