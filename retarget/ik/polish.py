@@ -113,6 +113,57 @@ def _residual(m, st, pt, rt, act, has_quat, guard, rows_e, rows_kind, r, focus, 
     return cost
 
 
+@njit(cache=True, inline="always")  # inlined: a call would incref every array argument
+def fill_jacobian(j_type, side, moves, e_level, e_weight, e_ow, jaxis, jframe, janchor, pe,
+                  col_j, col_c, nc, rows_e, rows_kind, nr, focus, guard, lower, jac):
+    """jac (nr, nc): the weighted effector motion per unit joint coordinate, d(row) / d(col).
+
+    Column col is joint col_j[col] (for a ball joint, its col_c[col]-th pre-joint frame axis);
+    rows come in threes per effector rows_e[row]: position (rows_kind 0, [m per rad or m]) or
+    orientation (kind 1, [rad per rad]). A hinge with world axis a at anchor p moves a point x by
+    side * a x (x - p) per radian and turns it by side * a; a slide moves it by side * a. Each
+    row is scaled by sqrt(weight * row_scale) like the residual, so J dq approximates the change
+    of the weighted residual's effector term.
+    """
+    for row in range(nr):
+        for col in range(nc):
+            jac[row, col] = 0.0
+    for col in range(nc):
+        j = col_j[col]
+        t = j_type[j]
+        sgn = side[j]
+        if t == _BALL:
+            ax0 = jframe[j, 0, col_c[col]]
+            ax1 = jframe[j, 1, col_c[col]]
+            ax2 = jframe[j, 2, col_c[col]]
+        else:
+            ax0, ax1, ax2 = jaxis[j, 0], jaxis[j, 1], jaxis[j, 2]
+        p0, p1, p2 = janchor[j, 0], janchor[j, 1], janchor[j, 2]
+        for row in range(0, nr, 3):
+            e = rows_e[row]
+            if not moves[j, e]:
+                continue
+            scale = row_scale(e_level[e], focus, guard, lower)
+            if rows_kind[row] == 0:
+                w = sgn * math.sqrt(e_weight[e] * scale)
+                if t == _SLIDE:
+                    jac[row, col] = w * ax0
+                    jac[row + 1, col] = w * ax1
+                    jac[row + 2, col] = w * ax2
+                else:
+                    dx0 = pe[e, 0] - p0
+                    dx1 = pe[e, 1] - p1
+                    dx2 = pe[e, 2] - p2
+                    jac[row, col] = w * (ax1 * dx2 - ax2 * dx1)
+                    jac[row + 1, col] = w * (ax2 * dx0 - ax0 * dx2)
+                    jac[row + 2, col] = w * (ax0 * dx1 - ax1 * dx0)
+            elif t != _SLIDE:
+                w = sgn * math.sqrt(e_weight[e] * e_ow[e] * scale)
+                jac[row, col] = w * ax0
+                jac[row + 1, col] = w * ax1
+                jac[row + 2, col] = w * ax2
+
+
 @njit(cache=True)
 def level_costs(m, st, act, has_quat, otol, cost, satisfied, slack=SATISFIED_SLACK):
     """Per priority level: weighted squared error of its active effectors, and whether all of
@@ -266,45 +317,10 @@ def polish(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard)
         steps += 1
         level_steps += 1
 
-        # Jacobian of the weighted residual target - effector w.r.t. the joint coordinates.
         build = need_jac or guard
-        for row in range(nr if build else 0):
-            for col in range(nc):
-                jac[row, col] = 0.0
-        for col in range(nc if build else 0):
-            j = col_j[col]
-            t = j_type[j]
-            side = side_s[j]
-            if t == _BALL:
-                ax0 = jframe[j, 0, col_c[col]]
-                ax1 = jframe[j, 1, col_c[col]]
-                ax2 = jframe[j, 2, col_c[col]]
-            else:
-                ax0, ax1, ax2 = jaxis[j, 0], jaxis[j, 1], jaxis[j, 2]
-            p0, p1, p2 = st.janchor[j, 0], st.janchor[j, 1], st.janchor[j, 2]
-            for row in range(0, nr, 3):
-                e = rows_e[row]
-                if not moves_s[j, e]:
-                    continue
-                scale = row_scale(e_level[e], focus, guard, lower)
-                if rows_kind[row] == 0:
-                    w = side * math.sqrt(e_weight[e] * scale)
-                    if t == _SLIDE:
-                        jac[row, col] = w * ax0
-                        jac[row + 1, col] = w * ax1
-                        jac[row + 2, col] = w * ax2
-                    else:
-                        dx0 = pe[e, 0] - p0
-                        dx1 = pe[e, 1] - p1
-                        dx2 = pe[e, 2] - p2
-                        jac[row, col] = w * (ax1 * dx2 - ax2 * dx1)
-                        jac[row + 1, col] = w * (ax2 * dx0 - ax0 * dx2)
-                        jac[row + 2, col] = w * (ax0 * dx1 - ax1 * dx0)
-                elif t != _SLIDE:
-                    w = side * math.sqrt(e_weight[e] * e_ow[e] * scale)
-                    jac[row, col] = w * ax0
-                    jac[row + 1, col] = w * ax1
-                    jac[row + 2, col] = w * ax2
+        if build:
+            fill_jacobian(j_type, side_s, moves_s, e_level, e_weight, e_ow, jaxis, jframe, st.janchor, pe,
+                          col_j, col_c, nc, rows_e, rows_kind, nr, focus, guard, lower, jac)
         if dual and build:
             for i in range(nr):
                 for i2 in range(i, nr):
