@@ -104,6 +104,22 @@ def rotation_keeps_higher_levels(level, j, rot, px, py, pz, act, e_level, moves,
 
 
 @njit(cache=True)
+def reached(e, act, err, oerr, e_tol, e_ow, has_quat, otol):
+    """Effector e is inactive or within its position (and, if weighted, orientation) tolerance.
+
+    The solver's one tolerance check outside the hot loop of `run_level` (which keeps it inline:
+    even an inlined call costs reference counting of its array arguments there, 1.6x measured).
+    Plain arrays, not the model tuple: numba increfs every member of a tuple argument per call."""
+    if not act[e]:
+        return True
+    if err[e] > e_tol[e]:
+        return False
+    if has_quat and e_ow[e] > 0.0 and oerr[e] > otol:
+        return False
+    return True
+
+
+@njit(cache=True)
 def run_level(level, order, n, mode, infl, moves, side, mdof, mdof_len,
               e_level, e_weight, e_ow, e_tol,
               j_type, j_qadr, j_lo, j_hi, j_comfort, j_limited, j_twist_axis, j_swing_max, j_twist_max, j_total_max,
@@ -335,7 +351,8 @@ def run_level(level, order, n, mode, infl, moves, side, mdof, mdof_len,
                         for r in range(3):
                             jframe[k, r, c] = rot[r, 0] * x0 + rot[r, 1] * x1 + rot[r, 2] * x2
         count += 1
-        # ---- early exit when the level is within tolerance (Listing 1, line 17).
+        # ---- early exit when the level is within tolerance (Listing 1, line 17); `reached`
+        # written out, as a call costs reference counting in this loop.
         done = True
         for e in range(ne):
             if e_level[e] == level and act[e]:

@@ -18,7 +18,7 @@ import numpy as np
 from numba import njit
 
 from ..mjcf import BALL, HINGE, SLIDE
-from .ccd import sweep
+from .ccd import reached, sweep
 from .limits import best_hinge_step, clamp, clamp_ball
 from .fk import refresh
 from .polish import LEVEL_WEIGHT, polish
@@ -132,23 +132,11 @@ def two_bone(m, pl, slot, st, pt, act):
 
 
 @njit(cache=True)
-def reached(e, act, err, oerr, e_tol, e_ow, has_quat, otol):
-    """`satisfied` on plain arrays: numba increfs every member of a tuple argument on each call,
-    which made these per-effector checks a large share of the solve time."""
-    if not act[e]:
-        return True
-    if err[e] > e_tol[e]:
-        return False
-    if has_quat and e_ow[e] > 0.0 and oerr[e] > otol:
-        return False
-    return True
-
-
-@njit(cache=True)
 def all_done(m, st, act, has_quat, otol):
+    """Every active effector is within tolerance (`reached`)."""
     err, oerr, e_tol, e_ow = st.err, st.oerr, m.e_tol, m.e_ow
     for e in range(e_tol.shape[0]):
-        if act[e] and (err[e] > e_tol[e] or (has_quat and e_ow[e] > 0.0 and oerr[e] > otol)):
+        if not reached(e, act, err, oerr, e_tol, e_ow, has_quat, otol):
             return False
     return True
 

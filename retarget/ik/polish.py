@@ -23,6 +23,7 @@ import numpy as np
 from numba import njit
 
 from ..mjcf import BALL, HINGE, SLIDE
+from .ccd import reached
 from .fk import refresh
 from .limits import clamp, clamp_ball
 from .rotmath import matmul3_nt, matrix_to_rotvec, quat_mul, quat_normalize, rotvec_to_quat
@@ -455,8 +456,7 @@ def polish(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard)
                     cost = _residual(m, st, pt, rt, act, has_quat, guard, rows_e, rows_kind, r, focus, lower)
             done = True
             for e in range(ne):
-                if act[e] and (err[e] > e_tol[e] or
-                               (has_quat and e_ow[e] > 0.0 and oerr[e] > opt.orientation_tolerance_rad)):
+                if not reached(e, act, err, oerr, e_tol, e_ow, has_quat, otol):
                     done = False
             if done:
                 break
