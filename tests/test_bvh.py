@@ -30,6 +30,20 @@ EXPECTED = {
     "biovision_2frames.bvh": (2, 30, 18, 5, "in", "Y"),
     "chain_no_endsite.bvh": (120, 60, 4, 0, "cm (assumed)", "Y"),
     "bandai_walk_6ch.bvh": (195, 30, 22, 5, "cm", "Y"),
+    "asf_lower_noendsite_cartwheel_zup.bvh": (726, 119.875, 21, 0, "in", "Z"),
+    "cmu_asf_names_units_jumpingjacks.bvh": (125, 30.003, 31, 7, "cmu (0.056444 m)", "Y"),
+    "cmu_like_video_zup_mm_cxk.bvh": (900, 30, 22, 5, "mm", "Z"),
+    "hik_character1_kick_mass.bvh": (231, 120, 37, 21, "cm", "Y"),
+    "hik_character1_squat_mass.bvh": (416, 120, 37, 21, "cm", "Y"),
+    "lafan_names_metres_momask_template.bvh": (720, 59.999, 22, 5, "m", "Y"),
+    "mixamo_noprefix_flyingkick.bvh": (46, 30, 55, 15, "cm", "Y"),
+    "perception_neuron_axis_first1400f.bvh": (1400, 125, 59, 13, "cm", "Y"),
+    "rokoko_video_dance_jesse.bvh": (1007, 100, 60, 13, "cm", "Y"),
+    "root_above_pelvis_walkcircle_sst.bvh": (1313, 120.005, 20, 5, "cm", "Y"),
+    "smpl_smpl2bvh_names_momask.bvh": (720, 59.999, 24, 5, "cm", "Y"),
+    "trinity_tcd_vicon_talking.bvh": (100, 120, 56, 13, "cm", "Y"),
+    "vicon_handend_child_jump_zup.bvh": (654, 119.875, 27, 7, "in", "Z"),
+    "xsens_100style_deg0to360_camdm.bvh": (2540, 30, 23, 5, "cm", "Y"),
 }
 POS_TOL_M = 1e-6
 ANGLE_TOL_RAD = 1e-6

@@ -89,7 +89,13 @@ def _file_frame_motion(raw: RawBvh) -> Motion:
     skeleton = Skeleton(raw.names, np.array(raw.parents), raw.offsets, np.array(raw.end_site))
     trans = _joint_translations(raw)
     moving = any(c in POSITION_CHANNELS for chans in raw.channels[1:] for c in chans)
-    return Motion(skeleton, 1.0 / raw.frame_time_s, trans[:, 0], _joint_rotations(raw), trans if moving else None)
+    local = None
+    if moving:
+        # The root's position channels are its world position (root_translation); its entry in
+        # the per-frame offsets is its OFFSET, as in a file whose other joints have no positions.
+        local = trans.copy()
+        local[:, 0] = raw.offsets[0]
+    return Motion(skeleton, 1.0 / raw.frame_time_s, trans[:, 0].copy(), _joint_rotations(raw), local)
 
 
 def _convert(file_motion: Motion, scale_m: float, up: str) -> Motion:
