@@ -36,7 +36,7 @@ def cleanup_motion(clip: BvhClip, map_path: str | None = None, options: RunOptio
     motion = clip.motion
     offsets = np.median(motion.offsets_per_frame(), axis=0)
     model, tree = skeleton_tree(motion.skeleton, offsets)
-    source_map = resolve_source_map(motion.skeleton.names, map_path)
+    source_map = resolve_source_map(motion, map_path)
     target_map = TargetMap(name="self", path="", roles=dict(source_map.roles))
     options = replace(options or RunOptions(), upper_body=False, flat_feet=False, reach_windows=False,
                       comfort_regions=False, drop_reference_frame=False)

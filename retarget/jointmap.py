@@ -7,8 +7,10 @@ hip: "left_thigh"). A target role maps to a body, whether or not that body carri
 hand without wrist hinges still takes the wrist role). `chest` is the spine joint the neck and
 the collars hang from, `spine` the one below it.
 
-Source conventions live in readable TOML files under `skeletons/maps/` (schema in cmu.toml); a
-clip's convention is detected from its joint names or given as a file. Target roles come from a
+Source roles are inferred for any humanoid skeleton from its tree, first pose and names
+(`retarget.roles.source`); a `--map` TOML file (schema in skeletons/maps/cmu.toml) only states
+what differs, and the named conventions under `skeletons/maps/` label a clip whose names they
+fit. Target roles come from a
 sidecar `<mjcf stem>.toml` (schema in skeletons/humanoid.toml) or, for a model without one, are
 guessed from body names and the tree's structure.
 """
@@ -25,8 +27,14 @@ from types import MappingProxyType
 import numpy as np
 
 from .errors import JointMapError
+from .kinematics import forward_kinematics
 from .mjcf import KinematicTree
 from .resources import skeletons_dir
+from .roles.mapfile import check_map
+from .roles.names import split_name
+from .roles.source import InferenceError, InferredRoles, infer_roles
+from .roles.words import suggested_parts
+from .skeleton import Motion, Skeleton
 
 SIDES = ("left", "right")
 CENTRE_ROLES = ("pelvis", "spine", "chest", "neck", "head")
@@ -50,15 +58,23 @@ class SourceMap:
     """A source convention resolved against one clip.
 
     roles: role -> source joint name present in the clip (optional roles the clip lacks are absent).
+    evidence: role -> what the role was inferred from ("map file" for roles a --map file set).
+    unsure: roles the inference is not sure of. warnings: notes for the user (mirrored names).
     """
 
     name: str
     path: str
     roles: Mapping[str, str]
+    evidence: Mapping[str, str] = field(default_factory=dict)
+    unsure: tuple[str, ...] = ()
+    warnings: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         _check_role_names(self.roles, self.path or self.name)
         object.__setattr__(self, "roles", _frozen(self.roles))
+        object.__setattr__(self, "evidence", _frozen(self.evidence))
+        object.__setattr__(self, "unsure", tuple(self.unsure))
+        object.__setattr__(self, "warnings", tuple(self.warnings))
 
 
 @dataclass(frozen=True)
@@ -100,7 +116,8 @@ def _check_role_names(roles: Mapping[str, str], where: str) -> None:
 class Convention:
     """A naming convention as written in its TOML file (before meeting a clip).
 
-    roles: role -> candidate joint names, first present wins. known: other typical joint names.
+    roles: role -> candidate joint names, first present wins (with those of the map it extends).
+    known: other typical joint names.
     namespace: regex for the "<namespace>:" prefix of the convention's names ("" for none).
     target: role -> target body name from a user file's `[target]` table (else empty).
     """
@@ -112,6 +129,7 @@ class Convention:
     known: tuple[str, ...] = ()
     namespace: str = ""
     target: Mapping = field(default_factory=dict)
+    stated: tuple[str, ...] = ()  # roles the file itself states (not inherited through `extends`)
 
 
 def _read_toml(path: Path) -> dict:
@@ -135,21 +153,20 @@ def _names_of(value, where: str) -> tuple[str, ...]:
 
 
 def load_convention(path: str | Path) -> Convention:
-    """Read a source map TOML file (schema in skeletons/maps/cmu.toml)."""
+    """Read a map TOML file (schema in skeletons/maps/cmu.toml, checked by retarget.roles.mapfile).
+
+    `roles` holds the file's own roles over those of the map it `extends`; `own_roles` (in
+    `Convention.stated`) only the file's.
+    """
     path = Path(path)
     data = _read_toml(path)
-    roles_table = data.get("roles", {})
-    if not isinstance(roles_table, dict):
-        raise JointMapError(f"{path}: [roles] must be a table of role = \"joint name\"")
-    _check_role_names(roles_table, str(path))
-    roles = {role: _names_of(value, f"{path}: roles.{role}") for role, value in roles_table.items()}
+    check_map(data, str(path), ROLES, EFFECTORS)
+    own = {role: _names_of(value, f"{path}: roles.{role}") for role, value in data.get("roles", {}).items()}
+    roles = dict(own)
     base = data.get("extends")
     if base is not None:
         inherited = _builtin_by_name(str(base), str(path))
         roles = {**inherited.roles, **roles}
-    target = data.get("target", {})
-    if not isinstance(target, dict):
-        raise JointMapError(f"{path}: [target] must be a table of role = \"body name\"")
     known = data.get("known", [])
     return Convention(
         name=str(data.get("name", path.stem)),
@@ -158,7 +175,8 @@ def load_convention(path: str | Path) -> Convention:
         roles=_frozen(roles),
         known=_names_of(known, f"{path}: known") if known else (),
         namespace=str(data.get("namespace", "")),
-        target=_frozen(target),
+        target=_frozen(data.get("target", {})),
+        stated=tuple(own),
     )
 
 
@@ -237,32 +255,126 @@ def detect_source_map(joint_names: Sequence[str]) -> SourceMap | None:
     return SourceMap(convention.name, convention.path, match.roles)
 
 
-def resolve_source_map(joint_names: Sequence[str], map_path: str | Path | None = None) -> SourceMap:
-    """The source map for a clip: the file at `map_path` if given, else the detected convention.
+def first_pose(source: Motion | Skeleton) -> tuple[Skeleton, np.ndarray]:
+    """(skeleton, (J, 3) world positions [m], Z-up) of the first frame, or of the rest pose."""
+    if isinstance(source, Skeleton):
+        motion = Motion(source, 1.0, np.zeros((1, 3)),
+                        np.tile([1.0, 0.0, 0.0, 0.0], (1, source.num_joints, 1)))
+    else:
+        local = None if source.local_translations is None else source.local_translations[:1]
+        motion = Motion(source.skeleton, source.fps, source.root_translation[:1], source.local_rotations[:1], local)
+    return motion.skeleton, forward_kinematics(motion)[0][0]
 
-    Raises `JointMapError` naming the required roles that cannot be mapped and listing the clip's
-    joint names.
+
+def infer_source_map(source: Motion | Skeleton) -> InferredRoles:
+    """Roles of a clip's skeleton from its tree, first frame (or rest pose) and names.
+
+    Raises `JointMapError` (listing the joints) when the tree shows no humanoid.
     """
-    joint_names = list(joint_names)
-    if map_path is not None:
-        convention = load_convention(map_path)
-        match = _match(convention, joint_names)
-        if match.missing:
-            raise JointMapError(f"{map_path}: no joint of the clip for required role(s) "
-                                f"{_describe_missing(convention, match.missing)}", found=joint_names)
-        return SourceMap(convention.name, convention.path, match.roles)
-    detected = detect_source_map(joint_names)
-    if detected is not None:
-        return detected
-    conventions = builtin_conventions()
-    if not conventions:
-        raise JointMapError("no built-in joint maps found; pass --map FILE", found=joint_names)
-    closest = max(conventions, key=lambda c: _match(c, joint_names).score)
-    missing = _match(closest, joint_names).missing
-    raise JointMapError(
-        f"no built-in joint map ({', '.join(c.name for c in conventions)}) fits the clip; the "
-        f"closest, {closest.name}, lacks {_describe_missing(closest, missing)}; write a map file "
-        f"(schema: skeletons/maps/cmu.toml) and pass it with --map FILE", found=joint_names)
+    skeleton, positions = first_pose(source)
+    try:
+        return infer_roles(skeleton.names, skeleton.parents, positions, skeleton.end_site)
+    except InferenceError as exc:
+        raise JointMapError(f"cannot infer the roles of this skeleton: {exc}; {_write_a_map_hint()}",
+                            found=skeleton.names) from None
+
+
+def _write_a_map_hint() -> str:
+    return (f"write a map with `retarget map CLIP -o map.toml` (schema: "
+            f"{skeletons_dir() / 'maps' / 'cmu.toml'}) and pass it with --map FILE")
+
+
+def _convention_name(roles: Mapping[str, str], names: Sequence[str]) -> str:
+    """The bundled convention whose names give exactly `roles`, else "inferred"."""
+    for convention in builtin_conventions():
+        match = _match(convention, names)
+        if not match.missing and match.roles == dict(roles):
+            return convention.name
+    return "inferred"
+
+
+def _amend(roles: dict[str, str], evidence: dict[str, str], convention: Convention,
+           names: Sequence[str]) -> None:
+    """Apply the roles a map file states (and those it extends) over the inferred ones."""
+    match = _match(convention, names).roles
+    for role in convention.stated:
+        if role not in match:
+            raise JointMapError(f"{convention.path}: roles.{role} names "
+                                f"{' or '.join(map(repr, convention.roles[role]))}, not a joint of "
+                                f"the clip", found=names)
+    for role, joint in match.items():
+        if role in convention.stated or role not in roles:
+            roles[role] = joint
+            evidence[role] = f"map file {convention.path}" if role in convention.stated \
+                else f"map {convention.name} (extended by {convention.path})"
+    # One joint, one role: a role the file moved elsewhere frees the inferred owner.
+    for role in list(roles):
+        if role not in convention.stated and roles[role] in {match[r] for r in convention.stated}:
+            del roles[role]
+            evidence.pop(role, None)
+
+
+def missing_roles_message(missing: Sequence[str], names: Sequence[str], where: str = "") -> str:
+    """The error text for required roles without a joint: candidates and the TOML lines to add."""
+    lines = ["[roles]"]
+    parts = []
+    for role in missing:
+        side, part = role.split("_", 1) if role.startswith(SIDES) else (None, role)
+        candidates = [n for n in names if part in suggested_parts(n)
+                      and (side is None or split_name(n).side in (side, None))]
+        parts.append(f"{role} (candidates considered: {', '.join(candidates) or 'none by name'})")
+        lines.append(f'{role} = "{candidates[0] if candidates else "JOINT_NAME"}"')
+    lines_text = "; ".join(f"'{line}'" for line in lines)
+    return (f"{where + ': ' if where else ''}no joint for required role(s) {', '.join(parts)}; add "
+            f"these TOML lines to a map file and pass it with --map FILE: {lines_text}")
+
+
+def resolve_source_map(source: Motion | Skeleton | Sequence[str], map_path: str | Path | None = None) -> SourceMap:
+    """The source map of a clip: inferred roles, amended by the map file at `map_path`.
+
+    `source` is the clip's Motion (first frame used) or Skeleton (rest pose). Given only joint
+    names, there is no tree to infer from: the bundled convention that fits the names is used
+    (or the map file alone). Raises `JointMapError` naming the required roles that cannot be
+    mapped, the candidates considered and the TOML lines to add.
+    """
+    convention = load_convention(map_path) if map_path is not None else None
+    if isinstance(source, (Motion, Skeleton)):
+        names = list(source.skeleton.names if isinstance(source, Motion) else source.names)
+        try:
+            inferred = infer_source_map(source)
+        except JointMapError:
+            if convention is None and detect_source_map(names) is None:
+                raise
+            inferred = None
+    else:
+        names, inferred = list(source), None
+    if inferred is not None:
+        roles = inferred.roles
+        evidence = {role: guess.evidence for role, guess in inferred.guesses.items()}
+        unsure, warnings, name = inferred.unsure, inferred.warnings, _convention_name(roles, names)
+    else:
+        found = None if convention is not None else detect_source_map(names)
+        if convention is None and found is None:
+            closest = max(builtin_conventions(), key=lambda c: _match(c, names).score)
+            missing = _match(closest, names).missing
+            raise JointMapError(
+                f"no built-in joint map ({', '.join(c.name for c in builtin_conventions())}) fits the "
+                f"names; the closest, {closest.name}, lacks {_describe_missing(closest, missing)}; "
+                f"{_write_a_map_hint()}", found=names)
+        roles = dict(found.roles) if found else {}
+        evidence = {role: f"names of map {found.name}" for role in roles} if found else {}
+        unsure, warnings, name = (), (), found.name if found else ""
+    path = ""
+    if convention is not None:
+        roles, evidence = dict(roles), dict(evidence)
+        _amend(roles, evidence, convention, names)
+        name, path = convention.name, convention.path
+        unsure = tuple(r for r in unsure if r in roles and r not in convention.stated)
+    missing = [role for role in REQUIRED_ROLES if role not in roles]
+    if missing:
+        raise JointMapError(missing_roles_message(missing, names, path), found=names)
+    ordered = {role: roles[role] for role in ROLES if role in roles}
+    return SourceMap(name, path, ordered, {r: evidence.get(r, "") for r in ordered}, unsure, warnings)
 
 
 def _describe_missing(convention: Convention, missing: Iterable[str]) -> str:

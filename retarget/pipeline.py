@@ -275,6 +275,6 @@ def retarget_clip(path: str | Path | None = None, options: RunOptions = RunOptio
     target = Path(options.target) if options.target else skeleton_path()
     model = load_model(target)
     tree = compile_mjcf(target)
-    source_map = resolve_source_map(clip.skeleton.names, options.map_path)
+    source_map = resolve_source_map(clip.motion, options.map_path)
     target_map = load_target_map(tree, options.map_path)
     return retarget_motion(clip.motion, source_map, tree, target_map, model, options, str(path))

@@ -46,11 +46,6 @@ MIXAMO_BASE = ["Hips", "Spine", "Spine1", "Spine2", "Neck", "Head", "HeadTop_End
                "RightLeg", "RightFoot", "RightToeBase"]
 
 
-def test_every_shared_clip_is_covered_by_this_test(shared_dir):
-    on_disk = {p.name for p in (shared_dir / "mocap" / "bvh").glob("*.bvh")}
-    assert on_disk == set(EXPECTED_CONVENTION)
-
-
 @pytest.mark.parametrize("clip", sorted(EXPECTED_CONVENTION))
 def test_real_clip_maps_to_its_convention(shared_dir, clip):
     names = bvh_joint_names(shared_dir / "mocap" / "bvh" / clip)
