@@ -123,3 +123,154 @@ def test_non_humanoid_clip_is_refused_with_the_joint_names(shared_dir, clip):
         resolve_source_map(motion)
     assert "retarget map" in str(info.value) and "\n" not in str(info.value)
     assert info.value.found == list(motion.skeleton.names)
+
+
+# ------------------------------------------------------------------------- synthetic skeletons
+# A 1.7 m body facing +X, Z-up, so its left is +Y. Offsets [m] from the parent joint.
+BODY = [  # (role or None, parent role/key, offset)
+    ("root", None, (0.0, 0.0, 0.0)),
+    ("pelvis", "root", (0.0, 0.0, 0.95)),
+    ("spine", "pelvis", (0.0, 0.0, 0.12)),
+    ("chest", "spine", (0.0, 0.0, 0.25)),
+    ("neck", "chest", (0.0, 0.0, 0.2)),
+    ("head", "neck", (0.0, 0.0, 0.1)),
+    ("head_top", "head", (0.0, 0.0, 0.2)),
+]
+for _side, _y in (("left", 1.0), ("right", -1.0)):
+    BODY += [
+        (f"{_side}_hip", "pelvis", (0.0, 0.1 * _y, -0.05)),
+        (f"{_side}_knee", f"{_side}_hip", (0.0, 0.0, -0.42)),
+        (f"{_side}_ankle", f"{_side}_knee", (0.0, 0.0, -0.41)),
+        (f"{_side}_toe", f"{_side}_ankle", (0.13, 0.0, -0.07)),
+        (f"{_side}_toe_tip", f"{_side}_toe", (0.05, 0.0, 0.0)),
+        (f"{_side}_collar", "chest", (0.0, 0.03 * _y, 0.15)),
+        (f"{_side}_shoulder", f"{_side}_collar", (0.0, 0.16 * _y, 0.0)),
+        (f"{_side}_elbow", f"{_side}_shoulder", (0.0, 0.28 * _y, 0.0)),
+        (f"{_side}_wrist", f"{_side}_elbow", (0.0, 0.25 * _y, 0.0)),
+        (f"{_side}_finger", f"{_side}_wrist", (0.0, 0.08 * _y, 0.0)),
+        (f"{_side}_finger_tip", f"{_side}_finger", (0.0, 0.04 * _y, 0.0)),
+        (f"{_side}_thumb", f"{_side}_wrist", (0.03, 0.03 * _y, 0.0)),
+        (f"{_side}_thumb_tip", f"{_side}_thumb", (0.03, 0.0, 0.0)),
+    ]
+TIPS = {"head_top", "left_toe_tip", "right_toe_tip", "left_finger_tip", "right_finger_tip",
+        "left_thumb_tip", "right_thumb_tip"}
+
+
+def synthetic(names: dict[str, str], drop=(), yaw_deg: float = 0.0):
+    """(names, parents, positions, end_site, key of each joint) of BODY without the keys in `drop`.
+
+    A dropped joint takes its subtree with it; a chain that loses its last joint ends in an End
+    Site at the dropped joint's place (so a body without hands has forearm End Sites).
+    """
+    keys, parents, offsets, end_site = [], [], [], []
+    for key, parent, offset in BODY:
+        if key in drop or (parent is not None and parent not in keys):
+            continue
+        keys.append(key)
+        parents.append(-1 if parent is None else keys.index(parent))
+        offsets.append(offset)
+        end_site.append(key in TIPS)
+    for key, parent, offset in BODY:  # End Sites where a chain was cut
+        if key in drop and parent in keys and not any(parents[k] == keys.index(parent) for k in range(len(keys))):
+            keys.append(f"{parent}_cut")
+            parents.append(keys.index(parent))
+            offsets.append(offset)
+            end_site.append(True)
+    turn = np.radians(yaw_deg)
+    yaw = np.array([[np.cos(turn), -np.sin(turn), 0], [np.sin(turn), np.cos(turn), 0], [0, 0, 1]])
+    positions = np.zeros((len(keys), 3))
+    for k in range(1, len(keys)):
+        positions[k] = positions[parents[k]] + yaw @ np.array(offsets[k])
+    return [names.get(k, k) for k in keys], parents, positions, end_site, keys
+
+
+def random_names(seed: int) -> dict[str, str]:
+    rng = np.random.default_rng(seed)
+    return {key: "j" + "".join(rng.choice(list("qwxzvbk"), 6)) + str(i) for i, (key, _, _) in enumerate(BODY)}
+
+
+def truth(keys, names) -> dict[str, str]:
+    from retarget.jointmap import ROLES
+    return {key: name for key, name in zip(keys, names) if key in ROLES}
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_random_names_tree_and_pose_decide(seed):
+    rng = np.random.default_rng(100 + seed)
+    names, parents, positions, end_site, keys = synthetic(random_names(seed), yaw_deg=float(rng.uniform(-180, 180)))
+    found = infer_roles(names, parents, positions, end_site)
+    assert found.roles == truth(keys, names)
+    assert found.warnings == () and found.unsure == ()
+
+
+def test_plain_names_agree_and_say_so():
+    names, parents, positions, end_site, keys = synthetic({})
+    found = infer_roles(names, parents, positions, end_site)
+    assert found.roles == truth(keys, names)
+    assert "name agrees" in found.guesses["left_elbow"].evidence
+
+
+def test_mirrored_names_the_pose_wins_with_a_warning():
+    swap = {key: key.replace("left", "R_").replace("right", "L_") for key, _, _ in BODY}
+    names, parents, positions, end_site, keys = synthetic(swap)
+    found = infer_roles(names, parents, positions, end_site)
+    assert found.roles["left_hip"] == "R__hip" and found.roles["left_wrist"] == "R__wrist"
+    assert found.roles["right_shoulder"] == "L__shoulder"
+    assert len(found.warnings) == 2 and all("the pose wins" in w for w in found.warnings)
+
+
+def test_missing_hands_the_forearm_end_site_is_the_wrist():
+    drop = {f"{s}_{p}" for s in ("left", "right") for p in ("wrist", "finger", "finger_tip", "thumb", "thumb_tip")}
+    names, parents, positions, end_site, keys = synthetic(random_names(7), drop=drop)
+    found = infer_roles(names, parents, positions, end_site)
+    elbow = names[keys.index("left_elbow")]
+    assert found.roles["left_wrist"] == names[keys.index("left_elbow_cut")]
+    assert end_site[names.index(found.roles["left_wrist"])] and found.roles["left_elbow"] == elbow
+    assert found.roles["left_shoulder"] == names[keys.index("left_shoulder")]
+
+
+def test_missing_toes_no_toe_role_and_sides_still_from_the_feet():
+    drop = {"left_toe_tip", "right_toe_tip"}  # the toe joints become foot End Sites
+    names, parents, positions, end_site, keys = synthetic(random_names(8),
+                                                          drop=drop | {"left_toe", "right_toe"})
+    found = infer_roles(names, parents, positions, end_site)
+    assert "left_toe" not in found.roles and "right_toe" not in found.roles
+    assert found.roles["left_hip"] == names[keys.index("left_hip")]
+    assert found.roles["left_ankle"] == names[keys.index("left_ankle")]
+    assert found.unsure == ()
+
+
+def test_no_feet_and_no_side_names_is_unsure_with_a_warning():
+    drop = {f"{s}_{p}" for s in ("left", "right") for p in ("toe", "toe_tip")}
+    names, parents, positions, end_site, keys = synthetic(random_names(9), drop=drop)
+    for side in ("left", "right"):  # legs ending in End Sites straight below the ankles
+        positions[keys.index(f"{side}_ankle_cut")] = positions[keys.index(f"{side}_ankle")] - [0, 0, 0.07]
+    found = infer_roles(names, parents, positions, end_site)
+    assert {found.roles["left_hip"], found.roles["right_hip"]} == {names[keys.index("left_hip")],
+                                                                   names[keys.index("right_hip")]}
+    assert "left_hip" in found.unsure and any("cannot tell the left leg" in w for w in found.warnings)
+
+
+def test_twist_bone_inside_the_upper_arm_takes_no_role():
+    body = list(BODY)
+    index = next(i for i, (k, _, _) in enumerate(body) if k == "left_elbow")
+    body[index] = ("left_elbow", "left_arm_twist", (0.0, 0.14, 0.0))
+    body.insert(index, ("left_arm_twist", "left_shoulder", (0.0, 0.14, 0.0)))
+    names = {"left_arm_twist": "LeftArmTwist"}
+    keys, parents, offsets, end_site = [], [], [], []
+    for key, parent, offset in body:
+        keys.append(key)
+        parents.append(-1 if parent is None else keys.index(parent))
+        offsets.append(offset)
+        end_site.append(key in TIPS)
+    positions = np.zeros((len(keys), 3))
+    for k in range(1, len(keys)):
+        positions[k] = positions[parents[k]] + offsets[k]
+    found = infer_roles([names.get(k, k) for k in keys], parents, positions, end_site)
+    assert found.roles["left_shoulder"] == "left_shoulder" and found.roles["left_elbow"] == "left_elbow"
+
+
+def test_a_chain_is_not_a_humanoid():
+    names = ["a", "b", "c", "d"]
+    with pytest.raises(InferenceError, match="two legs and a trunk"):
+        infer_roles(names, [-1, 0, 1, 2], np.array([[0, 0, 0], [0, 0, 1], [0, 0, 2], [0, 0, 3.0]]), [False] * 4)
