@@ -306,3 +306,39 @@ def test_writer_rejects_end_sites_that_bvh_cannot_express(tmp_path):
     with pytest.raises(ValidationError, match="End Site 'tip': expected a leaf below the root"):
         save_bvh(tmp_path / "x.bvh", skeleton, motion)
     assert not list(tmp_path.iterdir())
+
+
+# ------------------------------------------------------------------------- six-number OFFSETs (SOMA)
+# tests/data/soma_style_apose.bvh is written by tests/data/make_soma_style.py from a table of world
+# A-pose positions [cm, Y-up]; a few of them, converted here to metres and Z-up (x, -z, y) by hand:
+SOMA_REST_M = {
+    "Hips": (0.0, 0.0, 0.95),
+    "LeftShin": (0.10, -0.01, 0.50),       # the knee: SOMA's LeftLeg is the thigh
+    "LeftForeArm": (0.375, 0.01, 1.225),   # A-pose: the elbow hangs 45 degrees below the shoulder
+    "LeftHand": (0.552, 0.0, 1.048),
+    "RightHand": (-0.552, 0.0, 1.048),
+    "Head": (0.0, -0.01, 1.60),
+    "LeftEye": (0.03, -0.09, 1.67),
+}
+
+
+def test_six_number_offsets_are_translation_then_rest_rotation():
+    clip = load_bvh(DATA / "soma_style_apose.bvh", scale=0.01, up="Y")
+    positions, _ = forward_kinematics(clip.motion)
+    for name, expected in SOMA_REST_M.items():
+        np.testing.assert_allclose(positions[0, clip.skeleton.index(name)], expected, atol=1e-5, err_msg=name)
+    # frame 2: the root walked 2 x 2 cm forward (+Z in the file, -Y here after Y-up -> Z-up)
+    np.testing.assert_allclose(positions[2, 0], (0.0, -0.04, 0.0), atol=1e-9)
+
+
+def test_six_number_offset_with_three_numbers_elsewhere_still_reads(tmp_path):
+    text = (DATA / "tiny_2joint_crlf.bvh").read_text()
+    lines = text.splitlines()
+    at = next(i for i, line in enumerate(lines) if "OFFSET" in line)
+    lines[at] = lines[at].rstrip() + " 0 0 90"
+    path = tmp_path / "rest.bvh"
+    path.write_text("\n".join(lines) + "\n")
+    plain, turned = load_bvh(DATA / "tiny_2joint_crlf.bvh", scale=0.01, up="Y"), load_bvh(path, scale=0.01, up="Y")
+    extra = Rotation.from_quat(plain.motion.local_rotations[:, 0], scalar_first=True).inv() * \
+        Rotation.from_quat(turned.motion.local_rotations[:, 0], scalar_first=True)
+    np.testing.assert_allclose(extra.magnitude(), np.radians(90), atol=1e-9)

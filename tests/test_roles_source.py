@@ -274,3 +274,14 @@ def test_a_chain_is_not_a_humanoid():
     names = ["a", "b", "c", "d"]
     with pytest.raises(InferenceError, match="two legs and a trunk"):
         infer_roles(names, [-1, 0, 1, 2], np.array([[0, 0, 0], [0, 0, 1], [0, 0, 2], [0, 0, 3.0]]), [False] * 4)
+
+
+def test_soma_style_file_maps_by_tree_and_lengths():
+    """SOMA: Root above Hips, bones along local X, A-pose, LeftLeg = thigh, LeftShin = shin."""
+    from pathlib import Path
+    clip = load_clip(Path(__file__).parent / "data" / "soma_style_apose.bvh")
+    found = resolve_source_map(clip.motion)
+    assert dict(found.roles) == {
+        **_centre("Hips", "Spine1", "Chest", "Neck1", "Head"),
+        **_limbs("{}Leg", "{}Shin", "{}Foot", "{}ToeBase", "{}Shoulder", "{}Arm", "{}ForeArm", "{}Hand")}
+    assert found.name == "inferred" and found.warnings == ()

@@ -3,6 +3,7 @@
 File conventions handled here:
 - Rotation channels compose in file order as intrinsic rotations (the parent-frame order of a
   BVH's "Zrotation Xrotation Yrotation" is R = Rz @ Rx @ Ry), in degrees.
+- A six-number OFFSET (SOMA) adds the joint's rest rotation: local rotation = rest @ channels.
 - Position channels REPLACE the joint's OFFSET components they name (verified against another
   library's ground truth, see ../shared/mocap/SOURCES.md). Root positions become
   `Motion.root_translation`; non-root ones `Motion.local_translations`.
@@ -71,6 +72,14 @@ def _joint_rotations(raw: RawBvh) -> np.ndarray:
         angles = raw.values[:, np.array(cols)]  # (F, Jg, k) degrees
         flat = Rotation.from_euler(order, angles.reshape(-1, len(order)), degrees=True)
         quats[:, joint_ids] = flat.as_quat(scalar_first=True).reshape(frames, len(joint_ids), 4)
+    if raw.rest_rotations is not None:
+        # Six-number OFFSETs (SOMA): the channels turn the joint from its rest orientation.
+        for j, chans in enumerate(raw.channels):
+            order = "".join(c[0] for c in chans if c.endswith("rotation")) or "XYZ"
+            if raw.end_site[j] or not np.any(raw.rest_rotations[j]):
+                continue
+            rest = Rotation.from_euler(order, raw.rest_rotations[j], degrees=True)
+            quats[:, j] = (rest * Rotation.from_quat(quats[:, j], scalar_first=True)).as_quat(scalar_first=True)
     return quats
 
 

@@ -4,11 +4,14 @@ Grammar accepted (tokens separated by any whitespace, so tabs, CRLF, blank lines
 the JOINT line all work)::
 
     HIERARCHY
-    ROOT name { OFFSET x y z CHANNELS n c1 .. cn  (JOINT name { ... })*  (End Site { OFFSET x y z })? }
+    ROOT name { OFFSET x y z [rx ry rz] CHANNELS n c1 .. cn  (JOINT name { ... })*  (End Site { OFFSET x y z })? }
     MOTION
     Frames: F
     Frame Time: dt
     F lines of sum(n) numbers
+
+An OFFSET may carry six numbers (SOMA BVH): the translation, then the joint's rest rotation in
+degrees, in the order of the joint's rotation channels (XYZ when it has none).
 
 Every error is a `BvhParseError` carrying the file and the 1-based line. Conversion to the
 package's conventions happens in `retarget.io.bvh`, not here.
@@ -40,6 +43,8 @@ class RawBvh:
     channels: per joint, the channel names in file order (empty for End Sites).
     values: (F, C) MOTION block, columns in channel order [file units, degrees].
     frame_time_s: seconds per frame, > 0.
+    rest_rotations: (J, 3) rest rotation of each joint from six-number OFFSETs [degrees], in the
+        joint's rotation channel order; None when every OFFSET has three numbers.
     """
 
     names: tuple[str, ...]
@@ -49,6 +54,7 @@ class RawBvh:
     channels: tuple[tuple[str, ...], ...]
     values: np.ndarray
     frame_time_s: float
+    rest_rotations: np.ndarray | None = None
 
     def column_starts(self) -> list[int]:
         """Index of each joint's first column in `values`."""
@@ -111,6 +117,7 @@ class _Hierarchy:
         self.end_site: list[bool] = []
         self.channels: list[tuple[str, ...]] = []
         self.first_line: dict[str, int] = {}
+        self.rest_rotations: dict[int, tuple[float, float, float]] = {}
 
     def parse(self) -> None:
         self.tok.expect("HIERARCHY", "at the start of the file")
@@ -137,6 +144,9 @@ class _Hierarchy:
     def _offset(self, index: int, name: str) -> None:
         self.tok.expect("OFFSET", f"in {name!r}")
         self.offsets[index] = tuple(self.tok.number(f"in the OFFSET of {name!r}") for _ in range(3))
+        item = self.tok.peek()
+        if item is not None and _is_number(item[0]):
+            self.rest_rotations[index] = tuple(self.tok.number(f"in the OFFSET rotation of {name!r}") for _ in range(3))
 
     def _joint(self, parent: int) -> None:
         name, line = self.tok.next("a joint name")
@@ -191,6 +201,14 @@ class _Hierarchy:
         tok, at = self.tok.next(f"'}}' closing the End Site opened at line {open_line}")
         if tok != "}":
             raise self.tok.error(f"expected '}}' closing the End Site opened at line {open_line}, got {tok!r}", at)
+
+
+def _is_number(token: str) -> bool:
+    try:
+        float(token)
+    except ValueError:
+        return False
+    return True
 
 
 def _decode(path: str, data: bytes) -> str:
@@ -295,7 +313,17 @@ def parse_bvh_text(path: str, text: str) -> RawBvh:
         channels=tuple(hierarchy.channels),
         values=values,
         frame_time_s=frame_time,
+        rest_rotations=_rest_rotations(hierarchy),
     )
+
+
+def _rest_rotations(hierarchy: _Hierarchy) -> np.ndarray | None:
+    if not hierarchy.rest_rotations:
+        return None
+    rest = np.zeros((len(hierarchy.names), 3))
+    for index, angles in hierarchy.rest_rotations.items():
+        rest[index] = angles
+    return rest
 
 
 def read_bvh_raw(path: str | Path) -> RawBvh:
