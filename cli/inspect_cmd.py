@@ -8,6 +8,7 @@ from collections import Counter
 from pathlib import Path
 
 from retarget import jointmap
+from retarget.errors import JointMapError
 from retarget.io import load_clip
 from retarget.resources import sample_path
 from retarget.units import standing_height_m
@@ -18,7 +19,9 @@ from .options import add_reader_options
 DESCRIPTION = """\
 Print a clip's frames, frame rate, duration, joints and End Sites, the hierarchy as a tree, the
 channel layout, the units and up axis (detected unless given), the standing height in metres and
-the joint map that matched its joint names."""
+the role table: which joint takes each role (pelvis, left_knee ...), inferred from the tree, the
+first pose and the names (amended by --map FILE), with the evidence and the roles it is unsure
+of. `retarget map CLIP -o map.toml` writes that table as a map file to edit."""
 
 
 def register(subparsers) -> None:
@@ -30,11 +33,33 @@ def register(subparsers) -> None:
 
 
 def matched_joint_map(joint_names: tuple[str, ...], map_path: Path | None) -> str | None:
-    """Name of the joint map given by `map_path`, else of the one detected from the names."""
+    """Name of the joint map given by `map_path`, else of the bundled one the names fit (names only)."""
     if map_path is not None:
         return jointmap.resolve_source_map(joint_names, map_path).name
     found = jointmap.detect_source_map(joint_names)
     return None if found is None else found.name
+
+
+def role_table(motion, map_path: Path | None) -> dict:
+    """The clip's source map as JSON-ready data: name, roles with evidence, unsure roles, warnings.
+
+    A clip whose roles cannot be inferred gets `"error"` (the message) instead of failing
+    `inspect`; a bad --map file still fails.
+    """
+    try:
+        found = jointmap.resolve_source_map(motion, map_path)
+    except JointMapError as exc:
+        if map_path is not None:
+            raise
+        return {"joint_map": None, "roles": {}, "unsure": [], "warnings": [], "error": str(exc)}
+    return {
+        "joint_map": found.name,
+        "roles": {role: {"joint": joint, "evidence": found.evidence.get(role, ""), "sure": role not in found.unsure}
+                  for role, joint in found.roles.items()},
+        "unsure": list(found.unsure),
+        "warnings": list(found.warnings),
+        "error": None,
+    }
 
 
 def _group_label(chans: tuple[str, ...]) -> str:
@@ -60,8 +85,8 @@ def channel_layout(names, channels, end_site) -> str:
     return f"{root}; others mixed: " + ", ".join(parts)
 
 
-def describe(clip, joint_map: str | None) -> dict:
-    """The JSON-ready summary of a loaded clip."""
+def describe(clip, roles: dict) -> dict:
+    """The JSON-ready summary of a loaded clip (`roles`: see `role_table`)."""
     skel, motion = clip.skeleton, clip.motion
     channels = getattr(clip, "channels", None)
     end_sites = int(skel.end_site.sum())
@@ -77,7 +102,11 @@ def describe(clip, joint_map: str | None) -> dict:
         "scale_m": getattr(clip, "scale_m", 1.0),
         "up_axis": getattr(clip, "up_axis", "Z"),
         "channel_layout": None if channels is None else channel_layout(skel.names, channels, skel.end_site),
-        "joint_map": joint_map,
+        "joint_map": roles["joint_map"],
+        "roles": roles["roles"],
+        "unsure_roles": roles["unsure"],
+        "role_warnings": roles["warnings"],
+        "roles_error": roles["error"],
         "hierarchy": [
             {"name": name, "parent": None if p < 0 else skel.names[p], "end_site": bool(e)}
             for name, p, e in zip(skel.names, skel.parents, skel.end_site)
@@ -109,7 +138,16 @@ def format_text(info: dict, scale_given: bool, up_given: bool) -> str:
     ]
     if info["channel_layout"] is not None:
         lines.append(f"channels   {info['channel_layout']}")
-    lines.append(f"joint map  {info['joint_map'] or 'none matched (use --map FILE)'}")
+    lines.append(f"joint map  {info['joint_map'] or 'none: ' + info['roles_error']}")
+    if info["roles"]:
+        lines.append("roles      (role, joint, inferred from; ? = unsure)")
+        width = max(len(role) for role in info["roles"])
+        joint_width = max(len(r["joint"]) for r in info["roles"].values())
+        for role, found in info["roles"].items():
+            mark = " " if found["sure"] else "?"
+            lines.append(f"  {mark} {role:<{width}}  {found['joint']:<{joint_width}}  {found['evidence']}")
+    for warning in info["role_warnings"]:
+        lines.append(f"warning    {warning}")
     lines.append("hierarchy")
     return "\n".join(lines + hierarchy_tree(info["hierarchy"]))
 
@@ -117,7 +155,7 @@ def format_text(info: dict, scale_given: bool, up_given: bool) -> str:
 def run(args: argparse.Namespace) -> int:
     options = {key: value for key, value in (("scale", args.scale), ("up", args.up)) if value is not None}
     clip = load_clip(args.clip, **options)
-    info = describe(clip, matched_joint_map(clip.skeleton.names, args.map))
+    info = describe(clip, role_table(clip.motion, args.map))
     if args.json:
         print(json.dumps(info))
     else:

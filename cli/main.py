@@ -15,7 +15,7 @@ import sys
 from retarget import __version__
 from retarget.errors import RetargetError
 
-SUBCOMMANDS = ["inspect", "run", "cleanup", "validate", "batch"]
+SUBCOMMANDS = ["inspect", "map", "run", "cleanup", "validate", "batch"]
 
 
 class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):

@@ -314,14 +314,19 @@ def _amend(roles: dict[str, str], evidence: dict[str, str], convention: Conventi
             evidence.pop(role, None)
 
 
+def role_candidates(role: str, names: Sequence[str]) -> tuple[str, ...]:
+    """Joints whose names suggest `role` (its part, on its side or on none)."""
+    side, part = role.split("_", 1) if role.startswith(SIDES) else (None, role)
+    return tuple(n for n in names if part in suggested_parts(n)
+                 and (side is None or split_name(n).side in (side, None)))
+
+
 def missing_roles_message(missing: Sequence[str], names: Sequence[str], where: str = "") -> str:
     """The error text for required roles without a joint: candidates and the TOML lines to add."""
     lines = ["[roles]"]
     parts = []
     for role in missing:
-        side, part = role.split("_", 1) if role.startswith(SIDES) else (None, role)
-        candidates = [n for n in names if part in suggested_parts(n)
-                      and (side is None or split_name(n).side in (side, None))]
+        candidates = role_candidates(role, names)
         parts.append(f"{role} (candidates considered: {', '.join(candidates) or 'none by name'})")
         lines.append(f'{role} = "{candidates[0] if candidates else "JOINT_NAME"}"')
     lines_text = "; ".join(f"'{line}'" for line in lines)

@@ -130,3 +130,20 @@ def test_joint_map_given_with_map_file(capsys):
     assert main(["inspect", str(DATA / "chain_no_endsite.bvh"), "--map", str(cmu_map)]) == 2
     err = capsys.readouterr().err.splitlines()
     assert len(err) == 1 and err[0].startswith("retarget inspect: error: ") and "child3" in err[0]
+
+
+def test_role_table_with_evidence_in_json_and_text(capsys):
+    info = inspect_json(capsys, str(DATA / "soma_style_apose.bvh"))
+    assert info["joint_map"] == "inferred" and info["roles_error"] is None
+    assert info["roles"]["left_hip"]["joint"] == "LeftLeg" and info["roles"]["left_knee"]["joint"] == "LeftShin"
+    assert "thigh start" in info["roles"]["left_hip"]["evidence"] and info["roles"]["left_hip"]["sure"]
+    assert info["unsure_roles"] == [] and info["role_warnings"] == []
+    assert main(["inspect", str(DATA / "soma_style_apose.bvh")]) == 0
+    text = capsys.readouterr().out
+    assert "left_knee" in text and "LeftShin" in text and "shin start" in text
+
+
+def test_non_humanoid_inspects_with_the_reason_instead_of_roles(capsys):
+    info = inspect_json(capsys, str(DATA / "chain_no_endsite.bvh"))
+    assert info["joint_map"] is None and info["roles"] == {}
+    assert "cannot infer the roles" in info["roles_error"]

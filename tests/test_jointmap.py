@@ -409,3 +409,72 @@ def test_target_map_is_read_only(humanoid):
     assert isinstance(target, TargetMap)
     with pytest.raises(TypeError):
         target.roles["pelvis"] = "head"  # type: ignore[index]
+
+
+# ------------------------------------------------------------------------- inferred source maps
+
+DATA = Path(__file__).resolve().parent / "data"
+
+
+def _mixamo():
+    from retarget.io import load_clip
+    return load_clip(DATA / "mixamo_free_lf.bvh").motion
+
+
+def test_inferred_table_is_named_by_the_bundled_convention_it_equals():
+    found = resolve_source_map(_mixamo())
+    assert found.name == "mixamo" and found.path == ""
+    assert found.roles["left_collar"] == "mixamorig:LeftShoulder"
+    assert "upper arm start" in found.evidence["left_shoulder"]
+
+
+def test_map_file_amends_only_what_it_states(tmp_path):
+    user = tmp_path / "wrists.toml"
+    user.write_text('[roles]\nleft_wrist = "mixamorig:LeftHandMiddle1"\n')
+    base, found = resolve_source_map(_mixamo()), resolve_source_map(_mixamo(), user)
+    assert found.roles["left_wrist"] == "mixamorig:LeftHandMiddle1"
+    assert {r: j for r, j in found.roles.items() if r != "left_wrist"} == \
+        {r: j for r, j in base.roles.items() if r != "left_wrist"}
+    assert found.evidence["left_wrist"] == f"map file {user}" and found.name == "wrists"
+
+
+def test_a_joint_moved_to_another_role_leaves_its_old_role(tmp_path):
+    user = tmp_path / "move.toml"
+    user.write_text('[roles]\nchest = "mixamorig:Spine1"\nspine = "mixamorig:Spine2"\n')
+    found = resolve_source_map(_mixamo(), user)
+    assert (found.roles["chest"], found.roles["spine"]) == ("mixamorig:Spine1", "mixamorig:Spine2")
+
+
+def test_a_stated_joint_absent_from_the_clip_is_an_error(tmp_path):
+    user = tmp_path / "typo.toml"
+    user.write_text('[roles]\nleft_wrist = "mixamorig:LeftPalm"\n')
+    with pytest.raises(JointMapError, match=r"roles.left_wrist names 'mixamorig:LeftPalm', not a joint"):
+        resolve_source_map(_mixamo(), user)
+
+
+def test_extends_with_inference_keeps_the_bundled_names(tmp_path):
+    user = tmp_path / "ext.toml"
+    user.write_text('extends = "mixamo"\n[roles]\nhead = "mixamorig:HeadTop_End"\n')
+    found = resolve_source_map(_mixamo(), user)
+    assert found.roles["head"] == "mixamorig:HeadTop_End" and found.roles["left_hip"] == "mixamorig:LeftUpLeg"
+
+
+def test_unmapped_clip_error_points_to_files_that_exist():
+    names = ["Root", "Pelvis", "Torso", "Skull"]
+    with pytest.raises(JointMapError) as info:
+        resolve_source_map(names)
+    message = str(info.value)
+    assert "retarget map CLIP -o map.toml" in message
+    schema = Path(message.split("schema: ", 1)[1].split(")", 1)[0])
+    assert schema.is_absolute() and schema.is_file()
+
+
+def test_missing_required_role_lists_candidates_and_toml_lines(tmp_path):
+    user = tmp_path / "drop.toml"
+    # a map cannot remove roles, so take the wrist away by giving it to a finger of the other hand
+    user.write_text('[roles]\nright_wrist = "mixamorig:LeftHand"\n')
+    with pytest.raises(JointMapError) as info:
+        resolve_source_map(_mixamo(), user)
+    message = str(info.value)
+    assert "left_wrist (candidates considered: mixamorig:LeftHand)" in message
+    assert "'[roles]'; 'left_wrist = \"mixamorig:LeftHand\"'" in message and "\n" not in message

@@ -218,8 +218,8 @@ def _long_bones(tree: _Tree, chain: list[int], parts: tuple[str, str, str], hand
     why = f"long bones {seg[i]:.3g} + {seg[i + 1]:.3g} m"
     if not clear:
         reasons = (["the hand follows"] if hand and at_hand(i + 2) else []) + (
-            [f"{named(i)}/3 names agree"] if named(i) else [])
-        why += f" (a pair {max(sums[k] for k in close if k != i):.3g} m is close; chose: {', '.join(reasons) or 'longer'})"
+            [f"{named(i)}/3 names fit"] if named(i) else [])
+        why += f"; a {max(sums[k] for k in close if k != i):.3g} m pair is close, chosen as {' and '.join(reasons) or 'longer'}"
     return points[i], points[i + 1], points[i + 2], clear or (hand and at_hand(i + 2)) or named(i) == 3, why
 
 
@@ -298,19 +298,19 @@ def _assign_sides(tree: _Tree, pair: list[_Side], anchor: str, lateral: np.ndarr
     if lateral is not None:
         offset = tree.pos[first.roles[anchor][0]] - tree.pos[second.roles[anchor][0]]
         first_left = float(offset @ lateral) > 0
-        how = "pose (lateral axis from the feet)"
+        how = "pose"
         if named and (names[0] == "left") != first_left:
             warnings.append(f"the {first.kind} names say left/right the other way round from the pose; "
                             f"the pose wins ({tree.names[first.roles[anchor][0]]} is on the "
                             f"{'left' if first_left else 'right'})")
-            how += ", names disagree"
+            how += " (names disagree)"
         elif named:
             how += " and names"
         sure = True
     elif named:
-        first_left, how, sure = names[0] == "left", "names (the pose shows no facing)", True
+        first_left, how, sure = names[0] == "left", "names (the feet show no facing)", True
     else:
-        first_left, how, sure = True, "neither pose nor names tell the side: guessed", False
+        first_left, how, sure = True, "a guess (neither feet nor names tell)", False
         warnings.append(f"cannot tell the left {first.kind} from the right one; check it with --map")
     ordered = {"left": first, "right": second} if first_left else {"left": second, "right": first}
     return ordered, how, sure
@@ -385,6 +385,6 @@ def infer_roles(names: Sequence[str], parents: Sequence[int], positions: np.ndar
         sided, how, side_sure = _assign_sides(tree, pair, anchor, lateral, warnings)
         for side, limb in sided.items():
             for part, (joint, evidence, sure) in limb.roles.items():
-                put(f"{side}_{part}", joint, f"{evidence}; side from {how}", sure and side_sure,
+                put(f"{side}_{part}", joint, f"{evidence}; side: {how}", sure and side_sure,
                     alternatives=limb.chain)
     return InferredRoles(guesses, tuple(warnings))
