@@ -1,4 +1,6 @@
-"""Skeletal motion out of an MCAP file's `foxglove.FrameTransforms` (or `FrameTransform`) topic.
+"""Skeletal motion out of an MCAP file's `foxglove.FrameTransforms` (or `FrameTransform`) topic,
+or a ROS 2 bag's `/tf` (tf2_msgs/msg/TFMessage, CDR; frames from header stamps, `/tf_static`
+in every frame: see `retarget.io.ros2_tf`).
 
 What is read:
 - Messages of one topic, protobuf (decoded with the file's own descriptors) or JSON. The topic is
@@ -45,11 +47,13 @@ from mcap_protobuf.decoder import DecoderFactory
 from ..errors import McapReadError, RetargetError
 from ..skeleton import Motion, Skeleton
 from ..units import basis_to_zup, conjugate_quats
+from . import ros2_tf
 
 FRAME_TRANSFORMS = "foxglove.FrameTransforms"
 FRAME_TRANSFORM = "foxglove.FrameTransform"
-TRANSFORM_SCHEMAS = (FRAME_TRANSFORMS, FRAME_TRANSFORM)
-READABLE_ENCODINGS = ("protobuf", "json")
+# ROS 2 bags (`/tf`, tf2_msgs/msg/TFMessage in CDR) are read by retarget.io.ros2_tf.
+TRANSFORM_SCHEMAS = (FRAME_TRANSFORMS, FRAME_TRANSFORM, ros2_tf.TF_SCHEMA)
+READABLE_ENCODINGS = ("protobuf", "json", ros2_tf.TF_ENCODING)
 
 #: Largest allowed deviation of a frame step from the median step, as a fraction of the median.
 FRAME_STEP_TOLERANCE = 0.05
@@ -112,9 +116,9 @@ class _Scan:
 
 
 def _is_candidate(scan: _Scan, channel: Channel, topic: str | None) -> bool:
-    if topic is not None:
-        return channel.topic == topic
     schema = scan.schemas.get(channel.schema_id)
+    if topic is not None:
+        return channel.topic == topic or (ros2_tf.is_tf(schema) and channel.topic == ros2_tf.STATIC_TOPIC)
     return schema is not None and schema.name in TRANSFORM_SCHEMAS
 
 
@@ -222,16 +226,17 @@ def _select_channels(path: str, scan: _Scan, topic: str | None) -> list[Channel]
             if _is_candidate(scan, channel, None):
                 by_topic.setdefault(channel.topic, []).append(channel)
         if not by_topic:
-            raise McapReadError(path, f"no {FRAME_TRANSFORMS} or {FRAME_TRANSFORM} topic; "
+            raise McapReadError(path, f"no {FRAME_TRANSFORMS}, {FRAME_TRANSFORM} or {ros2_tf.TF_SCHEMA} topic; "
                                       f"topics found: {_describe_topics(scan)}")
-        best = max(by_topic, key=lambda t: (sum(scan.counts[c.id] for c in by_topic[t]), t == "/tf"))
+        best = max(by_topic, key=lambda t: (t != ros2_tf.STATIC_TOPIC, sum(scan.counts[c.id] for c in by_topic[t]),
+                                            t == "/tf"))
         chosen = by_topic[best]
     for channel in chosen:
         schema = scan.schemas.get(channel.schema_id)
         name = schema.name if schema else "no schema"
         if name not in TRANSFORM_SCHEMAS:
-            raise McapReadError(path, f"topic {channel.topic!r} carries {name}, expected {FRAME_TRANSFORMS} "
-                                      f"or {FRAME_TRANSFORM}; topics found: {_describe_topics(scan)}")
+            raise McapReadError(path, f"topic {channel.topic!r} carries {name}, expected {FRAME_TRANSFORMS}, "
+                                      f"{FRAME_TRANSFORM} or {ros2_tf.TF_SCHEMA}; topics found: {_describe_topics(scan)}")
         if channel.message_encoding not in READABLE_ENCODINGS:
             known = "" if channel.message_encoding in _KNOWN_ENCODINGS else "unknown "
             raise McapReadError(path, f"topic {channel.topic!r}: {known}message encoding "
@@ -454,7 +459,12 @@ def load_mcap(path: str | Path, topic: str | None = None, scale: float | None = 
         scan = _scan(path_text, handle, size, topic)
     channels = _select_channels(path_text, scan, topic)
     schema_name = scan.schemas[channels[0].schema_id].name
-    times, frames = _frames(path_text, scan, channels)
+    if ros2_tf.is_tf(scan.schemas[channels[0].schema_id]):
+        static = [c for c in scan.channels.values() if c.topic == ros2_tf.STATIC_TOPIC and c not in channels
+                  and ros2_tf.is_tf(scan.schemas.get(c.schema_id))]
+        times, frames = ros2_tf.tf_frames(path_text, scan.schemas, channels, static, scan.messages)
+    else:
+        times, frames = _frames(path_text, scan, channels)
     try:
         motion = _motion(path_text, channels[0].topic, times, frames, 1.0 if scale is None else float(scale))
         if up_axis != "Z":
