@@ -10,27 +10,27 @@ from __future__ import annotations
 
 from .names import NameWords, split_name
 
-# Part -> word sequences that suggest it. A sequence matches when its words appear consecutively
-# in the name's words (after the side is taken out). Lists are per part, not per rig.
-PART_WORDS: dict[str, tuple[tuple[str, ...], ...]] = {
-    "pelvis": (("pelvis",), ("hips",), ("hip",), ("root",)),
-    "spine": (("spine",), ("lowerback",), ("lower", "back"), ("back",), ("abdomen",), ("lumbar",),
-              ("waist",), ("belly",), ("torso",)),
-    "chest": (("chest",), ("thorax",), ("upperback",), ("upper", "back"), ("spine",), ("ribcage",),
-              ("ribs",), ("sternum",)),
-    "neck": (("neck",),),
-    "head": (("head",), ("skull",), ("face",)),
-    "hip": (("thigh",), ("upleg",), ("up", "leg"), ("upper", "leg"), ("femur",), ("hip",), ("leg",)),
-    "knee": (("shin",), ("low", "leg"), ("lower", "leg"), ("calf",), ("tibia",), ("knee",), ("leg",)),
-    "ankle": (("foot",), ("ankle",), ("feet",)),
-    "toe": (("toe",), ("toes",), ("ball",), ("toe", "base")),
-    "collar": (("collar",), ("clavicle",), ("clav",), ("scapula",), ("shoulder",)),
-    "shoulder": (("upper", "arm"), ("up", "arm"), ("uparm",), ("humerus",), ("shoulder",), ("shldr",),
-                 ("arm",)),
-    "elbow": (("forearm",), ("fore", "arm"), ("low", "arm"), ("lower", "arm"), ("elbow",), ("radius",),
-              ("ulna",)),
-    "wrist": (("hand",), ("wrist",), ("palm",)),
+# Part -> words that suggest it (after the side is taken out and modifiers glued on). Lists are
+# per part, not per rig.
+PART_WORDS: dict[str, tuple[str, ...]] = {
+    "pelvis": ("pelvis", "hips", "hip", "root"),
+    "spine": ("spine", "lowerback", "back", "abdomen", "lumbar", "waist", "belly", "torso"),
+    "chest": ("chest", "thorax", "upperback", "spine", "ribcage", "ribs", "sternum"),
+    "neck": ("neck", "lowerneck", "upperneck"),
+    "head": ("head", "skull", "face"),
+    "hip": ("thigh", "upleg", "upperleg", "femur", "hip", "leg"),
+    "knee": ("shin", "lowleg", "lowerleg", "calf", "tibia", "knee", "leg"),
+    "ankle": ("foot", "ankle", "feet"),
+    "toe": ("toe", "toes", "toebase", "ball"),
+    "collar": ("collar", "clavicle", "clav", "scapula", "shoulder"),
+    "shoulder": ("upperarm", "uparm", "humerus", "shoulder", "shldr", "arm"),
+    "elbow": ("forearm", "lowarm", "lowerarm", "elbow", "radius", "ulna"),
+    "wrist": ("hand", "wrist", "palm"),
 }
+# Modifiers glued to the next word before matching, so `Up Leg` is the thigh and not a shin,
+# `Fore Arm` the forearm and not an upper arm.
+MODIFIERS = frozenset({"up", "upper", "low", "lower", "fore"})
+_COMPOUNDS = frozenset({"toebase"})
 
 #: Words of joints that mark a tip, not a bone start (`HeadTop_End`, `LeftToe_End`, `Nub`).
 TIP_WORDS = frozenset({"end", "top", "tip", "nub", "site"})
@@ -41,9 +41,20 @@ DETAIL_WORDS = frozenset({"eye", "eyes", "jaw", "brow", "nose", "ear", "finger",
                           "index", "middle", "ring", "pinky", "pinkie", "little", "digit", "knuckle"})
 
 
-def _contains(words: tuple[str, ...], sequence: tuple[str, ...]) -> bool:
-    size = len(sequence)
-    return any(words[i:i + size] == sequence for i in range(len(words) - size + 1))
+def _compounds(words: tuple[str, ...]) -> tuple[str, ...]:
+    out: list[str] = []
+    k = 0
+    while k < len(words):
+        if words[k] in MODIFIERS and k + 1 < len(words):
+            out.append(words[k] + words[k + 1])
+            k += 2
+        elif k + 1 < len(words) and words[k] + words[k + 1] in _COMPOUNDS:
+            out.append(words[k] + words[k + 1])
+            k += 2
+        else:
+            out.append(words[k])
+            k += 1
+    return tuple(out)
 
 
 def suggested_parts(name: str | NameWords) -> tuple[str, ...]:
@@ -54,7 +65,8 @@ def suggested_parts(name: str | NameWords) -> tuple[str, ...]:
     words = split_name(name).words if isinstance(name, str) else name.words
     if set(words) & (DETAIL_WORDS | TIP_WORDS):
         return ()
-    return tuple(part for part, options in PART_WORDS.items() if any(_contains(words, o) for o in options))
+    present = set(_compounds(words))
+    return tuple(part for part, options in PART_WORDS.items() if present & set(options))
 
 
 def is_tip(name: str) -> bool:
