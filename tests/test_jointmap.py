@@ -478,3 +478,20 @@ def test_missing_required_role_lists_candidates_and_toml_lines(tmp_path):
     message = str(info.value)
     assert "left_wrist (candidates considered: mixamorig:LeftHand)" in message
     assert "'[roles]'; 'left_wrist = \"mixamorig:LeftHand\"'" in message and "\n" not in message
+
+
+def test_a_role_the_tree_cannot_give_is_an_error_with_the_lines_to_add():
+    """A body without a head chain: the head role has no joint; the message says what to write."""
+    import sys
+    sys.path.insert(0, str(Path(__file__).parent))
+    from test_roles_source import synthetic
+    from retarget.skeleton import Skeleton
+    import numpy as np
+    names, parents, positions, end_site, keys = synthetic({}, drop={"neck", "head", "head_top"})
+    offsets = positions - positions[np.maximum(parents, 0)]
+    skeleton = Skeleton(tuple(names), np.array(parents), offsets, np.array(end_site))
+    with pytest.raises(JointMapError) as info:
+        resolve_source_map(skeleton)
+    message = str(info.value)
+    assert "no joint for required role(s) head (candidates considered: none by name)" in message
+    assert "'[roles]'; 'head = \"JOINT_NAME\"'" in message and "\n" not in message
