@@ -285,3 +285,28 @@ def test_soma_style_file_maps_by_tree_and_lengths():
         **_centre("Hips", "Spine1", "Chest", "Neck1", "Head"),
         **_limbs("{}Leg", "{}Shin", "{}Foot", "{}ToeBase", "{}Shoulder", "{}Arm", "{}ForeArm", "{}Hand")}
     assert found.name == "inferred" and found.warnings == ()
+
+
+def test_biped_arms_hang_from_the_neck():
+    """3ds Max Biped: `Bip01 L Clavicle` is a child of `Bip01 Neck`, the head its sibling."""
+    body = [(k, "neck" if k.endswith("collar") else p, o) for k, p, o in BODY]
+    body = [(k, p, (0.0, 0.0, 0.08) if k == "head" else o) for k, p, o in body]
+    names = {"root": "Bip01", "pelvis": "Bip01 Pelvis", "spine": "Bip01 Spine", "chest": "Bip01 Spine1",
+             "neck": "Bip01 Neck", "head": "Bip01 Head", "head_top": "Bip01 HeadNub"}
+    for side, s in (("left", "L"), ("right", "R")):
+        names.update({f"{side}_collar": f"Bip01 {s} Clavicle", f"{side}_shoulder": f"Bip01 {s} UpperArm",
+                      f"{side}_elbow": f"Bip01 {s} Forearm", f"{side}_wrist": f"Bip01 {s} Hand",
+                      f"{side}_hip": f"Bip01 {s} Thigh", f"{side}_knee": f"Bip01 {s} Calf",
+                      f"{side}_ankle": f"Bip01 {s} Foot", f"{side}_toe": f"Bip01 {s} Toe0"})
+    keys, parents, positions = [], [], []
+    ordered = [e for e in body if not e[0].endswith(("collar", "shoulder", "elbow", "wrist", "finger", "thumb",
+                                                      "finger_tip", "thumb_tip"))]
+    ordered += [e for e in body if e not in ordered]  # parents first: the arms after the neck
+    for key, parent, offset in ordered:
+        keys.append(key)
+        parents.append(-1 if parent is None else keys.index(parent))
+        positions.append((0.0, 0.0, 0.0) if parent is None else tuple(np.add(positions[keys.index(parent)], offset)))
+    found = infer_roles([names.get(k, k) for k in keys], parents, np.array(positions), [k in TIPS for k in keys])
+    assert found.roles["neck"] == "Bip01 Neck" and found.roles["chest"] == "Bip01 Spine1"
+    assert found.roles["spine"] == "Bip01 Spine" and found.roles["head"] == "Bip01 Head"
+    assert found.roles["left_collar"] == "Bip01 L Clavicle" and found.roles["left_wrist"] == "Bip01 L Hand"

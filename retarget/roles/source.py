@@ -12,7 +12,8 @@ The tree and the bone lengths decide; names label and break ties (they mislead a
    hips is skipped). Its heaviest branch (most bone length) is the trunk, the next two the legs.
 4. Chest: walking up the trunk (always into the heaviest child), the first joint with two
    limb-like branches: the arms (the two longest). Its heaviest other child starts the head chain.
-   Spine: the trunk joint right above the pelvis, when it is not the chest.
+   Spine: the trunk joint right above the pelvis, when it is not the chest. A branching joint
+   named neck (3ds Max Biped hangs the clavicles there) is the neck, the one below it the chest.
 5. Limb chains follow the child with the longest reach (names of the wanted part win when
    present). The two long bones are the consecutive pair of segments with the largest summed
    length (thigh + shin, upper arm + forearm), skipping twist/roll helpers: hip/shoulder at the
@@ -363,7 +364,17 @@ def infer_roles(names: Sequence[str], parents: Sequence[int], positions: np.ndar
                                   tuple(tree.names[a] for a in alternatives if a != joint))
 
     put("pelvis", pelvis, f"{len(pelvis_limbs)} limb-like branches (two legs and the trunk)")
-    put("chest", chest, "the arms branch here")
+    # 3ds Max Biped hangs the clavicles from the neck: a branching joint named neck (and not
+    # chest or spine) is the neck, the trunk joint below it the chest.
+    neck_parts = set(suggested_parts(tree.names[chest]))
+    arms_on_neck = "neck" in neck_parts and not neck_parts & {"chest", "spine"} and trunk[-2] != pelvis
+    if arms_on_neck:
+        put("neck", chest, "the arms branch here, and it is named neck")
+        chest = trunk[-2]
+        trunk = trunk[:-1]
+        put("chest", chest, "trunk joint below the neck the arms branch from")
+    else:
+        put("chest", chest, "the arms branch here")
     if trunk_start != chest:
         put("spine", trunk_start, "trunk joint right above the pelvis", alternatives=trunk[2:])
     if rest:
@@ -375,7 +386,7 @@ def infer_roles(names: Sequence[str], parents: Sequence[int], positions: np.ndar
             head = named[0] if named else head_chain[-1]
             put("head", head, "named head in the head chain" if named else "top joint of the head chain",
                 alternatives=head_chain)
-            if head_chain[0] != head:
+            if head_chain[0] != head and not arms_on_neck:
                 put("neck", head_chain[0], "first joint of the head chain", alternatives=head_chain)
     legs = [_leg(tree, s) for s in leg_starts]
     arms = [_arm(tree, s) for s in arm_starts]
