@@ -310,3 +310,17 @@ def test_biped_arms_hang_from_the_neck():
     assert found.roles["neck"] == "Bip01 Neck" and found.roles["chest"] == "Bip01 Spine1"
     assert found.roles["spine"] == "Bip01 Spine" and found.roles["head"] == "Bip01 Head"
     assert found.roles["left_collar"] == "Bip01 L Clavicle" and found.roles["left_wrist"] == "Bip01 L Hand"
+
+
+def test_trunk_hanging_from_the_root_beside_the_leg_joint():
+    """Root -> (Hips -> legs, Spine -> ... arms, head): the legs' joint is the pelvis."""
+    body = [(k, "root" if k == "spine" else p, (0.0, 0.0, 1.02) if k == "spine" else o) for k, p, o in BODY]
+    keys, parents, positions = [], [], []
+    for key, parent, offset in body:
+        keys.append(key)
+        parents.append(-1 if parent is None else keys.index(parent))
+        positions.append((0.0, 0.0, 0.0) if parent is None else tuple(np.add(positions[keys.index(parent)], offset)))
+    names = random_names(11)
+    found = infer_roles([names[k] for k in keys], parents, np.array(positions), [k in TIPS for k in keys])
+    assert found.roles == truth(keys, [names[k] for k in keys])
+    assert "trunk hangs from its parent" in found.guesses["pelvis"].evidence

@@ -10,6 +10,7 @@ The tree and the bone lengths decide; names label and break ties (they mislead a
    of D (legs, arms and the trunk are; fingers, eyes, toes and single mesh/helper bones are not).
 3. Pelvis: the joint nearest the root with three or more limb-like branches (a root above the
    hips is skipped). Its heaviest branch (most bone length) is the trunk, the next two the legs.
+   Failing that, a joint with two limb-like branches (the legs) whose parent holds the trunk.
 4. Chest: walking up the trunk (always into the heaviest child), the first joint with two
    limb-like branches: the arms (the two longest). Its heaviest other child starts the head chain.
    Spine: the trunk joint right above the pelvis, when it is not the chest. A branching joint
@@ -333,9 +334,18 @@ def infer_roles(names: Sequence[str], parents: Sequence[int], positions: np.ndar
         if len(limbs) >= 3:
             pelvis, pelvis_limbs = j, limbs
             break
+    if pelvis is None:  # the legs and the trunk hang from two joints: a root above a leg joint
+        for j in sorted(range(1, len(tree.names)), key=tree.depth):
+            legs = [c for c in tree.children[j] if tree.limb_like(c)]
+            above = [c for c in tree.children[tree.parents[j]] if c != j and tree.limb_like(c)]
+            if len(legs) == 2 and above:
+                pelvis, pelvis_limbs = j, [max(above, key=lambda c: tree.mass[c])] + legs
+                break
     if pelvis is None:
         raise InferenceError("no joint has two legs and a trunk below it")
-    pelvis_limbs.sort(key=lambda c: tree.mass[c], reverse=True)
+    pelvis_limbs[1:] = sorted(pelvis_limbs[1:], key=lambda c: tree.mass[c], reverse=True)
+    if tree.parents[pelvis_limbs[0]] == pelvis:
+        pelvis_limbs.sort(key=lambda c: tree.mass[c], reverse=True)
     trunk_start, leg_starts = pelvis_limbs[0], pelvis_limbs[1:3]
     trunk = [pelvis, trunk_start]
     chest = None
@@ -363,7 +373,8 @@ def infer_roles(names: Sequence[str], parents: Sequence[int], positions: np.ndar
         guesses[role] = RoleGuess(role, name, evidence + agree, sure,
                                   tuple(tree.names[a] for a in alternatives if a != joint))
 
-    put("pelvis", pelvis, f"{len(pelvis_limbs)} limb-like branches (two legs and the trunk)")
+    put("pelvis", pelvis, f"{len(pelvis_limbs)} limb-like branches (two legs and the trunk)"
+        if tree.parents[trunk_start] == pelvis else "the two legs branch here; the trunk hangs from its parent")
     # 3ds Max Biped hangs the clavicles from the neck: a branching joint named neck (and not
     # chest or spine) is the neck, the trunk joint below it the chest.
     neck_parts = set(suggested_parts(tree.names[chest]))
