@@ -156,21 +156,22 @@ TIPS = {"head_top", "left_toe_tip", "right_toe_tip", "left_finger_tip", "right_f
         "left_thumb_tip", "right_thumb_tip"}
 
 
-def synthetic(names: dict[str, str], drop=(), yaw_deg: float = 0.0):
+def synthetic(names: dict[str, str], drop=(), yaw_deg: float = 0.0, body=None):
     """(names, parents, positions, end_site, key of each joint) of BODY without the keys in `drop`.
 
     A dropped joint takes its subtree with it; a chain that loses its last joint ends in an End
     Site at the dropped joint's place (so a body without hands has forearm End Sites).
     """
+    body = BODY if body is None else body
     keys, parents, offsets, end_site = [], [], [], []
-    for key, parent, offset in BODY:
+    for key, parent, offset in body:
         if key in drop or (parent is not None and parent not in keys):
             continue
         keys.append(key)
         parents.append(-1 if parent is None else keys.index(parent))
         offsets.append(offset)
         end_site.append(key in TIPS)
-    for key, parent, offset in BODY:  # End Sites where a chain was cut
+    for key, parent, offset in body:  # End Sites where a chain was cut
         if key in drop and parent in keys and not any(parents[k] == keys.index(parent) for k in range(len(keys))):
             keys.append(f"{parent}_cut")
             parents.append(keys.index(parent))
@@ -324,3 +325,20 @@ def test_trunk_hanging_from_the_root_beside_the_leg_joint():
     found = infer_roles([names[k] for k in keys], parents, np.array(positions), [k in TIPS for k in keys])
     assert found.roles == truth(keys, [names[k] for k in keys])
     assert "trunk hangs from its parent" in found.guesses["pelvis"].evidence
+
+
+try:
+    from hypothesis import given, settings
+    from hypothesis import strategies as st
+except ImportError:  # pragma: no cover - hypothesis comes with the test extra
+    given = None
+
+if given is not None:
+    @settings(max_examples=40, deadline=None)
+    @given(seed=st.integers(0, 10**6), yaw=st.floats(-180.0, 180.0), tilt=st.floats(-0.3, 0.3))
+    def test_any_names_any_heading_same_roles(seed, yaw, tilt):
+        """Random names, any heading, feet a little turned in or out: the tree and pose decide."""
+        body = [(k, p, (o[0], o[1] + tilt * o[0], o[2]) if k.endswith("toe") else o) for k, p, o in BODY]
+        names, parents, positions, end_site, keys = synthetic(random_names(seed), yaw_deg=yaw, body=body)
+        found = infer_roles(names, parents, positions, end_site)
+        assert found.roles == truth(keys, names) and found.warnings == ()
