@@ -46,7 +46,7 @@ def test_library_statuses_outputs_and_summary(tmp_path):
     assert {k: r["status"] for k, r in records.items()} == {
         "mixamo/free": "ok", "mixamo/free_tf": "ok", "cmu_rest": "ok", "chain": "error", "broken": "error"}
     assert report.exit_code == 2
-    assert "no built-in joint map" in records["chain"]["message"]
+    assert "cannot infer the roles" in records["chain"]["message"]
     assert records["broken"]["message"].startswith(str(lib / "broken.bvh"))
     assert all("\n" not in r["message"] for r in records.values())
 

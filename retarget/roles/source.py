@@ -31,7 +31,7 @@ The tree and the bone lengths decide; names label and break ties (they mislead a
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from types import MappingProxyType
 
 import numpy as np
@@ -62,18 +62,16 @@ class RoleGuess:
 class InferredRoles:
     """The role table of one skeleton.
 
-    guesses: role -> RoleGuess for the roles found. warnings: notes the user should see
-    (mirrored names, a side decided by names only). candidates: role -> joints considered for
-    each role that was not found.
+    guesses: role -> RoleGuess for the roles found (roles the skeleton lacks are absent).
+    warnings: notes the user should see (mirrored names, a side the pose cannot tell).
     """
 
     guesses: Mapping[str, RoleGuess]
     warnings: tuple[str, ...] = ()
-    candidates: Mapping[str, tuple[str, ...]] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "guesses", MappingProxyType(dict(self.guesses)))
-        object.__setattr__(self, "candidates", MappingProxyType(dict(self.candidates)))
+        object.__setattr__(self, "warnings", tuple(self.warnings))
 
     @property
     def roles(self) -> dict[str, str]:
