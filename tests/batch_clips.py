@@ -47,3 +47,44 @@ def small_library(root: Path) -> Path:
 def npz_qpos(path: Path) -> np.ndarray:
     with np.load(path, allow_pickle=False) as data:
         return data["qpos"].copy()
+
+
+#: Test-only markers in a clip's file name, recognised by `dying_work` (never installed:
+#: it lives in tests/ and runs only where a test puts it in place of `process_clip`).
+DIE_ALWAYS = "sigkill-always"
+DIE_ONCE = "sigkill-once"
+
+
+def attempts_log(source: str | Path) -> Path:
+    return Path(source).with_suffix(".attempts")
+
+
+def dying_work(job):
+    """`process_clip`, except that a clip named with DIE_ALWAYS kills its own worker with
+    SIGKILL on every attempt, and one named with DIE_ONCE on its first attempt only; each
+    attempt appends the worker's pid to `attempts_log(source)`."""
+    import os
+    import signal
+
+    from retarget.batch.job import process_clip
+
+    name = Path(job.source).name
+    if DIE_ALWAYS in name or DIE_ONCE in name:
+        log = attempts_log(job.source)
+        first = not log.exists()
+        with open(log, "a") as stream:
+            stream.write(f"{os.getpid()}\n")
+        if DIE_ALWAYS in name or first:
+            os.kill(os.getpid(), signal.SIGKILL)
+    return process_clip(job)
+
+
+def quick_work(job):
+    """A stand-in for `process_clip` that does no retargeting (pool mechanics only)."""
+    import os
+    import signal
+
+    name = Path(job.source).name
+    if DIE_ALWAYS in name:
+        os.kill(os.getpid(), signal.SIGKILL)
+    return {"clip": job.name, "source": job.source, "status": "ok", "message": "", "worker_pid": os.getpid()}

@@ -33,7 +33,7 @@ def test_local_cluster_equals_local_run(tmp_path):
     for name in ("mixamo/free", "cmu/walk120"):
         np.testing.assert_array_equal(npz_qpos(tmp_path / "dask" / f"{name}.npz"),
                                       npz_qpos(tmp_path / "local" / f"{name}.npz"))
-    assert not (tmp_path / "dask" / ".retarget-partial").exists()
+    assert not list((tmp_path / "dask").glob(".retarget-partial*"))
 
 
 def test_missing_dask_names_the_extra(tmp_path, monkeypatch):

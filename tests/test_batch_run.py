@@ -55,7 +55,7 @@ def test_library_statuses_outputs_and_summary(tmp_path):
     assert walk["skate_left_source_cm_s"] >= 0 and walk["error_left_foot_median_mm"] >= 0
     result = load_npz(out / "mixamo" / "free.npz")
     assert result.num_frames == 69 and (out / "mixamo" / "free.bvh").is_file()
-    assert not (out / "chain.npz").exists() and not (out / ".retarget-partial").exists()
+    assert not (out / "chain.npz").exists() and not list(out.glob(".retarget-partial*"))
     assert not list(out.rglob("*.tmp"))
 
     rows = json.loads((out / "summary.json").read_text())["clips"]
@@ -186,3 +186,41 @@ def test_same_results_as_a_single_run(tmp_path):
     run_batch([tmp_path / "lib"], BatchOptions(out_dir=tmp_path / "out", workers=0))
     single = retarget_clip(DATA / "mixamo_free_lf.bvh")
     np.testing.assert_allclose(npz_qpos(tmp_path / "out" / "free.npz"), single.result.qpos, rtol=0, atol=1e-12)
+
+
+def test_outputs_are_listed_in_the_manifest_before_they_appear(tmp_path, monkeypatch):
+    from retarget.batch import run as run_module
+
+    real = run_module.publish
+    seen = []
+
+    def checking(job):
+        listed = json.loads((Path(job.out_dir) / "manifest.json").read_text())["clips"][job.name]["outputs"]
+        assert sorted(listed) == ["rest.bvh", "rest.npz"]
+        assert not any(Path(p).exists() for p in job.outputs)  # written by the worker into staging only
+        assert sorted(p.name for p in Path(job.staging).iterdir()) == ["rest.bvh", "rest.npz"]
+        seen.append(job.name)
+        real(job)
+
+    monkeypatch.setattr(run_module, "publish", checking)
+    copy("cmu_rest_1frame.bvh", tmp_path / "lib" / "rest.bvh")
+    out = tmp_path / "out"
+    report = run_batch([tmp_path / "lib"], BatchOptions(out_dir=out, formats=("npz", "bvh"), workers=0))
+    assert seen == ["rest"] and report.records[0]["status"] == "ok"
+    assert (out / "rest.npz").is_file() and (out / "rest.bvh").is_file()
+
+
+def test_output_that_cannot_be_moved_into_place_is_an_error_and_unlisted(tmp_path):
+    lib = tmp_path / "lib"
+    copy("cmu_rest_1frame.bvh", lib / "sub" / "rest.bvh")
+    copy("biovision_2frames.bvh", lib / "bio.bvh")
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "sub").write_text("a plain file where the output folder should be")
+    report = run_batch([lib], BatchOptions(out_dir=out, workers=0))
+    records = by_clip(report)
+    assert records["sub/rest"]["status"] == "error" and report.exit_code == 2
+    assert records["sub/rest"]["message"].startswith("could not move the outputs into place: ")
+    assert records["bio"]["status"] == "ok"
+    assert sorted(json.loads((out / "manifest.json").read_text())["clips"]) == ["bio"]
+    assert not list(out.glob(".retarget-partial*"))

@@ -2,8 +2,10 @@
 
 `process_clip` is the work function sent to local worker processes and to Dask workers alike;
 it never raises for a bad clip (the record says "error" and why), so one bad clip never stops
-the others. Outputs are written into a staging folder first and renamed into place only when
-every format is complete, so an interrupted worker leaves nothing half-written in the tree.
+the others. It writes the outputs into the job's staging folder only; the batch process
+publishes them (`publish`: renames them into place) after it has recorded them in the manifest,
+so a worker that outlives its batch, or a batch killed outright, leaves no output in the tree
+that the manifest does not list, and nothing half-written.
 """
 
 from __future__ import annotations
@@ -49,6 +51,15 @@ class ClipJob:
     mcap_source: bool = False
 
 
+def staged_paths(job: ClipJob) -> list[Path]:
+    """Where the worker writes each of `job.outputs` (same order)."""
+    return [Path(job.staging) / Path(path).name for path in job.outputs]
+
+
+def failure_record(job: ClipJob, message: str) -> dict:
+    return {"clip": job.name, "source": job.source, "status": Status.ERROR, "message": message}
+
+
 def one_line(text: str) -> str:
     return " ".join(str(text).split())
 
@@ -81,22 +92,27 @@ def _validate(result, target: str | None) -> tuple[dict, dict]:
     return to_json(report, per_frame=False), per_frame_metrics(report)
 
 
-def _publish(job: ClipJob, staged: list[Path]) -> dict[str, str]:
-    """Rename the staged files onto the final outputs; {relative path: sha256}."""
-    out_dir = Path(job.out_dir)
-    digests = {}
-    for tmp, final in zip(staged, map(Path, job.outputs)):
-        digests[final.relative_to(out_dir).as_posix()] = file_sha256(tmp)
-        final.parent.mkdir(parents=True, exist_ok=True)
-        os.replace(tmp, final)
-    return digests
+def publish(job: ClipJob) -> None:
+    """Rename the worker's staged files onto `job.outputs` and remove the staging folder
+    (in the batch process, after the manifest lists them)."""
+    try:
+        for staged, final in zip(staged_paths(job), map(Path, job.outputs)):
+            final.parent.mkdir(parents=True, exist_ok=True)
+            os.replace(staged, final)
+    finally:
+        shutil.rmtree(job.staging, ignore_errors=True)
+
+
+def discard(job: ClipJob) -> None:
+    """Remove what the worker staged (a clip that failed, or did not come back)."""
+    shutil.rmtree(job.staging, ignore_errors=True)
 
 
 def process_clip(job: ClipJob) -> dict:
-    """Retarget and write one clip; the record of how it went (see `summary.COLUMNS`)."""
+    """Retarget one clip and write its outputs into `job.staging`; the record of how it went
+    (see `summary.COLUMNS`), with "outputs": {path relative to out_dir: sha256} when it worked."""
     started = time.perf_counter()
     record: dict = {"clip": job.name, "source": job.source, "status": Status.ERROR, "message": ""}
-    staging = Path(job.staging)
     try:
         run = retarget_clip(job.source, job.options)
         record.update(summary_fields(run.summary))
@@ -105,11 +121,13 @@ def process_clip(job: ClipJob) -> dict:
             verdict, per_frame = _validate(run.result, job.options.target)
             record["validation"] = verdict["verdict"]
             record["validation_failed"] = list(verdict.get("failed", []))
-        staging.mkdir(parents=True, exist_ok=True)
-        staged = [staging / Path(path).name for path in job.outputs]
+        staged = staged_paths(job)
+        Path(job.staging).mkdir(parents=True, exist_ok=True)
         mcap = {"encoding": job.mcap_encoding, "include_source": job.mcap_source, "validation": per_frame}
         write_outputs(run.result, run.tree, staged, mcap_options=mcap)
-        record["outputs"] = _publish(job, staged)
+        out_dir = Path(job.out_dir)
+        record["outputs"] = {Path(final).relative_to(out_dir).as_posix(): file_sha256(tmp)
+                             for tmp, final in zip(staged, job.outputs)}
         failed = job.validate and record["validation"] != "pass"
         record["status"] = Status.FAILED_VALIDATION if failed else Status.OK
         if failed:
@@ -117,8 +135,8 @@ def process_clip(job: ClipJob) -> dict:
     except Exception as exc:  # one bad clip must not stop the batch: report it instead
         record["status"] = Status.ERROR
         record["message"] = error_message(exc)
-    finally:
-        shutil.rmtree(staging, ignore_errors=True)
+        record.pop("outputs", None)
+        discard(job)
     record["time_s"] = round(time.perf_counter() - started, 3)
     if record.get("frames"):
         record["frames_per_s"] = round(record["frames"] / max(record["time_s"], 1e-9), 1)

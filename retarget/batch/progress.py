@@ -13,6 +13,7 @@ from typing import Protocol, TextIO
 
 
 class ProgressSink(Protocol):
+    def note(self, text: str) -> None: ...
     def start(self, clips: int, work_bytes: int) -> None: ...
     def advance(self, record: dict, work_bytes: int) -> None: ...
     def close(self) -> None: ...
@@ -61,6 +62,9 @@ class _Rates:
 class NullProgress(_Rates):
     """Counts, shows nothing (library use, tests)."""
 
+    def note(self, text: str) -> None:
+        pass
+
     def close(self) -> None:
         pass
 
@@ -71,6 +75,10 @@ class LineProgress(_Rates):
     def __init__(self, stream: TextIO) -> None:
         super().__init__()
         self.stream = stream
+
+    def note(self, text: str) -> None:
+        """A line about the batch as a whole (e.g. that the solver is being compiled)."""
+        print(f"retarget batch: {text}", file=self.stream, flush=True)
 
     def advance(self, record: dict, work_bytes: int) -> None:
         super().advance(record, work_bytes)
@@ -99,6 +107,10 @@ class RichProgress(_Rates):
                              TimeElapsedColumn(), TextColumn("ETA {task.fields[eta]}"),
                              console=Console(file=stream), transient=False)
         self._task = None
+        self._stream = stream
+
+    def note(self, text: str) -> None:
+        print(f"retarget batch: {text}", file=self._stream, flush=True)
 
     def _fields(self) -> dict:
         return {"clips": f"{self.done}/{self.clips} clips", "rate": f"{self.frames_per_s:.0f} frames/s",

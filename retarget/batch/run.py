@@ -1,10 +1,18 @@
-"""`run_batch`: discover clips, skip the up-to-date ones, run the rest, write the summary."""
+"""`run_batch`: discover clips, skip the up-to-date ones, run the rest, write the summary.
+
+One batch at a time writes into an output folder (`lock.OutputLock`). Workers write into a
+staging folder private to the batch; this process records each finished clip in the manifest
+first and then renames its outputs into place, so whenever the batch stops (Ctrl-C, SIGKILL,
+a power cut) every output in the tree is one the manifest lists. Staging folders left by a
+batch that was killed are removed by the next one.
+"""
 
 from __future__ import annotations
 
 import os
 import shutil
 import time
+import uuid
 from dataclasses import dataclass, field, replace
 from collections.abc import Sequence
 from pathlib import Path
@@ -14,15 +22,17 @@ from ..errors import RetargetError
 from ..pipeline import RunOptions
 from ..resources import skeleton_path
 from .discover import Clip, discover_clips
-from .job import ClipJob, Status
+from .job import ClipJob, Status, discard, error_message, publish
+from .lock import OutputLock
 from .manifest import Manifest, file_sha256, settings_digest
 from .progress import NullProgress, ProgressSink
 from .runner import run_jobs
 from .summary import exit_code, write_summary
+from .warmup import ensure_compiled
 
 FORMATS = ("npz", "bvh", "mcap")
 MCAP_ENCODINGS = ("protobuf", "json")
-STAGING_NAME = ".retarget-partial"
+STAGING_PREFIX = ".retarget-partial"
 
 
 def parse_formats(text: str) -> tuple[str, ...]:
@@ -116,20 +126,40 @@ def _skipped(previous: dict, clip: Clip) -> dict:
             "previous_status": previous.get("status", Status.OK)}
 
 
+def remove_stale_staging(out_dir: Path) -> None:
+    """Staging folders of batches that were killed (call with the folder's lock held)."""
+    for folder in out_dir.glob(f"{STAGING_PREFIX}*"):
+        shutil.rmtree(folder, ignore_errors=True)
+
+
 def run_batch(inputs: Sequence[str | Path], options: BatchOptions, progress: ProgressSink | None = None) -> BatchReport:
-    """Retarget every clip of `inputs` into `options.out_dir`; see the package docstring."""
+    """Retarget every clip of `inputs` into `options.out_dir`; see the package docstring.
+
+    Raises OutputLockedError (a RetargetError) when another batch is writing into out_dir."""
     started = time.perf_counter()
     progress = progress or NullProgress()
-    out_dir = options.out_dir
-    clips = discover_clips(inputs, exclude=out_dir)
+    clips = discover_clips(inputs, exclude=options.out_dir)
     options = replace(options, run=_absolute_paths(options.run))
     settings_sha256 = settings_digest(batch_settings(options))
-    out_dir.mkdir(parents=True, exist_ok=True)
-    out_dir = out_dir.resolve()
-    manifest = Manifest.load(out_dir)
-    staging = out_dir / STAGING_NAME
-    shutil.rmtree(staging, ignore_errors=True)  # left by a run that was killed outright
+    options.out_dir.mkdir(parents=True, exist_ok=True)
+    out_dir = options.out_dir.resolve()
+    with OutputLock(out_dir):
+        remove_stale_staging(out_dir)
+        staging = out_dir / f"{STAGING_PREFIX}-{uuid.uuid4().hex[:12]}"
+        try:
+            records = _run_locked(clips, options, out_dir, staging, settings_sha256, progress)
+        finally:
+            shutil.rmtree(staging, ignore_errors=True)
+        ordered = tuple(records[clip.name] for clip in clips)
+        elapsed = time.perf_counter() - started
+        csv_path, json_path = write_summary(out_dir, ordered, elapsed)
+    return BatchReport(ordered, elapsed, csv_path, json_path)
 
+
+def _run_locked(clips: list[Clip], options: BatchOptions, out_dir: Path, staging: Path, settings_sha256: str,
+                progress: ProgressSink) -> dict[str, dict]:
+    """The records of every clip by name: skipped ones from the manifest, the others run."""
+    manifest = Manifest.load(out_dir)
     records: dict[str, dict] = {}
     pending: list[tuple[ClipJob, str, int]] = []
     for index, clip in enumerate(clips):
@@ -148,22 +178,30 @@ def run_batch(inputs: Sequence[str | Path], options: BatchOptions, progress: Pro
     facts = {job.name: (input_sha256, size) for job, input_sha256, size in pending}
 
     def on_done(job: ClipJob, record: dict) -> None:
-        records[job.name] = record
         if record["status"] in (Status.OK, Status.FAILED_VALIDATION):
+            # Listed first, renamed into place second: no moment has an output the manifest lacks.
             manifest.record(job.name, job.source, facts[job.name][0], settings_sha256,
                             record.get("outputs", {}), record)
+            manifest.save()
+            try:
+                publish(job)
+            except OSError as exc:
+                record = {**record, "status": Status.ERROR, "outputs": {},
+                          "message": f"could not move the outputs into place: {error_message(exc)}"}
+                manifest.forget(job.name)
+                manifest.save()
         else:
+            discard(job)
             manifest.forget(job.name)
-        manifest.save()
+            manifest.save()
+        records[job.name] = record
         progress.advance(record, facts[job.name][1])
 
+    if pending and not options.scheduler:
+        ensure_compiled(progress.note)
     progress.start(len(pending), sum(size for _, _, size in pending))
     try:
         run_jobs([job for job, _, _ in pending], on_done, options.worker_count, options.scheduler)
     finally:
         progress.close()
-        shutil.rmtree(staging, ignore_errors=True)
-    ordered = tuple(records[clip.name] for clip in clips)
-    elapsed = time.perf_counter() - started
-    csv_path, json_path = write_summary(out_dir, ordered, elapsed)
-    return BatchReport(ordered, elapsed, csv_path, json_path)
+    return records

@@ -1,0 +1,57 @@
+"""The solver is compiled once in the batch process, before any clip runs, when the cache is cold."""
+
+from __future__ import annotations
+
+import io
+
+import pytest
+
+from batch_clips import copy
+from retarget.batch import BatchOptions, LineProgress, run_batch
+from retarget.batch import job as job_module
+from retarget.batch import warmup
+from retarget.ik import kernels_cached
+
+
+@pytest.fixture
+def events(monkeypatch) -> list[str]:
+    """Order of compiling and clips run (in this process, workers=0)."""
+    seen: list[str] = []
+    real = job_module.retarget_clip
+    monkeypatch.setattr(warmup, "compile_solver", lambda: seen.append("compile"))
+
+    def counting(path, options):
+        seen.append("clip")
+        return real(path, options)
+
+    monkeypatch.setattr(job_module, "retarget_clip", counting)
+    return seen
+
+
+def test_cold_cache_compiles_first_and_says_so(tmp_path, monkeypatch, events):
+    monkeypatch.setattr(warmup, "kernels_cached", lambda: False)
+    copy("cmu_rest_1frame.bvh", tmp_path / "lib" / "rest.bvh")
+    stream = io.StringIO()
+    options = BatchOptions(out_dir=tmp_path / "out", workers=0)
+    run_batch([tmp_path / "lib"], options, progress=LineProgress(stream))
+    assert events == ["compile", "clip"]
+    lines = stream.getvalue().splitlines()
+    assert lines[0].startswith("retarget batch: compiling the solver") and "first run only" in lines[0]
+    assert lines[1].startswith("[1/1] rest: ok")
+
+    events.clear()
+    run_batch([tmp_path / "lib"], options, progress=LineProgress(stream))  # nothing to do: nothing compiled
+    assert events == []
+
+
+def test_warm_cache_compiles_nothing(tmp_path, monkeypatch, events):
+    monkeypatch.setattr(warmup, "kernels_cached", lambda: True)
+    copy("cmu_rest_1frame.bvh", tmp_path / "lib" / "rest.bvh")
+    stream = io.StringIO()
+    run_batch([tmp_path / "lib"], BatchOptions(out_dir=tmp_path / "out", workers=0), progress=LineProgress(stream))
+    assert events == ["clip"] and "compiling" not in stream.getvalue()
+
+
+def test_compile_solver_runs_the_pipeline_on_the_bundled_sample():
+    warmup.compile_solver()  # on a warm cache this only loads the kernels
+    assert kernels_cached()
