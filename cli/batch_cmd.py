@@ -24,8 +24,12 @@ OUT_DIR/manifest.json records the hashes of each clip's input, options and outpu
 skips clips whose outputs exist and match (--force redoes them). OUT_DIR/summary.csv and
 summary.json hold one row per clip. One bad clip never stops the others.
 
+A worker process that dies (out of memory, a crash) costs only its clip, which is retried once.
+One batch at a time writes into OUT_DIR (a lock file; a second batch stops with exit code 2).
+
 Exit code: 0 all clips passed, 1 some clip failed validation (--validate), 2 some clip could not
-be processed (2 wins over 1), 130 interrupted (finished outputs are kept, the rest is removed)."""
+be processed (2 wins over 1) or the batch could not start, 130 interrupted (finished outputs are
+kept, the rest is removed)."""
 
 
 def formats_arg(text: str) -> tuple[str, ...]:

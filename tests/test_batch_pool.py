@@ -55,7 +55,7 @@ def test_ctrl_c_keeps_finished_outputs_only_and_exits_130(tmp_path):
     process = subprocess.Popen(
         [sys.executable, "-m", "retarget_cli.main", "batch", str(lib), "-o", str(out), "--workers", "1",
          "--format", "npz,bvh"], cwd=REPO, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    deadline = time.monotonic() + 120
+    deadline = time.monotonic() + 300  # on a cold numba cache the solver is compiled first
     while not (out / "manifest.json").exists() and process.poll() is None and time.monotonic() < deadline:
         time.sleep(0.01)
     process.send_signal(signal.SIGINT)  # right after the first clip finished
@@ -163,7 +163,7 @@ def test_sigkill_of_the_batch_ends_its_workers_and_leaves_only_listed_outputs(tm
     command = [sys.executable, "-m", "retarget_cli.main", "batch", str(lib), "-o", str(out), "--workers", "2",
                "--format", "npz,bvh"]
     process = subprocess.Popen(command, cwd=REPO, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-    deadline = time.monotonic() + 120
+    deadline = time.monotonic() + 300  # on a cold numba cache the solver is compiled first
     while not (out / "manifest.json").exists() and process.poll() is None and time.monotonic() < deadline:
         time.sleep(0.01)
     children = _children(process.pid)
