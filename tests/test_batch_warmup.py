@@ -37,7 +37,8 @@ def test_cold_cache_compiles_first_and_says_so(tmp_path, monkeypatch, events):
     assert events == ["compile", "clip"]
     lines = stream.getvalue().splitlines()
     assert lines[0].startswith("retarget batch: compiling the solver") and "first run only" in lines[0]
-    assert lines[1].startswith("[1/1] rest: ok")
+    assert lines[1].startswith("retarget batch: solver compiled in ")
+    assert lines[2].startswith("[1/1] rest: ok")
 
     events.clear()
     run_batch([tmp_path / "lib"], options, progress=LineProgress(stream))  # nothing to do: nothing compiled
@@ -55,3 +56,18 @@ def test_warm_cache_compiles_nothing(tmp_path, monkeypatch, events):
 def test_compile_solver_runs_the_pipeline_on_the_bundled_sample():
     warmup.compile_solver()  # on a warm cache this only loads the kernels
     assert kernels_cached()
+
+
+def test_a_failed_compile_is_noted_and_the_batch_goes_on(tmp_path, monkeypatch):
+    def broken():
+        raise OSError("read-only file system")
+
+    monkeypatch.setattr(warmup, "kernels_cached", lambda: False)
+    monkeypatch.setattr(warmup, "compile_solver", broken)
+    copy("cmu_rest_1frame.bvh", tmp_path / "lib" / "rest.bvh")
+    stream = io.StringIO()
+    report = run_batch([tmp_path / "lib"], BatchOptions(out_dir=tmp_path / "out", workers=0),
+                       progress=LineProgress(stream))
+    assert report.records[0]["status"] == "ok"
+    assert ("retarget batch: could not compile the solver ahead (OSError: read-only file system); "
+            "each worker compiles it") in stream.getvalue().splitlines()

@@ -8,7 +8,10 @@ the clip, the target model or the options, so any short clip compiles what every
 
 from __future__ import annotations
 
+import time
+
 from ..ik import kernels_cached
+from .job import error_message
 
 #: Frames of the bundled sample retargeted to compile the kernels (a few steps of walking:
 #: stance, swing and base switches, so every kernel the pipeline calls runs once).
@@ -38,11 +41,18 @@ def compile_solver() -> None:
 
 
 def ensure_compiled(note=None) -> bool:
-    """Compile the solver here when numba's cache lacks it; `note(text)` is told first.
-    Returns whether it compiled."""
+    """Compile the solver here when numba's cache lacks it, telling `note(text)` before and
+    after. Returns whether it compiled. A failure is only noted: each worker then compiles on
+    its own, as it would have without this step."""
     if kernels_cached():
         return False
-    if note is not None:
-        note("compiling the solver once for all workers (first run only, about 40 s)...")
-    compile_solver()
+    note = note or (lambda text: None)
+    note("compiling the solver once for all workers (first run only, about 40 s)...")
+    started = time.perf_counter()
+    try:
+        compile_solver()
+    except Exception as exc:
+        note(f"could not compile the solver ahead ({error_message(exc)}); each worker compiles it")
+        return False
+    note(f"solver compiled in {time.perf_counter() - started:.1f} s")
     return True
