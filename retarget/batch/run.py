@@ -198,7 +198,7 @@ def _run_locked(clips: list[Clip], options: BatchOptions, out_dir: Path, staging
         progress.advance(record, facts[job.name][1])
 
     if pending and not options.scheduler:
-        ensure_compiled(progress.note)
+        ensure_compiled(getattr(progress, "note", None))  # sinks written before `note` lack it
     progress.start(len(pending), sum(size for _, _, size in pending))
     try:
         run_jobs([job for job, _, _ in pending], on_done, options.worker_count, options.scheduler)
