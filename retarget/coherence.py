@@ -83,9 +83,10 @@ def source_steps(tree: KinematicTree, qpos_transfer: np.ndarray, motion: Motion)
     return np.minimum(transfer, SOURCE_STEP_FACTOR * largest_joint_turns(motion)[:, None])
 
 
-def largest_joint_turns(motion: Motion) -> np.ndarray:
-    """(F-1,) largest local joint rotation between consecutive frames [rad]."""
-    q = motion.local_rotations
+def largest_joint_turns(motion: Motion, joints: list[int] | None = None) -> np.ndarray:
+    """(F-1,) largest local joint rotation between consecutive frames [rad] (of `joints` only
+    when given)."""
+    q = motion.local_rotations if joints is None else motion.local_rotations[:, joints]
     dots = np.abs(np.sum(q[1:] * q[:-1], axis=-1)).clip(0.0, 1.0)
     return 2.0 * np.arccos(dots).max(axis=1, initial=0.0)
 

@@ -22,8 +22,8 @@ from . import __version__
 from .balance import balance_summary, centre_of_mass, keep_balance, support_margins
 from .contacts import ContactOptions, detect_feet_contacts
 from .errors import RetargetError, UnknownNameError
-from .coherence import (ease_pelvis_conflicts, leading_reference_frame, limit_joint_steps, resolve_outliers,
-                        source_steps, without_first_frame)
+from .coherence import (ease_pelvis_conflicts, largest_joint_turns, leading_reference_frame, limit_joint_steps,
+                        resolve_outliers, source_steps, without_first_frame)
 from .effectors import (LIMBS, REACH_MARGIN, build_effectors, clamp_reach, effector_targets, foot_outlines,
                         limb_reach, reported_effectors, role_joint, sole_heights)
 from .ik import SolverOptions, solve
@@ -38,6 +38,7 @@ from .scaling import scale_source, stance_height_offset
 from .skeleton import Motion
 from .summary import summarise
 from .transfer import align_rest_poses, transfer_rotations
+from .validation.foot_geometry import hinge_jumps, measure_feet, measure_source_feet
 
 PRIORITY_GROUPS = ("support_foot", "swing_foot", "pelvis", "head", "hands")
 FOOT_ROLES = ("left_ankle", "right_ankle")
@@ -253,16 +254,43 @@ def retarget_motion(motion: Motion, source_map: SourceMap, tree: KinematicTree, 
         source_parents=src.skeleton.parents, source_pos=src_pos,
         info={"tool": f"retarget {__version__}", "source": source_path, "target_model": tree.model_path,
               "joint_map": source_map.name, "target_map": target_map.name, "options": options.describe(),
-              "leg_ratio": scaled.leg_ratio, "foot_bodies": [tree.body_names[b] for b in foot_bodies]},
+              "leg_ratio": scaled.leg_ratio, "foot_bodies": [tree.body_names[b] for b in foot_bodies],
+              "source_foot_joints": {side: [src.skeleton.names[ankles[k]], src.skeleton.names[toes[k]]]
+                                     for k, side in enumerate(("left", "right"))}},
     )
     summary = summarise(result, tree, plan, src_pos[:, ankles], solved, qpos_transfer, elapsed,
                         foot_bodies, rest_heights if options.flat_feet else None, steps)
+    summary.update(geometry_figures(model, result, src_pos[:, ankles], src_pos[:, toes],
+                                    mapped_joint_turns(src, source_map)))
     com = centre_of_mass(tree, xpos, xquat)
     margin = support_margins(plan, outlines, com[:, :2])
     summary["dropped_reference_frame"] = dropped
     summary["balance"] = balance_summary(margin, options.balance)
     result = replace(result, com_margin=margin, info={**result.info, "summary": summary})
     return RunOutput(result=result, summary=summary, tree=tree, source_motion=src)
+
+
+def mapped_joint_turns(motion: Motion, source_map: SourceMap) -> np.ndarray:
+    """(F-1,) largest local rotation change of the mapped source joints between frames [rad]."""
+    mapped = sorted({motion.skeleton.index(n) for n in source_map.roles.values() if n in motion.skeleton.names})
+    if motion.num_frames < 2 or not mapped:
+        return np.zeros(max(motion.num_frames - 1, 0))
+    return largest_joint_turns(motion, mapped)
+
+
+def geometry_figures(model: mujoco.MjModel, result: RetargetResult, source_heels: np.ndarray,
+                     source_toes: np.ndarray, source_turns: np.ndarray) -> dict:
+    """Summary entries measured on the result's geometry (`validation.foot_geometry`): the feet
+    of the result and of the scaled source (heels, toes (F, 2, 3) world [m]), and hinge jumps
+    with the source's step (source_turns (F-1,) [rad])."""
+    from .summary import foot_geometry_summary
+
+    names = [result.info["foot_bodies"][0], result.info["foot_bodies"][1]]
+    feet = tuple(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, n) for n in names)
+    target = measure_feet(model, result.qpos, result.fps, feet=feet)
+    source = measure_source_feet(source_heels, source_toes, result.fps)
+    return {"foot_geometry": foot_geometry_summary(target, source),
+            "hinge_jumps": hinge_jumps(model, result.qpos, source_turns)}
 
 
 def retarget_clip(path: str | Path | None = None, options: RunOptions = RunOptions()) -> RunOutput:

@@ -1,4 +1,9 @@
-"""The one-screen summary of a run: timing, contacts, foot skate, effector errors, limits."""
+"""The one-screen summary of a run: timing, contacts, foot skate, effector errors, limits.
+
+The feet's quality is measured on the result's geometry (`validation.foot_geometry`: touching,
+skid, penetration, sole tilt, beside the same figures of the scaled source); the per-foot
+"skate" figures measured on the run's own contact labels stay as extra information.
+"""
 
 from __future__ import annotations
 
@@ -90,6 +95,40 @@ def summarise(result: RetargetResult, tree: KinematicTree, plan, source_feet: np
     }
 
 
+#: Foot geometry figures shown for the result and the source, with their units.
+FOOT_FIGURES = (("touching_share", "touching", "%"), ("skid_mean_cm_s", "skid mean", "cm/s"),
+                ("skid_p95_cm_s", "skid p95", "cm/s"), ("drag_share", "dragging > 20 cm/s", "%"),
+                ("contact_skid_median_cm", "skid per contact median", "cm"),
+                ("contact_skid_p95_cm", "skid per contact p95", "cm"),
+                ("penetration_max_mm", "deepest penetration", "mm"),
+                ("tilt_median_deg", "sole tilt planted flat median", "deg"), ("tilt_p95_deg", "p95", "deg"))
+
+
+def foot_geometry_summary(result, source) -> dict:
+    """JSON-ready figures of the result's feet and the source's (two `FootMeasure`), and the
+    result's feet above 1 cm while the source's touch its floor (`foot_geometry.hover`)."""
+    from .validation.foot_geometry import hover
+
+    return {"result": result.figures, "source": source.figures, "hover_over_1cm": hover(result, source)}
+
+
+def _figure(value: float, unit: str) -> str:
+    return f"{value:.1%}" if unit == "%" else f"{value:.2f}"
+
+
+def format_foot_geometry(geometry: dict) -> list[str]:
+    """Lines of the foot geometry figures: result -> source."""
+    result, source = geometry["result"], geometry["source"]
+    parts = [f"{label} {_figure(result[key], unit)} (source {_figure(source[key], unit)}){'' if unit == '%' else ' ' + unit}"
+             for key, label, unit in FOOT_FIGURES]
+    lines = ["feet on the floor, from the result's geometry (source in brackets): " + "; ".join(parts[:4]),
+             "  " + "; ".join(parts[4:])]
+    high = geometry["hover_over_1cm"]
+    lines.append(f"  foot more than 1 cm up while the source's foot is on its floor: {high['frames']} foot-frames "
+                 f"({high['share']:.1%}), highest {high['max_mm']:.1f} mm")
+    return lines
+
+
 def format_summary(summary: dict, written: list[str]) -> str:
     """Human-readable summary (one screen)."""
     lines = [
@@ -102,6 +141,8 @@ def format_summary(summary: dict, written: list[str]) -> str:
             f"skate {foot['skate_source_cm_s']:.2f} cm/s in the scaled source -> "
             f"{foot['skate_result_cm_s']:.3f} cm/s retargeted; height error <= {foot['contact_height_error_max_mm']:.1f} mm"
         )
+    if "foot_geometry" in summary:
+        lines += format_foot_geometry(summary["foot_geometry"])
     sup = summary["support_frames"]
     lines.append(f"support frames: left {sup['left']}, right {sup['right']}, double {sup['double']}, "
                  f"flight {sup['flight']}")
@@ -113,6 +154,12 @@ def format_summary(summary: dict, written: list[str]) -> str:
                  f"{summary['max_joint_step_rad']:.3f} rad (rotation transfer: "
                  f"{summary['max_joint_step_transfer_rad']:.3f} rad); jumps over {JUMP_RAD} rad the source does "
                  f"not make: {summary['joint_jumps']}")
+    jumps = summary.get("hinge_jumps")
+    if jumps:
+        worst = ", ".join(f"{j['joint']} {j['step_rad']:.2f} rad at frame {j['frame']} (source {j['source_step_rad'] if j['source_step_rad'] is None else round(j['source_step_rad'], 2)})"
+                          for j in jumps["largest"][:3])
+        lines.append(f"hinge steps over {jumps.get('threshold_rad', JUMP_RAD)} rad: {jumps['count']} "
+                     f"({jumps['source_still']} where the source turns less)" + (f"; largest {worst}" if worst else ""))
     balance = summary.get("balance")
     if balance:
         lines.append(f"centre of mass over the support polygon in {balance['com_inside_fraction']:.1%} of "

@@ -318,3 +318,26 @@ def test_local_from_world_inverts_composition():
 def test_guess_foot(names, left, right):
     assert guess_foot(names, "left") == left
     assert guess_foot(names, "right") == right
+
+
+def test_metrics_carry_the_feet_measured_on_the_target_geometry(tmp_path, repo_dir):
+    """A standing result on the bundled humanoid: both feet on the floor, still, flat."""
+    from validation_cases import load, make_result as model_result, planted, standing
+
+    model = load("humanoid")
+    qpos = standing(model, 10)
+    qpos[5:, 2] += 0.02  # lifted 2 cm for the second half
+    result = model_result(model, repo_dir / "skeletons" / "humanoid.xml", qpos, planted(10))
+    path = tmp_path / "feet.mcap"
+    rmcap.write_result_mcap(path, result, encoding="json")
+    _, messages = read_all(path)
+    schema = json.loads(json_schema_bytes("retarget.Metrics"))
+    payloads = [json.loads(m.data) for _, _, m in by_topic(messages, "/retarget/metrics")]
+    for k, payload in enumerate(payloads):
+        jsonschema.validate(payload, schema)
+        for side in ("left", "right"):
+            foot = payload["feet"][side]
+            assert foot["touching"] == (1 if k < 5 else 0)
+            assert foot["clearance_mm"] == pytest.approx(0.0 if k < 5 else 20.0, abs=1e-6)
+            assert foot["tilt_deg"] == pytest.approx(0.0, abs=1e-6)
+            assert foot["skid_cm_s"] == pytest.approx(0.0, abs=1e-6)

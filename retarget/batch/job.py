@@ -70,6 +70,9 @@ def summary_fields(summary: dict) -> dict:
         out[f"error_{effector}_median_mm"] = values["median_mm"]
         out[f"error_{effector}_p95_mm"] = values["p95_mm"]
     out["solved_fraction"] = summary.get("solved_fraction")
+    from .summary import foot_geometry_fields  # summary imports this module's Status
+
+    out.update(foot_geometry_fields(summary))
     return out
 
 

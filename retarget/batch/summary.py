@@ -16,9 +16,32 @@ from ..atomic import atomic_write_text
 LEADING_COLUMNS = ("clip", "status", "previous_status", "frames", "fps", "time_s", "frames_per_s",
                    "skate_left_source_cm_s", "skate_left_result_cm_s",
                    "skate_right_source_cm_s", "skate_right_result_cm_s")
+#: Foot figures from the result's geometry (`validation.foot_geometry`), the tool's beside the
+#: source's ("source_" prefix), and hinge jumps; filled by `foot_geometry_fields`.
+FOOT_GEOMETRY_FIGURES = ("touching_share", "skid_mean_cm_s", "skid_p95_cm_s", "drag_share",
+                         "contact_skid_median_cm", "contact_skid_p95_cm", "penetration_max_mm",
+                         "tilt_median_deg", "tilt_p95_deg")
+FOOT_GEOMETRY_COLUMNS = (*(f"feet_{k}" for k in FOOT_GEOMETRY_FIGURES),
+                         *(f"source_feet_{k}" for k in FOOT_GEOMETRY_FIGURES),
+                         "feet_hover_over_1cm_share", "hinge_jumps", "hinge_jumps_source_still")
+LEADING_COLUMNS = (*LEADING_COLUMNS, *FOOT_GEOMETRY_COLUMNS)
 TRAILING_COLUMNS = ("solved_fraction", "validation", "validation_failed", "message", "source", "outputs")
 
 EXIT_OK, EXIT_FAILED_VALIDATION, EXIT_UNREADABLE = 0, 1, 2
+
+
+def foot_geometry_fields(summary: dict) -> dict:
+    """The FOOT_GEOMETRY_COLUMNS of a run summary (empty when it has no geometry figures)."""
+    geometry = summary.get("foot_geometry")
+    if not geometry:
+        return {}
+    out = {f"feet_{k}": geometry["result"][k] for k in FOOT_GEOMETRY_FIGURES}
+    out.update({f"source_feet_{k}": geometry["source"][k] for k in FOOT_GEOMETRY_FIGURES})
+    out["feet_hover_over_1cm_share"] = geometry["hover_over_1cm"]["share"]
+    jumps = summary.get("hinge_jumps") or {}
+    out["hinge_jumps"] = jumps.get("count")
+    out["hinge_jumps_source_still"] = jumps.get("source_still")
+    return out
 
 
 def effective_status(record: dict) -> str:

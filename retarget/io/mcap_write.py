@@ -8,7 +8,9 @@ used as log time, publish time and every transform's timestamp):
 - ``/skeleton`` (`foxglove.SceneUpdate`, one per frame, frame id ``world``): bones as lines,
   bodies as spheres, planted feet as larger spheres in another colour, effector targets as cubes.
 - ``/retarget/metrics`` (JSON, schema `retarget.Metrics`): effector errors by name, contacts,
-  support and, when given, per-frame validation figures.
+  support, the feet measured on the result's geometry (`validation.foot_geometry`: touching,
+  clearance, skid, sole tilt per foot; when the target model can be read) and, when given,
+  per-frame validation figures.
 - ``/retarget/info`` (JSON, schema `retarget.Info`, once at the start time): source file,
   target model and its SHA-256, joint map, options, tool version.
 - ``/source/tf`` (optional): the scaled source skeleton, frame ids prefixed ``source/``.
@@ -235,7 +237,40 @@ def _planted_bodies(result: RetargetResult, bodies: list[int]) -> list[int | Non
     return [fg.guess_foot(names, "left"), fg.guess_foot(names, "right")]
 
 
-def _metrics(result: RetargetResult, frame: int, time_s: float, validation: dict[str, list]) -> dict:
+def _measured_feet(result: RetargetResult):
+    """The result's `FootMeasure` on its target model, or None when the model file cannot be
+    read or is not the result's (other nq)."""
+    import mujoco
+
+    from ..validation.foot_geometry import measure_feet
+
+    path = Path(result.target_model) if result.target_model else None
+    if path is None or not path.is_file():
+        return None
+    try:
+        model = mujoco.MjModel.from_xml_path(str(path))
+    except ValueError:
+        return None
+    if model.nq != result.qpos.shape[1]:
+        return None
+    names = result.info.get("foot_bodies") if isinstance(result.info, dict) else None
+    feet = None
+    if isinstance(names, (list, tuple)) and len(names) == 2:
+        ids = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, str(n)) for n in names]
+        feet = tuple(ids) if min(ids) > 0 else None
+    return measure_feet(model, result.qpos, result.fps, feet=feet)
+
+
+def _feet_payload(feet, frame: int) -> dict:
+    return {side: {"touching": int(feet.touching[frame, k]),
+                   "clearance_mm": _number(feet.clearance_m[frame, k] * 1e3),
+                   "skid_cm_s": _number(feet.skid_cm_s[frame, k]),
+                   "tilt_deg": _number(feet.tilt_deg[frame, k]),
+                   "planted_flat": int(feet.flat[frame, k])}
+            for k, side in enumerate(("left", "right"))}
+
+
+def _metrics(result: RetargetResult, frame: int, time_s: float, validation: dict[str, list], feet=None) -> dict:
     errors = {name: _number(result.effector_error[frame, e]) for e, name in enumerate(result.effector_names)}
     finite = [v for v in errors.values() if v is not None]
     support = int(result.support[frame])
@@ -248,6 +283,8 @@ def _metrics(result: RetargetResult, frame: int, time_s: float, validation: dict
         "support": support,
         "support_name": _support_name(support),
     }
+    if feet is not None:
+        payload["feet"] = _feet_payload(feet, frame)
     if validation:
         payload["validation"] = {name: _number(values[frame]) for name, values in validation.items()}
     return payload
@@ -312,6 +349,7 @@ def write_result_mcap(
     start_time_ns: int = 0,
     include_source: bool = False,
     validation: dict | None = None,
+    feet=None,
 ) -> None:
     """Write `result` to `path` as MCAP (see the module docstring for the topics).
 
@@ -320,6 +358,8 @@ def write_result_mcap(
         `result.source_pos`).
     validation: optional dict name -> F per-frame numbers, published in `/retarget/metrics`
         under ``validation.<name>``.
+    feet: the result's `validation.foot_geometry.FootMeasure` for ``feet.<side>`` of the
+        metrics (None: measured here on `result.target_model` when that file is readable).
     """
     if int(start_time_ns) < 0:
         raise ValidationError("start_time_ns", "a time >= 0 [ns]", str(start_time_ns))
@@ -330,6 +370,7 @@ def write_result_mcap(
     encoding = _encoding(encoding)
     frames = result.num_frames
     checked_validation = _check_validation(validation, frames)
+    foot_measure = feet if feet is not None else _measured_feet(result)
     times = frame_times_ns(frames, result.fps, start_time_ns)
     bodies, parent_ids, child_ids, parents_in_list = _body_tree(result)
     world_pos = result.body_pos[:, bodies]
@@ -356,7 +397,8 @@ def write_result_mcap(
             )
             writer.write(SKELETON_TOPIC, scene, time_ns)
             writer.write_json(METRICS_TOPIC, METRICS_SCHEMA,
-                              _metrics(result, k, (time_ns - times[0]) / 1e9, checked_validation), time_ns)
+                              _metrics(result, k, (time_ns - times[0]) / 1e9, checked_validation, foot_measure),
+                              time_ns)
             if source is not None:
                 writer.write(SOURCE_TF_TOPIC, fg.frame_transforms(time_ns, source[0], source[1],
                                                                   source[2][k], identity), time_ns)

@@ -43,19 +43,21 @@ class KinematicThresholds:
     max_self_penetrating_fraction: float = 0.05
     float_height_m: float = 0.03
     max_floating_fraction: float = 0.1
-    max_skate_mean_cm_s: float = 8.0
+    max_skate_mean_cm_s: float = 1.0
     max_skate_p95_cm_s: float = 30.0
+    max_drag_fraction: float = 0.005
+    max_contact_skid_p95_cm: float = 2.0
     joint_limit_tolerance_rad: float = 0.02
     max_body_speed_m_s: float = 15.0
     max_joint_speed_rad_s: float = 40.0
 
     def __post_init__(self) -> None:
         _check_positive(self, ("penetration_depth_m", "max_penetration_m", "self_penetration_m",
-                               "float_height_m", "max_skate_mean_cm_s", "max_skate_p95_cm_s",
+                               "float_height_m", "max_skate_mean_cm_s", "max_skate_p95_cm_s", "max_contact_skid_p95_cm",
                                "max_body_speed_m_s", "max_joint_speed_rad_s"))
         _check_positive(self, ("joint_limit_tolerance_rad",), allow_zero=True)
         _check_fraction(self, ("max_penetrating_fraction", "max_self_penetrating_fraction",
-                               "max_floating_fraction"))
+                               "max_floating_fraction", "max_drag_fraction"))
 
 
 @dataclass(frozen=True)

@@ -13,6 +13,7 @@ import numpy as np
 
 from ..mjcf import joint_limit_excess
 from .config import KinematicThresholds
+from .foot_geometry import FootMeasure, measure_feet
 from .prepared import PreparedModel
 
 
@@ -43,8 +44,11 @@ class KinematicReport:
     foot_height_m: (F, 2) height of each foot's lowest point (left, right) [m].
     contacts: (F, 2) bool, the planted flags used (given, or detected by height when not given).
     floating: (F, 2) bool, planted but higher than the threshold.
-    skate_cm_s: (F, 2) horizontal speed of the foot's lowest material point [cm/s]; 0 outside
-    the frames evaluated (inside a contact phase); skate_evaluated: (F, 2) bool.
+    skate_cm_s: (F, 2) horizontal speed of the foot's lowest material point [cm/s] in the frames
+    the labels call planted (extra information); 0 outside the frames evaluated (inside a
+    contact phase); skate_evaluated: (F, 2) bool.
+    feet: the foot measure from geometry alone (`foot_geometry.measure_feet`), which the
+    foot_skate check uses.
     limit_excess_rad: (F,) largest excess of a limited joint over its range [rad or m].
     body_speed_m_s: (F,) fastest body between the previous frame and this one (0 at frame 0).
     joint_speed_rad_s: (F,) fastest rotational dof likewise.
@@ -62,6 +66,7 @@ class KinematicReport:
     body_speed_m_s: np.ndarray
     joint_speed_rad_s: np.ndarray
     summary: dict
+    feet: FootMeasure | None = None
 
 
 def kinematic_pass(prep: PreparedModel, qpos: np.ndarray) -> KinematicPass:
@@ -160,6 +165,7 @@ def kinematic_checks(prep: PreparedModel, kp: KinematicPass, qpos: np.ndarray, f
         body_speed[1:] = step.max(axis=1) * fps
         if prep.rot_dof.any():
             joint_speed[1:] = np.abs(kp.dq[:, prep.rot_dof]).max(axis=1) * fps
+    feet = measure_feet(prep.model, qpos, fps, feet=prep.feet)
     skate_values = skate[evaluated]
     deep = penetration > th.penetration_depth_m
     summary = {
@@ -177,6 +183,7 @@ def kinematic_checks(prep: PreparedModel, kp: KinematicPass, qpos: np.ndarray, f
         "skate_mean_cm_s": _stat(skate_values, np.mean),
         "skate_p95_cm_s": _stat(skate_values, lambda v: np.percentile(v, 95)),
         "skate_max_cm_s": _stat(skate_values, np.max),
+        "foot_geometry": feet.figures,
         "limit_violation_frames": int((excess > 0.0).sum()),
         "limit_violation_frames_over_tolerance": int((excess > th.joint_limit_tolerance_rad).sum()),
         "max_limit_excess_rad": _stat(excess, np.max),
@@ -189,5 +196,5 @@ def kinematic_checks(prep: PreparedModel, kp: KinematicPass, qpos: np.ndarray, f
         penetration_m=penetration, self_penetration_m=kp.self_depth, foot_height_m=heights,
         contacts=planted, contacts_given=given, floating=floating, skate_cm_s=skate,
         skate_evaluated=evaluated, limit_excess_rad=excess, body_speed_m_s=body_speed,
-        joint_speed_rad_s=joint_speed, summary=summary,
+        joint_speed_rad_s=joint_speed, summary=summary, feet=feet,
     )

@@ -29,6 +29,18 @@ def _limit(name: str, parts: list[tuple[str, float, float, str]]) -> Check:
     return Check(name, not failed, reason)
 
 
+def _foot_skate(ks: dict, k) -> Check:
+    """Skid measured on the geometry (`foot_geometry`); the labelled skate is extra information."""
+    g = ks["foot_geometry"]
+    check = _limit("foot_skate", [
+        ("mean skid", g["skid_mean_cm_s"], k.max_skate_mean_cm_s, " cm/s"),
+        ("p95 skid", g["skid_p95_cm_s"], k.max_skate_p95_cm_s, " cm/s"),
+        ("share of touching foot-frames dragging over 20 cm/s", g["drag_share"], k.max_drag_fraction, ""),
+        ("p95 skid per contact", g["contact_skid_p95_cm"], k.max_contact_skid_p95_cm, " cm")])
+    return Check(check.name, check.passed, f"{check.reason} (on the planted labels: mean "
+                                           f"{ks['skate_mean_cm_s']:.4g} cm/s)")
+
+
 def checks(kin: KinematicReport, dyn: DynamicReport | None, roll: RolloutReport | None,
            config: ValidationConfig, free_root: bool = True) -> tuple[Check, ...]:
     k, d, r = config.kinematic, config.dynamic, config.rollout
@@ -44,9 +56,7 @@ def checks(kin: KinematicReport, dyn: DynamicReport | None, roll: RolloutReport 
         _limit("floating", [
             (f"share of planted foot-frames higher than {k.float_height_m} m", ks["floating_fraction"],
              k.max_floating_fraction, "")]),
-        _limit("foot_skate", [
-            ("mean skate", ks["skate_mean_cm_s"], k.max_skate_mean_cm_s, " cm/s"),
-            ("p95 skate", ks["skate_p95_cm_s"], k.max_skate_p95_cm_s, " cm/s")]),
+        _foot_skate(ks, k),
         _limit("joint_limits", [
             ("max excess", ks["max_limit_excess_rad"], k.joint_limit_tolerance_rad, " rad")]),
         _limit("speeds", [
