@@ -293,3 +293,21 @@ def foot_skate(points: np.ndarray, mask: np.ndarray, fps: float) -> float:
         return 0.0
     step = np.linalg.norm(np.diff(points[:, :2], axis=0), axis=1)
     return float(step[both].mean() * fps)
+
+
+def grow_phases(contacts: np.ndarray, reached: np.ndarray) -> np.ndarray:
+    """Contacts (F, K) with every phase extended, backwards and forwards, over the adjoining
+    frames where `reached` (F, K) holds: a foot that reaches the floor before the detected
+    onset is in contact from that frame, and one still on the floor after the release stays."""
+    out = np.array(contacts, bool)
+    reached = np.asarray(reached, bool)
+    frames = out.shape[0]
+    for k in range(out.shape[1]):
+        for start, end in contact_phases(out[:, k]):
+            while start > 0 and reached[start - 1, k] and not out[start - 1, k]:
+                start -= 1
+                out[start, k] = True
+            while end < frames and reached[end, k] and not out[end, k]:
+                out[end, k] = True
+                end += 1
+    return out

@@ -7,6 +7,7 @@ inside the limb's reach and swing feet above the floor.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import mujoco
@@ -45,16 +46,72 @@ def foot_outlines(model: mujoco.MjModel, tree: KinematicTree, bodies: list[int])
     return out
 
 
-def sole_heights(outlines: list[np.ndarray], rest_quat: np.ndarray) -> np.ndarray:
+@dataclass(frozen=True, eq=False)
+class FootSole:
+    """The collision shape of a foot as spheres in its body frame, exact for the lowest point of
+    spheres, capsules and boxes: points (K, 3) [m] and radii (K,) [m] (a box's corners and any
+    other geom's bounding-box corners have radius 0)."""
+
+    points: np.ndarray
+    radii: np.ndarray
+
+
+def foot_soles(model: mujoco.MjModel, tree: KinematicTree, bodies: list[int]) -> list[FootSole]:
+    """Per foot body, the spheres of its subtree's collision geoms (`foot_geometry`'s choice of
+    geoms) at the rest pose, in the body frame: a sphere's centre, a capsule's two end centres
+    (with their radius), a box's corners, other geoms' bounding-box corners."""
+    from .validation.foot_geometry import foot_collision_geoms
+
+    data = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, data)
+    signs = np.array(np.meshgrid([-1, 1], [-1, 1], [-1, 1])).reshape(3, -1).T
+    out = []
+    for body in bodies:
+        points, radii = [], []
+        for g in foot_collision_geoms(model, body):
+            gtype, size = int(model.geom_type[g]), model.geom_size[g]
+            if gtype == mujoco.mjtGeom.mjGEOM_SPHERE:
+                local, radius = np.zeros((1, 3)), size[0]
+            elif gtype == mujoco.mjtGeom.mjGEOM_CAPSULE:
+                local, radius = np.array([[0.0, 0.0, -size[1]], [0.0, 0.0, size[1]]]), size[0]
+            elif gtype == mujoco.mjtGeom.mjGEOM_BOX:
+                local, radius = signs * size, 0.0
+            else:
+                local, radius = model.geom_aabb[g, :3] + model.geom_aabb[g, 3:] * signs, 0.0
+            world = data.geom_xpos[g] + local @ data.geom_xmat[g].reshape(3, 3).T
+            points.append((world - data.xpos[body]) @ data.xmat[body].reshape(3, 3))
+            radii.append(np.full(len(local), radius))
+        out.append(FootSole(np.concatenate(points), np.concatenate(radii)))
+    return out
+
+
+def _sole(outline: np.ndarray | FootSole) -> FootSole:
+    if isinstance(outline, FootSole):
+        return outline
+    return FootSole(np.asarray(outline, float), np.zeros(len(outline)))
+
+
+def sole_heights(outlines: list[np.ndarray | FootSole], rest_quat: np.ndarray) -> np.ndarray:
     """Height of each foot body above its lowest point in the rest orientation [m]."""
-    return np.array([-float((outline @ quat_to_matrix(q).T)[:, 2].min()) for outline, q in zip(outlines, rest_quat)])
+    return np.array([-float(sole_clearance(np.zeros((1, 3)), q[None], outline)[0])
+                     for outline, q in zip(outlines, rest_quat)])
 
 
-def lift_above_floor(pos: np.ndarray, quat: np.ndarray, outline: np.ndarray) -> np.ndarray:
-    """Foot targets (F, 3) raised where the foot, posed at (pos, quat), would dip below z = 0."""
-    lowest = pos[:, 2] + np.einsum("fij,kj->fki", quat_to_matrix(quat), outline)[:, :, 2].min(axis=1)
+def sole_clearance(pos: np.ndarray, quat: np.ndarray, outline: np.ndarray | FootSole) -> np.ndarray:
+    """(F,) height above z = 0 of the lowest point of a foot posed at (pos, quat) [m]; outline:
+    corner points (K, 3) in the body frame, or a `FootSole`."""
+    sole = _sole(outline)
+    heights = np.einsum("fij,kj->fki", quat_to_matrix(quat), sole.points)[:, :, 2] - sole.radii
+    return pos[:, 2] + heights.min(axis=1)
+
+
+def lift_above_floor(pos: np.ndarray, quat: np.ndarray, outline: np.ndarray | FootSole,
+                     clearance: np.ndarray | float = 0.0) -> np.ndarray:
+    """Foot targets (F, 3) raised where the foot, posed at (pos, quat), would come closer than
+    `clearance` ((F,) or scalar [m]) to the floor z = 0."""
+    lowest = sole_clearance(pos, quat, outline)
     lifted = pos.copy()
-    lifted[:, 2] -= np.minimum(lowest, 0.0)
+    lifted[:, 2] += np.maximum(clearance - lowest, 0.0)
     return lifted
 
 
@@ -154,11 +211,13 @@ def build_effectors(tree: KinematicTree, target_map: TargetMap, options: RunOpti
 def effector_targets(effectors: list[Effector], src: Motion, src_pos: np.ndarray, body_pos: np.ndarray,
                      body_quat: np.ndarray, plan: SupportPlan, source_map: SourceMap, tree: KinematicTree,
                      target_map: TargetMap, ankles: list[int], foot_bodies: list[int],
-                     blend_frames: int, outlines: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                     blend_frames: int, outlines: list[np.ndarray],
+                     swing_clearance: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Targets (F, E, 3), orientations (F, E, 4) and the on/off mask (F, E) of every effector.
 
     Swing feet follow the scaled source's ankles (eased into landings), with the transferred
-    foot orientation; a planted foot that is not the base is held at its planted pose; the
+    foot orientation, and keep their lowest point at least `swing_clearance` ((F, 2) [m],
+    default 0) above the floor wherever they are not planted; a planted foot that is not the base is held at its planted pose; the
     pelvis follows the transferred pelvis (off in flight, when it is the base); head and hands
     follow the source, re-anchored on the target's trunk.
     """
@@ -171,9 +230,11 @@ def effector_targets(effectors: list[Effector], src: Motion, src_pos: np.ndarray
         swing, held = names.index(f"{side}_foot"), names.index(f"{side}_foot_planted")
         swing_pos, target_quat[:, swing] = blend_toward_planted(
             src_pos[:, ankles[k]], body_quat[:, foot_bodies[k]], plan, k, blend_frames)
-        # A swing foot never dips into the floor (the target's foot may be longer than the actor's).
-        target_pos[:, swing] = lift_above_floor(swing_pos, target_quat[:, swing], outlines[k])
+        # A swing foot never dips into the floor (the target's foot may be longer than the actor's)
+        # nor brushes it: off its plants it keeps its clearance.
         planted = np.isfinite(plan.planted_pos[:, k, 0])
+        clearance = 0.0 if swing_clearance is None else np.where(planted, 0.0, swing_clearance[:, k])
+        target_pos[:, swing] = lift_above_floor(swing_pos, target_quat[:, swing], outlines[k], clearance)
         target_pos[planted, held], target_quat[planted, held] = plan.planted_pos[planted, k], plan.planted_quat[planted, k]
         active[:, swing] = ~planted
         active[:, held] = planted & (plan.base_foot != k)

@@ -20,12 +20,12 @@ import numpy as np
 
 from . import __version__
 from .balance import balance_summary, centre_of_mass, keep_balance, support_margins
-from .contacts import ContactOptions, detect_feet_contacts
+from .contacts import ContactOptions, detect_feet_contacts, grow_phases, point_speed
 from .errors import RetargetError, UnknownNameError
 from .coherence import (ease_pelvis_conflicts, largest_joint_turns, leading_reference_frame, limit_joint_steps,
                         resolve_outliers, source_steps, without_first_frame)
 from .effectors import (LIMBS, REACH_MARGIN, build_effectors, clamp_reach, effector_targets, foot_outlines,
-                        limb_reach, reported_effectors, role_joint, sole_heights)
+                        foot_soles, limb_reach, reported_effectors, role_joint, sole_clearance, sole_heights)
 from .ik import SolverOptions, solve
 from .io import load_clip
 from .jointmap import SourceMap, TargetMap, load_target_map, resolve_source_map
@@ -38,8 +38,12 @@ from .scaling import scale_source, stance_height_offset
 from .skeleton import Motion
 from .summary import summarise
 from .transfer import align_rest_poses, transfer_rotations
-from .validation.foot_geometry import hinge_jumps, measure_feet, measure_source_feet
+from .validation.foot_geometry import TOUCH_M, hinge_jumps, measure_feet, measure_source_feet
 
+#: Off its plants a swing foot's lowest point stays at least this high [m]: above the 5 mm
+#: within which the foot measure counts it touching, below the 1 cm a foot may hover while the
+#: source's foot is on its floor (`validation.foot_geometry`).
+SWING_CLEARANCE_M = 0.0075
 PRIORITY_GROUPS = ("support_foot", "swing_foot", "pelvis", "head", "hands")
 FOOT_ROLES = ("left_ankle", "right_ankle")
 TOE_ROLES = ("left_toe", "right_toe")
@@ -189,11 +193,20 @@ def retarget_motion(motion: Motion, source_map: SourceMap, tree: KinematicTree, 
     foot_bodies = [tree.body(target_map.roles[r]) for r in FOOT_ROLES]
     _, rest_quat = tree_fk(tree, tree.qpos0[None])
     outlines = foot_outlines(model, tree, foot_bodies)
-    rest_heights = sole_heights(outlines, rest_quat[0, foot_bodies])
+    soles = foot_soles(model, tree, foot_bodies)  # the exact lowest points, for heights
+    rest_heights = sole_heights(soles, rest_quat[0, foot_bodies])
     if options.flat_feet:
         dz = stance_height_offset(contacts, src_pos[:, ankles, 2], rest_heights)
         src_pos, body_pos = src_pos + [0.0, 0.0, dz], body_pos + [0.0, 0.0, dz]
         qpos_transfer = _raised(tree, qpos_transfer, dz)
+    source_feet = measure_source_feet(src_pos[:, ankles], src_pos[:, toes], src.fps)
+    if options.flat_feet and options.reroot:
+        # Onset and release where the target's foot is: planted from the frame it reaches the
+        # floor slowly enough to stay in contact (the detector's exit speed).
+        reached = np.stack([(sole_clearance(src_pos[:, ankles[k]], body_quat[:, foot_bodies[k]], soles[k])
+                             <= TOUCH_M) & (point_speed(src_pos[:, ankles[k]], src.fps, options.contact.smoothing_s)
+                                            < options.contact.speed_exit_mps) for k in range(2)], axis=1)
+        contacts = grow_phases(contacts, reached)
     gap = int(round(REPLANT_GAP_S * src.fps))
     if options.flat_feet:
         plan = plan_support(contacts, src_pos[:, ankles], body_quat[:, foot_bodies], rest_heights,
@@ -202,11 +215,14 @@ def retarget_motion(motion: Motion, source_map: SourceMap, tree: KinematicTree, 
         plan = plan_support(contacts, body_pos[:, foot_bodies], body_quat[:, foot_bodies], replant_gap_frames=gap)
     contacts = plan.contacts
 
+    # A swing foot keeps at least the source's clearance above its floor, and never brushes it.
+    swing_clearance = np.maximum(source_feet.clearance_m, SWING_CLEARANCE_M) if options.flat_feet else None
     effectors = build_effectors(tree, target_map, options)
     pelvis_body = tree.body(target_map.roles["pelvis"])
     target_pos, target_quat, active = effector_targets(effectors, src, src_pos, body_pos, body_quat, plan,
                                                        source_map, tree, target_map, ankles, foot_bodies,
-                                                       max(1, int(round(options.blend_s * src.fps))), outlines)
+                                                       max(1, int(round(options.blend_s * src.fps))), soles,
+                                                       swing_clearance)
     base_body = np.full(frames, pelvis_body)
     base_pos, base_quat = body_pos[:, pelvis_body].copy(), body_quat[:, pelvis_body].copy()
     for k in range(2):

@@ -31,7 +31,8 @@ REPLANT_GAP_S = 0.05
 def split_drifting_phases(contacts: np.ndarray, foot_pos: np.ndarray, foot_yaw: np.ndarray,
                           gap_frames: int, max_drift_m: float = MAX_DRIFT_M,
                           max_turn_rad: float = MAX_TURN_RAD) -> np.ndarray:
-    """Contacts (F, 2) with drifting phases split into plants separated by `gap_frames`.
+    """Contacts (F, 2) with drifting phases split into plants separated by `gap_frames`, where
+    the other foot is in contact over the gap (a foot lifts to step only while the other stands).
 
     foot_pos: (F, 2, 3) world [m]; foot_yaw: (F, 2) heading about the vertical [rad].
     """
@@ -44,8 +45,10 @@ def split_drifting_phases(contacts: np.ndarray, foot_pos: np.ndarray, foot_yaw: 
                 yaw = foot_yaw[seg:f + 1, foot]
                 mean_yaw = np.arctan2(np.sin(yaw).mean(), np.cos(yaw).mean())
                 turn = abs(np.angle(np.exp(1j * (yaw[-1] - mean_yaw))))
-                if np.linalg.norm(xy[-1] - xy.mean(axis=0)) > max_drift_m or turn > max_turn_rad:
-                    stop = min(end, f + gap_frames)
+                drifted = np.linalg.norm(xy[-1] - xy.mean(axis=0)) > max_drift_m or turn > max_turn_rad
+                stop = min(end, f + gap_frames)
+                # A foot can step only while the other one stands: alone, it stays planted.
+                if drifted and out[f:stop, 1 - foot].all():
                     out[f:stop, foot] = False
                     seg = f = stop
                     continue
@@ -131,40 +134,63 @@ def plan_support(contacts: np.ndarray, foot_pos: np.ndarray, foot_quat: np.ndarr
     return SupportPlan(support, base_foot, planted_pos, planted_quat, phases, contacts)
 
 
+def _smoothstep(t: np.ndarray) -> np.ndarray:
+    t = np.clip(t, 0.0, 1.0)
+    return t * t * (3.0 - 2.0 * t)
+
+
+def _slerp(a: np.ndarray, b: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """(N, 4) rotations from (N, 4) a toward (N, 4) or (4,) b by weights (N,)."""
+    out = np.empty((w.size, 4))
+    b = np.broadcast_to(b, (w.size, 4))
+    for i in range(w.size):
+        pair = Rotation.from_quat(np.stack([a[i], b[i]]), scalar_first=True)
+        out[i] = Slerp([0.0, 1.0], pair)([w[i]]).as_quat(scalar_first=True)[0]
+    return out
+
+
 def blend_toward_planted(target_pos: np.ndarray, target_quat: np.ndarray, plan: SupportPlan, foot: int,
                          blend_frames: int) -> tuple[np.ndarray, np.ndarray]:
     """Swing-foot targets (F, 3), (F, 4) eased into each landing and out of each take-off.
 
-    Inside a contact phase the target is the planted pose; within `blend_frames` before a
-    landing or after a take-off it is interpolated (smoothstep) between the free target and the
-    planted pose, so the foot arrives exactly where it will be held.
+    Inside a contact phase the target is the planted pose. The frame right after a take-off and
+    the frame right before a landing keep the planted pose (a swing foot leaves and reaches the
+    floor with no horizontal speed: it lifts before it travels; the swing clearance of
+    `effectors.lift_above_floor` raises it); over the `blend_frames` beyond, the target eases
+    (smoothstep) between the planted pose and the free target. Between two plants closer than
+    two blend windows the foot steps from one planted pose to the next (lift, travel, land)
+    instead of following the free target.
     """
     pos = np.array(target_pos, float)
     quat = np.array(target_quat, float)
     frames = pos.shape[0]
-    for start, end in plan.phases[foot]:
+    phases = plan.phases[foot]
+    for start, end in phases:
         pos[start:end] = plan.planted_pos[start:end, foot]
         quat[start:end] = plan.planted_quat[start:end, foot]
-        anchor_pos = plan.planted_pos[start, foot]
-        anchor_quat = plan.planted_quat[start, foot]
-        landing = np.arange(max(0, start - blend_frames), start)
-        take_off = np.arange(end, min(frames, end + blend_frames))
-        windows = [(landing, start), (take_off, end - 1)]
-        for idx, edge in windows:
+    window = max(int(blend_frames), 1)
+    for n, (start, end) in enumerate(phases):
+        anchor_pos, anchor_quat = plan.planted_pos[start, foot], plan.planted_quat[start, foot]
+        previous = phases[n - 1][1] if n > 0 else None
+        stepped = previous is not None and start - previous <= 2 * window
+        if stepped:
+            gap = np.arange(previous, start)  # a step: from the previous plant to this one
+            before_pos, before_quat = plan.planted_pos[previous - 1, foot], plan.planted_quat[previous - 1, foot]
+            t = (gap - previous) / max(start - 1 - previous, 1) if gap.size > 1 else np.full(1, 0.5)
+            w = _smoothstep(t)
+            pos[gap] = (1.0 - w[:, None]) * before_pos + w[:, None] * anchor_pos
+            quat[gap] = _slerp(np.tile(before_quat, (gap.size, 1)), anchor_quat, w)
+        landing = np.arange(0) if stepped else np.arange(max(0, start - window - 1), start)
+        following = phases[n + 1][0] if n + 1 < len(phases) else frames
+        take_off_anchor = (plan.planted_pos[end - 1, foot], plan.planted_quat[end - 1, foot])
+        take_off = np.arange(end, min(frames, end + window + 1)) if following - end > 2 * window else np.arange(0)
+        for idx, edge, (a_pos, a_quat) in ((landing, start, (anchor_pos, anchor_quat)),
+                                           (take_off, end - 1, take_off_anchor)):
             if idx.size == 0:
                 continue
-            distance = np.abs(idx - edge) / (blend_frames + 1)
-            weight = 1.0 - distance
-            weight = weight * weight * (3.0 - 2.0 * weight)
-            free = [i for i in idx if not np.isfinite(plan.planted_pos[i, foot, 0])]
-            if not free:
-                continue
-            free = np.array(free)
-            w = weight[np.searchsorted(idx, free)]
-            pos[free] = (1.0 - w[:, None]) * pos[free] + w[:, None] * anchor_pos
-            for i, wi in zip(free, w):
-                pair = Rotation.from_quat(np.stack([quat[i], anchor_quat]), scalar_first=True)
-                quat[i] = Slerp([0.0, 1.0], pair)([wi]).as_quat(scalar_first=True)[0]
+            w = 1.0 - _smoothstep((np.abs(idx - edge) - 1) / window)
+            pos[idx] = (1.0 - w[:, None]) * pos[idx] + w[:, None] * a_pos
+            quat[idx] = _slerp(quat[idx], a_quat, w)
     return pos, quat
 
 
