@@ -85,6 +85,18 @@ def foot_soles(model: mujoco.MjModel, tree: KinematicTree, bodies: list[int]) ->
     return out
 
 
+def toe_point(sole: FootSole, rest_quat: np.ndarray) -> np.ndarray:
+    """(3,) body-frame point of the sole under the toe: among the lowest points of the rest pose
+    (within 1 mm), the foremost (the rest pose faces +X), on the surface of its sphere."""
+    rot = quat_to_matrix(np.asarray(rest_quat, float)[None])[0]
+    world = sole.points @ rot.T
+    bottom = world[:, 2] - sole.radii
+    low = bottom <= bottom.min() + 1e-3
+    k = np.flatnonzero(low)[np.argmax(world[low, 0])]
+    down = rot.T @ np.array([0.0, 0.0, -1.0])
+    return sole.points[k] + sole.radii[k] * down
+
+
 def _sole(outline: np.ndarray | FootSole) -> FootSole:
     if isinstance(outline, FootSole):
         return outline
@@ -208,16 +220,27 @@ def build_effectors(tree: KinematicTree, target_map: TargetMap, options: RunOpti
     return effectors + planted
 
 
+def _near(mask: np.ndarray, frames: int) -> np.ndarray:
+    """(F,) bool: within `frames` frames of a True entry of `mask`."""
+    idx = np.flatnonzero(mask)
+    out = np.zeros(mask.shape, bool)
+    for shift in range(-frames, frames + 1):
+        out[np.clip(idx + shift, 0, mask.size - 1)] = True
+    return out
+
+
 def effector_targets(effectors: list[Effector], src: Motion, src_pos: np.ndarray, body_pos: np.ndarray,
                      body_quat: np.ndarray, plan: SupportPlan, source_map: SourceMap, tree: KinematicTree,
                      target_map: TargetMap, ankles: list[int], foot_bodies: list[int],
                      blend_frames: int, outlines: list[np.ndarray],
-                     swing_clearance: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                     swing_clearance: np.ndarray | None = None,
+                     toe_points: list[np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Targets (F, E, 3), orientations (F, E, 4) and the on/off mask (F, E) of every effector.
 
     Swing feet follow the scaled source's ankles (eased into landings), with the transferred
     foot orientation, and keep their lowest point at least `swing_clearance` ((F, 2) [m],
-    default 0) above the floor wherever they are not planted; a planted foot that is not the base is held at its planted pose; the
+    default 0) above the floor wherever they are not planted, and roll over `toe_points`
+    ((3,) per foot in the body frame, see `toe_point`) at take-off; a planted foot that is not the base is held at its planted pose; the
     pelvis follows the transferred pelvis (off in flight, when it is the base); head and hands
     follow the source, re-anchored on the target's trunk.
     """
@@ -229,15 +252,21 @@ def effector_targets(effectors: list[Effector], src: Motion, src_pos: np.ndarray
     for k, side in enumerate(("left", "right")):
         swing, held = names.index(f"{side}_foot"), names.index(f"{side}_foot_planted")
         swing_pos, target_quat[:, swing] = blend_toward_planted(
-            src_pos[:, ankles[k]], body_quat[:, foot_bodies[k]], plan, k, blend_frames)
+            src_pos[:, ankles[k]], body_quat[:, foot_bodies[k]], plan, k, blend_frames,
+            None if toe_points is None else toe_points[k])
         # A swing foot never dips into the floor (the target's foot may be longer than the actor's)
         # nor brushes it: off its plants it keeps its clearance.
         planted = np.isfinite(plan.planted_pos[:, k, 0])
         clearance = 0.0 if swing_clearance is None else np.where(planted, 0.0, swing_clearance[:, k])
         target_pos[:, swing] = lift_above_floor(swing_pos, target_quat[:, swing], outlines[k], clearance)
         target_pos[planted, held], target_quat[planted, held] = plan.planted_pos[planted, k], plan.planted_quat[planted, k]
-        active[:, swing] = ~planted
-        active[:, held] = planted & (plan.base_foot != k)
+        # Just after a take-off and before a landing the foot is near its plant, where the leg
+        # alone may not reach (the pelvis followed the source): the held effector, which may
+        # move the pelvis too, takes the swing target there.
+        near = _near(planted, blend_frames) & ~planted
+        target_pos[near, held], target_quat[near, held] = target_pos[near, swing], target_quat[near, swing]
+        active[:, swing] = ~planted & ~near
+        active[:, held] = (planted & (plan.base_foot != k)) | near
     pelvis = names.index("pelvis")
     pelvis_body = tree.body(target_map.roles["pelvis"])
     target_pos[:, pelvis], target_quat[:, pelvis] = body_pos[:, pelvis_body], body_quat[:, pelvis_body]

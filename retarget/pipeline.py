@@ -25,7 +25,7 @@ from .errors import RetargetError, UnknownNameError
 from .coherence import (ease_pelvis_conflicts, largest_joint_turns, leading_reference_frame, limit_joint_steps,
                         resolve_outliers, source_steps, without_first_frame)
 from .effectors import (LIMBS, REACH_MARGIN, build_effectors, clamp_reach, effector_targets, foot_outlines,
-                        foot_soles, limb_reach, reported_effectors, role_joint, sole_clearance, sole_heights)
+                        foot_soles, limb_reach, toe_point, reported_effectors, role_joint, sole_clearance, sole_heights)
 from .ik import SolverOptions, solve
 from .io import load_clip
 from .jointmap import SourceMap, TargetMap, load_target_map, resolve_source_map
@@ -222,7 +222,9 @@ def retarget_motion(motion: Motion, source_map: SourceMap, tree: KinematicTree, 
     target_pos, target_quat, active = effector_targets(effectors, src, src_pos, body_pos, body_quat, plan,
                                                        source_map, tree, target_map, ankles, foot_bodies,
                                                        max(1, int(round(options.blend_s * src.fps))), soles,
-                                                       swing_clearance)
+                                                       swing_clearance,
+                                                       [toe_point(soles[k], rest_quat[0, foot_bodies[k]])
+                                                        for k in range(2)] if options.flat_feet else None)
     base_body = np.full(frames, pelvis_body)
     base_pos, base_quat = body_pos[:, pelvis_body].copy(), body_quat[:, pelvis_body].copy()
     for k in range(2):

@@ -150,7 +150,7 @@ def _slerp(a: np.ndarray, b: np.ndarray, w: np.ndarray) -> np.ndarray:
 
 
 def blend_toward_planted(target_pos: np.ndarray, target_quat: np.ndarray, plan: SupportPlan, foot: int,
-                         blend_frames: int) -> tuple[np.ndarray, np.ndarray]:
+                         blend_frames: int, toe_local: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Swing-foot targets (F, 3), (F, 4) eased into each landing and out of each take-off.
 
     Inside a contact phase the target is the planted pose. The frame right after a take-off and
@@ -160,6 +160,10 @@ def blend_toward_planted(target_pos: np.ndarray, target_quat: np.ndarray, plan: 
     (smoothstep) between the planted pose and the free target. Between two plants closer than
     two blend windows the foot steps from one planted pose to the next (lift, travel, land)
     instead of following the free target.
+
+    toe_local: (3,) the sole's toe point in the foot body frame [m]; when given, a take-off
+    rolls over it: the foot turns toward its free orientation from the first frame after the
+    plant while the toe point stays where it was planted, then eases to the free target.
     """
     pos = np.array(target_pos, float)
     quat = np.array(target_quat, float)
@@ -189,6 +193,13 @@ def blend_toward_planted(target_pos: np.ndarray, target_quat: np.ndarray, plan: 
             if idx.size == 0:
                 continue
             w = 1.0 - _smoothstep((np.abs(idx - edge) - 1) / window)
+            if toe_local is not None and edge == end - 1:
+                turn = 1.0 - _smoothstep(np.abs(idx - edge) / (window + 1))
+                quat[idx] = _slerp(quat[idx], a_quat, turn)
+                toe = a_pos + Rotation.from_quat(a_quat, scalar_first=True).apply(toe_local)
+                rolled = toe - Rotation.from_quat(quat[idx], scalar_first=True).apply(toe_local)
+                pos[idx] = (1.0 - w[:, None]) * pos[idx] + w[:, None] * rolled
+                continue
             pos[idx] = (1.0 - w[:, None]) * pos[idx] + w[:, None] * a_pos
             quat[idx] = _slerp(quat[idx], a_quat, w)
     return pos, quat
