@@ -20,7 +20,7 @@ import numpy as np
 
 from . import __version__
 from .balance import balance_summary, centre_of_mass, keep_balance, support_margins
-from .contacts import ContactOptions, detect_feet_contacts, grow_phases, point_speed
+from .contacts import ContactOptions, clean_phases, detect_feet_contacts, grow_phases, point_speed
 from .errors import RetargetError, UnknownNameError
 from .coherence import (ease_pelvis_conflicts, largest_joint_turns, leading_reference_frame, limit_joint_steps,
                         resolve_outliers, source_steps, without_first_frame)
@@ -201,12 +201,18 @@ def retarget_motion(motion: Motion, source_map: SourceMap, tree: KinematicTree, 
         qpos_transfer = _raised(tree, qpos_transfer, dz)
     source_feet = measure_source_feet(src_pos[:, ankles], src_pos[:, toes], src.fps)
     if options.flat_feet and options.reroot:
-        # Onset and release where the target's foot is: planted from the frame it reaches the
-        # floor slowly enough to stay in contact (the detector's exit speed).
-        reached = np.stack([(sole_clearance(src_pos[:, ankles[k]], body_quat[:, foot_bodies[k]], soles[k])
-                             <= TOUCH_M) & (point_speed(src_pos[:, ankles[k]], src.fps, options.contact.smoothing_s)
-                                            < options.contact.speed_exit_mps) for k in range(2)], axis=1)
-        contacts = grow_phases(contacts, reached)
+        # Onset and release where the feet are: planted from the frame the target's foot (or
+        # the source's, on its own floor) reaches the floor slowly enough to stay in contact
+        # (the detector's exit speed).
+        slow = np.stack([point_speed(src_pos[:, ankles[k]], src.fps, options.contact.smoothing_s)
+                         < options.contact.speed_exit_mps for k in range(2)], axis=1)
+        target_low = np.stack([sole_clearance(src_pos[:, ankles[k]], body_quat[:, foot_bodies[k]], soles[k])
+                               for k in range(2)], axis=1) <= TOUCH_M
+        on_floor = (target_low | source_feet.touching) & slow
+        contacts = contacts | np.stack([clean_phases(on_floor[:, k], int(round(options.contact.min_contact_s * src.fps)),
+                                                     int(round(options.contact.min_gap_s * src.fps)))
+                                        for k in range(2)], axis=1)
+        contacts = grow_phases(contacts, on_floor)
     gap = int(round(REPLANT_GAP_S * src.fps))
     if options.flat_feet:
         plan = plan_support(contacts, src_pos[:, ankles], body_quat[:, foot_bodies], rest_heights,
