@@ -1,0 +1,124 @@
+"""Feet on the floor after `retarget run`, measured on the result's geometry (issue 13).
+
+Every clip of ../shared/mocap/bvh onto both bundled targets, with the issue's tolerances:
+skid mean <= 1 cm/s, drag share <= 0.5% of touching foot-frames, skid per contact p95 <= 2 cm,
+penetration <= 5 mm, and no foot more than 1 cm above the floor while the source's foot is on
+its floor. A clip no built-in joint map fits yet is expected to raise `JointMapError` (source
+role inference lands later); once it maps it must meet the tolerances like the others. Known
+failures are marked with the frames that fail and why (strict: a fix shows up as XPASS).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from retarget.errors import JointMapError
+from retarget.io import load_clip
+from retarget.jointmap import load_target_map, resolve_source_map
+from retarget.kinematics import forward_kinematics
+from retarget.mjcf import compile_mjcf, load_model
+from retarget.pipeline import RunOptions, retarget_clip, retarget_motion
+from retarget.resources import skeleton_path
+from retarget.skeleton import Motion
+
+REPO = Path(__file__).resolve().parents[1]
+CLIPS_DIR = REPO.parent / "shared" / "mocap" / "bvh"
+CLIPS = sorted(p.name for p in CLIPS_DIR.glob("*.bvh")) if CLIPS_DIR.is_dir() else ["(no shared clips)"]
+TARGETS = ("humanoid.xml", "mujoco_humanoid.xml")
+
+SKID_MEAN_CM_S = 1.0
+DRAG_SHARE = 0.005
+CONTACT_SKID_P95_CM = 2.0
+PENETRATION_MM = 5.0
+HOVER_LIMIT_MM = 10.0  # the summary's hover figure counts feet above 1 cm
+
+#: Clips no built-in joint map fits today (checked by running them: they raise JointMapError).
+UNMAPPED = {"asf_lower_noendsite_cartwheel_zup.bvh", "chain_no_endsite.bvh", "cmu_asf_names_units_jumpingjacks.bvh",
+            "cmu_like_video_zup_mm_cxk.bvh", "hik_character1_kick_mass.bvh", "hik_character1_squat_mass.bvh",
+            "root_above_pelvis_walkcircle_sst.bvh", "smpl_smpl2bvh_names_momask.bvh", "tiny_2joint_crlf.bvh",
+            "xsens_100style_deg0to360_camdm.bvh"}
+#: (clip, target) -> why it misses a tolerance today (see the issue note for the frames).
+KNOWN_FAILURES: dict[tuple[str, str], str] = {}
+
+
+def _params():
+    for clip in CLIPS:
+        for target in TARGETS:
+            marks = []
+            if clip in UNMAPPED:
+                marks.append(pytest.mark.xfail(raises=JointMapError, strict=False,
+                                               reason="no built-in joint map fits it yet (source role inference)"))
+            elif (clip, target) in KNOWN_FAILURES:
+                marks.append(pytest.mark.xfail(strict=True, reason=KNOWN_FAILURES[(clip, target)]))
+            yield pytest.param(clip, target, id=f"{Path(clip).stem}-{Path(target).stem}", marks=marks)
+
+
+def misses(geometry: dict) -> list[str]:
+    """The tolerances a run summary's "foot_geometry" misses, with the worst frames."""
+    r, hover = geometry["result"], geometry["hover_over_1cm"]
+    out = []
+    for key, limit in (("skid_mean_cm_s", SKID_MEAN_CM_S), ("drag_share", DRAG_SHARE),
+                       ("contact_skid_p95_cm", CONTACT_SKID_P95_CM), ("penetration_max_mm", PENETRATION_MM)):
+        if not r[key] <= limit:
+            out.append(f"{key} {r[key]} > {limit}")
+    if hover["frames"]:
+        out.append(f"{hover['frames']} foot-frames above {HOVER_LIMIT_MM} mm while the source's foot is on its floor "
+                   f"(highest {hover['max_mm']} mm, from frame {hover['first_frames'][0]})")
+    if out:
+        out.append(f"worst skid frames {r['worst_frames']}")
+    return out
+
+
+@pytest.mark.parametrize("clip, target", list(_params()))
+def test_feet_do_not_skid_on_shared_clips(shared_dir, clip, target):
+    path = shared_dir / "mocap" / "bvh" / clip
+    if not path.is_file():
+        pytest.skip(f"{path} not present")
+    run = retarget_clip(path, RunOptions(target=str(skeleton_path(target))))
+    geometry = run.summary["foot_geometry"]
+    assert not misses(geometry), misses(geometry)
+
+
+def _standing_frame(motion: Motion, feet: list[int]) -> int:
+    """The frame whose higher foot is lowest: both feet down."""
+    pos, _ = forward_kinematics(motion)
+    return int(np.argmin(pos[:, feet, 2].max(axis=1)))
+
+
+def hop_with_sliding_landing(fps: float = 60.0, speed: float = 2.0) -> tuple[Motion, object]:
+    """A standing pose of a real clip that hops forward at `speed` m/s and lands still moving at
+    that speed, skidding to a stop over 0.1 s (the source's feet slide 10 cm on the floor)."""
+    clip = load_clip(REPO / "tests" / "data" / "mixamo_free_lf.bvh")
+    source_map = resolve_source_map(clip.skeleton.names, None)
+    feet = [clip.skeleton.index(source_map.roles[r]) for r in ("left_ankle", "right_ankle")]
+    motion = clip.motion
+    frame = _standing_frame(motion, feet)
+    stand, flight, slide, after = int(0.5 * fps), int(0.25 * fps), int(0.1 * fps), int(1.0 * fps)
+    frames = stand + flight + slide + after
+    velocity = np.zeros(frames)
+    velocity[stand:stand + flight] = speed
+    velocity[stand + flight:stand + flight + slide] = speed * (1.0 - np.arange(1, slide + 1) / slide)
+    x = np.concatenate([[0.0], np.cumsum(velocity[:-1]) / fps])
+    t = (np.arange(frames) - stand) / flight
+    z = np.where((t > 0) & (t < 1), 0.08 * 4 * t * (1 - t), 0.0)  # an 8 cm hop [m]
+    root = np.tile(motion.root_translation[frame], (frames, 1))
+    root[:, 0] += x
+    root[:, 2] += z
+    rotations = np.tile(motion.local_rotations[frame], (frames, 1, 1))
+    hop = Motion(skeleton=motion.skeleton, fps=fps, root_translation=root, local_rotations=rotations)
+    return hop, source_map
+
+
+def test_landings_at_2_m_s_do_not_skid():
+    motion, source_map = hop_with_sliding_landing()
+    target = skeleton_path()
+    tree = compile_mjcf(target)
+    run = retarget_motion(motion, source_map, tree, load_target_map(tree, None), load_model(target),
+                          RunOptions(drop_reference_frame=False))
+    geometry = run.summary["foot_geometry"]
+    source = geometry["source"]
+    assert source["contact_skid_p95_cm"] > 5.0  # the source's feet do skid on landing
+    assert not misses(geometry), misses(geometry)
