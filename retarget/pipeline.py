@@ -138,12 +138,6 @@ def _toe_joint(motion: Motion, source_map: SourceMap, foot_role: str, toe_role: 
     return children[0] if children else ankle
 
 
-def _tip(motion: Motion, joint: int) -> int:
-    """The end of a toe: its first child (the End Site of most rigs), or the toe joint itself."""
-    children = motion.skeleton.children(joint)
-    return children[0] if children else joint
-
-
 def _raised(tree: KinematicTree, qpos: np.ndarray, dz: float) -> np.ndarray:
     free = tree.root_free_joint()
     if free is None or dz == 0.0:
@@ -205,10 +199,7 @@ def retarget_motion(motion: Motion, source_map: SourceMap, tree: KinematicTree, 
         dz = stance_height_offset(contacts, src_pos[:, ankles, 2], rest_heights)
         src_pos, body_pos = src_pos + [0.0, 0.0, dz], body_pos + [0.0, 0.0, dz]
         qpos_transfer = _raised(tree, qpos_transfer, dz)
-    # The source's sole is its heel (ankle) and toe tip: at push-off the toe joint rises while
-    # the tip is still down.
-    tips = [_tip(src, t) for t in toes]
-    source_feet = measure_source_feet(src_pos[:, ankles], src_pos[:, tips], src.fps)
+    source_feet = measure_source_feet(src_pos[:, ankles], src_pos[:, toes], src.fps)
     if options.flat_feet and options.reroot:
         # Onset and release where the feet are: planted from the frame the target's foot (or
         # the source's, on its own floor) reaches the floor slowly enough to stay in contact
@@ -288,12 +279,12 @@ def retarget_motion(motion: Motion, source_map: SourceMap, tree: KinematicTree, 
         info={"tool": f"retarget {__version__}", "source": source_path, "target_model": tree.model_path,
               "joint_map": source_map.name, "target_map": target_map.name, "options": options.describe(),
               "leg_ratio": scaled.leg_ratio, "foot_bodies": [tree.body_names[b] for b in foot_bodies],
-              "source_foot_joints": {side: [src.skeleton.names[ankles[k]], src.skeleton.names[tips[k]]]
+              "source_foot_joints": {side: [src.skeleton.names[ankles[k]], src.skeleton.names[toes[k]]]
                                      for k, side in enumerate(("left", "right"))}},
     )
     summary = summarise(result, tree, plan, src_pos[:, ankles], solved, qpos_transfer, elapsed,
                         foot_bodies, rest_heights if options.flat_feet else None, steps)
-    summary.update(geometry_figures(model, result, src_pos[:, ankles], src_pos[:, tips],
+    summary.update(geometry_figures(model, result, src_pos[:, ankles], src_pos[:, toes],
                                     mapped_joint_turns(src, source_map)))
     com = centre_of_mass(tree, xpos, xquat)
     margin = support_margins(plan, outlines, com[:, :2])
