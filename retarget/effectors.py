@@ -263,7 +263,7 @@ def effector_targets(effectors: list[Effector], src: Motion, src_pos: np.ndarray
         # Just after a take-off and before a landing the foot is near its plant, where the leg
         # alone may not reach (the pelvis followed the source): the held effector, which may
         # move the pelvis too, takes the swing target there.
-        near = _near(planted, blend_frames) & ~planted
+        near = _near(planted, blend_frames) & ~planted & (plan.base_foot >= 0)  # (in flight only the leg moves)
         target_pos[near, held], target_quat[near, held] = target_pos[near, swing], target_quat[near, swing]
         active[:, swing] = ~planted & ~near
         active[:, held] = (planted & (plan.base_foot != k)) | near
