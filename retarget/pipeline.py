@@ -31,8 +31,7 @@ from .io import load_clip
 from .jointmap import SourceMap, TargetMap, load_target_map, resolve_source_map
 from .kinematics import forward_kinematics
 from .mjcf import KinematicTree, compile_mjcf, forward_kinematics as tree_fk, load_model
-from .ik import IKResult
-from .planting import REPLANT_GAP_S, carried_offsets, place_bases, plan_support
+from .planting import REPLANT_GAP_S, place_bases, plan_support
 from .resources import sample_path, skeleton_path
 from .result import RetargetResult
 from .scaling import scale_source, stance_height_offset
@@ -148,35 +147,6 @@ def _raised(tree: KinematicTree, qpos: np.ndarray, dz: float) -> np.ndarray:
     return out
 
 
-def _continue_pelvis_in_flight(tree, effectors, target_pos, target_quat, active, base_body, base_pos, base_quat,
-                               qpos_transfer, hints, solved, pelvis_body: int, pelvis_goal: np.ndarray):
-    """Flight frames solved again with the pelvis base carried on from the stance around them.
-
-    In stance the pelvis goes where the planted legs let it (its goal ranks below the feet); in
-    flight it is the base, at its goal. Where the two differ the body would jump at every
-    take-off and land short of the floor, so the flight pelvis keeps the stance's offset from
-    its goal, eased from the one before the flight to the one after.
-    Returns (solved, base_pos, qpos_init).
-    """
-    frames = base_body.shape[0]
-    flight = base_body == pelvis_body
-    qpos_init = place_bases(tree, qpos_transfer, base_body, base_pos, base_quat, np.arange(frames))
-    if tree.root_free_joint() is None or not flight.any() or flight.all():
-        return solved, base_pos, qpos_init
-    xpos, _ = tree_fk(tree, solved.qpos)
-    offsets = carried_offsets(~flight, xpos[:, pelvis_body] - pelvis_goal)
-    base_pos = base_pos.copy()
-    base_pos[flight] += offsets[flight]
-    qpos_init = place_bases(tree, qpos_transfer, base_body, base_pos, base_quat, np.arange(frames))
-    idx = np.flatnonzero(flight)
-    again = solve(tree, effectors, target_pos[idx], target_quat[idx], active[idx], base_body[idx], qpos_init[idx],
-                  hints)
-    merged = [np.array(a, copy=True) for a in solved]
-    for whole, part in zip(merged, again):
-        whole[idx] = part
-    return IKResult(*merged), base_pos, qpos_init
-
-
 def solver_hints(tree: KinematicTree, target_map: TargetMap, options: RunOptions) -> SolverOptions:
     """Reach windows and comfort regions from the target sidecar's [solver.joints] table.
 
@@ -251,12 +221,8 @@ def retarget_motion(motion: Motion, source_map: SourceMap, tree: KinematicTree, 
         plan = plan_support(contacts, body_pos[:, foot_bodies], body_quat[:, foot_bodies], replant_gap_frames=gap)
     contacts = plan.contacts
 
-    # A swing foot never brushes the floor, and keeps the source's clearance above the band in
-    # which the detector still takes a foot for planted (height_exit_m): within that band the
-    # source may stand on the balls of its feet, and lifting the target there would leave it
-    # unsupported.
-    swing_clearance = (np.maximum(source_feet.clearance_m - options.contact.height_exit_m, SWING_CLEARANCE_M)
-                       if options.flat_feet else None)
+    # A swing foot keeps at least the source's clearance above its floor, and never brushes it.
+    swing_clearance = np.maximum(source_feet.clearance_m, SWING_CLEARANCE_M) if options.flat_feet else None
     effectors = build_effectors(tree, target_map, options)
     pelvis_body = tree.body(target_map.roles["pelvis"])
     target_pos, target_quat, active = effector_targets(effectors, src, src_pos, body_pos, body_quat, plan,
@@ -285,9 +251,6 @@ def retarget_motion(motion: Motion, source_map: SourceMap, tree: KinematicTree, 
             target_pos[:, k] = clamp_reach(target_pos[:, k], anchor,
                                            REACH_MARGIN * limb_reach(tree, target_map, roles, windows))
     solved = solve(tree, effectors, target_pos, target_quat, active, base_body, qpos_init, hints)
-    solved, base_pos, qpos_init = _continue_pelvis_in_flight(tree, effectors, target_pos, target_quat, active,
-                                                             base_body, base_pos, base_quat, qpos_transfer, hints,
-                                                             solved, pelvis_body, body_pos[:, pelvis_body])
     solved, _ = ease_pelvis_conflicts(tree, effectors, target_pos, target_quat, active, base_body, qpos_init,
                                       hints, solved, src.fps)
     solved = resolve_outliers(tree, effectors, target_pos, target_quat, active, base_body, base_pos, base_quat,

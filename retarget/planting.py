@@ -223,22 +223,3 @@ def place_bases(tree: KinematicTree, qpos: np.ndarray, base_body: np.ndarray, ba
     qpos[frames, adr:adr + 3] = base_pos[frames] + turn.apply(root_pos - xpos[idx, base_body[frames]])
     qpos[frames, adr + 3:adr + 7] = (turn * r_root).as_quat(canonical=True, scalar_first=True)
     return qpos
-
-
-def carried_offsets(held: np.ndarray, offsets: np.ndarray) -> np.ndarray:
-    """(F, 3) offsets for the frames where `held` (F,) is False, eased linearly from the offset
-    of the held frame before each such run to that of the held frame after it (the one there
-    is when the run starts or ends the clip); 0 on held frames, and everywhere without any."""
-    held = np.asarray(held, bool)
-    out = np.zeros_like(np.asarray(offsets, float))
-    frames = held.size
-    for start, end in contact_phases(~held):
-        before = offsets[start - 1] if start > 0 else None
-        after = offsets[end] if end < frames else None
-        if before is None and after is None:
-            continue
-        before = after if before is None else before
-        after = before if after is None else after
-        t = (np.arange(start, end) - start + 1) / (end - start + 1)
-        out[start:end] = (1.0 - t[:, None]) * before + t[:, None] * after
-    return out
