@@ -1,9 +1,13 @@
 """`retarget run`: a clip onto a MuJoCo model, end to end.
 
 Stages: joint maps -> limb-length scaling of the source -> rest-pose alignment and rotation
-transfer (the initial guess of every frame) -> foot contacts on the scaled source -> support
+transfer (the initial guess of every frame) -> foot contacts on the scaled source, grown to
+where the target's foot (or the source's, on its own floor) is on the floor and slow -> support
 plan (which body is the fixed base of each frame, where planted feet stay) -> effector targets
--> CCD solve of the whole clip -> `RetargetResult` and a summary.
+(swing feet above the floor by at least SWING_CLEARANCE_M and the source's clearance, landings
+and take-offs eased with no horizontal speed at the floor, take-offs rolling over the toe) ->
+CCD solve of the whole clip -> `RetargetResult` and a summary, whose foot figures are measured
+on the result's geometry (`validation.foot_geometry`) beside the source's.
 
 Default priority (paper 9.1): support foot (the base) > swing foot > pelvis > head > hands.
 """
