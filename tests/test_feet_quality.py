@@ -43,9 +43,10 @@ UNMAPPED = {"asf_lower_noendsite_cartwheel_zup.bvh", "chain_no_endsite.bvh", "cm
 #: (clip, target) -> why it misses a tolerance today (see the issue note for the frames).
 BANDAI = ("30 fps walk: at take-offs (frames 26, 59, 75, 91, 140, 188) and heel strikes (8, 75, 107, 139, 171) "
           "the leg cannot reach the plant or the eased foot target (IK errors 16-130 mm), so the foot drags at "
-          "0.3-4 m/s and dips up to 21 mm into the floor")
+          "0.3-4 m/s and dips up to 15 mm into the floor")
 LAFAN = ("60 fps run and jumps: take-offs (frames 287, 346, 373, 524) where the leg cannot reach the plant from "
-         "the pelvis the source dictates, and a flight frame (288) whose foot misses its target by 98 mm")
+         "the pelvis the source dictates, and a flight frame (288) whose foot misses its target by 98 mm "
+         "(22 mm into the floor on the humanoid)")
 ROKOKO = ("video capture: the source's feet sink up to 8 cm below its floor and its pelvis sits 10-14 cm from "
           "where the target's legs can hold it, so the body jumps at every switch between stance and flight "
           "(frames 9, 16, 158, 441); a source foot below its floor and never still is not planted (hover)")
