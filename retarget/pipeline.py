@@ -1,9 +1,13 @@
 """`retarget run`: a clip onto a MuJoCo model, end to end.
 
 Stages: joint maps -> limb-length scaling of the source -> rest-pose alignment and rotation
-transfer (the initial guess of every frame) -> foot contacts on the scaled source -> support
+transfer (the initial guess of every frame) -> foot contacts on the scaled source, grown to
+where the target's foot (or the source's, on its own floor) is on the floor and slow -> support
 plan (which body is the fixed base of each frame, where planted feet stay) -> effector targets
--> CCD solve of the whole clip -> `RetargetResult` and a summary.
+(swing feet above the floor by at least SWING_CLEARANCE_M and the source's clearance, landings
+and take-offs eased with no horizontal speed at the floor, take-offs rolling over the toe) ->
+CCD solve of the whole clip -> `RetargetResult` and a summary, whose foot figures are measured
+on the result's geometry (`validation.foot_geometry`) beside the source's.
 
 Default priority (paper 9.1): support foot (the base) > swing foot > pelvis > head > hands.
 """
@@ -20,12 +24,12 @@ import numpy as np
 
 from . import __version__
 from .balance import balance_summary, centre_of_mass, keep_balance, support_margins
-from .contacts import ContactOptions, detect_feet_contacts
+from .contacts import ContactOptions, clean_phases, detect_feet_contacts, grow_phases, point_speed
 from .errors import RetargetError, UnknownNameError
-from .coherence import (ease_pelvis_conflicts, leading_reference_frame, limit_joint_steps, resolve_outliers,
-                        source_steps, without_first_frame)
+from .coherence import (ease_pelvis_conflicts, largest_joint_turns, leading_reference_frame, limit_joint_steps,
+                        resolve_outliers, source_steps, without_first_frame)
 from .effectors import (LIMBS, REACH_MARGIN, build_effectors, clamp_reach, effector_targets, foot_outlines,
-                        limb_reach, reported_effectors, role_joint, sole_heights)
+                        foot_soles, limb_reach, toe_point, reported_effectors, role_joint, sole_clearance, sole_heights)
 from .ik import SolverOptions, solve
 from .io import load_clip
 from .jointmap import SourceMap, TargetMap, load_target_map, resolve_source_map
@@ -38,7 +42,12 @@ from .scaling import scale_source, stance_height_offset
 from .skeleton import Motion
 from .summary import summarise
 from .transfer import align_rest_poses, transfer_rotations
+from .validation.foot_geometry import TOUCH_M, hinge_jumps, measure_feet, measure_source_feet
 
+#: Off its plants a swing foot's lowest point stays at least this high [m]: above the 5 mm
+#: within which the foot measure counts it touching, below the 1 cm a foot may hover while the
+#: source's foot is on its floor (`validation.foot_geometry`).
+SWING_CLEARANCE_M = 0.0075
 PRIORITY_GROUPS = ("support_foot", "swing_foot", "pelvis", "head", "hands")
 FOOT_ROLES = ("left_ankle", "right_ankle")
 TOE_ROLES = ("left_toe", "right_toe")
@@ -188,11 +197,26 @@ def retarget_motion(motion: Motion, source_map: SourceMap, tree: KinematicTree, 
     foot_bodies = [tree.body(target_map.roles[r]) for r in FOOT_ROLES]
     _, rest_quat = tree_fk(tree, tree.qpos0[None])
     outlines = foot_outlines(model, tree, foot_bodies)
-    rest_heights = sole_heights(outlines, rest_quat[0, foot_bodies])
+    soles = foot_soles(model, tree, foot_bodies)  # the exact lowest points, for heights
+    rest_heights = sole_heights(soles, rest_quat[0, foot_bodies])
     if options.flat_feet:
         dz = stance_height_offset(contacts, src_pos[:, ankles, 2], rest_heights)
         src_pos, body_pos = src_pos + [0.0, 0.0, dz], body_pos + [0.0, 0.0, dz]
         qpos_transfer = _raised(tree, qpos_transfer, dz)
+    source_feet = measure_source_feet(src_pos[:, ankles], src_pos[:, toes], src.fps)
+    if options.flat_feet and options.reroot:
+        # Onset and release where the feet are: planted from the frame the target's foot (or
+        # the source's, on its own floor) reaches the floor slowly enough to stay in contact
+        # (the detector's exit speed).
+        slow = np.stack([point_speed(src_pos[:, ankles[k]], src.fps, options.contact.smoothing_s)
+                         < options.contact.speed_exit_mps for k in range(2)], axis=1)
+        target_low = np.stack([sole_clearance(src_pos[:, ankles[k]], body_quat[:, foot_bodies[k]], soles[k])
+                               for k in range(2)], axis=1) <= TOUCH_M
+        on_floor = (target_low | source_feet.touching) & slow
+        contacts = contacts | np.stack([clean_phases(on_floor[:, k], int(round(options.contact.min_contact_s * src.fps)),
+                                                     int(round(options.contact.min_gap_s * src.fps)))
+                                        for k in range(2)], axis=1)
+        contacts = grow_phases(contacts, on_floor)
     gap = int(round(REPLANT_GAP_S * src.fps))
     if options.flat_feet:
         plan = plan_support(contacts, src_pos[:, ankles], body_quat[:, foot_bodies], rest_heights,
@@ -201,11 +225,16 @@ def retarget_motion(motion: Motion, source_map: SourceMap, tree: KinematicTree, 
         plan = plan_support(contacts, body_pos[:, foot_bodies], body_quat[:, foot_bodies], replant_gap_frames=gap)
     contacts = plan.contacts
 
+    # A swing foot keeps at least the source's clearance above its floor, and never brushes it.
+    swing_clearance = np.maximum(source_feet.clearance_m, SWING_CLEARANCE_M) if options.flat_feet else None
     effectors = build_effectors(tree, target_map, options)
     pelvis_body = tree.body(target_map.roles["pelvis"])
     target_pos, target_quat, active = effector_targets(effectors, src, src_pos, body_pos, body_quat, plan,
                                                        source_map, tree, target_map, ankles, foot_bodies,
-                                                       max(1, int(round(options.blend_s * src.fps))), outlines)
+                                                       max(1, int(round(options.blend_s * src.fps))), soles,
+                                                       swing_clearance,
+                                                       [toe_point(soles[k], rest_quat[0, foot_bodies[k]])
+                                                        for k in range(2)] if options.flat_feet else None)
     base_body = np.full(frames, pelvis_body)
     base_pos, base_quat = body_pos[:, pelvis_body].copy(), body_quat[:, pelvis_body].copy()
     for k in range(2):
@@ -253,16 +282,43 @@ def retarget_motion(motion: Motion, source_map: SourceMap, tree: KinematicTree, 
         source_parents=src.skeleton.parents, source_pos=src_pos,
         info={"tool": f"retarget {__version__}", "source": source_path, "target_model": tree.model_path,
               "joint_map": source_map.name, "target_map": target_map.name, "options": options.describe(),
-              "leg_ratio": scaled.leg_ratio, "foot_bodies": [tree.body_names[b] for b in foot_bodies]},
+              "leg_ratio": scaled.leg_ratio, "foot_bodies": [tree.body_names[b] for b in foot_bodies],
+              "source_foot_joints": {side: [src.skeleton.names[ankles[k]], src.skeleton.names[toes[k]]]
+                                     for k, side in enumerate(("left", "right"))}},
     )
     summary = summarise(result, tree, plan, src_pos[:, ankles], solved, qpos_transfer, elapsed,
                         foot_bodies, rest_heights if options.flat_feet else None, steps)
+    summary.update(geometry_figures(model, result, src_pos[:, ankles], src_pos[:, toes],
+                                    mapped_joint_turns(src, source_map)))
     com = centre_of_mass(tree, xpos, xquat)
     margin = support_margins(plan, outlines, com[:, :2])
     summary["dropped_reference_frame"] = dropped
     summary["balance"] = balance_summary(margin, options.balance)
     result = replace(result, com_margin=margin, info={**result.info, "summary": summary})
     return RunOutput(result=result, summary=summary, tree=tree, source_motion=src)
+
+
+def mapped_joint_turns(motion: Motion, source_map: SourceMap) -> np.ndarray:
+    """(F-1,) largest local rotation change of the mapped source joints between frames [rad]."""
+    mapped = sorted({motion.skeleton.index(n) for n in source_map.roles.values() if n in motion.skeleton.names})
+    if motion.num_frames < 2 or not mapped:
+        return np.zeros(max(motion.num_frames - 1, 0))
+    return largest_joint_turns(motion, mapped)
+
+
+def geometry_figures(model: mujoco.MjModel, result: RetargetResult, source_heels: np.ndarray,
+                     source_toes: np.ndarray, source_turns: np.ndarray) -> dict:
+    """Summary entries measured on the result's geometry (`validation.foot_geometry`): the feet
+    of the result and of the scaled source (heels, toes (F, 2, 3) world [m]), and hinge jumps
+    with the source's step (source_turns (F-1,) [rad])."""
+    from .summary import foot_geometry_summary
+
+    names = [result.info["foot_bodies"][0], result.info["foot_bodies"][1]]
+    feet = tuple(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, n) for n in names)
+    target = measure_feet(model, result.qpos, result.fps, feet=feet)
+    source = measure_source_feet(source_heels, source_toes, result.fps)
+    return {"foot_geometry": foot_geometry_summary(target, source),
+            "hinge_jumps": hinge_jumps(model, result.qpos, source_turns)}
 
 
 def retarget_clip(path: str | Path | None = None, options: RunOptions = RunOptions()) -> RunOutput:
