@@ -195,8 +195,8 @@ def test_json_input_with_missing_transforms_keeps_last_values(tmp_path):
                 "translation": {"x": x, "y": 0.0, "z": 0.0}, "rotation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": w}}
     messages = [
         (0, {"transforms": [tf("world", "root", 0.0)]}),
-        (10, {"transforms": [tf("world", "root", 1.0), tf("root", "tip", 0.5)]}),
-        (20, {"transforms": [tf("world", "root", 2.0)]}),
+        (10_000_000, {"transforms": [tf("world", "root", 1.0), tf("root", "tip", 0.5)]}),
+        (20_000_000, {"transforms": [tf("world", "root", 2.0)]}),
     ]
     _write_json(path, messages)
     clip = load_mcap(path)
@@ -208,7 +208,8 @@ def test_json_input_with_missing_transforms_keeps_last_values(tmp_path):
 def test_top_frame_with_several_children_becomes_the_root(tmp_path):
     path = tmp_path / "two.mcap"
     identity = np.array([1.0, 0.0, 0.0, 0.0])
-    frames = [(k * 1000, [("map", "a", [k, 0, 0], identity), ("map", "b", [0, k, 0], identity)]) for k in range(3)]
+    frames = [(k * 10_000_000, [("map", "a", [k, 0, 0], identity), ("map", "b", [0, k, 0], identity)])
+              for k in range(3)]
     _write_protobuf(path, frames)
     clip = load_mcap(path)
     assert clip.skeleton.names == ("map", "a", "b")

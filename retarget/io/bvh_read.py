@@ -22,11 +22,13 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import BvhParseError
+from .limits import MAX_ABS_VALUE, frame_time_problem, regular_file_problem
 
 POSITION_CHANNELS = ("Xposition", "Yposition", "Zposition")
 ROTATION_CHANNELS = ("Xrotation", "Yrotation", "Zrotation")
 VALID_CHANNELS = POSITION_CHANNELS + ROTATION_CHANNELS
 _CHANNEL_BY_LOWER = {c.lower(): c for c in VALID_CHANNELS}
+_UTF8_BOM = b"\xef\xbb\xbf"
 
 
 @dataclass(frozen=True)
@@ -97,11 +99,13 @@ class _Tokens:
             raise self.error(f"expected a number {context}, got {tok!r}", line) from None
         if not np.isfinite(value):
             raise self.error(f"expected a finite number {context}, got {tok!r}", line)
+        if abs(value) > MAX_ABS_VALUE:
+            raise self.error(f"{tok} {context} is beyond +-{MAX_ABS_VALUE:g} (not a capture's length)", line)
         return value
 
 
 class _Hierarchy:
-    """Recursive-descent parser filling flat joint lists."""
+    """Parser of the HIERARCHY filling flat joint lists (depth-first file order)."""
 
     def __init__(self, tokens: _Tokens):
         self.tok = tokens
@@ -139,19 +143,16 @@ class _Hierarchy:
         self.offsets[index] = tuple(self.tok.number(f"in the OFFSET of {name!r}") for _ in range(3))
 
     def _joint(self, parent: int) -> None:
-        name, line = self.tok.next("a joint name")
-        if name in ("{", "}"):
-            raise self.tok.error(f"expected a joint name, got {name!r}", line)
-        index = self._add(name, line, parent, end_site=False)
-        open_line = self.tok.expect("{", f"after joint {name!r}")
-        self._offset(index, name)
-        self.channels[index] = self._channels(name)
-        while True:
+        """The joint whose name comes next and everything inside it, with an explicit stack of
+        open joints (no recursion: a chain thousands of joints deep is still read)."""
+        open_joints = [self._open_joint(parent)]  # (index, name, line of its '{')
+        while open_joints:
+            index, name, open_line = open_joints[-1]
             tok, at = self.tok.next(f"'}}' closing joint {name!r} (opened at line {open_line})")
             if tok == "}":
-                return
-            if tok == "JOINT":
-                self._joint(parent=index)
+                open_joints.pop()
+            elif tok == "JOINT":
+                open_joints.append(self._open_joint(index))
             elif tok == "End":
                 self._end_site(index, at)
             elif tok == "MOTION":
@@ -159,10 +160,21 @@ class _Hierarchy:
             else:
                 raise self.tok.error(f"expected JOINT, End Site or '}}' in joint {name!r}, got {tok!r}", at)
 
+    def _open_joint(self, parent: int) -> tuple[int, str, int]:
+        """Read `name { OFFSET .. CHANNELS ..` of a joint; returns (index, name, line of '{')."""
+        name, line = self.tok.next("a joint name")
+        if name in ("{", "}"):
+            raise self.tok.error(f"expected a joint name, got {name!r}", line)
+        index = self._add(name, line, parent, end_site=False)
+        open_line = self.tok.expect("{", f"after joint {name!r}")
+        self._offset(index, name)
+        self.channels[index] = self._channels(name)
+        return index, name, open_line
+
     def _channels(self, name: str) -> tuple[str, ...]:
         self.tok.expect("CHANNELS", f"after the OFFSET of {name!r}")
         count_tok, line = self.tok.next(f"the channel count of {name!r}")
-        if not count_tok.isdigit() or int(count_tok) > 6:
+        if not _is_whole_number(count_tok) or int(count_tok) > 6:
             raise self.tok.error(f"expected a channel count 0..6 for {name!r}, got {count_tok!r}", line)
         chans = []
         for _ in range(int(count_tok)):
@@ -193,7 +205,14 @@ class _Hierarchy:
             raise self.tok.error(f"expected '}}' closing the End Site opened at line {open_line}, got {tok!r}", at)
 
 
+def _is_whole_number(text: str) -> bool:
+    """ASCII digits only: `str.isdigit` also accepts '³' and '²', which `int` then refuses."""
+    return text.isascii() and text.isdigit()
+
+
 def _decode(path: str, data: bytes) -> str:
+    if data.startswith(_UTF8_BOM):
+        data = data[len(_UTF8_BOM):]  # Windows editors write it; it is not part of the text
     if not data.strip():
         raise BvhParseError(path, "empty file (expected a BVH HIERARCHY)", 1)
     head = data[:4096]
@@ -226,7 +245,7 @@ def _motion_header(path: str, lines: list[str], start: int) -> tuple[int, float,
         raise BvhParseError(path, "truncated MOTION header: expected 'Frames:' and 'Frame Time:'", len(lines))
     (frames_line, frames_no), (time_line, time_no) = found
     frames_text = _header_value(path, frames_line, frames_no, "Frames")
-    if not frames_text.isdigit():
+    if not _is_whole_number(frames_text):
         raise BvhParseError(path, f"expected a whole number of frames, got {frames_text!r}", frames_no)
     frames = int(frames_text)
     if frames == 0:
@@ -236,8 +255,9 @@ def _motion_header(path: str, lines: list[str], start: int) -> tuple[int, float,
         frame_time = float(time_text)
     except ValueError:
         raise BvhParseError(path, f"expected a number for Frame Time, got {time_text!r}", time_no) from None
-    if not np.isfinite(frame_time) or frame_time <= 0:
-        raise BvhParseError(path, f"Frame Time must be a positive number of seconds, got {time_text}", time_no)
+    problem = frame_time_problem(frame_time)
+    if problem is not None:
+        raise BvhParseError(path, f"Frame Time {problem}", time_no)
     return frames, frame_time, index
 
 
@@ -258,7 +278,7 @@ def _motion_values(path: str, lines: list[str], start: int, frames: int, width: 
         values = np.array(text.split(), dtype=float)
     except ValueError:
         values = None
-    if values is None or not np.all(np.isfinite(values)):
+    if values is None or not np.all(np.abs(values) <= MAX_ABS_VALUE):  # also False for NaN
         _raise_bad_value(path, rows)
     return values.reshape(frames, width)
 
@@ -272,6 +292,9 @@ def _raise_bad_value(path: str, rows: list[tuple[int, str]]) -> None:
                 raise BvhParseError(path, f"non-numeric motion value {tok!r}", number) from None
             if not ok:
                 raise BvhParseError(path, f"motion value {tok!r} is not finite (NaN or infinite)", number)
+            if abs(float(tok)) > MAX_ABS_VALUE:
+                raise BvhParseError(path, f"motion value {tok} is beyond +-{MAX_ABS_VALUE:g} "
+                                          "(no capture's length or angle in degrees comes near it)", number)
     raise AssertionError("unreachable: a bad value was detected but not located")
 
 
@@ -301,6 +324,9 @@ def parse_bvh_text(path: str, text: str) -> RawBvh:
 def read_bvh_raw(path: str | Path) -> RawBvh:
     """Read and parse a BVH file without any unit or axis conversion."""
     path = str(path)
+    problem = regular_file_problem(path)
+    if problem is not None:
+        raise BvhParseError(path, problem)
     try:
         data = Path(path).read_bytes()
     except OSError as exc:

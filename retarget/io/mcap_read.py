@@ -43,6 +43,7 @@ from mcap.stream_reader import CRCValidationError, StreamReader, breakup_chunk
 from mcap_protobuf.decoder import DecoderFactory
 
 from ..errors import McapReadError, RetargetError
+from .limits import MAX_ABS_VALUE, fps_problem, regular_file_problem
 from ..skeleton import Motion, Skeleton
 from ..units import basis_to_zup, conjugate_quats
 
@@ -149,8 +150,19 @@ def _check_chunk_size(path: str, chunk: Chunk) -> None:
         raise McapReadError(path, f"corrupted MCAP: a chunk declares {declared} uncompressed bytes")
 
 
-def _scan(path: str, stream: BinaryIO, size: int, topic: str | None) -> _Scan:
-    """Read every record once, checking CRCs; raises McapReadError on any damage."""
+def _truncated(path: str, at: int, size: int, complete_end: bool) -> McapReadError:
+    if not complete_end:
+        return McapReadError(path, f"truncated MCAP: the file ends at byte {size} inside a record (read up to byte "
+                                   f"{at}) and lacks the closing footer and magic: cut short by an "
+                                   f"interrupted copy or recording?")
+    return McapReadError(path, f"corrupted MCAP: a record runs past its space (at byte {at} of {size})")
+
+
+def _scan(path: str, stream: BinaryIO, size: int, topic: str | None, complete_end: bool) -> _Scan:
+    """Read every record once, checking CRCs; raises McapReadError on any damage.
+
+    complete_end: the file ends with the MCAP magic (else a damage is reported as a cut).
+    """
     scan = _Scan()
     stream = _ClampedReader(stream, size)
     reader = StreamReader(stream, emit_chunks=True, validate_crcs=True, record_size_limit=size)
@@ -186,9 +198,8 @@ def _scan(path: str, stream: BinaryIO, size: int, topic: str | None) -> _Scan:
                 take(record)
     except McapReadError:
         raise
-    except EndOfFile:
-        raise McapReadError(path, f"truncated or corrupted MCAP: a record runs past the end of the file "
-                                  f"(at byte {stream.tell()} of {size}, before the footer)") from None
+    except (EndOfFile, struct.error):  # struct: a record's fields cut short by the end of the file
+        raise _truncated(path, stream.tell(), size, complete_end) from None
     except CRCValidationError as exc:
         raise McapReadError(path, f"corrupted MCAP: {exc}") from None
     except _DAMAGE_ERRORS as exc:
@@ -261,7 +272,14 @@ def _xyz(obj: Any, keys: str, default: tuple) -> tuple:
     values = tuple(obj[k] for k in keys)
     if not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values):
         raise TypeError(f"non-numeric {keys} components {values}")
-    return tuple(float(v) for v in values)
+    out = []
+    for value in values:
+        try:
+            out.append(float(value))
+        except OverflowError:  # a JSON integer of hundreds of digits
+            raise ValueError(f"{keys} component {str(value)[:20]}... ({len(str(value))} digits) is beyond "
+                             f"+-{MAX_ABS_VALUE:g}") from None
+    return tuple(out)
 
 
 def _json_transforms(message: Any) -> list[_Transform]:
@@ -305,6 +323,7 @@ def _frames(path: str, scan: _Scan, channels: list[Channel]) -> tuple[np.ndarray
                                           f"{type(exc).__name__}: {exc}") from None
             timed.append((log_time, index, transforms))
     timed.sort(key=lambda item: (item[0], item[1]))
+    _check_distinct_times(path, channels[0].topic, timed)
     times: list[int] = []
     frames: list[dict[str, tuple]] = []
     for log_time, _, transforms in timed:
@@ -315,7 +334,26 @@ def _frames(path: str, scan: _Scan, channels: list[Channel]) -> tuple[np.ndarray
             frames[-1][child] = (parent, t, q)
     if not any(frames):
         raise McapReadError(path, f"topic {channels[0].topic!r} holds messages but no transforms")
-    return np.array(times, dtype=np.int64), frames
+    # Relative to the first frame: MCAP log times are unsigned 64-bit and may pass 2^63.
+    return np.array([t - times[0] for t in times], dtype=np.int64), frames
+
+
+def _check_distinct_times(path: str, topic: str, timed: list[tuple[int, int, list[_Transform]]]) -> None:
+    """Refuse a clip whose messages all share one log time while giving a frame id several
+    different transforms: frames without timestamps, which would collapse into one frame."""
+    if len(timed) < 2 or timed[0][0] != timed[-1][0]:
+        if timed and timed[-1][0] - timed[0][0] >= 2**63:
+            raise McapReadError(path, f"topic {topic!r}: the log times span {timed[-1][0] - timed[0][0]} ns, "
+                                      "beyond 2^63 ns (292 years)")
+        return
+    seen: dict[str, tuple] = {}
+    for _, _, transforms in timed:
+        for parent, child, t, q in transforms:
+            if seen.setdefault(child, (parent, t, q)) != (parent, t, q):
+                raise McapReadError(path, f"topic {topic!r}: all {len(timed)} messages share one log time "
+                                          f"({timed[0][0]} ns) but give frame {child!r} different transforms: "
+                                          "several frames without timestamps cannot be told apart "
+                                          "(expected one log time per frame)")
 
 
 def _hierarchy(path: str, topic: str, frames: list[dict[str, tuple]]) -> tuple[str, list[str], dict[str, str]]:
@@ -368,10 +406,15 @@ def _fps(path: str, topic: str, times: np.ndarray) -> float:
         raise McapReadError(
             path,
             f"topic {topic!r}: irregular frame times: median step {median / 1e6:.3f} ms but step {worst} "
-            f"(at {times[worst] / 1e9:.6f} s) is {steps[worst] / 1e6:.3f} ms; every step must be within "
+            f"(at +{times[worst] / 1e9:.6f} s) is {steps[worst] / 1e6:.3f} ms; every step must be within "
             f"{FRAME_STEP_TOLERANCE:.0%} of the median (dropped or duplicated frames?)",
         )
-    return (len(times) - 1) * 1e9 / float(times[-1] - times[0])
+    fps = (len(times) - 1) * 1e9 / float(times[-1] - times[0])
+    problem = fps_problem(fps)
+    if problem is not None:
+        raise McapReadError(path, f"topic {topic!r}: the log times give a frame rate of {problem} "
+                                  f"(median step {median:.6g} ns)")
+    return fps
 
 
 def _motion(path: str, topic: str, times: np.ndarray, frames: list[dict[str, tuple]], scale: float) -> Motion:
@@ -392,10 +435,9 @@ def _motion(path: str, topic: str, times: np.ndarray, frames: list[dict[str, tup
             trans[k, j] = t
             quat_xyzw[k, j] = q
             present[k, j] = True
+    _check_values(path, topic, names, times, trans, quat_xyzw, present)
     trans = _fill(trans, present) * scale
     quat_xyzw = _fill(quat_xyzw, present)
-    if not (np.all(np.isfinite(trans)) and np.all(np.isfinite(quat_xyzw))):
-        raise McapReadError(path, f"topic {topic!r}: non-finite translation or rotation values")
     quat = quat_xyzw[..., [3, 0, 1, 2]]
     norms = np.linalg.norm(quat, axis=-1, keepdims=True)
     # An all-zero quaternion is an unset protobuf field: identity, as Foxglove shows it.
@@ -408,6 +450,36 @@ def _motion(path: str, topic: str, times: np.ndarray, frames: list[dict[str, tup
     end_site[0] = False
     skeleton = Skeleton(tuple(names), parents, trans[0], end_site)
     return Motion(skeleton, _fps(path, topic, times), trans[:, 0], quat, trans if moving else None)
+
+
+#: Quaternion norms accepted (then normalised): ROS tf2 already refuses a norm off 1 by more
+#: than 1 %; a factor of 2 is no rounding of a unit quaternion but another number entirely.
+QUAT_NORM_RANGE = (0.5, 2.0)
+
+
+def _check_values(path: str, topic: str, names: list[str], times: np.ndarray, trans: np.ndarray,
+                  quat_xyzw: np.ndarray, present: np.ndarray) -> None:
+    """Refuse non-finite or absurd numbers as read: translations (F, J, 3) [file units] beyond
+    `MAX_ABS_VALUE`, rotations (F, J, 4) whose norm is outside `QUAT_NORM_RANGE` (all-zero
+    rotations are unset fields, read as identity)."""
+    def where(k: int, j: int) -> str:
+        return f"topic {topic!r}: frame {names[j]!r} at log time +{times[k] / 1e9:.6f} s"
+
+    bad = ~(np.abs(trans) <= MAX_ABS_VALUE) & present[..., None]  # NaN compares False
+    if bad.any():
+        k, j, c = np.argwhere(bad)[0]
+        raise McapReadError(path, f"{where(k, j)}: translation {'xyz'[c]} = {trans[k, j, c]!r} is not a finite "
+                                  f"number within +-{MAX_ABS_VALUE:g}")
+    biggest = np.max(np.abs(quat_xyzw), axis=-1)
+    finite = np.all(np.isfinite(quat_xyzw), axis=-1)
+    safe = np.where(finite & (biggest > 0), biggest, 1.0)
+    norms = np.where(finite, np.linalg.norm(quat_xyzw / safe[..., None], axis=-1) * safe, np.nan)
+    lo, hi = QUAT_NORM_RANGE
+    bad = present & (biggest > 0) & ~((norms >= lo) & (norms <= hi))
+    if bad.any():
+        k, j = np.argwhere(bad)[0]
+        raise McapReadError(path, f"{where(k, j)}: rotation (x, y, z, w) = {tuple(quat_xyzw[k, j].tolist())} has "
+                                  f"norm {norms[k, j]:.6g}; expected a unit quaternion (norm {lo:g} to {hi:g})")
 
 
 def _to_zup(motion: Motion, basis: np.ndarray) -> Motion:
@@ -437,6 +509,9 @@ def load_mcap(path: str | Path, topic: str | None = None, scale: float | None = 
         raise McapReadError(path_text, f"scale must be a positive number of metres per unit, got {scale!r}")
     up_axis = "Z" if up is None else str(up).upper()
     basis = basis_to_zup(up_axis)  # UnknownNameError listing the valid axes
+    problem = regular_file_problem(path)
+    if problem is not None:
+        raise McapReadError(path_text, problem)
     try:
         handle = open(path, "rb")
     except OSError as exc:
@@ -445,13 +520,15 @@ def load_mcap(path: str | Path, topic: str | None = None, scale: float | None = 
         head = handle.read(len(_MAGIC))
         handle.seek(0, 2)
         size = handle.tell()
+        handle.seek(max(size - len(_MAGIC), 0))
+        complete_end = size >= 2 * len(_MAGIC) and handle.read(len(_MAGIC)) == _MAGIC
         handle.seek(0)
         if size == 0:
             raise McapReadError(path_text, "empty file, not an MCAP file")
         if head != _MAGIC:
             raise McapReadError(path_text, f"not an MCAP file (starts with {head!r}, expected the MCAP magic "
                                            f"{_MAGIC!r})")
-        scan = _scan(path_text, handle, size, topic)
+        scan = _scan(path_text, handle, size, topic, complete_end)
     channels = _select_channels(path_text, scan, topic)
     schema_name = scan.schemas[channels[0].schema_id].name
     times, frames = _frames(path_text, scan, channels)
