@@ -3,10 +3,14 @@
 from __future__ import annotations
 
 import json
+import sys
 from pathlib import Path
 
+from retarget.atomic import check_distinct, check_writable
 from retarget.cleanup import cleanup_file
-from retarget.errors import RetargetError
+from retarget.errors import OutputPathError
+from retarget.progress import progress_reporting
+from retarget.warmup import warm_up_solver
 
 from .main import add_command
 from .options import add_reader_options
@@ -29,9 +33,13 @@ def register(subparsers) -> None:
 
 def run(args) -> int:
     if args.output.suffix.lower() != ".bvh":
-        raise RetargetError(f"{args.output}: cleanup writes BVH; expected a .bvh output, got {args.output.suffix!r}")
-    out = cleanup_file(args.clip, args.output, scale=args.scale, up=args.up,
-                       map_path=str(args.map) if args.map else None)
+        raise OutputPathError(args.output, f"cleanup writes BVH; expected a .bvh output, got {args.output.suffix!r}")
+    check_writable(args.output)
+    check_distinct([args.output], [args.clip] + ([args.map] if args.map else []))
+    warm_up_solver(sys.stderr)
+    with progress_reporting(sys.stderr, args.json, "retarget cleanup"):
+        out = cleanup_file(args.clip, args.output, scale=args.scale, up=args.up,
+                           map_path=str(args.map) if args.map else None)
     if args.json:
         print(json.dumps(out.summary))
         return 0

@@ -25,6 +25,8 @@ def register(subparsers) -> None:
     parser = add_command(subparsers, "inspect", help="describe a BVH or MCAP clip", description=DESCRIPTION)
     parser.add_argument("clip", nargs="?", default=str(sample_path()), metavar="CLIP", help="clip file (.bvh, .mcap)")
     add_reader_options(parser)
+    parser.add_argument("--topic", default=None,
+                        help="MCAP input: the FrameTransforms topic (None: the one with the most messages)")
     parser.add_argument("--json", action="store_true", help="print one JSON object instead of text")
     parser.set_defaults(handler=run)
 
@@ -116,6 +118,8 @@ def format_text(info: dict, scale_given: bool, up_given: bool) -> str:
 
 def run(args: argparse.Namespace) -> int:
     options = {key: value for key, value in (("scale", args.scale), ("up", args.up)) if value is not None}
+    if args.topic is not None and Path(args.clip).suffix.lower() == ".mcap":  # as `run`: BVH has no topics
+        options["topic"] = args.topic
     clip = load_clip(args.clip, **options)
     info = describe(clip, matched_joint_map(clip.skeleton.names, args.map))
     if args.json:

@@ -17,6 +17,17 @@ from retarget.errors import RetargetError
 
 SUBCOMMANDS = ["inspect", "run", "cleanup", "validate", "batch"]
 
+#: Exit codes (README "Exit codes"): 0 done (validation passed), 1 validation failed, 2 bad
+#: input or request (nothing was written), 3 an output could not be written (disk full, I/O
+#: error; nothing was left behind), 130 interrupted.
+EXIT_BAD_INPUT = 2
+EXIT_WRITE_FAILED = 3
+
+
+def one_line(text: str) -> str:
+    """A message on one line: the lines of a multi-line one (a compiler's report) joined by ' | '."""
+    return " | ".join(line.strip() for line in text.splitlines() if line.strip())
+
 
 class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
     """Shows every option's default and keeps the description's line breaks."""
@@ -46,8 +57,12 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return int(args.handler(args))
     except RetargetError as exc:
-        print(f"retarget {args.command}: error: {exc}", file=sys.stderr)
-        return 2
+        print(f"retarget {args.command}: error: {one_line(str(exc))}", file=sys.stderr)
+        return int(getattr(exc, "exit_code", EXIT_BAD_INPUT))
+    except OSError as exc:  # the system refused a read or write no check foresaw (I/O error, disk full)
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"retarget {args.command}: error: {where}{one_line(exc.strerror or str(exc))}", file=sys.stderr)
+        return EXIT_WRITE_FAILED
     except KeyboardInterrupt:
         print(f"retarget {args.command}: interrupted", file=sys.stderr)
         return 130

@@ -7,10 +7,11 @@ import sys
 from pathlib import Path
 
 from retarget.export import check_output_paths, write_outputs
-from retarget.ik import kernels_cached
 from retarget.pipeline import retarget_clip
+from retarget.progress import progress_reporting
 from retarget.resources import sample_path
 from retarget.summary import format_summary
+from retarget.warmup import warm_up_solver
 
 from .main import add_command
 from .options import add_reader_options, add_run_options, run_options_from_args
@@ -47,14 +48,16 @@ def validation_payload(result, target):
 
 def run(args) -> int:
     options = run_options_from_args(args)
-    outputs = check_output_paths(args.output or [default_output(Path(args.clip), Path(args.target))])
-    if not kernels_cached():
-        print("retarget: compiling the CCD solver (first run only, about half a minute)...", file=sys.stderr)
-    run_out = retarget_clip(args.clip, options)
+    inputs = [args.clip, args.target] + ([args.map] if args.map else [])
+    outputs = check_output_paths(args.output or [default_output(Path(args.clip), Path(args.target))], inputs)
+    warm_up_solver(sys.stderr)  # compile time stays out of the summary's "solved in" figure
+    with progress_reporting(sys.stderr, args.json, "retarget run"):
+        run_out = retarget_clip(args.clip, options)
     summary = dict(run_out.summary)
     per_frame = None
     if args.validate:
-        verdict, per_frame = validation_payload(run_out.result, args.target)
+        with progress_reporting(sys.stderr, args.json, "retarget run"):
+            verdict, per_frame = validation_payload(run_out.result, args.target)
         summary["validation"] = verdict
     mcap = {"encoding": args.mcap_encoding, "include_source": args.mcap_source, "validation": per_frame}
     written = write_outputs(run_out.result, run_out.tree, outputs, mcap_options=mcap)

@@ -6,7 +6,8 @@ import json
 import sys
 from pathlib import Path
 
-from retarget.atomic import atomic_write_text
+from retarget.atomic import atomic_write_text, check_distinct, check_writable
+from retarget.progress import progress_reporting
 from retarget.validation import load_config, load_result_file, to_json, validate_result
 
 from .main import add_command
@@ -48,12 +49,19 @@ def run(args) -> int:
     if args.no_rollout:
         config = config.without_rollout()
     result_path = Path(args.result)
+    outputs = [p for p in (args.output, None if args.plot is None else _plot_path(args.plot, result_path))
+               if p is not None]
+    for path in outputs:
+        check_writable(path)
+    inputs = [result_path] + [p for p in (args.target, args.config) if p is not None]
+    check_distinct(outputs, inputs)
     result = load_result_file(result_path)
     if args.plot is not None:
         from retarget.validation.plot import require_matplotlib
 
         require_matplotlib()  # fail on a missing matplotlib before the work, not after
-    report, facts = validate_result(result, args.target, config)
+    with progress_reporting(sys.stderr, args.json, "retarget validate"):
+        report, facts = validate_result(result, args.target, config)
     payload = to_json(report)
     payload["input"] = {"result": str(result_path), **facts}
     if args.output is not None:

@@ -80,3 +80,23 @@ class SolverInputError(ValidationError):
 
 class ResourceMissingError(RetargetError):
     """A data file that should ship with the package is missing from the installation."""
+
+
+class OutputPathError(RetargetError):
+    """An output that cannot be written where asked (a folder, under a plain file, an unwritable
+    folder, given twice, or the input itself); found before any work is done."""
+
+    def __init__(self, path: str | Path, message: str):
+        self.path = str(path)
+        super().__init__(f"{self.path}: {message}")
+
+
+class OutputWriteError(RetargetError):
+    """Writing an output failed midway (disk full, quota, I/O error); nothing is left under its
+    name. The CLI exits with `exit_code` (3) rather than 2: the input was fine."""
+
+    exit_code = 3
+
+    def __init__(self, path: str | Path, message: str):
+        self.path = str(path)
+        super().__init__(f"{self.path}: cannot write: {message}; nothing was written")

@@ -8,7 +8,8 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from .errors import RetargetError
+from .atomic import check_distinct, check_writable
+from .errors import OutputPathError, OutputWriteError, RetargetError
 from .mjcf import KinematicTree
 from .result import RetargetResult, save_npz
 from .skeleton import Motion, Skeleton
@@ -57,25 +58,43 @@ def result_to_motion(result: RetargetResult, tree: KinematicTree) -> Motion:
                   local_rotations=local)
 
 
-def check_output_paths(paths: Sequence[str | Path]) -> list[Path]:
-    """Validate output extensions before any work is done."""
+def check_output_paths(paths: Sequence[str | Path], inputs: Sequence[str | Path] = ()) -> list[Path]:
+    """Check outputs before any work is done: known extensions, each writable where asked
+    (`retarget.atomic.check_writable`), none given twice, none equal to an input."""
     out = []
     for path in paths:
         path = Path(path)
         if path.suffix.lower() not in OUTPUT_FORMATS:
-            raise RetargetError(
-                f"{path}: unknown output format {path.suffix or '(none)'!r}; valid: {', '.join(OUTPUT_FORMATS)}"
+            raise OutputPathError(
+                path, f"unknown output format {path.suffix or '(none)'!r}; valid: {', '.join(OUTPUT_FORMATS)}"
             )
-        out.append(path)
+        out.append(check_writable(path))
+    check_distinct(out, inputs)
     return out
 
 
 def write_outputs(result: RetargetResult, tree: KinematicTree, paths: Sequence[str | Path],
                   mcap_options: dict | None = None, bvh_options: dict | None = None) -> list[Path]:
-    """Write `result` to every path, the format following its extension; returns the paths."""
-    written = []
-    for path in check_output_paths(paths):
-        suffix = path.suffix.lower()
+    """Write `result` to every path, the format following its extension; returns the paths.
+
+    All or nothing: when one output fails, those already written by this call are removed.
+    """
+    written: list[Path] = []
+    try:
+        for path in check_output_paths(paths):
+            _write_one(result, tree, path, mcap_options, bvh_options)
+            written.append(path)
+    except BaseException:
+        for path in written:
+            path.unlink(missing_ok=True)
+        raise
+    return written
+
+
+def _write_one(result: RetargetResult, tree: KinematicTree, path: Path, mcap_options: dict | None,
+               bvh_options: dict | None) -> None:
+    suffix = path.suffix.lower()
+    try:
         if suffix == ".npz":
             save_npz(path, result)
         elif suffix == ".bvh":
@@ -87,5 +106,5 @@ def write_outputs(result: RetargetResult, tree: KinematicTree, paths: Sequence[s
             from .io.mcap import write_result_mcap
 
             write_result_mcap(path, result, **(mcap_options or {}))
-        written.append(path)
-    return written
+    except OSError as exc:  # the MCAP writer's own temporary file (disk full, I/O error)
+        raise OutputWriteError(path, exc.strerror or str(exc)) from None

@@ -13,6 +13,8 @@ source_parents (Js,), source_pos (F, Js, 3) world [m] of the scaled source, and 
 from __future__ import annotations
 
 import json
+import zipfile
+import zlib
 from dataclasses import dataclass, field
 from enum import IntEnum
 from pathlib import Path
@@ -156,42 +158,129 @@ def save_npz(path: str | Path, result: RetargetResult) -> None:
 REQUIRED_KEYS = ("fps", "qpos", "joint_names", "body_names", "body_pos", "contacts", "support",
                  "effector_names", "effector_error", "target_model", "target_sha256")
 
+#: What each key must hold: (dtype kinds, number of dimensions, may hold NaN). Kinds are numpy's:
+#: f float, i/u integer, b bool, U unicode string. Shapes across keys are checked by
+#: `RetargetResult` (F frames, B bodies, E effectors, Js source joints).
+_STRINGS, _INTS, _NUMBERS = "U", "iu", "fiu"
+KEY_SPECS: dict[str, tuple[str, int, bool]] = {
+    "fps": (_NUMBERS, 0, False),
+    "qpos": (_NUMBERS, 2, False),
+    "joint_names": (_STRINGS, 1, False),
+    "body_names": (_STRINGS, 1, False),
+    "body_parents": (_INTS, 1, False),
+    "body_pos": (_NUMBERS, 3, False),
+    "body_quat": (_NUMBERS, 3, False),
+    "contacts": ("b", 2, False),
+    "support": (_INTS, 1, False),
+    "effector_names": (_STRINGS, 1, False),
+    "effector_error": (_NUMBERS, 2, False),
+    "effector_targets": (_NUMBERS, 3, False),
+    "target_model": (_STRINGS, 0, False),
+    "target_sha256": (_STRINGS, 0, False),
+    "source_path": (_STRINGS, 0, False),
+    "joint_map": (_STRINGS, 0, False),
+    "info_json": (_STRINGS, 0, False),
+    "source_names": (_STRINGS, 1, False),
+    "source_parents": (_INTS, 1, False),
+    "source_pos": (_NUMBERS, 3, False),
+    "com_margin": (_NUMBERS, 1, True),  # NaN in flight
+}
+_KIND_WORDS = {"U": "strings", "iu": "integers", "fiu": "numbers", "b": "booleans"}
+_ZIP_DAMAGE = (OSError, ValueError, EOFError, zipfile.BadZipFile, zlib.error, KeyError)
+
+
+def _describe(arr: np.ndarray) -> str:
+    return f"a {arr.ndim}-d {arr.dtype} array of shape {arr.shape}"
+
+
+def _read_key(path: Path, data, key: str) -> np.ndarray:
+    """One array of the archive, checked against `KEY_SPECS` (ParseError naming the key)."""
+    kinds, ndim, nan_ok = KEY_SPECS[key]
+    try:
+        arr = data[key]
+    except ValueError as exc:  # an object array: refused, loading it would run pickled code
+        raise ParseError(path, f"key {key!r}: cannot be loaded ({exc})") from None
+    except _ZIP_DAMAGE as exc:
+        raise ParseError(path, f"key {key!r}: damaged archive member ({type(exc).__name__}: {exc})") from None
+    if arr.dtype.kind not in kinds or arr.ndim != ndim:
+        dims = "a scalar (0-d array)" if ndim == 0 else f"a {ndim}-d array"
+        raise ParseError(path, f"key {key!r}: expected {dims} of {_KIND_WORDS[kinds]}, got {_describe(arr)}")
+    if arr.dtype.kind == "f" and not nan_ok and not np.all(np.isfinite(arr)):
+        bad = tuple(int(i) for i in np.argwhere(~np.isfinite(arr))[0]) if arr.ndim else ()
+        raise ParseError(path, f"key {key!r}: expected finite numbers, got {arr[bad]!r} at index {bad}")
+    if arr.dtype.kind == "f" and nan_ok and np.any(np.isinf(arr)):
+        raise ParseError(path, f"key {key!r}: expected finite numbers or NaN, got infinite entries")
+    return arr
+
 
 def load_npz(path: str | Path) -> RetargetResult:
-    """Read an NPZ written by `save_npz`; raises `ParseError` naming missing keys."""
+    """Read an NPZ written by `save_npz`; every problem is a one-line `ParseError` naming the file
+    and the key (missing, wrong type or shape, non-finite, undecodable)."""
     path = Path(path)
+    from .io.limits import fps_problem, regular_file_problem
+
+    problem = regular_file_problem(path)
+    if problem is not None:
+        raise ParseError(path, problem)
+    if path.stat().st_size == 0:
+        raise ParseError(path, "empty file (0 bytes), expected an NPZ result")
     try:
         data = np.load(path, allow_pickle=False)
-    except (OSError, ValueError) as exc:
-        raise ParseError(path, f"not a readable NPZ file ({exc})") from None
+    except _ZIP_DAMAGE as exc:
+        raise ParseError(path, f"not a readable NPZ file ({type(exc).__name__}: {exc})") from None
+    if not isinstance(data, np.lib.npyio.NpzFile):
+        raise ParseError(path, f"holds a single array ({_describe(data)}), not an NPZ archive of named arrays "
+                               "(a .npy file renamed .npz?)")
     with data:
         missing = [k for k in REQUIRED_KEYS if k not in data.files]
         if missing:
             raise ParseError(path, f"not a retarget result: missing keys {missing}; found {sorted(data.files)}")
-        f, b = data["body_pos"].shape[:2]
-        e = len(data["effector_names"])
-        get = lambda key, default: data[key] if key in data.files else default  # noqa: E731
-        has_source = "source_pos" in data.files
+        arrays = {key: _read_key(path, data, key) for key in KEY_SPECS if key in data.files}
+    fps = float(arrays["fps"])
+    problem = fps_problem(fps)
+    if problem is not None:
+        raise ParseError(path, f"key 'fps': {problem}")
+    support = arrays["support"]
+    if support.size and not np.all(np.isin(support, [s.value for s in Support])):
+        raise ParseError(path, f"key 'support': expected codes {[s.value for s in Support]}, got "
+                               f"{sorted(set(support.tolist()) - {s.value for s in Support})[:5]}")
+    try:
+        info = json.loads(str(arrays.get("info_json", "{}")))
+    except json.JSONDecodeError as exc:
+        raise ParseError(path, f"key 'info_json': not JSON ({exc})") from None
+    if not isinstance(info, dict):
+        raise ParseError(path, f"key 'info_json': expected a JSON object, got {type(info).__name__}")
+    source_keys = [k for k in ("source_names", "source_parents", "source_pos") if k in arrays]
+    if source_keys and len(source_keys) != 3:
+        raise ParseError(path, f"keys {source_keys} come without the other source_* keys; expected all three or none")
+    f, b = arrays["body_pos"].shape[:2]
+    e = len(arrays["effector_names"])
+    get = arrays.get
+    has_source = bool(source_keys)
+    try:
         return RetargetResult(
-            fps=float(data["fps"]),
-            qpos=data["qpos"],
-            joint_names=tuple(data["joint_names"].tolist()),
-            body_names=tuple(data["body_names"].tolist()),
+            fps=fps,
+            qpos=arrays["qpos"],
+            joint_names=tuple(arrays["joint_names"].tolist()),
+            body_names=tuple(arrays["body_names"].tolist()),
             body_parents=get("body_parents", np.full(b, -1)),
-            body_pos=data["body_pos"],
+            body_pos=arrays["body_pos"],
             body_quat=get("body_quat", np.tile([1.0, 0, 0, 0], (f, b, 1))),
-            contacts=data["contacts"],
-            support=data["support"],
-            effector_names=tuple(data["effector_names"].tolist()),
-            effector_error=data["effector_error"],
+            contacts=arrays["contacts"],
+            support=arrays["support"],
+            effector_names=tuple(arrays["effector_names"].tolist()),
+            effector_error=arrays["effector_error"],
             effector_targets=get("effector_targets", np.zeros((f, e, 3))),
-            target_model=str(data["target_model"]),
-            target_sha256=str(data["target_sha256"]),
+            target_model=str(arrays["target_model"]),
+            target_sha256=str(arrays["target_sha256"]),
             source_path=str(get("source_path", "")),
             joint_map=str(get("joint_map", "")),
-            source_names=tuple(data["source_names"].tolist()) if has_source else (),
-            source_parents=data["source_parents"] if has_source else None,
-            source_pos=data["source_pos"] if has_source else None,
-            com_margin=data["com_margin"] if "com_margin" in data.files else None,
-            info=json.loads(str(get("info_json", "{}"))),
+            source_names=tuple(arrays["source_names"].tolist()) if has_source else (),
+            source_parents=arrays["source_parents"] if has_source else None,
+            source_pos=arrays["source_pos"] if has_source else None,
+            com_margin=get("com_margin"),
+            info=info,
         )
+    except ValidationError as exc:  # shapes that do not agree across keys
+        key = exc.what.rsplit(".", 1)[-1]
+        raise ParseError(path, f"key {key!r}: expected {exc.expected}, got {exc.actual}") from None

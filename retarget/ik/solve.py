@@ -7,6 +7,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from .. import progress
 from ..conventions import quat_to_matrix
 from ..errors import SolverInputError, UnknownNameError
 from ..mjcf import KinematicTree, scalar_joint_columns
@@ -16,6 +17,9 @@ from .plan import build_plan, free_subtree_bodies, model_arrays
 from .problem import Bounce, Effector, IKResult, Order, PriorityMode, SolverOptions
 
 _BOUNCE_CODE = {Bounce.NONE: 0, Bounce.BOUNCE: 1, Bounce.SMART: 2}
+#: With a progress reporter listening (a terminal), long clips are solved in runs of this many
+#: frames (about half a second each) and reported after each; the result is the same.
+PROGRESS_CHUNK_FRAMES = 500
 
 
 def _array(name: str, value, shape: tuple[int, ...], shape_text: str) -> np.ndarray:
@@ -66,7 +70,18 @@ def solve(tree: KinematicTree, effectors: Sequence[Effector], target_pos, target
     nf, ne, nq = p.targets.shape[0], p.targets.shape[1], tree.nq
     qout, err, oerr = np.zeros((nf, nq)), np.zeros((nf, ne)), np.zeros((nf, ne))
     iters, succ = np.zeros(nf, dtype=np.int64), np.zeros(nf, dtype=np.bool_)
-    solve_frames(*p.kernel_args, p.qinit, p.state, qout, err, oerr, iters, succ)
+    # Restarts seed by the frame's index within the call: only without them is a split exact.
+    if progress.active() and nf > PROGRESS_CHUNK_FRAMES and options.restarts == 0:
+        head, per_frame, tail = p.kernel_args[:5], p.kernel_args[5:11], p.kernel_args[11:]
+        for a, b in progress.chunks("solving", nf, PROGRESS_CHUNK_FRAMES):
+            qinit = p.qinit[a:b]
+            if options.warm_start and a > 0:  # the chunk's first frame starts where the last ended
+                qinit = qinit.copy()
+                qinit[0] = qout[a - 1]
+            solve_frames(*head, *(x[a:b] for x in per_frame), *tail, qinit, p.state, qout[a:b], err[a:b],
+                         oerr[a:b], iters[a:b], succ[a:b])
+    else:
+        solve_frames(*p.kernel_args, p.qinit, p.state, qout, err, oerr, iters, succ)
     return _checked(qout, err, oerr, iters, succ)
 
 

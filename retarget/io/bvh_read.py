@@ -255,7 +255,7 @@ def _motion_header(path: str, lines: list[str], start: int) -> tuple[int, float,
         frame_time = float(time_text)
     except ValueError:
         raise BvhParseError(path, f"expected a number for Frame Time, got {time_text!r}", time_no) from None
-    problem = frame_time_problem(frame_time)
+    problem = frame_time_problem(frame_time, time_text)
     if problem is not None:
         raise BvhParseError(path, f"Frame Time {problem}", time_no)
     return frames, frame_time, index

@@ -33,12 +33,13 @@ MAX_FPS = 1.0 / MIN_FRAME_TIME_S
 MIN_FPS = 1.0 / MAX_FRAME_TIME_S
 
 
-def frame_time_problem(frame_time_s: float) -> str | None:
-    """Why `frame_time_s` [s] is not a usable time between frames, or None when it is."""
+def frame_time_problem(frame_time_s: float, text: str | None = None) -> str | None:
+    """Why `frame_time_s` [s] (written as `text`) is not a usable time between frames, or None."""
+    shown = repr(frame_time_s) if text is None else text
     if not np.isfinite(frame_time_s) or frame_time_s <= 0:
-        return f"must be a positive number of seconds, got {frame_time_s!r}"
+        return f"must be a positive number of seconds, got {shown}"
     if not MIN_FRAME_TIME_S <= frame_time_s <= MAX_FRAME_TIME_S:
-        return (f"{frame_time_s!r} s is {1.0 / frame_time_s:.6g} fps; expected {MIN_FRAME_TIME_S:g} to "
+        return (f"{shown} s is {1.0 / frame_time_s:.6g} fps; expected {MIN_FRAME_TIME_S:g} to "
                 f"{MAX_FRAME_TIME_S:g} s per frame ({MIN_FPS:.3g} to {MAX_FPS:g} fps)")
     return None
 

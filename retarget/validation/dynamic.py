@@ -21,6 +21,7 @@ import numpy as np
 from scipy.optimize import nnls
 from scipy.signal import savgol_filter
 
+from .. import progress
 from .config import DynamicThresholds
 from .kinematic import KinematicPass
 from .prepared import PreparedModel
@@ -29,6 +30,9 @@ from .prepared import PreparedModel
 #: (fractions of body weight) in the support fit: small, so they only choose among contact force
 #: distributions that support the root equally well (e.g. where under the sole the load sits).
 JOINT_ROW_WEIGHT = 0.03
+
+#: Frames between progress reports (a terminal shows them; see retarget.progress).
+PROGRESS_EVERY = 256
 
 
 @dataclass(frozen=True, eq=False)
@@ -114,6 +118,8 @@ def dynamic_checks(prep: PreparedModel, kp: KinematicPass, qpos: np.ndarray, fps
     lim_scale = JOINT_ROW_WEIGHT / np.maximum(np.maximum(-prep.torque_lo[lim], prep.torque_hi[lim]), 1e-9)
     jacp = np.empty((3, model.nv))
     for i in range(f):
+        if i % PROGRESS_EVERY == 0:
+            progress.report("validating: dynamics", i, f)
         data.qpos[:] = qpos[i]
         data.qvel[:] = qvel[i]
         data.qacc[:] = qacc[i]
@@ -143,6 +149,7 @@ def dynamic_checks(prep: PreparedModel, kp: KinematicPass, qpos: np.ndarray, fps
         support_n[i] = float(np.linalg.norm((lam.reshape(idx.size, n_e) @ edges).sum(axis=0)))
         torque[i] -= cols @ lam
 
+    progress.report("validating: dynamics", f, f)
     per = torque_ratios(prep, torque)
     ratio = per.max(axis=1) if per.shape[1] else np.zeros(f)
     summary = {

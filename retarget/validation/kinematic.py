@@ -11,9 +11,13 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from .. import progress
 from ..mjcf import joint_limit_excess
 from .config import KinematicThresholds
 from .prepared import PreparedModel
+
+#: Frames between progress reports (a terminal shows them; see retarget.progress).
+PROGRESS_EVERY = 256
 
 
 
@@ -75,6 +79,8 @@ def kinematic_pass(prep: PreparedModel, qpos: np.ndarray) -> KinematicPass:
     self_depth = np.zeros(f)
     allowed = prep.self_pair_allowed
     for i in range(f):
+        if i % PROGRESS_EVERY == 0:
+            progress.report("validating: kinematics", i, f)
         data.qpos[:] = qpos[i]
         mujoco.mj_kinematics(model, data)
         mujoco.mj_collision(model, data)
@@ -87,6 +93,7 @@ def kinematic_pass(prep: PreparedModel, qpos: np.ndarray) -> KinematicPass:
             keep = allowed[pairs[:, 0], pairs[:, 1]]
             if keep.any():
                 self_depth[i] = max(0.0, -float(data.contact.dist[keep].min()))
+    progress.report("validating: kinematics", f, f)
     dq = np.empty((max(f - 1, 0), model.nv))
     for i in range(f - 1):
         mujoco.mj_differentiatePos(model, dq[i], 1.0, qpos[i], qpos[i + 1])
