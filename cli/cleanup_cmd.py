@@ -32,14 +32,14 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
+    check_writable(args.output)
     if args.output.suffix.lower() != ".bvh":
         raise OutputPathError(args.output, f"cleanup writes BVH; expected a .bvh output, got {args.output.suffix!r}")
-    check_writable(args.output)
     check_distinct([args.output], [args.clip] + ([args.map] if args.map else []))
-    warm_up_solver(sys.stderr)
     with progress_reporting(sys.stderr, args.json, "retarget cleanup"):
         out = cleanup_file(args.clip, args.output, scale=args.scale, up=args.up,
-                           map_path=str(args.map) if args.map else None)
+                           map_path=str(args.map) if args.map else None,
+                           before_solve=lambda: warm_up_solver(sys.stderr))
     if args.json:
         print(json.dumps(out.summary))
         return 0

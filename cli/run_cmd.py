@@ -50,9 +50,9 @@ def run(args) -> int:
     options = run_options_from_args(args)
     inputs = [args.clip, args.target] + ([args.map] if args.map else [])
     outputs = check_output_paths(args.output or [default_output(Path(args.clip), Path(args.target))], inputs)
-    warm_up_solver(sys.stderr)  # compile time stays out of the summary's "solved in" figure
     with progress_reporting(sys.stderr, args.json, "retarget run"):
-        run_out = retarget_clip(args.clip, options)
+        # Compiled once the inputs are known good, outside the summary's "solved in" figure.
+        run_out = retarget_clip(args.clip, options, before_solve=lambda: warm_up_solver(sys.stderr))
     summary = dict(run_out.summary)
     per_frame = None
     if args.validate:

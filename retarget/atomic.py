@@ -26,12 +26,23 @@ def atomic_write(path: str | Path, write: Callable[[BinaryIO], None]) -> None:
         fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
         with os.fdopen(fd, "wb") as stream:
             write(stream)
+        os.chmod(tmp, _new_file_mode(path))  # mkstemp makes 0600; a written file gets the usual mode
         os.replace(tmp, path)
     except OSError as exc:
         raise OutputWriteError(path, exc.strerror or str(exc)) from None
     finally:
         if tmp is not None:
             Path(tmp).unlink(missing_ok=True)
+
+
+def _new_file_mode(path: Path) -> int:
+    """The mode an ordinary write would leave: the replaced file's, else 0666 less the umask."""
+    try:
+        return stat.S_IMODE(os.stat(path).st_mode)
+    except OSError:
+        umask = os.umask(0)
+        os.umask(umask)
+        return 0o666 & ~umask
 
 
 def atomic_write_text(path: str | Path, text: str) -> None:

@@ -8,6 +8,7 @@ hierarchy, channel layout, units and up axis.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -31,12 +32,15 @@ class CleanupOutput:
     summary: dict
 
 
-def cleanup_motion(clip: BvhClip, map_path: str | None = None, options: RunOptions | None = None) -> CleanupOutput:
-    """Plant the feet of `clip` on its own skeleton."""
+def cleanup_motion(clip: BvhClip, map_path: str | None = None, options: RunOptions | None = None,
+                   before_solve: Callable[[], None] | None = None) -> CleanupOutput:
+    """Plant the feet of `clip` on its own skeleton (`before_solve`: as in `retarget_clip`)."""
     motion = clip.motion
     offsets = np.median(motion.offsets_per_frame(), axis=0)
     model, tree = skeleton_tree(motion.skeleton, offsets)
     source_map = resolve_source_map(motion.skeleton.names, map_path)
+    if before_solve is not None:
+        before_solve()
     target_map = TargetMap(name="self", path="", roles=dict(source_map.roles))
     options = replace(options or RunOptions(), upper_body=False, flat_feet=False, reach_windows=False,
                       comfort_regions=False, drop_reference_frame=False)
@@ -62,9 +66,10 @@ def cleanup_motion(clip: BvhClip, map_path: str | None = None, options: RunOptio
 
 
 def cleanup_file(path: str | Path, output: str | Path, scale: float | None = None, up: str | None = None,
-                 map_path: str | None = None, options: RunOptions | None = None) -> CleanupOutput:
+                 map_path: str | None = None, options: RunOptions | None = None,
+                 before_solve: Callable[[], None] | None = None) -> CleanupOutput:
     """Read BVH `path`, plant its feet, write BVH `output` with the same layout (atomically)."""
     clip = load_bvh(path, scale=scale, up=up)
-    out = cleanup_motion(clip, map_path, options)
+    out = cleanup_motion(clip, map_path, options, before_solve)
     save_bvh_clip(output, replace(clip, motion=out.motion))
     return out

@@ -63,12 +63,12 @@ def check_output_paths(paths: Sequence[str | Path], inputs: Sequence[str | Path]
     (`retarget.atomic.check_writable`), none given twice, none equal to an input."""
     out = []
     for path in paths:
-        path = Path(path)
+        path = check_writable(path)  # first: a folder named without a suffix is a folder
         if path.suffix.lower() not in OUTPUT_FORMATS:
             raise OutputPathError(
                 path, f"unknown output format {path.suffix or '(none)'!r}; valid: {', '.join(OUTPUT_FORMATS)}"
             )
-        out.append(check_writable(path))
+        out.append(path)
     check_distinct(out, inputs)
     return out
 

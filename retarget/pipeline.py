@@ -265,8 +265,13 @@ def retarget_motion(motion: Motion, source_map: SourceMap, tree: KinematicTree, 
     return RunOutput(result=result, summary=summary, tree=tree, source_motion=src)
 
 
-def retarget_clip(path: str | Path | None = None, options: RunOptions = RunOptions()) -> RunOutput:
-    """Read a clip (default: the bundled sample) and retarget it onto `options.target`."""
+def retarget_clip(path: str | Path | None = None, options: RunOptions = RunOptions(),
+                  before_solve: Callable[[], None] | None = None) -> RunOutput:
+    """Read a clip (default: the bundled sample) and retarget it onto `options.target`.
+
+    before_solve: called once every input is read and checked, before the timed work (the CLI
+    compiles the solver there, so a bad input fails at once and compile time is not counted).
+    """
     path = Path(path) if path is not None else sample_path()
     reader = {k: v for k, v in (("scale", options.scale), ("up", options.up)) if v is not None}
     if options.topic is not None and path.suffix.lower() == ".mcap":
@@ -277,4 +282,6 @@ def retarget_clip(path: str | Path | None = None, options: RunOptions = RunOptio
     tree = compile_mjcf(target)
     source_map = resolve_source_map(clip.skeleton.names, options.map_path)
     target_map = load_target_map(tree, options.map_path)
+    if before_solve is not None:
+        before_solve()
     return retarget_motion(clip.motion, source_map, tree, target_map, model, options, str(path))

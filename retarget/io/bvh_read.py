@@ -217,7 +217,7 @@ def _decode(path: str, data: bytes) -> str:
         raise BvhParseError(path, "empty file (expected a BVH HIERARCHY)", 1)
     head = data[:4096]
     control = sum(b < 32 and b not in b"\t\n\r\f\v" for b in head)
-    if b"\x00" in head or control > len(head) // 100:
+    if b"\x00" in data or control > len(head) // 100:  # no text holds a NUL byte
         raise BvhParseError(path, "binary data, not a BVH text file", 1)
     try:
         return data.decode("utf-8")

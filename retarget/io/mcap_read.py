@@ -203,6 +203,8 @@ def _scan(path: str, stream: BinaryIO, size: int, topic: str | None, complete_en
     except CRCValidationError as exc:
         raise McapReadError(path, f"corrupted MCAP: {exc}") from None
     except _DAMAGE_ERRORS as exc:
+        if not complete_end:  # a record's length pointing past the end of a cut file
+            raise _truncated(path, stream.tell(), size, complete_end) from None
         raise McapReadError(path, f"corrupted MCAP: {type(exc).__name__}: {exc}") from None
     return scan
 

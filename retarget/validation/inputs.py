@@ -9,6 +9,7 @@ import mujoco
 import numpy as np
 
 from ..errors import ModelError, ParseError, RetargetError
+from ..io.limits import regular_file_problem
 from ..mjcf import KinematicTree, load_model
 from ..result import RetargetResult, load_npz
 from .config import ValidationConfig
@@ -20,8 +21,11 @@ from .report import ValidationReport
 def load_result_file(path: str | Path) -> RetargetResult:
     """Read a result NPZ; an MCAP result is refused with a clear message (see below)."""
     path = Path(path)
-    if not path.is_file():
+    if not path.exists():
         raise ParseError(path, "no such result file")
+    problem = regular_file_problem(path)  # a FIFO would block on opening
+    if problem is not None:
+        raise ParseError(path, problem)
     suffix = path.suffix.lower()
     if suffix == ".mcap":
         # The MCAP a run writes carries body transforms for viewing, not the model's qpos, and
