@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -67,3 +68,82 @@ def test_cleanup_cli_prints_skate_before_and_after(repo_dir, tmp_path, capsys):
     text = capsys.readouterr().out
     assert "left foot skate during contact" in text and out.is_file()
     assert load_bvh(out).channels == load_bvh(repo_dir / MIXAMO).channels
+
+
+# --- progress on a terminal, silence elsewhere -------------------------------------------------
+
+class FakeTerminal:
+    """stderr that says it is a terminal and keeps what was written."""
+
+    def __init__(self):
+        import io
+
+        self.buffer = io.StringIO()
+
+    def write(self, text):
+        return self.buffer.write(text)
+
+    def flush(self):
+        pass
+
+    def isatty(self):
+        return True
+
+
+@pytest.fixture(scope="module")
+def long_clip(tmp_path_factory):
+    """The bundled sample's first 700 frames: longer than one progress chunk (500 frames)."""
+    from retarget.resources import sample_path
+    from test_fuzz_inputs import cut_bvh
+
+    path = tmp_path_factory.mktemp("long") / "walk700.bvh"
+    path.write_text(cut_bvh(sample_path().read_text(), 700))
+    return path
+
+
+def _progress_lines(text: str) -> list[str]:
+    return [part.strip() for part in text.split("\r") if part.strip()]
+
+
+def test_run_shows_frames_and_time_left_on_a_terminal(monkeypatch, capsys, tmp_path, long_clip):
+    import retarget.warmup
+
+    monkeypatch.setattr(retarget.warmup, "kernels_cached", lambda: True)
+    terminal = FakeTerminal()
+    monkeypatch.setattr("sys.stderr", terminal)
+    assert main(["run", str(long_clip), "-o", str(tmp_path / "o.npz"), "--validate", "--no-reroot"]) in (0, 1)
+    lines = _progress_lines(terminal.buffer.getvalue())
+    frames = 699  # the leading T-pose frame is dropped
+    assert lines[0] == f"retarget run: solving: 0/{frames} frames (0%)"
+    assert re.fullmatch(rf"retarget run: solving: {frames}/{frames} frames \(100%\), \d+ frames/s, 0:00 left",
+                        lines[lines.index(next(x for x in lines if f"{frames}/{frames}" in x))])
+    assert any(x.startswith(f"retarget run: validating: dynamics: {frames}/{frames} frames (100%)") for x in lines)
+    assert terminal.buffer.getvalue().endswith("\r")  # the line is erased before the summary
+    assert "solved in" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("command", ["run", "cleanup"])
+def test_no_progress_into_a_pipe_or_with_json(monkeypatch, capsys, tmp_path, long_clip, command):
+    import retarget.warmup
+
+    monkeypatch.setattr(retarget.warmup, "kernels_cached", lambda: True)
+    out = tmp_path / "o.bvh"
+    assert main([command, str(long_clip), "-o", str(out)]) == 0  # capsys: stderr is not a terminal
+    assert capsys.readouterr().err == ""
+    terminal = FakeTerminal()
+    monkeypatch.setattr("sys.stderr", terminal)
+    assert main([command, str(long_clip), "-o", str(out), "--json"]) == 0
+    assert terminal.buffer.getvalue() == ""
+    capsys.readouterr()
+
+
+def test_cleanup_shows_progress_on_a_terminal(monkeypatch, capsys, tmp_path, long_clip):
+    import retarget.warmup
+
+    monkeypatch.setattr(retarget.warmup, "kernels_cached", lambda: True)
+    terminal = FakeTerminal()
+    monkeypatch.setattr("sys.stderr", terminal)
+    assert main(["cleanup", str(long_clip), "-o", str(tmp_path / "c.bvh")]) == 0
+    lines = _progress_lines(terminal.buffer.getvalue())
+    assert lines[0].startswith("retarget cleanup: solving: 0/") and "(100%)" in lines[-1]
+    capsys.readouterr()

@@ -1,6 +1,7 @@
 """`solve`: the paper's test cases and every solver feature (each compared with it switched off)."""
 
 import math
+import sys
 
 import numpy as np
 import pytest
@@ -413,3 +414,36 @@ def test_step_limited_solve_checks_the_allowance_shape():
     solved = solve(tree, [tip], target)
     with pytest.raises(SolverInputError, match=r"allowed.*\(F-1, hinge/slide joints\)"):
         solve_step_limited(tree, [tip], target, None, None, None, None, solved, np.full((4, 3), 0.3))
+
+
+# ---- progress on a terminal ---------------------------------------------------------------
+
+@pytest.mark.parametrize("warm_start", [True, False])
+def test_solving_in_chunks_for_progress_gives_the_same_result(humanoid, monkeypatch, warm_start):
+    from retarget import progress
+    import retarget.ik.solve
+
+    solve_module = sys.modules["retarget.ik.solve"]
+
+    monkeypatch.setattr(solve_module, "PROGRESS_CHUNK_FRAMES", 7)
+    effs = humanoid_effectors(humanoid)
+    rng = np.random.default_rng(11)
+    nf = 30
+    truth = random_qpos(humanoid, rng, 0.3, nf)
+    truth[:, 2] = 1.0
+    targets = effector_positions(humanoid, effs, truth)
+    init = np.tile(humanoid.qpos0, (nf, 1))
+    init[:, :7] = truth[:, :7]
+    options = SolverOptions(warm_start=warm_start, restarts=0)
+    whole = solve(humanoid, effs, targets, qpos_init=init, options=options)
+    seen = []
+
+    class Recorder:
+        def update(self, label, done, total):
+            seen.append(done)
+
+    with progress.reporting(Recorder()):
+        chunked = solve(humanoid, effs, targets, qpos_init=init, options=options)
+    assert seen == [0, 7, 14, 21, 28, 30]
+    for a, b in zip(whole, chunked):
+        np.testing.assert_array_equal(a, b)  # bit for bit: frames are solved exactly as in one call

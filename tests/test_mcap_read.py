@@ -365,3 +365,132 @@ def test_flipped_bits_are_refused_or_harmless(tmp_path, small_mcap):
             continue
         np.testing.assert_array_equal(forward_kinematics(clip.motion)[0], positions_m)
     assert refused > len(offsets) // 4  # most bytes matter: the test exercised the error paths
+
+
+# --- the fuzz's findings (see also tests/test_fuzz_inputs.py) ----------------------------------
+
+def _json_chain(n: int, step_ns: int = 10_000_000, start_ns: int = 0) -> list[tuple[int, dict]]:
+    def tf(parent, child, t, q):
+        return {"parent_frame_id": parent, "child_frame_id": child,
+                "translation": dict(zip("xyz", map(float, t))),
+                "rotation": dict(zip("xyzw", map(float, [q[1], q[2], q[3], q[0]])))}
+    return [(start_ns + t - _chain_frames(n, step_ns)[0][0], {"transforms": [tf(*x) for x in transforms]})
+            for t, transforms in _chain_frames(n, step_ns)]
+
+
+def test_a_400_digit_json_integer_is_one_line_naming_the_message(tmp_path):
+    path = tmp_path / "big.mcap"
+    messages = _json_chain(3)
+    messages[1][1]["transforms"][0]["translation"]["x"] = int("7" * 400)
+    _write_json(path, messages)
+    with pytest.raises(McapReadError) as info:
+        load_mcap(path)
+    assert str(info.value).startswith(f"{path}: topic '/tf': message 1 (log time 10000000 ns) cannot be decoded")
+    assert "(400 digits) is beyond +-1e+09" in str(info.value)
+
+
+def test_log_times_past_2_63_give_the_same_clip(tmp_path):
+    early, late = tmp_path / "early.mcap", tmp_path / "late.mcap"
+    _write_json(early, _json_chain(4))
+    _write_json(late, _json_chain(4, start_ns=2**63 + 12345))
+    a, b = load_mcap(early), load_mcap(late)
+    assert a.motion.fps == b.motion.fps == pytest.approx(100.0, rel=1e-12)
+    np.testing.assert_array_equal(a.motion.local_rotations, b.motion.local_rotations)
+    np.testing.assert_array_equal(a.motion.root_translation, b.motion.root_translation)
+
+
+def test_log_times_spanning_more_than_2_63_ns_are_refused(tmp_path):
+    path = tmp_path / "span.mcap"
+    messages = _json_chain(2)
+    messages[1] = (2**63 + 1, messages[1][1])
+    _write_json(path, messages)
+    with pytest.raises(McapReadError, match=r"the log times span 9223372036854775809 ns, beyond 2\^63 ns"):
+        load_mcap(path)
+
+
+@pytest.mark.parametrize("factor, norm", [(1e300, "1e+300"), (1e-300, "1e-300"), (3.0, "3")])
+def test_a_quaternion_far_from_unit_is_refused_with_its_true_norm(tmp_path, factor, norm):
+    path = tmp_path / "quat.mcap"
+    messages = _json_chain(3)
+    rotation = messages[2][1]["transforms"][1]["rotation"]  # frame 'arm' at +0.02 s
+    for key in "xyzw":
+        rotation[key] *= factor
+    _write_json(path, messages)
+    with np.errstate(all="raise"), pytest.raises(McapReadError) as info:  # no overflow on the way
+        load_mcap(path)
+    message = str(info.value)
+    assert message.startswith(f"{path}: topic '/tf': frame 'arm' at log time +0.020000 s: rotation (x, y, z, w)")
+    assert message.endswith(f"has norm {norm}; expected a unit quaternion (norm 0.5 to 2)")
+
+
+def test_a_quaternion_off_unit_by_rounding_is_normalised(tmp_path):
+    path = tmp_path / "round.mcap"
+    messages = _json_chain(3)
+    rotation = messages[2][1]["transforms"][1]["rotation"]
+    for key in "xyzw":
+        rotation[key] *= 1.0 + 1e-4
+    _write_json(path, messages)
+    reference = tmp_path / "exact.mcap"
+    _write_json(reference, _json_chain(3))
+    np.testing.assert_allclose(load_mcap(path).motion.local_rotations, load_mcap(reference).motion.local_rotations,
+                               atol=1e-15)
+
+
+@pytest.mark.parametrize("value", [1e300, -2e9, float("inf"), float("nan")])
+def test_an_absurd_root_translation_is_refused_by_the_reader(tmp_path, value):
+    path = tmp_path / "far.mcap"
+    messages = _json_chain(3)
+    messages[1][1]["transforms"][0]["translation"]["y"] = value
+    _write_json(path, messages)
+    with pytest.raises(McapReadError) as info:
+        load_mcap(path)
+    assert str(info.value) == (f"{path}: topic '/tf': frame 'base' at log time +0.010000 s: translation y = "
+                               f"{value!r} is not a finite number within +-1e+09")
+
+
+def test_frames_without_timestamps_are_refused(tmp_path):
+    path = tmp_path / "stamp.mcap"
+    _write_json(path, [(5, message) for _, message in _json_chain(4)])
+    with pytest.raises(McapReadError) as info:
+        load_mcap(path)
+    assert str(info.value) == (f"{path}: topic '/tf': all 4 messages share one log time (5 ns) but give frame "
+                               "'base' different transforms: several frames without timestamps cannot be told "
+                               "apart (expected one log time per frame)")
+
+
+def test_one_frame_split_over_messages_of_one_time_is_a_one_frame_clip(tmp_path):
+    path = tmp_path / "split.mcap"
+    transforms = _json_chain(1)[0][1]["transforms"]
+    _write_json(path, [(5, {"transforms": [t]}) for t in transforms])
+    clip = load_mcap(path)
+    assert clip.motion.num_frames == 1 and clip.skeleton.names == ("base", "arm", "hand")
+
+
+def test_a_nanosecond_frame_step_is_refused(tmp_path):
+    path = tmp_path / "fast.mcap"
+    _write_json(path, _json_chain(3, step_ns=1))
+    with pytest.raises(McapReadError, match=r"frame rate of 1e\+09 fps, outside 0.0167 to 100000 fps"):
+        load_mcap(path)
+
+
+def test_a_file_cut_near_its_footer_says_so(tmp_path):
+    full = tmp_path / "full.mcap"
+    _write_protobuf(full, _chain_frames(5))
+    data = full.read_bytes()
+    for missing in (1, 8, 9, 20, 40):
+        path = tmp_path / f"cut{missing}.mcap"
+        path.write_bytes(data[:-missing])
+        with pytest.raises(McapReadError) as info:
+            load_mcap(path)
+        assert str(info.value).startswith(f"{path}: truncated MCAP: the file ends at byte {len(data) - missing} "
+                                          "inside a record")
+        assert "cut short by an interrupted copy or recording?" in str(info.value)
+
+
+def test_a_fifo_is_refused_without_opening_it(tmp_path):
+    import os
+
+    fifo = tmp_path / "pipe.mcap"
+    os.mkfifo(fifo)
+    with pytest.raises(McapReadError, match="a FIFO \\(named pipe\\), expected a regular file"):
+        load_mcap(fifo)

@@ -80,3 +80,89 @@ def test_load_rejects_a_non_npz_file(tmp_path):
     (tmp_path / "x.npz").write_text("hello")
     with pytest.raises(ParseError, match="not a readable NPZ"):
         load_npz(tmp_path / "x.npz")
+
+
+# --- NPZ files that are not a result: one ParseError naming the file and the key ----------------
+
+def _saved_arrays(tmp_path, **changes):
+    path = tmp_path / "good.npz"
+    save_npz(path, make_result())
+    with np.load(path) as data:
+        arrays = {k: data[k] for k in data.files}
+    arrays.update(changes)
+    out = tmp_path / "bad.npz"
+    np.savez(out, **{k: v for k, v in arrays.items() if v is not None})
+    return out, arrays
+
+
+def _refusal(path) -> str:
+    with pytest.raises(ParseError) as info:
+        load_npz(path)
+    assert str(info.value).startswith(f"{path}: ") and "\n" not in str(info.value)
+    return info.value.reason
+
+
+def test_nan_contacts_are_refused_not_read_as_planted(tmp_path):
+    contacts = make_result().contacts.astype(float)
+    contacts[2, 1] = np.nan  # bool(NaN) is True: it used to read as a planted foot
+    path, _ = _saved_arrays(tmp_path, contacts=contacts)
+    assert _refusal(path) == "key 'contacts': expected a 2-d array of booleans, got a 2-d float64 array of shape (4, 2)"
+
+
+def test_strings_in_qpos_are_refused(tmp_path):
+    path, arrays = _saved_arrays(tmp_path)
+    path, _ = _saved_arrays(tmp_path, qpos=arrays["qpos"].astype(str))
+    assert _refusal(path).startswith("key 'qpos': expected a 2-d array of numbers, got a 2-d <U")
+
+
+def test_a_0d_array_is_refused(tmp_path):
+    path, _ = _saved_arrays(tmp_path, body_pos=np.float64(1.0))
+    assert _refusal(path) == "key 'body_pos': expected a 3-d array of numbers, got a 0-d float64 array of shape ()"
+
+
+def test_a_shape_that_disagrees_with_the_others_names_the_key(tmp_path):
+    path, arrays = _saved_arrays(tmp_path)
+    path, _ = _saved_arrays(tmp_path, effector_targets=arrays["effector_targets"][:3])
+    assert _refusal(path) == "key 'effector_targets': expected shape (4, 1, 3), got shape (3, 1, 3)"
+
+
+@pytest.mark.parametrize("fps", [1e-300, 0.0, -30.0, np.nan, 1e12])
+def test_an_absurd_fps_is_refused(tmp_path, fps):
+    path, _ = _saved_arrays(tmp_path, fps=np.float64(fps))
+    assert _refusal(path).startswith("key 'fps': ")
+
+
+@pytest.mark.parametrize("text, reason", [("{oops", "key 'info_json': not JSON"),
+                                          ("[1]", "key 'info_json': expected a JSON object, got list")])
+def test_bad_info_json_is_refused(tmp_path, text, reason):
+    path, _ = _saved_arrays(tmp_path, info_json=np.array(text))
+    assert _refusal(path).startswith(reason)
+
+
+def test_an_object_array_is_refused_without_unpickling(tmp_path):
+    path, _ = _saved_arrays(tmp_path, joint_names=np.array([object(), None], dtype=object))
+    assert _refusal(path).startswith("key 'joint_names': cannot be loaded (Object arrays cannot be loaded")
+
+
+def test_an_empty_file_a_cut_archive_and_a_renamed_npy_are_refused(tmp_path):
+    good = tmp_path / "good.npz"
+    save_npz(good, make_result())
+    empty, cut, npy = tmp_path / "empty.npz", tmp_path / "cut.npz", tmp_path / "npy.npz"
+    empty.write_bytes(b"")
+    cut.write_bytes(good.read_bytes()[: good.stat().st_size // 2])
+    with open(npy, "wb") as handle:
+        np.save(handle, np.zeros(3))
+    assert _refusal(empty) == "empty file (0 bytes), expected an NPZ result"
+    assert _refusal(cut).startswith("not a readable NPZ file (")
+    assert _refusal(npy) == ("holds a single array (a 1-d float64 array of shape (3,)), not an NPZ archive of named "
+                             "arrays (a .npy file renamed .npz?)")
+
+
+def test_nan_com_margin_is_kept_as_flight(tmp_path):
+    result = make_result()
+    margin = np.array([0.01, np.nan, np.nan, 0.02])
+    path = tmp_path / "m.npz"
+    from dataclasses import replace
+
+    save_npz(path, replace(result, com_margin=margin))
+    np.testing.assert_array_equal(load_npz(path).com_margin, margin)

@@ -470,7 +470,7 @@ def _check_values(path: str, topic: str, names: list[str], times: np.ndarray, tr
     bad = ~(np.abs(trans) <= MAX_ABS_VALUE) & present[..., None]  # NaN compares False
     if bad.any():
         k, j, c = np.argwhere(bad)[0]
-        raise McapReadError(path, f"{where(k, j)}: translation {'xyz'[c]} = {trans[k, j, c]!r} is not a finite "
+        raise McapReadError(path, f"{where(k, j)}: translation {'xyz'[c]} = {float(trans[k, j, c])!r} is not a finite "
                                   f"number within +-{MAX_ABS_VALUE:g}")
     biggest = np.max(np.abs(quat_xyzw), axis=-1)
     finite = np.all(np.isfinite(quat_xyzw), axis=-1)
