@@ -226,7 +226,8 @@ def test_a_utf8_byte_order_mark_is_accepted(tmp_path):
 
 def test_a_nul_byte_anywhere_is_binary_data(tmp_path):
     path = tmp_path / "nul.bvh"
-    path.write_bytes(GOOD.encode().replace(b"Spine", b"Spi\x00ne") + b"x" * 5000)
+    # past the first 4 kB, where only the start used to be looked at
+    path.write_bytes(b"\n" * 5000 + GOOD.encode().replace(b"Spine", b"Spi\x00ne"))
     err = parse_error(path)
     assert err.line == 1 and err.reason == "binary data, not a BVH text file"
 
