@@ -15,7 +15,7 @@ import sys
 from retarget import __version__
 from retarget.errors import RetargetError
 
-SUBCOMMANDS = ["inspect", "run", "cleanup", "validate", "batch"]
+SUBCOMMANDS = ["inspect", "map", "run", "cleanup", "validate", "batch"]
 
 #: Exit codes (README "Exit codes"): 0 done (validation passed), 1 validation failed, 2 bad
 #: input or request (nothing was written), 3 an output could not be written (disk full, I/O

@@ -38,7 +38,7 @@ def cleanup_motion(clip: BvhClip, map_path: str | None = None, options: RunOptio
     motion = clip.motion
     offsets = np.median(motion.offsets_per_frame(), axis=0)
     model, tree = skeleton_tree(motion.skeleton, offsets)
-    source_map = resolve_source_map(motion.skeleton.names, map_path)
+    source_map = resolve_source_map(motion, map_path)
     if before_solve is not None:
         before_solve()
     target_map = TargetMap(name="self", path="", roles=dict(source_map.roles))

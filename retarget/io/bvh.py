@@ -3,6 +3,7 @@
 File conventions handled here:
 - Rotation channels compose in file order as intrinsic rotations (the parent-frame order of a
   BVH's "Zrotation Xrotation Yrotation" is R = Rz @ Rx @ Ry), in degrees.
+- A six-number OFFSET (SOMA) adds the joint's rest rotation: local rotation = rest @ channels.
 - Position channels REPLACE the joint's OFFSET components they name (verified against another
   library's ground truth, see ../shared/mocap/SOURCES.md). Root positions become
   `Motion.root_translation`; non-root ones `Motion.local_translations`.
@@ -71,6 +72,14 @@ def _joint_rotations(raw: RawBvh) -> np.ndarray:
         angles = raw.values[:, np.array(cols)]  # (F, Jg, k) degrees
         flat = Rotation.from_euler(order, angles.reshape(-1, len(order)), degrees=True)
         quats[:, joint_ids] = flat.as_quat(scalar_first=True).reshape(frames, len(joint_ids), 4)
+    if raw.rest_rotations is not None:
+        # Six-number OFFSETs (SOMA): the channels turn the joint from its rest orientation.
+        for j, chans in enumerate(raw.channels):
+            order = "".join(c[0] for c in chans if c.endswith("rotation")) or "XYZ"
+            if raw.end_site[j] or not np.any(raw.rest_rotations[j]):
+                continue
+            rest = Rotation.from_euler(order, raw.rest_rotations[j], degrees=True)
+            quats[:, j] = (rest * Rotation.from_quat(quats[:, j], scalar_first=True)).as_quat(scalar_first=True)
     return quats
 
 
@@ -89,7 +98,13 @@ def _file_frame_motion(raw: RawBvh) -> Motion:
     skeleton = Skeleton(raw.names, np.array(raw.parents), raw.offsets, np.array(raw.end_site))
     trans = _joint_translations(raw)
     moving = any(c in POSITION_CHANNELS for chans in raw.channels[1:] for c in chans)
-    return Motion(skeleton, 1.0 / raw.frame_time_s, trans[:, 0], _joint_rotations(raw), trans if moving else None)
+    local = None
+    if moving:
+        # The root's position channels are its world position (root_translation); its entry in
+        # the per-frame offsets is its OFFSET, as in a file whose other joints have no positions.
+        local = trans.copy()
+        local[:, 0] = raw.offsets[0]
+    return Motion(skeleton, 1.0 / raw.frame_time_s, trans[:, 0].copy(), _joint_rotations(raw), local)
 
 
 def _convert(file_motion: Motion, scale_m: float, up: str) -> Motion:
