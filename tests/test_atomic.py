@@ -69,6 +69,7 @@ def test_a_system_write_error_is_one_output_write_error_and_leaves_nothing(tmp_p
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="needs RLIMIT_FSIZE semantics of Linux")
 def test_a_file_size_limit_of_the_system_fails_the_write_and_leaves_nothing(tmp_path):
     """A real refusal by the kernel (RLIMIT_FSIZE, the way a full disk refuses) in a child."""
     path = tmp_path / "big.bin"
