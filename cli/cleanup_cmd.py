@@ -3,10 +3,14 @@
 from __future__ import annotations
 
 import json
+import sys
 from pathlib import Path
 
+from retarget.atomic import check_distinct, check_writable
 from retarget.cleanup import cleanup_file
-from retarget.errors import RetargetError
+from retarget.errors import OutputPathError
+from retarget.progress import progress_reporting
+from retarget.warmup import warm_up_solver
 
 from .main import add_command
 from .options import add_reader_options
@@ -28,10 +32,14 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
+    check_writable(args.output)
     if args.output.suffix.lower() != ".bvh":
-        raise RetargetError(f"{args.output}: cleanup writes BVH; expected a .bvh output, got {args.output.suffix!r}")
-    out = cleanup_file(args.clip, args.output, scale=args.scale, up=args.up,
-                       map_path=str(args.map) if args.map else None)
+        raise OutputPathError(args.output, f"cleanup writes BVH; expected a .bvh output, got {args.output.suffix!r}")
+    check_distinct([args.output], [args.clip] + ([args.map] if args.map else []))
+    with progress_reporting(sys.stderr, args.json, "retarget cleanup"):
+        out = cleanup_file(args.clip, args.output, scale=args.scale, up=args.up,
+                           map_path=str(args.map) if args.map else None,
+                           before_solve=lambda: warm_up_solver(sys.stderr))
     if args.json:
         print(json.dumps(out.summary))
         return 0
