@@ -53,7 +53,7 @@ def test_warm_cache_compiles_nothing(tmp_path, monkeypatch, events):
     assert events == ["clip"] and "compiling" not in stream.getvalue()
 
 
-def test_compile_solver_runs_the_pipeline_on_the_bundled_sample():
+def test_compile_solver_leaves_every_kernel_cached():
     warmup.compile_solver()  # on a warm cache this only loads the kernels
     assert kernels_cached()
 

@@ -3,7 +3,8 @@
 numba compiles the CCD kernels on their first call (about 35-40 s) and caches them on disk.
 On a cold cache every worker would compile them again, each on its own, at the same time;
 compiled once here, the workers load the cache. The kernels' argument types do not depend on
-the clip, the target model or the options, so any short clip compiles what every clip needs.
+the clip, the target model or the options, so the warm-up problem of `retarget.warmup`
+compiles what every clip needs (checked: a full run afterwards adds no cache entry).
 """
 
 from __future__ import annotations
@@ -13,31 +14,11 @@ import time
 from ..ik import kernels_cached
 from .job import error_message
 
-#: Frames of the bundled sample retargeted to compile the kernels (a few steps of walking:
-#: stance, swing and base switches, so every kernel the pipeline calls runs once).
-WARMUP_FRAMES = 60
-
-
 def compile_solver() -> None:
-    """Retarget the first WARMUP_FRAMES frames of the bundled sample onto the bundled humanoid,
-    which compiles (and caches) every kernel of the pipeline."""
-    from ..io import load_clip
-    from ..jointmap import load_target_map, resolve_source_map
-    from ..mjcf import compile_mjcf, load_model
-    from ..pipeline import RunOptions, retarget_motion
-    from ..resources import sample_path, skeleton_path
-    from ..skeleton import Motion
+    """Compile (and cache) every kernel of the pipeline: `retarget.warmup.warm_up_solver`."""
+    from ..warmup import warm_up_solver
 
-    clip = load_clip(sample_path())
-    motion = clip.motion
-    short = Motion(skeleton=motion.skeleton, fps=motion.fps, root_translation=motion.root_translation[:WARMUP_FRAMES],
-                   local_rotations=motion.local_rotations[:WARMUP_FRAMES],
-                   local_translations=None if motion.local_translations is None
-                   else motion.local_translations[:WARMUP_FRAMES])
-    target = skeleton_path()
-    tree = compile_mjcf(target)
-    retarget_motion(short, resolve_source_map(clip.skeleton.names, None), tree, load_target_map(tree, None),
-                    load_model(target), RunOptions(), str(sample_path()))
+    warm_up_solver(None)
 
 
 def ensure_compiled(note=None) -> bool:
