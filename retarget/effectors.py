@@ -141,13 +141,20 @@ def build_effectors(tree: KinematicTree, target_map: TargetMap, options: RunOpti
                  orientation_weight=options.pelvis_orientation_weight),
     ]
     if options.upper_body:
-        effectors += [
-            Effector("head", roles["head"], priority=rank["head"], orientation_weight=options.limb_orientation_weight),
-            Effector("left_hand", roles["left_wrist"], priority=rank["hands"],
-                     link_limit=limb("left_wrist", "left_shoulder"), orientation_weight=options.limb_orientation_weight),
-            Effector("right_hand", roles["right_wrist"], priority=rank["hands"],
-                     link_limit=limb("right_wrist", "right_shoulder"), orientation_weight=options.limb_orientation_weight),
-        ]
+        # Head and hands sit at their points (`TargetMap.points`): a role body's origin, a
+        # sidecar's site, or a point on the link that carries them (no head or wrist body).
+        points = target_map.points
+        if "head" in points:
+            carrier, point = points["head"]
+            effectors.append(Effector("head", carrier, point=point, priority=rank["head"],
+                                      orientation_weight=options.limb_orientation_weight))
+        for side in ("left", "right"):
+            if f"{side}_hand" not in points or f"{side}_shoulder" not in body:
+                continue
+            carrier, point = points[f"{side}_hand"]
+            top = max(1, joints_between(tree, tree.body(carrier), body[f"{side}_shoulder"]))
+            effectors.append(Effector(f"{side}_hand", carrier, point=point, priority=rank["hands"], link_limit=top,
+                                      orientation_weight=options.limb_orientation_weight))
     return effectors + planted
 
 
@@ -184,9 +191,25 @@ def effector_targets(effectors: list[Effector], src: Motion, src_pos: np.ndarray
     for name, role, anchors in REANCHORED:
         if name in names:
             k = names.index(name)
-            target_pos[:, k] = reanchored_target(src_pos, body_pos, src, source_map, tree, target_map, role, anchors)
-            target_quat[:, k] = body_quat[:, tree.body(target_map.roles[role])]
+            carrier = tree.body(effectors[k].body)
+            offset = np.einsum("fij,j->fi", quat_to_matrix(body_quat[:, carrier]), np.asarray(effectors[k].point))
+            if role in target_map.roles and role in source_map.roles:
+                # The source joint's target, carried to the point the way the transferred pose carries it.
+                joint_target = reanchored_target(src_pos, body_pos, src, source_map, tree, target_map, role, anchors)
+                at_role = body_pos[:, tree.body(target_map.roles[role])]
+                target_pos[:, k] = joint_target + (body_pos[:, carrier] - at_role) + offset
+            else:  # no body or no source joint for the role: the point where the transfer puts it
+                target_pos[:, k] = body_pos[:, carrier] + offset
+            target_quat[:, k] = body_quat[:, carrier]
     return target_pos, target_quat, active
+
+
+def effector_points_world(tree: KinematicTree, effectors: list[Effector], xpos: np.ndarray,
+                          xquat: np.ndarray) -> np.ndarray:
+    """(F, E, 3) world position of every effector's point [m] for body poses (F, B, 3) / (F, B, 4)."""
+    bodies = [tree.body(e.body) for e in effectors]
+    points = np.array([e.point for e in effectors], float)
+    return xpos[:, bodies] + np.einsum("feij,ej->fei", quat_to_matrix(xquat[:, bodies]), points)
 
 
 LIMBS = (("left_foot", ("left_hip", "left_knee", "left_ankle")), ("right_foot", ("right_hip", "right_knee", "right_ankle")),

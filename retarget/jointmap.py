@@ -67,7 +67,12 @@ class TargetMap:
 
     roles: role -> body name. effectors: effector name -> site name (or body name).
     solver: the raw `[solver]` table (see skeletons/humanoid.toml for its schema).
-    path: the TOML the map came from, "" when guessed from body names (then `guessed` is True).
+    path: the TOML that amended the inferred table last, "" when it is all inferred (then
+        `guessed` is True).
+    points: effector name -> (body name, (3,) point in the body frame [m]): where head and
+        hands are tracked (a sidecar's site, else inferred, see `retarget.roles.target`).
+    evidence: role or effector -> where it came from ("inferred: ...", "sidecar PATH", ...).
+    joints: role -> the joints of its chain (inferred roles only).
     """
 
     name: str
@@ -76,6 +81,9 @@ class TargetMap:
     effectors: Mapping[str, str] = field(default_factory=dict)
     solver: Mapping = field(default_factory=dict)
     guessed: bool = False
+    points: Mapping[str, tuple] = field(default_factory=dict)
+    evidence: Mapping[str, str] = field(default_factory=dict)
+    joints: Mapping[str, tuple] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         where = self.path or self.name
@@ -86,6 +94,9 @@ class TargetMap:
         object.__setattr__(self, "roles", _frozen(self.roles))
         object.__setattr__(self, "effectors", _frozen(self.effectors))
         object.__setattr__(self, "solver", _frozen(self.solver))
+        object.__setattr__(self, "points", _frozen(self.points))
+        object.__setattr__(self, "evidence", _frozen(self.evidence))
+        object.__setattr__(self, "joints", _frozen(self.joints))
 
 
 def _check_role_names(roles: Mapping[str, str], where: str) -> None:
@@ -275,34 +286,118 @@ def _describe_missing(convention: Convention, missing: Iterable[str]) -> str:
 
 # ------------------------------------------------------------------------- target side
 
-def load_target_map(tree: KinematicTree, map_path: str | Path | None = None) -> TargetMap:
-    """Roles of the target model `tree`.
+#: Roles a target must have: the legs carry the motion (arms, head and trunk are optional: a
+#: robot may have no arms, no head body, no wrist).
+TARGET_REQUIRED_ROLES = ("pelvis",) + tuple(f"{side}_{part}" for side in SIDES for part in ("hip", "knee", "ankle"))
+#: Effectors tracked at a point of a body (see `TargetMap.points`).
+POINT_EFFECTORS = ("head", "left_hand", "right_hand")
 
-    From the `[target]` table of the user map file at `map_path` if it has one, else the sidecar
-    `<mjcf stem>.toml` beside the MJCF, else `skeletons/<mjcf stem>.toml` (used only when its
-    bodies all exist in this model: a different model may share the stem), else guessed from body
-    names. Raises `JointMapError` listing the bodies when a required role has no body.
+
+def load_target_map(tree: KinematicTree, map_path: str | Path | None = None, model=None) -> TargetMap:
+    """Roles of the target model `tree`: inferred from the model, then amended.
+
+    The table is inferred from the model's structure, geometry and names
+    (`retarget.roles.target`; from body names alone when the model has no geoms), then amended,
+    in this order, by the sidecar `<model stem>.toml` beside the model file (else
+    `skeletons/<stem>.toml` when its bodies all exist in this model), then by the `[target]`
+    table of the user map file at `map_path`. An amending table names only the roles it changes;
+    `role = ""` removes a role. `model`: the compiled `mujoco.MjModel` (loaded from
+    `tree.model_path` when None). Raises `JointMapError` listing the bodies when a required role
+    has no body.
     """
     model_path = Path(tree.model_path) if tree.model_path else None
     stem = model_path.stem if model_path else "model"
-    if map_path is not None:
-        convention = load_convention(map_path)
-        if convention.target:
-            target = dict(convention.target)
-            effectors = target.pop("effectors", {})
-            solver = target.pop("solver", {})
-            return _checked(tree, TargetMap(convention.name, str(map_path), target, effectors, solver))
+    roles, evidence, joints, points = _inferred(tree, model)
+    target = TargetMap(stem, "", roles, guess_effectors(tree, roles), {}, guessed=True, evidence=evidence,
+                       joints=joints, points=points)
     if model_path is not None:
         beside = model_path.with_suffix(".toml")
         if beside.is_file():
-            return _checked(tree, _read_sidecar(beside, stem))
-        bundled = skeletons_dir() / f"{stem}.toml"
-        if bundled.is_file() and bundled.resolve() != beside.resolve():
-            sidecar = _read_sidecar(bundled, stem)
-            if all(body in tree.body_names for body in sidecar.roles.values()):
-                return _checked(tree, sidecar)
-    roles = guess_target_roles(tree)
-    return _checked(tree, TargetMap(stem, "", roles, guess_effectors(tree, roles), {}, guessed=True))
+            target = _amend(target, _read_sidecar(beside, stem))
+        else:
+            bundled = skeletons_dir() / f"{stem}.toml"
+            if bundled.is_file():
+                sidecar = _read_sidecar(bundled, stem)
+                if all(body in tree.body_names for body in sidecar.roles.values() if body):
+                    target = _amend(target, sidecar)
+    if map_path is not None:
+        convention = load_convention(map_path)
+        if convention.target:
+            table = dict(convention.target)
+            effectors = table.pop("effectors", {})
+            solver = table.pop("solver", {})
+            target = _amend(target, TargetMap(convention.name, str(map_path), table, effectors, solver))
+    return _checked(tree, _with_points(tree, target))
+
+
+def _inferred(tree: KinematicTree, model) -> tuple[dict, dict, dict, dict]:
+    """(roles, evidence, joints, points) inferred from the model, else guessed from names."""
+    from .errors import ModelError
+    from .roles.target import infer_target_roles
+
+    if model is None and tree.model_path:
+        from .mjcf import load_model
+
+        try:
+            model = load_model(tree.model_path)
+        except ModelError:
+            model = None
+    if model is not None:
+        try:
+            found = infer_target_roles(model)
+        except ModelError:
+            found = None
+        if found is not None and all(b in tree.body_names for b in found.roles.values()):
+            points = {name: (p.body, tuple(p.point)) for name, p in found.points.items()}
+            evidence = {role: f"inferred: {why}" for role, why in found.evidence.items()}
+            evidence.update({name: f"inferred: {p.evidence}" for name, p in found.points.items()})
+            roles = dict(found.roles)
+            # Names fill the roles the structure left open (a body nothing else claimed).
+            for role, body in _guess_by_names(tree).items():
+                if role not in roles and body not in roles.values():
+                    roles[role] = body
+                    evidence[role] = "guessed from body names"
+            roles = {r: roles[r] for r in ROLES if r in roles}
+            return roles, evidence, {r: tuple(j) for r, j in found.joints.items()}, points
+    roles = _guess_by_names(tree)
+    return roles, {role: "guessed from body names" for role in roles}, {}, {}
+
+
+def _amend(base: TargetMap, table: TargetMap) -> TargetMap:
+    """`base` with the roles, effectors and solver hints `table` gives ("" removes a role)."""
+    roles = dict(base.roles)
+    evidence = dict(base.evidence)
+    for role, body in table.roles.items():
+        if body == "":
+            roles.pop(role, None)
+            evidence.pop(role, None)
+        else:
+            roles[role] = body
+            evidence[role] = f"given in {table.path}"
+    effectors = {**base.effectors, **table.effectors}
+    points = {k: v for k, v in base.points.items() if k not in table.effectors}
+    evidence.update({name: f"given in {table.path}" for name in table.effectors})
+    solver = {**base.solver, **table.solver}
+    ordered = {r: roles[r] for r in ROLES if r in roles}
+    return TargetMap(table.name, table.path, ordered, effectors, solver, guessed=False, points=points,
+                     evidence=evidence, joints={r: j for r, j in base.joints.items() if roles.get(r) == base.roles.get(r)})
+
+
+def _with_points(tree: KinematicTree, target: TargetMap) -> TargetMap:
+    """Resolve every point effector: a given site or body, the inferred point, else the role body."""
+    points = dict(target.points)
+    fallback = {"head": "head", "left_hand": "left_wrist", "right_hand": "right_wrist"}
+    frames = set(tree.body_names[1:]) | set(tree.site_names)
+    for name in POINT_EFFECTORS:
+        frame = target.effectors.get(name)
+        given = target.evidence.get(name, "").startswith("given")
+        if frame is not None and frame in frames and (given or name not in points):
+            body, point = effector_anchor(tree, frame)
+            points[name] = (tree.body_names[body], tuple(float(v) for v in point))
+        elif name not in points and fallback[name] in target.roles:
+            points[name] = (target.roles[fallback[name]], (0.0, 0.0, 0.0))
+    return TargetMap(target.name, target.path, target.roles, target.effectors, target.solver, target.guessed,
+                     points=points, evidence=target.evidence, joints=target.joints)
 
 
 def _read_sidecar(path: Path, stem: str) -> TargetMap:
@@ -315,14 +410,14 @@ def _read_sidecar(path: Path, stem: str) -> TargetMap:
 
 
 def _checked(tree: KinematicTree, target: TargetMap) -> TargetMap:
-    where = target.path or f"{target.name} (roles guessed from body names)"
+    where = target.path or f"{target.name} (roles inferred from the model)"
     bodies = tree.body_names[1:]
     listed = ", ".join(bodies)
     wrong = {role: body for role, body in target.roles.items() if body not in bodies}
     if wrong:
         shown = ", ".join(f"{role} = {body!r}" for role, body in wrong.items())
         raise JointMapError(f"{where}: no such body for {shown}; bodies in the model: {listed}")
-    missing = [role for role in REQUIRED_ROLES if role not in target.roles]
+    missing = [role for role in TARGET_REQUIRED_ROLES if role not in target.roles]
     if missing:
         raise JointMapError(f"{where}: no body for required role(s) {', '.join(missing)}; bodies in "
                             f"the model: {listed}; add a [target] table to a --map file")
@@ -429,7 +524,12 @@ def _is_ancestor(tree: KinematicTree, ancestor: int, body: int) -> bool:
 
 
 def guess_target_roles(tree: KinematicTree) -> dict[str, str]:
-    """Roles of a model without sidecar, from body names and the tree's structure.
+    """Roles inferred from the model file of `tree` (see `retarget.roles.target`), else from names."""
+    return _inferred(tree, None)[0]
+
+
+def _guess_by_names(tree: KinematicTree) -> dict[str, str]:
+    """Roles of a model from body names and the tree's structure alone (no geometry).
 
     Names: side from left/right/l/r/L/R tokens (prefix, suffix or camel case), part from keywords
     (thigh/upper_leg/hip, shin/calf/knee, foot/ankle, upper_arm/shoulder, forearm/elbow,

@@ -147,20 +147,239 @@ class KinematicTree:
         )
 
 
-def load_model(path: str | Path) -> mujoco.MjModel:
-    """Compile an MJCF file with MuJoCo; raises `ModelError` with MuJoCo's message."""
-    path = Path(path)
+#: File types a target may be given in (MuJoCo compiles both).
+MODEL_SUFFIXES = (".xml", ".mjcf", ".urdf")
+#: Up axes a target's rest pose may be given in (`--target-up`); "auto" detects it.
+UP_AXES = ("+X", "-X", "+Y", "-Y", "+Z", "-Z")
+_AXIS_VECTORS = {name: np.eye(3)[i // 2] * (1.0 if name[0] == "+" else -1.0) for i, name in enumerate(UP_AXES)}
+
+
+@dataclass(frozen=True)
+class TargetPrep:
+    """What loading did to a target model so that the pipeline can use it.
+
+    free_joint_added: the model had no free joint; one was put on its root body (`root_body`).
+    up_axis: the rest pose's up axis in the file ("+Z", "+Y", ...); `detected` says whether it
+        was detected (True) or given. rotated: the root body was turned so that up is +Z.
+    floor_added: a floor plane at z = 0 was added (validation only).
+    file_format: "mjcf" or "urdf".
+    """
+
+    path: str
+    file_format: str
+    root_body: str
+    free_joint_added: bool
+    up_axis: str
+    detected: bool
+    rotated: bool
+    floor_added: bool = False
+
+    def describe(self) -> dict:
+        return {"free_joint_added": self.free_joint_added, "up_axis": self.up_axis,
+                "up_detected": self.detected, "rotated_upright": self.rotated,
+                "floor_added": self.floor_added, "file_format": self.file_format, "root_body": self.root_body}
+
+
+def _one_line(exc: Exception) -> str:
+    # The compiler's message spans lines ("XML Error: ...\nElement 'joint', line 3"): the CLI
+    # prints errors as one line.
+    reason = ""
+    for line in filter(None, (raw.strip() for raw in str(exc).splitlines())):
+        reason += ("" if not reason else " " if reason.endswith(":") else "; ") + line
+    return reason
+
+
+def _check_path(path: Path) -> None:
     if not path.is_file():
-        raise ModelError(f"{path}: no such MJCF file")
+        raise ModelError(f"{path}: no such model file (MJCF .xml or URDF .urdf)")
+
+
+def _parse(path: Path) -> mujoco.MjSpec:
     try:
-        return mujoco.MjModel.from_xml_path(str(path))
-    except Exception as exc:  # mujoco raises ValueError with the compiler's message
-        # The compiler's message spans lines ("XML Error: ...\nElement 'joint', line 3"): the
-        # CLI prints errors as one line.
-        reason = ""
-        for line in filter(None, (raw.strip() for raw in str(exc).splitlines())):
-            reason += ("" if not reason else " " if reason.endswith(":") else "; ") + line
-        raise ModelError(f"{path}: MuJoCo could not compile it: {reason}") from None
+        spec = mujoco.MjSpec.from_file(str(path))
+    except Exception as exc:  # mujoco raises ValueError with the parser's message
+        raise ModelError(f"{path}: MuJoCo could not read it: {_one_line(exc)}") from None
+    if path.suffix.lower() == ".urdf":
+        _find_urdf_meshes(spec, path)
+    return spec
+
+
+def _find_urdf_meshes(spec: mujoco.MjSpec, path: Path) -> None:
+    """URDF meshes named `package://robot/meshes/x.stl` or by a relative path: MuJoCo keeps only
+    the file name and looks beside the URDF; point each at the file found below the URDF's folder
+    (the one nearest the folder when several share a name)."""
+    folder = path.resolve().parent
+    meshdir = folder / spec.meshdir if spec.meshdir else folder
+    for mesh in spec.meshes:
+        name = Path(mesh.file.replace("package://", ""))
+        if (meshdir / mesh.file).is_file() or not mesh.file:
+            continue
+        found = sorted(folder.rglob(name.name), key=lambda p: (len(p.parts), str(p)))
+        if found:
+            mesh.file = str(found[0])
+
+
+def _compile(spec: mujoco.MjSpec, path: Path) -> mujoco.MjModel:
+    try:
+        return spec.compile()
+    except Exception as exc:
+        raise ModelError(f"{path}: MuJoCo could not compile it: {_one_line(exc)}") from None
+
+
+def _root_body(spec: mujoco.MjSpec, model: mujoco.MjModel, path: Path):
+    """The world child carrying the robot: the heaviest subtree with joints."""
+    children = [b for b in range(1, model.nbody) if model.body_parentid[b] == 0]
+    if not children:
+        raise ModelError(f"{path}: the model has no moving body")
+    jointed = [b for b in children if model.body_subtreemass[b] > 0 and _subtree_has_joints(model, b)]
+    best = max(jointed or children, key=lambda b: model.body_subtreemass[b])
+    name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, best)
+    return spec.body(name) if name else None, best
+
+
+def _subtree_has_joints(model: mujoco.MjModel, root: int) -> bool:
+    for b in range(root, model.nbody):
+        up = b
+        while up > 0 and up != root:
+            up = int(model.body_parentid[up])
+        if up == root and model.body_jntnum[b] > 0:
+            return True
+    return False
+
+
+def detect_up_axis(model: mujoco.MjModel) -> str | None:
+    """The rest pose's up axis ("+Z", "+Y", ...) or None when the geometry cannot tell.
+
+    The model's longest geom extent is the body's long axis; its down end is the one where the
+    lowest points belong to two bodies on different branches (two feet), its up end the other.
+    """
+    data = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, data)
+    points, owner = _geom_corners(model, data)
+    if len(points) == 0:
+        return None
+    extent = points.max(axis=0) - points.min(axis=0)
+    axis = int(np.argmax(extent))
+    slice_m = 0.05 * extent[axis]
+    ends = {}
+    for sign in (1.0, -1.0):
+        height = sign * points[:, axis]
+        low = height <= height.min() + slice_m
+        ends[sign] = _two_branches(model, np.unique(owner[low]))
+    names = {1.0: "+", -1.0: "-"}
+    if ends[1.0] != ends[-1.0]:
+        up_sign = 1.0 if ends[1.0] else -1.0  # feet at the low end of +axis: up is +axis
+        return f"{names[up_sign]}{'XYZ'[axis]}"
+    return None
+
+
+def _geom_corners(model: mujoco.MjModel, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
+    """World corners (N, 3) [m] of the moving geoms' bounding boxes and the body owning each."""
+    signs = np.array(np.meshgrid([-1, 1], [-1, 1], [-1, 1])).reshape(3, -1).T
+    moving = [g for g in range(model.ngeom) if model.geom_bodyid[g] != 0
+              and model.geom_type[g] != mujoco.mjtGeom.mjGEOM_PLANE]
+    points, owner = [], []
+    for g in moving:
+        local = model.geom_aabb[g, :3] + model.geom_aabb[g, 3:] * signs
+        points.append(data.geom_xpos[g] + local @ data.geom_xmat[g].reshape(3, 3).T)
+        owner += [int(model.geom_bodyid[g])] * len(signs)
+    if not points:
+        return np.zeros((0, 3)), np.zeros(0, int)
+    return np.concatenate(points), np.array(owner)
+
+
+def _two_branches(model: mujoco.MjModel, bodies: np.ndarray) -> bool:
+    def chain(b):
+        out = set()
+        while b > 0:
+            out.add(int(b))
+            b = int(model.body_parentid[b])
+        return out
+
+    for i, a in enumerate(bodies):
+        for b in bodies[i + 1:]:
+            if a not in chain(b) and b not in chain(a):
+                return True
+    return False
+
+
+def _upright_rotation(up: str) -> np.ndarray:
+    """(3, 3) the smallest rotation taking the axis `up` onto +Z (a half turn about X for -Z)."""
+    v = _AXIS_VECTORS[up]
+    if v[2] > 0.5:
+        return np.eye(3)
+    if v[2] < -0.5:
+        return np.diag([1.0, -1.0, -1.0])
+    axis = np.cross(v, [0.0, 0.0, 1.0])
+    from scipy.spatial.transform import Rotation
+
+    return Rotation.from_rotvec(axis / np.linalg.norm(axis) * np.pi / 2).as_matrix()
+
+
+def _has_floor(model: mujoco.MjModel) -> bool:
+    planes = (model.geom_type == mujoco.mjtGeom.mjGEOM_PLANE) & (model.geom_bodyid == 0)
+    return bool(np.any(planes & ((model.geom_contype != 0) | (model.geom_conaffinity != 0))))
+
+
+def prepare_target(path: str | Path, up: str | None = None, floor: bool = False) -> tuple[mujoco.MjModel, TargetPrep]:
+    """Compile a target (MJCF or URDF) ready to retarget onto.
+
+    A model without a free joint gets one on its root body (a fixed-base file such as dm_control's
+    walkers, whose free joint is added in Python, or a URDF); a rest pose whose up axis is not +Z
+    (`up`, or detected when None) is turned upright by rotating the root body; `floor` adds a
+    floor plane at z = 0 when the model has none (validation steps physics on it).
+    Raises `ModelError` naming the file.
+    """
+    path = Path(path)
+    _check_path(path)
+    if up is not None and up not in UP_AXES:
+        raise UnknownNameError("target up axis", up, UP_AXES)
+    spec = _parse(path)
+    model = _compile(spec, path)
+    root_spec, root = _root_body(spec, model, path)
+    free_added = False
+    if not np.any(model.jnt_type == FREE):
+        if root_spec is None:
+            raise ModelError(f"{path}: the root body has no name; name it to let a free joint be added")
+        if model.body_jntnum[root] > 0:
+            raise ModelError(f"{path}: no free joint, and the root body {root_spec.name!r} carries joints "
+                             f"to the world; add <freejoint/> to a body above them")
+        root_spec.add_freejoint()
+        for key in spec.keys:  # keyframes gain the new joint's 7 coordinates in front
+            if len(key.qpos):
+                key.qpos = np.concatenate([np.asarray(root_spec.pos, float), np.asarray(root_spec.quat, float),
+                                           np.asarray(key.qpos, float)])
+        free_added = True
+        model = _compile(spec, path)
+    detected = up is None
+    if detected:
+        up = detect_up_axis(model) or "+Z"
+    rotated = up != "+Z"
+    if rotated:
+        from scipy.spatial.transform import Rotation
+
+        turn = _upright_rotation(up)
+        turn_q = Rotation.from_matrix(turn).as_quat(scalar_first=True)
+        root_spec.pos = turn @ np.asarray(root_spec.pos, float)
+        root_spec.quat = quat_multiply(turn_q, np.asarray(root_spec.quat, float))
+        gravity = np.asarray(spec.option.gravity, float)
+        if np.linalg.norm(gravity) > 0 and np.dot(gravity, _AXIS_VECTORS[up]) < 0:
+            spec.option.gravity = [0.0, 0.0, -float(np.linalg.norm(gravity))]
+        model = _compile(spec, path)
+    floor_added = False
+    if floor and not _has_floor(model):
+        spec.worldbody.add_geom(name="retarget_floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 0.05])
+        floor_added = True
+        model = _compile(spec, path)
+    fmt = "urdf" if path.suffix.lower() == ".urdf" else "mjcf"
+    return model, TargetPrep(str(path), fmt, root_spec.name if root_spec is not None else "", free_added, up,
+                             detected, rotated, floor_added)
+
+
+def load_model(path: str | Path, up: str | None = None) -> mujoco.MjModel:
+    """Compile a target (MJCF or URDF) as `prepare_target` does (free joint, upright);
+    raises `ModelError` with MuJoCo's message."""
+    return prepare_target(path, up)[0]
 
 
 def default_target_path() -> Path:
@@ -168,10 +387,10 @@ def default_target_path() -> Path:
     return skeleton_path()
 
 
-def compile_mjcf(path: str | Path) -> KinematicTree:
-    """Compile MJCF at `path` into its `KinematicTree`."""
+def compile_mjcf(path: str | Path, up: str | None = None) -> KinematicTree:
+    """Compile a target at `path` (see `prepare_target`) into its `KinematicTree`."""
     path = Path(path)
-    model = load_model(path)
+    model = load_model(path, up)
     digest = hashlib.sha256(path.read_bytes()).hexdigest()
     return KinematicTree.from_model(model, str(path.resolve()), digest)
 

@@ -10,6 +10,7 @@ Default priority (paper 9.1): support foot (the base) > swing foot > pelvis > he
 
 from __future__ import annotations
 
+import hashlib
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field, replace
@@ -24,13 +25,13 @@ from .contacts import ContactOptions, detect_feet_contacts
 from .errors import RetargetError, UnknownNameError
 from .coherence import (ease_pelvis_conflicts, leading_reference_frame, limit_joint_steps, resolve_outliers,
                         source_steps, without_first_frame)
-from .effectors import (LIMBS, REACH_MARGIN, build_effectors, clamp_reach, effector_targets, foot_outlines,
-                        limb_reach, reported_effectors, role_joint, sole_heights)
+from .effectors import (LIMBS, REACH_MARGIN, build_effectors, clamp_reach, effector_points_world, effector_targets,
+                        foot_outlines, limb_reach, reported_effectors, role_joint, sole_heights)
 from .ik import SolverOptions, solve
 from .io import load_clip
 from .jointmap import SourceMap, TargetMap, load_target_map, resolve_source_map
 from .kinematics import forward_kinematics
-from .mjcf import KinematicTree, compile_mjcf, forward_kinematics as tree_fk, load_model
+from .mjcf import KinematicTree, forward_kinematics as tree_fk, prepare_target
 from .planting import REPLANT_GAP_S, place_bases, plan_support
 from .resources import sample_path, skeleton_path
 from .result import RetargetResult
@@ -48,7 +49,8 @@ TOE_ROLES = ("left_toe", "right_toe")
 class RunOptions:
     """Options of a run; every default is what `retarget run` uses.
 
-    target: MJCF path (None = the bundled humanoid). map_path: joint map TOML (None = detect).
+    target: MJCF or URDF path (None = the bundled humanoid). map_path: joint map TOML (None = detect).
+    target_up: the target rest pose's up axis ("+Y", ...; None = detect, see `mjcf.prepare_target`).
     scale, up, topic: reader options (None = auto-detect / auto-select).
     priorities: most important first; "support_foot" is always the base (it is listed for
         clarity and must come first); the others are "swing_foot", "pelvis", "head", "hands".
@@ -76,6 +78,7 @@ class RunOptions:
 
     target: str | None = None
     map_path: str | None = None
+    target_up: str | None = None
     scale: float | None = None
     up: str | None = None
     topic: str | None = None
@@ -223,8 +226,10 @@ def retarget_motion(motion: Motion, source_map: SourceMap, tree: KinematicTree, 
             # leave CCD wandering between arm poses from frame to frame; pull it within reach.
             k = names.index(name)
             anchor = body_pos[:, tree.body(target_map.roles[roles[0]])]
-            target_pos[:, k] = clamp_reach(target_pos[:, k], anchor,
-                                           REACH_MARGIN * limb_reach(tree, target_map, roles, windows))
+            reach = limb_reach(tree, target_map, roles, windows)
+            if effectors[k].body == target_map.roles[roles[2]]:  # a point beyond the end body (a palm site)
+                reach += float(np.linalg.norm(effectors[k].point))
+            target_pos[:, k] = clamp_reach(target_pos[:, k], anchor, REACH_MARGIN * reach)
     solved = solve(tree, effectors, target_pos, target_quat, active, base_body, qpos_init, hints)
     solved, _ = ease_pelvis_conflicts(tree, effectors, target_pos, target_quat, active, base_body, qpos_init,
                                       hints, solved, src.fps)
@@ -239,8 +244,8 @@ def retarget_motion(motion: Motion, source_map: SourceMap, tree: KinematicTree, 
                                steps, src.fps, foot_bodies)
     qpos = solved.qpos
     xpos, xquat = tree_fk(tree, qpos)
-    # Errors of the final pose (every effector sits at its body's origin).
-    error_m = np.linalg.norm(xpos[:, [tree.body(e.body) for e in effectors]] - target_pos, axis=-1) * active
+    # Errors of the final pose at every effector's point.
+    error_m = np.linalg.norm(effector_points_world(tree, effectors, xpos, xquat) - target_pos, axis=-1) * active
     names, errors, targets = reported_effectors(effectors, error_m, target_pos, active)
     elapsed = time.perf_counter() - started
 
@@ -273,8 +278,13 @@ def retarget_clip(path: str | Path | None = None, options: RunOptions = RunOptio
         reader["topic"] = options.topic
     clip = load_clip(path, **reader)
     target = Path(options.target) if options.target else skeleton_path()
-    model = load_model(target)
-    tree = compile_mjcf(target)
+    model, prep = prepare_target(target, options.target_up)
+    tree = KinematicTree.from_model(model, str(target.resolve()), hashlib.sha256(target.read_bytes()).hexdigest())
     source_map = resolve_source_map(clip.skeleton.names, options.map_path)
-    target_map = load_target_map(tree, options.map_path)
-    return retarget_motion(clip.motion, source_map, tree, target_map, model, options, str(path))
+    target_map = load_target_map(tree, options.map_path, model)
+    out = retarget_motion(clip.motion, source_map, tree, target_map, model, options, str(path))
+    # What loading did to the model (free joint added, turned upright) travels with the result:
+    # `validate` loads the model the same way.
+    summary = {**out.summary, "target": prep.describe()}
+    info = {**out.result.info, "target_prep": prep.describe(), "summary": summary}
+    return replace(out, result=replace(out.result, info=info), summary=summary)

@@ -118,6 +118,15 @@ def format_summary(summary: dict, written: list[str]) -> str:
         lines.append(f"centre of mass over the support polygon in {balance['com_inside_fraction']:.1%} of "
                      f"{balance['stance_frames']} stance frames (worst {balance['min_margin_mm']:.0f} mm)"
                      + (", balance goal on" if balance["goal"] else ""))
+    target = summary.get("target")
+    if target and (target["free_joint_added"] or target["rotated_upright"]):
+        done = []
+        if target["free_joint_added"]:
+            done.append(f"added a free joint on {target['root_body']!r} (the model has none)")
+        if target["rotated_upright"]:
+            how = "detected" if target["up_detected"] else "given"
+            done.append(f"rest pose up axis {target['up_axis']} ({how}): turned upright")
+        lines.append("target: " + "; ".join(done))
     for path in written:
         lines.append(f"wrote {path}")
     return "\n".join(lines)

@@ -307,12 +307,15 @@ def test_guess_a_robot_without_spine(tmp_path):
     roles = guess_target_roles(tree)
     assert roles["pelvis"] == "pelvis" and roles["chest"] == "torso_link" and roles["head"] == "head_link"
     assert "spine" not in roles and "neck" not in roles
-    assert roles["left_hip"] == "left_hip_yaw_link"  # the last of the hip links
-    assert roles["left_shoulder"] == "left_shoulder_yaw_link" and roles["right_elbow"] == "right_elbow_link"
-    assert roles["left_wrist"] == "left_hand_palm"  # not a finger
-    assert roles["right_ankle"] == "right_ankle_roll_link"
+    # A serial chain of one-hinge links is one role: its body is the chain's first link.
+    assert roles["left_hip"] == "left_hip_pitch_link"
+    assert roles["left_shoulder"] == "left_shoulder_pitch_link" and roles["right_elbow"] == "right_elbow_link"
+    assert roles["left_wrist"] == "left_wrist_link"  # not the palm, not a finger
+    assert roles["right_ankle"] == "right_ankle_pitch_link"
     target = load_target_map(tree)
-    assert target.guessed and target.path == "" and target.effectors["left_hand"] == "left_hand_palm"
+    assert target.guessed and target.path == ""
+    assert len(target.joints["left_hip"]) == 3 and len(target.joints["right_shoulder"]) == 3
+    assert target.points["left_hand"] == ("left_wrist_link", (0.0, 0.0, 0.0))
 
 
 @pytest.mark.parametrize("names", [
@@ -324,13 +327,17 @@ def test_guess_a_robot_without_spine(tmp_path):
 def test_guess_side_prefixes_and_suffixes(tmp_path, names):
     leg_l, shin_l, foot_l, leg_r, shin_r, foot_r, arm_l, fore_l, hand_l, arm_r, fore_r, hand_r = names
 
-    def chain(*links):
-        return "".join(f'<body name="{n}" pos="0 0 -0.2"><joint axis="0 1 0"/><geom size="0.03"/>' for n in links) + "</body>" * len(links)
+    def chain(step, *links):
+        return "".join(f'<body name="{n}" pos="{step}"><joint axis="0 1 0"/><geom size="0.03"/>'
+                       for n in links) + "</body>" * len(links)
 
+    # Legs hang 0.1 m to each side of the hips; arms reach sideways at shoulder height.
     xml = (f'<body name="hips" pos="0 0 1"><freejoint/><geom size="0.1"/>'
-           f'{chain(leg_l, shin_l, foot_l)}{chain(leg_r, shin_r, foot_r)}'
+           f'<body name="legs_l" pos="0 0.1 0">{chain("0 0 -0.3", leg_l, shin_l, foot_l)}</body>'
+           f'<body name="legs_r" pos="0 -0.1 0">{chain("0 0 -0.3", leg_r, shin_r, foot_r)}</body>'
            f'<body name="head" pos="0 0 0.6"><geom size="0.1"/></body>'
-           f'{chain(arm_l, fore_l, hand_l)}{chain(arm_r, fore_r, hand_r)}</body>')
+           f'<body name="arms_l" pos="0 0 0.45">{chain("0 0.2 0", arm_l, fore_l, hand_l)}</body>'
+           f'<body name="arms_r" pos="0 0 0.45">{chain("0 -0.2 0", arm_r, fore_r, hand_r)}</body></body>')
     roles = guess_target_roles(compile_mjcf(write_model(tmp_path, "m.xml", xml)))
     assert roles["pelvis"] == "hips"
     assert [roles[f"left_{p}"] for p in ("hip", "knee", "ankle")] == [leg_l, shin_l, foot_l]
@@ -340,13 +347,14 @@ def test_guess_side_prefixes_and_suffixes(tmp_path, names):
 def test_guess_fills_a_chain_by_structure(tmp_path):
     xml = ('<body name="base" pos="0 0 1"><freejoint/><geom size="0.1"/>'
            '<body name="head" pos="0 0 0.5"><geom size="0.1"/></body>'
-           + "".join(f'''<body name="{s}_thigh"><joint axis="0 1 0"/><geom size="0.03"/>
+           + "".join(f'''<body name="{s}_thigh" pos="0 {y * 0.1} 0"><joint axis="0 1 0"/><geom size="0.03"/>
                  <body name="{s}_segment2" pos="0 0 -0.4"><joint axis="0 1 0"/><geom size="0.03"/>
                   <body name="{s}_foot" pos="0 0 -0.4"><joint axis="0 1 0"/><geom size="0.03"/>
                  </body></body></body>
-                 <body name="{s}_upper_arm"><joint axis="0 1 0"/><geom size="0.03"/>
-                  <body name="{s}_forearm"><joint axis="0 1 0"/><geom size="0.03"/>
-                   <body name="{s}_link7"><geom size="0.03"/></body></body></body>''' for s in ("left", "right"))
+                 <body name="{s}_upper_arm" pos="0 {y * 0.2} 0.4"><joint axis="1 0 0"/><geom size="0.03"/>
+                  <body name="{s}_forearm" pos="0 {y * 0.3} 0"><joint axis="0 0 1"/><geom size="0.03"/>
+                   <body name="{s}_link7" pos="0 {y * 0.25} 0"><geom size="0.03"/></body></body></body>'''
+                 for s, y in (("left", 1), ("right", -1)))
            + "</body>")
     roles = guess_target_roles(compile_mjcf(write_model(tmp_path, "m.xml", xml)))
     assert roles["pelvis"] == "base"  # the free-joint body
@@ -366,12 +374,14 @@ def test_target_missing_required_roles_lists_the_bodies(tmp_path):
 
 def test_user_map_target_table_wins(tmp_path, humanoid):
     roles = dict(load_target_map(humanoid).roles)
-    roles["chest"] = "lumbar"
-    roles.pop("spine")
     user = tmp_path / "with_target.toml"
-    user.write_text('extends = "cmu"\n[target]\n' + "".join(f'{r} = "{b}"\n' for r, b in roles.items()))
+    # A [target] table amends the inferred and sidecar roles: it names what changes, "" drops one.
+    user.write_text('extends = "cmu"\n[target]\nchest = "lumbar"\nspine = ""\n')
     target = load_target_map(humanoid, user)
     assert target.path == str(user) and target.roles["chest"] == "lumbar" and "spine" not in target.roles
+    kept = {r: b for r, b in roles.items() if r not in ("chest", "spine")}
+    assert {r: b for r, b in target.roles.items() if r != "chest"} == kept
+    assert target.evidence["chest"] == f"given in {user}"
 
 
 def test_user_map_without_target_table_falls_back_to_the_sidecar(tmp_path, humanoid):
@@ -384,7 +394,7 @@ def test_sidecar_beside_the_model_is_authoritative(tmp_path):
     model = write_model(tmp_path, "humanoid.xml", '<body name="torso" pos="0 0 1"><freejoint/><geom size="0.1"/></body>')
     tree = compile_mjcf(model)
     # Same stem as the bundled humanoid, other bodies: the bundled sidecar is ignored.
-    with pytest.raises(JointMapError, match="roles guessed"):
+    with pytest.raises(JointMapError, match="roles inferred from the model"):
         load_target_map(tree)
     (tmp_path / "humanoid.toml").write_text('[roles]\npelvis = "torso"\nhead = "skull"\n')
     with pytest.raises(JointMapError, match=r"no such body for head = 'skull'; bodies in the model: torso"):
