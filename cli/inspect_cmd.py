@@ -21,9 +21,20 @@ channel layout, the units and up axis (detected unless given), the standing heig
 the joint map that matched its joint names."""
 
 
+TARGET_DESCRIPTION = """
+
+Given a model (.xml MJCF or .urdf) instead: its degrees of freedom, height, mass, feet, the role
+table inferred from it (amended by its sidecar and the [target] table of --map) with what each
+role was inferred from, and the points head and hands are tracked at."""
+
+
 def register(subparsers) -> None:
-    parser = add_command(subparsers, "inspect", help="describe a BVH or MCAP clip", description=DESCRIPTION)
-    parser.add_argument("clip", nargs="?", default=str(sample_path()), metavar="CLIP", help="clip file (.bvh, .mcap)")
+    parser = add_command(subparsers, "inspect", help="describe a BVH or MCAP clip, or a target model",
+                         description=DESCRIPTION + TARGET_DESCRIPTION)
+    parser.add_argument("clip", nargs="?", default=str(sample_path()), metavar="CLIP|MODEL",
+                        help="clip file (.bvh, .mcap), or a target model (.xml MJCF, .urdf) to describe")
+    parser.add_argument("--target-up", type=str.upper, default=None, choices=("+X", "-X", "+Y", "-Y", "+Z", "-Z"),
+                        help="MODEL: its rest pose's up axis (default: detected)")
     add_reader_options(parser)
     parser.add_argument("--json", action="store_true", help="print one JSON object instead of text")
     parser.set_defaults(handler=run)
@@ -114,7 +125,16 @@ def format_text(info: dict, scale_given: bool, up_given: bool) -> str:
     return "\n".join(lines + hierarchy_tree(info["hierarchy"]))
 
 
+MODEL_SUFFIXES = (".xml", ".mjcf", ".urdf")
+
+
 def run(args: argparse.Namespace) -> int:
+    if Path(args.clip).suffix.lower() in MODEL_SUFFIXES:  # a target model, not a clip
+        from retarget.roles.describe import describe_target, format_target
+
+        info = describe_target(args.clip, getattr(args, "target_up", None), args.map)
+        print(json.dumps(info) if args.json else format_target(info))
+        return 0
     options = {key: value for key, value in (("scale", args.scale), ("up", args.up)) if value is not None}
     clip = load_clip(args.clip, **options)
     info = describe(clip, matched_joint_map(clip.skeleton.names, args.map))

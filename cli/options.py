@@ -7,6 +7,7 @@ from pathlib import Path
 
 from retarget.ik import Bounce, Order, PriorityMode, SolverOptions
 from retarget.pipeline import PRIORITY_GROUPS, RunOptions
+from retarget.mjcf import UP_AXES
 from retarget.resources import skeleton_path
 
 MCAP_ENCODINGS = ("protobuf", "json")  # retarget.io.mcap_write.McapEncoding, without importing the writer
@@ -37,6 +38,11 @@ def add_run_options(parser: argparse.ArgumentParser) -> None:
     solver = defaults.solver
     parser.add_argument("--target", type=Path, default=skeleton_path(), metavar="MJCF",
                         help="target MuJoCo model")
+    parser.add_argument("--target-up", type=auto_or(str.upper), default="auto", choices=UP_AXES + (None,),
+                        metavar="{+X,-X,+Y,-Y,+Z,-Z,auto}",
+                        help="the target rest pose's up axis, or 'auto' to detect it (the motion is placed upright)")
+    parser.add_argument("--fps", type=float, default=None, metavar="N",
+                        help="resample the .csv and .tracking.npz outputs to N frames per second (slerp for rotations)")
     parser.add_argument("--topic", default=None, help="MCAP input: the FrameTransforms topic (None: the one with the most messages)")
     parser.add_argument("--priorities", default=",".join(defaults.priorities),
                         help=f"effector groups, most important first ({', '.join(PRIORITY_GROUPS)})")
@@ -67,6 +73,7 @@ def run_options_from_args(args: argparse.Namespace) -> RunOptions:
                               "bounce": args.bounce, "priority_mode": args.priority_mode})
     return RunOptions(
         target=str(args.target), map_path=str(args.map) if args.map else None, scale=args.scale, up=args.up,
+        target_up=getattr(args, "target_up", None),
         topic=args.topic, priorities=tuple(p.strip() for p in args.priorities.split(",") if p.strip()),
         reroot=not args.no_reroot, reach_windows=not args.no_reach_windows, comfort_regions=not args.no_comfort,
         balance=args.balance,

@@ -36,11 +36,17 @@ def default_output(clip: Path, target: Path) -> Path:
     return Path(f"{clip.stem}_{target.stem}.npz")
 
 
-def validation_payload(result, target):
-    """(verdict dict, per-frame metrics) of `retarget validate` on a fresh result."""
+def validation_payload(result, target, map_path=None):
+    """(verdict dict, per-frame metrics) of `retarget validate` on a fresh result, with the run's
+    map; a validation that cannot run gives the verdict "error" and its reason (the finished
+    result is still written)."""
+    from retarget.errors import RetargetError
     from retarget.validation import per_frame_metrics, to_json, validate_result
 
-    report, _ = validate_result(result, target)
+    try:
+        report, _ = validate_result(result, target, map_path=map_path)
+    except RetargetError as exc:
+        return {"verdict": "error", "error": str(exc)}, None
     payload = to_json(report, per_frame=False)
     return payload, per_frame_metrics(report)
 
@@ -54,10 +60,10 @@ def run(args) -> int:
     summary = dict(run_out.summary)
     per_frame = None
     if args.validate:
-        verdict, per_frame = validation_payload(run_out.result, args.target)
+        verdict, per_frame = validation_payload(run_out.result, args.target, args.map)
         summary["validation"] = verdict
     mcap = {"encoding": args.mcap_encoding, "include_source": args.mcap_source, "validation": per_frame}
-    written = write_outputs(run_out.result, run_out.tree, outputs, mcap_options=mcap)
+    written = write_outputs(run_out.result, run_out.tree, outputs, mcap_options=mcap, fps=args.fps)
     summary["outputs"] = [str(p) for p in written]
     if args.json:
         print(json.dumps(summary))
@@ -66,7 +72,8 @@ def run(args) -> int:
         if args.validate:
             print(f"validation: {summary['validation']['verdict']}"
                   + (f" ({', '.join(summary['validation'].get('failed', []))})"
-                     if summary["validation"].get("failed") else ""))
+                     if summary["validation"].get("failed") else "")
+                  + (f" ({summary['validation']['error']})" if "error" in summary["validation"] else ""))
     if args.validate and summary["validation"]["verdict"] != "pass":
         return 1
     return 0

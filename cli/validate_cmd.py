@@ -26,6 +26,8 @@ def register(subparsers) -> None:
     parser.add_argument("result", metavar="RESULT", help="result file written by `retarget run` (.npz)")
     parser.add_argument("--target", type=Path, default=None, metavar="MJCF",
                         help="model to validate on instead of the one the result names (same nq)")
+    parser.add_argument("--map", type=Path, default=None, metavar="FILE",
+                        help="joint map TOML whose [target] table the run used (the same --map as `run`)")
     parser.add_argument("--config", type=Path, default=None, metavar="TOML",
                         help="thresholds file (default: the bundled validation.toml)")
     parser.add_argument("--json", action="store_true", help="print the JSON report instead of text")
@@ -53,7 +55,7 @@ def run(args) -> int:
         from retarget.validation.plot import require_matplotlib
 
         require_matplotlib()  # fail on a missing matplotlib before the work, not after
-    report, facts = validate_result(result, args.target, config)
+    report, facts = validate_result(result, args.target, config, map_path=args.map)
     payload = to_json(report)
     payload["input"] = {"result": str(result_path), **facts}
     if args.output is not None:

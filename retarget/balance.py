@@ -86,7 +86,10 @@ def keep_balance(tree: KinematicTree, effectors, target_pos: np.ndarray, target_
         frames = np.flatnonzero((np.abs(shift).max(axis=1) > 1e-4) & active[:, pelvis])
         if frames.size == 0:
             break
-        goals[frames, pelvis, :2] += shift[frames]
+        # Head and hands hang from the trunk: they move with the pelvis goal, or they would
+        # pull the trunk (and through it the support leg) back.
+        for k in [pelvis] + [names.index(n) for n in ("head", "left_hand", "right_hand") if n in names]:
+            goals[frames, k, :2] += shift[frames]
         again = solve(tree, effectors, goals[frames], target_quat[frames], active[frames], base_body[frames],
                       qpos_init[frames], hints)
         solved = replace_frames(solved, frames, again)

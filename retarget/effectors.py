@@ -144,7 +144,7 @@ def build_effectors(tree: KinematicTree, target_map: TargetMap, options: RunOpti
         # Head and hands sit at their points (`TargetMap.points`): a role body's origin, a
         # sidecar's site, or a point on the link that carries them (no head or wrist body).
         points = target_map.points
-        if "head" in points:
+        if "head" in points and tree.body(points["head"][0]) != body["pelvis"]:
             carrier, point = points["head"]
             effectors.append(Effector("head", carrier, point=point, priority=rank["head"],
                                       orientation_weight=options.limb_orientation_weight))

@@ -13,7 +13,17 @@ from .mjcf import KinematicTree
 from .result import RetargetResult, save_npz
 from .skeleton import Motion, Skeleton
 
-OUTPUT_FORMATS = (".npz", ".bvh", ".mcap")
+OUTPUT_FORMATS = (".npz", ".bvh", ".mcap", ".csv")
+#: Name endings of the robot-learning layouts (see retarget/io/robot_csv.py, tracking_npz.py).
+TRACKING_SUFFIX = ".tracking.npz"
+
+
+def output_kind(path: Path) -> str:
+    """"result", "bvh", "mcap", "robot_csv" or "tracking" for an output path."""
+    name = path.name.lower()
+    if name.endswith(TRACKING_SUFFIX):
+        return "tracking"
+    return {".npz": "result", ".bvh": "bvh", ".mcap": "mcap", ".csv": "robot_csv"}[path.suffix.lower()]
 
 
 def moving_bodies(tree: KinematicTree) -> list[int]:
@@ -71,12 +81,31 @@ def check_output_paths(paths: Sequence[str | Path]) -> list[Path]:
 
 
 def write_outputs(result: RetargetResult, tree: KinematicTree, paths: Sequence[str | Path],
-                  mcap_options: dict | None = None, bvh_options: dict | None = None) -> list[Path]:
-    """Write `result` to every path, the format following its extension; returns the paths."""
+                  mcap_options: dict | None = None, bvh_options: dict | None = None,
+                  fps: float | None = None) -> list[Path]:
+    """Write `result` to every path, the format following its extension; returns the paths.
+
+    `.csv` and `*.tracking.npz` are the robot-learning layouts; `fps` resamples them (slerp for
+    rotations); the other formats keep the clip's frame rate.
+    """
     written = []
     for path in check_output_paths(paths):
         suffix = path.suffix.lower()
-        if suffix == ".npz":
+        kind = output_kind(path)
+        if kind in ("robot_csv", "tracking"):
+            from .io.resample import resample_qpos
+
+            qpos = result.qpos if fps is None else resample_qpos(tree, result.qpos, result.fps, fps)
+            rate = result.fps if fps is None else float(fps)
+            if kind == "robot_csv":
+                from .io.robot_csv import save_robot_csv
+
+                save_robot_csv(path, tree, qpos)
+            else:
+                from .io.tracking_npz import save_tracking_npz
+
+                save_tracking_npz(path, tree, qpos, rate)
+        elif suffix == ".npz":
             save_npz(path, result)
         elif suffix == ".bvh":
             from .io.bvh import save_bvh

@@ -283,7 +283,7 @@ def _limb(b: _Builder, side: str, links: list[int], end: np.ndarray, parts: tupl
     b.put(f"{side}_{last_part}", last, f"named {mm.names[last]}" if named_last else
           f"link ending the longest segment below the {middle_part}")
     chains[f"{side}_{middle_part}"] = links[links.index(middle):links.index(last)]
-    chains[f"{side}_{last_part}"] = links[links.index(last):]
+    chains[f"{side}_{last_part}"] = reach[reach.index(last):]  # up to the palm, not down a finger
     return chains
 
 

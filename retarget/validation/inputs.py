@@ -9,7 +9,7 @@ import mujoco
 import numpy as np
 
 from ..errors import ModelError, ParseError, RetargetError
-from ..mjcf import KinematicTree, load_model
+from ..mjcf import KinematicTree, prepare_target
 from ..result import RetargetResult, load_npz
 from .config import ValidationConfig
 from .feet import roles_from_sidecar
@@ -53,31 +53,43 @@ def resolve_target(result: RetargetResult, target: str | Path | None = None) -> 
     raise ModelError(f"the result's target model {result.target_model!r} is not found; pass --target MJCF")
 
 
-def target_roles(model: mujoco.MjModel, path: Path) -> dict[str, str]:
-    """Roles of the target (its sidecar via retarget.jointmap, else the TOML beside it)."""
+def target_roles(model: mujoco.MjModel, path: Path, map_path: str | Path | None = None) -> dict[str, str]:
+    """Roles of the target as `retarget run` sees them: inferred from the model, amended by its
+    sidecar and by the `[target]` table of `map_path` (see `retarget.jointmap.load_target_map`).
+    A map that cannot be applied is an error; without a map, a model whose roles cannot be
+    inferred falls back to the sidecar's `[roles]` (the foot search does the rest)."""
+    from ..jointmap import load_target_map
+
+    tree = KinematicTree.from_model(model, str(path.resolve()))
+    if map_path is not None:
+        return dict(load_target_map(tree, map_path, model).roles)
     try:
-        from ..jointmap import load_target_map
-    except ImportError:
-        return roles_from_sidecar(path)
-    try:
-        tree = KinematicTree.from_model(model, str(path.resolve()))
-        return dict(load_target_map(tree).roles)
+        return dict(load_target_map(tree, None, model).roles)
     except RetargetError:
         return roles_from_sidecar(path)
 
 
 def validate_result(result: RetargetResult, target: str | Path | None = None,
-                    config: ValidationConfig | None = None) -> tuple[ValidationReport, dict]:
+                    config: ValidationConfig | None = None,
+                    map_path: str | Path | None = None) -> tuple[ValidationReport, dict]:
     """Validate a `RetargetResult` on its target model (or `target`); returns the report and
-    facts about the inputs (model path, whether its SHA-256 matches the one the run stored)."""
+    facts about the inputs (model path, whether its SHA-256 matches the one the run stored).
+
+    The model is loaded as the run loaded it (a free joint added, turned upright with the up
+    axis the run used) and, when it has no floor, one is added at z = 0 for the physics.
+    `map_path`: the joint map whose `[target]` table the run used (the feet come from its roles).
+    """
     path = resolve_target(result, target)
-    model = load_model(path)
+    prep_info = result.info.get("target_prep", {}) if isinstance(result.info, dict) else {}
+    up = prep_info.get("up_axis") if isinstance(prep_info, dict) and not prep_info.get("up_detected", True) else None
+    model, prep = prepare_target(path, up, floor=True)
     if result.qpos.shape[1] != model.nq:
         raise ModelError(f"{path}: the model has nq={model.nq} but the result's qpos has "
                          f"{result.qpos.shape[1]} entries per frame (a result for another model?)")
     digest = hashlib.sha256(path.read_bytes()).hexdigest()
     report = validate(model, result.qpos, result.fps, np.asarray(result.contacts, bool), config,
-                      roles=target_roles(model, path))
+                      roles=target_roles(model, path, map_path))
     facts = {"target_model": str(path), "target_sha256": digest,
-             "sha256_matches_result": bool(result.target_sha256) and digest == result.target_sha256}
+             "sha256_matches_result": bool(result.target_sha256) and digest == result.target_sha256,
+             "floor_added": prep.floor_added, "free_joint_added": prep.free_joint_added}
     return report, facts
