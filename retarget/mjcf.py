@@ -201,6 +201,9 @@ def _parse(path: Path) -> mujoco.MjSpec:
         raise ModelError(f"{path}: MuJoCo could not read it: {_one_line(exc)}") from None
     if path.suffix.lower() == ".urdf":
         _find_urdf_meshes(spec, path)
+        # A URDF's root link has no joint to the world: MuJoCo would fuse it into the world body
+        # (and its legs with it onto the world); keep it a body to put the free joint on.
+        spec.compiler.fusestatic = False
     return spec
 
 
@@ -247,11 +250,18 @@ def _subtree_has_joints(model: mujoco.MjModel, root: int) -> bool:
     return False
 
 
+#: Two feet stand apart by at least this share of the body's height (a hip width is ~10 %;
+#: fingers and thumb at the end of an arm, the other thing a T-pose ends in, are ~1 % apart).
+FEET_APART_FRACTION = 0.05
+
+
 def detect_up_axis(model: mujoco.MjModel) -> str | None:
     """The rest pose's up axis ("+Z", "+Y", ...) or None when the geometry cannot tell.
 
-    The model's longest geom extent is the body's long axis; its down end is the one where the
-    lowest points belong to two bodies on different branches (two feet), its up end the other.
+    Up is the axis along which one end of the model is two separate feet (the lowest geoms
+    belong to two bodies on different branches, standing apart) and the other end is not; of
+    several such axes the one with the largest extent wins (a T-pose is as wide as tall: its
+    hands end in one arm each).
     """
     data = mujoco.MjData(model)
     mujoco.mj_kinematics(model, data)
@@ -259,18 +269,29 @@ def detect_up_axis(model: mujoco.MjModel) -> str | None:
     if len(points) == 0:
         return None
     extent = points.max(axis=0) - points.min(axis=0)
-    axis = int(np.argmax(extent))
-    slice_m = 0.05 * extent[axis]
-    ends = {}
-    for sign in (1.0, -1.0):
-        height = sign * points[:, axis]
-        low = height <= height.min() + slice_m
-        ends[sign] = _two_branches(model, np.unique(owner[low]))
-    names = {1.0: "+", -1.0: "-"}
-    if ends[1.0] != ends[-1.0]:
-        up_sign = 1.0 if ends[1.0] else -1.0  # feet at the low end of +axis: up is +axis
-        return f"{names[up_sign]}{'XYZ'[axis]}"
+    for axis in sorted(range(3), key=lambda a: (-round(float(extent[a]), 3), a != 2)):
+        slice_m = 0.05 * extent[axis]
+        ends = {}
+        for sign in (1.0, -1.0):
+            height = sign * points[:, axis]
+            low = height <= height.min() + slice_m
+            ends[sign] = _feet_apart(model, points[low], owner[low], axis, FEET_APART_FRACTION * extent[axis])
+        if ends[1.0] != ends[-1.0]:
+            return f"{'+' if ends[1.0] else '-'}{'XYZ'[axis]}"  # feet at the low end of +axis: up is +axis
     return None
+
+
+def _feet_apart(model: mujoco.MjModel, points: np.ndarray, owner: np.ndarray, axis: int, apart_m: float) -> bool:
+    """Whether the points belong to two bodies on different branches at least `apart_m` apart
+    across `axis`."""
+    across = [i for i in range(3) if i != axis]
+    bodies = np.unique(owner)
+    centres = {b: points[owner == b][:, across].mean(axis=0) for b in bodies}
+    for i, a in enumerate(bodies):
+        for b in bodies[i + 1:]:
+            if _two_branches(model, np.array([a, b])) and np.linalg.norm(centres[a] - centres[b]) >= apart_m:
+                return True
+    return False
 
 
 def _geom_corners(model: mujoco.MjModel, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
