@@ -352,9 +352,10 @@ def _inferred(tree: KinematicTree, model) -> tuple[dict, dict, dict, dict]:
             evidence = {role: f"inferred: {why}" for role, why in found.evidence.items()}
             evidence.update({name: f"inferred: {p.evidence}" for name, p in found.points.items()})
             roles = dict(found.roles)
-            # Names fill the roles the structure left open (a body nothing else claimed).
+            # Names fill the limb roles the structure left open (a body nothing else claimed); the
+            # trunk is the structure's alone (a robot's "torso" link at the waist is no chest).
             for role, body in _guess_by_names(tree).items():
-                if role not in roles and body not in roles.values():
+                if role not in CENTRE_ROLES and role not in roles and body not in roles.values():
                     roles[role] = body
                     evidence[role] = "guessed from body names"
             roles = {r: roles[r] for r in ROLES if r in roles}

@@ -305,8 +305,9 @@ ROBOT_XML = "".join([
 def test_guess_a_robot_without_spine(tmp_path):
     tree = compile_mjcf(write_model(tmp_path, "robot.xml", ROBOT_XML))
     roles = guess_target_roles(tree)
-    assert roles["pelvis"] == "pelvis" and roles["chest"] == "torso_link" and roles["head"] == "head_link"
-    assert "spine" not in roles and "neck" not in roles
+    # The one-hinge waist link 0.1 m above the pelvis is the spine; the arms ride on it.
+    assert roles["pelvis"] == "pelvis" and roles["spine"] == "torso_link" and roles["head"] == "head_link"
+    assert "chest" not in roles and "neck" not in roles
     # A serial chain of one-hinge links is one role: its body is the chain's first link.
     assert roles["left_hip"] == "left_hip_pitch_link"
     assert roles["left_shoulder"] == "left_shoulder_pitch_link" and roles["right_elbow"] == "right_elbow_link"

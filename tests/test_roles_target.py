@@ -42,11 +42,12 @@ EXPECTED = {
                               "shoulder": "lhumerus", "elbow": "lradius", "wrist": "lwrist"},
                              lambda n: "r" + n[1:])},
     # G1: hips, shoulders, waist and wrists are serial chains of one-hinge links; no head body.
-    "g1": {"pelvis": "pelvis", "chest": "waist_yaw_link", **G1_LIMBS},
-    "g1_with_hands": {"pelvis": "pelvis", "chest": "waist_yaw_link", **G1_LIMBS},
+    # The waist chain starts at the pelvis origin: no trunk role (it turns between pelvis and arms).
+    "g1": {"pelvis": "pelvis", **G1_LIMBS},
+    "g1_with_hands": {"pelvis": "pelvis", **G1_LIMBS},
     # Apollo: torso yaw/roll/pitch at one point, neck chain carrying the head mesh, wrist roll at
     # the top of the forearm.
-    "apollo": {"pelvis": "base_link", "chest": "torso_roll_link", "neck": "neck_yaw_link",
+    "apollo": {"pelvis": "base_link", "spine": "torso_roll_link", "neck": "neck_yaw_link",
                **sided({"hip": "l_hip_ie_link", "knee": "l_knee_fe_link", "ankle": "l_ankle_ie_link",
                         "shoulder": "l_shoulder_aa_link", "elbow": "l_elbow_fe_link", "wrist": "l_wrist_roll_link"},
                        lambda n: "r" + n[1:])},
@@ -70,7 +71,6 @@ def test_g1_chains_belong_to_one_role():
     model, _ = prepare_target(require("g1"))
     found = infer_target_roles(model)
     assert found.joints["left_hip"] == ("left_hip_pitch_joint", "left_hip_roll_joint", "left_hip_yaw_joint")
-    assert found.joints["chest"] == ("waist_yaw_joint", "waist_roll_joint", "waist_pitch_joint")
     assert found.joints["right_wrist"] == ("right_wrist_roll_joint", "right_wrist_pitch_joint", "right_wrist_yaw_joint")
     assert found.joints["left_knee"] == ("left_knee_joint",)
 

@@ -42,9 +42,8 @@ from .names import split_name
 
 #: |cos| between a hinge axis and its limb above which the hinge is a twist, not a knee/elbow.
 TWIST_COS = 0.7
-#: Points of the foot geoms within this fraction of the model height of the lowest count as
-#: the sole when the feet are picked.
-SOLE_FRACTION = 0.02
+#: Two body origins closer than this share of the model height are at the same point.
+SAME_POINT_FRACTION = 0.01
 
 _KNEE_WORDS = {"knee", "shin", "calf", "tibia", "lowleg", "kfe", "shank"}
 _ELBOW_WORDS = {"elbow", "forearm", "lowarm", "radius", "ulna", "el"}
@@ -431,6 +430,7 @@ def _arms(mm: _Model, trunk: list[int], leg_bodies: set[int], left_axis: np.ndar
 
 def _trunk_roles(b: _Builder, trunk: list[int], pelvis: int, arms: dict, chains: dict) -> None:
     mm = b.mm
+    height = float(mm.high[2] - mm.low[2])
     jointed = [x for x in trunk[1:] if mm.jointed(x)]
     attach = [t for t, _ in arms.values()]
     chest_at = max((trunk.index(t) for t in attach), default=None)
@@ -440,9 +440,18 @@ def _trunk_roles(b: _Builder, trunk: list[int], pelvis: int, arms: dict, chains:
         # A serial chain of one-hinge links at the waist is one role: its first link.
         chest = trunk[chest_at]
         serial = [x for x in below if len(mm.hinges(x)) == 1]
-        if below and len(serial) == len(below):
-            b.put("chest", below[0], "first link of the one-hinge waist chain the arms hang from")
-            chains["chest"] = trunk[trunk.index(below[0]):chest_at + 1]
+        at_pelvis = bool(below) and np.linalg.norm(mm.xpos[below[0]] - mm.xpos[pelvis]) < SAME_POINT_FRACTION * height
+        if below and len(serial) == len(below) and at_pelvis:
+            # A waist chain starting at the pelvis origin maps no role: a role there would make
+            # the source's lower back scale to zero length (and fold its torso and head onto the
+            # hips); unmapped, the waist takes its share of the pelvis -> shoulders rotation.
+            pass
+        elif below and len(serial) == len(below):
+            # A robot waist (yaw, roll, pitch links at the lumbar) is the spine role; the chest
+            # (arms) rides on its last link. Mapped as the chest, the source's pelvis -> chest
+            # span would scale to the waist's few centimetres and fold the source's torso.
+            b.put("spine", below[0], "first link of the one-hinge waist chain below the arms")
+            chains["spine"] = trunk[trunk.index(below[0]):chest_at + 1]
         else:
             b.put("chest", chest, "trunk body the arms hang from")
             chains["chest"] = [chest]
