@@ -62,21 +62,22 @@ def foot_figures(model: mujoco.MjModel, qpos: np.ndarray, fps: float, feet: list
     subtree = [[b for b in range(model.nbody) if _below(model, b, foot)] for foot in feet]
     geoms = [np.flatnonzero(np.isin(model.geom_bodyid, s)) for s in subtree]
     signs = np.array(np.meshgrid([-1, 1], [-1, 1], [-1, 1])).reshape(3, -1).T
-    lowest = np.zeros((len(qpos), 2, 3))
-    for f, q in enumerate(qpos):
+    corners = []  # per frame, per foot: (K, 3) world corners, the same material points every frame
+    for q in qpos:
         data.qpos[:] = q
         mujoco.mj_kinematics(model, data)
-        for k, gs in enumerate(geoms):
-            pts = np.concatenate([data.geom_xpos[g] + (model.geom_aabb[g, :3] + model.geom_aabb[g, 3:] * signs)
-                                  @ data.geom_xmat[g].reshape(3, 3).T for g in gs])
-            lowest[f, k] = pts[np.argmin(pts[:, 2])]
-    down = np.abs(lowest[:, :, 2]) <= CONTACT_M
+        corners.append([np.concatenate([data.geom_xpos[g] + (model.geom_aabb[g, :3] + model.geom_aabb[g, 3:] * signs)
+                                        @ data.geom_xmat[g].reshape(3, 3).T for g in gs]) for gs in geoms])
+    lowest_z = np.array([[c[:, 2].min() for c in frame] for frame in corners])
+    down = np.abs(lowest_z) <= CONTACT_M
     skid = []
     for k in range(2):
-        speed = np.linalg.norm(np.diff(lowest[:, k, :2], axis=0), axis=1) * fps
-        both = down[1:, k] & down[:-1, k]
-        skid.append(float(np.median(speed[both])) * 100 if both.any() else 0.0)
-    return {"skid_cm_s": max(skid), "pen_mm": max(0.0, -float(lowest[:, :, 2].min()) * 1e3),
+        # The speed of the foot point touching the floor, followed rigidly from frame to frame.
+        speed = [np.linalg.norm((corners[f + 1][k] - corners[f][k])[np.argmin(corners[f][k][:, 2]), :2]) * fps
+                 for f in range(len(qpos) - 1) if down[f, k] and down[f + 1, k]]
+        skid.append(float(np.median(speed)) * 100 if speed else 0.0)
+    lowest = lowest_z
+    return {"skid_cm_s": max(skid), "pen_mm": max(0.0, -float(lowest.min()) * 1e3),
             "float_pct": float(np.mean(~down.any(axis=1)) * 100)}
 
 
