@@ -36,8 +36,9 @@ EXPECTED = {
                         **sided({"hip": "thigh_left", "knee": "shin_left", "ankle": "foot_left",
                                  "shoulder": "upper_arm_left", "elbow": "lower_arm_left", "wrist": "hand_left"},
                                 lambda n: n.replace("left", "right"))},
-    # humanoid_CMU: glued side letters (lfemur), lhipjoint has no joint, l bodies at +x facing -y.
-    "humanoid_CMU": {"pelvis": "root", "spine": "lowerback", "chest": "thorax", "neck": "lowerneck", "head": "head",
+    # humanoid_CMU: glued side letters (lfemur), lhipjoint has no joint, l bodies at +x facing -y;
+    # lowerback's origin is the root's (0 0 1), upperback 0.1 m above it is the spine.
+    "humanoid_CMU": {"pelvis": "root", "spine": "upperback", "chest": "thorax", "neck": "lowerneck", "head": "head",
                      **sided({"hip": "lfemur", "knee": "ltibia", "ankle": "lfoot", "toe": "ltoes", "collar": "lclavicle",
                               "shoulder": "lhumerus", "elbow": "lradius", "wrist": "lwrist"},
                              lambda n: "r" + n[1:])},

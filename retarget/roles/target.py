@@ -440,7 +440,10 @@ def _trunk_roles(b: _Builder, trunk: list[int], pelvis: int, arms: dict, chains:
         # A serial chain of one-hinge links at the waist is one role: its first link.
         chest = trunk[chest_at]
         serial = [x for x in below if len(mm.hinges(x)) == 1]
-        at_pelvis = bool(below) and np.linalg.norm(mm.xpos[below[0]] - mm.xpos[pelvis]) < SAME_POINT_FRACTION * height
+        def at_same_point(a: int, c: int) -> bool:
+            return float(np.linalg.norm(mm.xpos[a] - mm.xpos[c])) < SAME_POINT_FRACTION * height
+
+        at_pelvis = bool(below) and at_same_point(below[0], pelvis)
         if below and len(serial) == len(below) and at_pelvis:
             # A waist chain starting at the pelvis origin maps no role: a role there would make
             # the source's lower back scale to zero length (and fold its torso and head onto the
@@ -455,9 +458,11 @@ def _trunk_roles(b: _Builder, trunk: list[int], pelvis: int, arms: dict, chains:
         else:
             b.put("chest", chest, "trunk body the arms hang from")
             chains["chest"] = [chest]
-            lower = [x for x in below if x != chest]
+            # A spine link at the pelvis origin has no bone direction to align (humanoid_CMU's
+            # lowerback sits on its root): the next one up is the spine.
+            lower = [x for x in below if x != chest and not at_same_point(x, pelvis)]
             if lower:
-                b.put("spine", lower[0], "first jointed trunk link below the chest")
+                b.put("spine", lower[0], "first jointed trunk link below the chest, away from the pelvis")
                 chains["spine"] = trunk[trunk.index(lower[0]):chest_at]
     elif chest_at is None and jointed:
         b.put("spine", jointed[0], "first jointed trunk link (no arms)")
