@@ -191,7 +191,7 @@ def _one_line(exc: Exception) -> str:
 
 def _check_path(path: Path) -> None:
     if not path.is_file():
-        raise ModelError(f"{path}: no such model file (MJCF .xml or URDF .urdf)")
+        raise ModelError(f"{path}: no such MJCF file (nor URDF)")
 
 
 def _parse(path: Path) -> mujoco.MjSpec:
