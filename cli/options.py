@@ -48,6 +48,9 @@ def add_run_options(parser: argparse.ArgumentParser) -> None:
                         help=f"effector groups, most important first ({', '.join(PRIORITY_GROUPS)})")
     parser.add_argument("--no-reroot", action="store_true",
                         help="keep the pelvis as the base in every frame (no support-foot planting)")
+    parser.add_argument("--no-flat-feet", action="store_true",
+                        help="planted feet keep the transferred orientation instead of resting sole-flat "
+                             "(for models whose ankles cannot roll, e.g. Unitree H1, humanoid_CMU)")
     parser.add_argument("--no-reach-windows", action="store_true", help="ignore the target's reach windows")
     parser.add_argument("--no-comfort", action="store_true", help="ignore the target's comfort regions")
     parser.add_argument("--balance", action="store_true",
@@ -76,6 +79,6 @@ def run_options_from_args(args: argparse.Namespace) -> RunOptions:
         target_up=getattr(args, "target_up", None),
         topic=args.topic, priorities=tuple(p.strip() for p in args.priorities.split(",") if p.strip()),
         reroot=not args.no_reroot, reach_windows=not args.no_reach_windows, comfort_regions=not args.no_comfort,
-        balance=args.balance,
+        balance=args.balance, flat_feet=not getattr(args, "no_flat_feet", False),
         solver=solver,
     )
