@@ -31,7 +31,7 @@ from .ik import SolverOptions, solve
 from .io import load_clip
 from .jointmap import SourceMap, TargetMap, load_target_map, resolve_source_map
 from .kinematics import forward_kinematics
-from .mjcf import KinematicTree, forward_kinematics as tree_fk, prepare_target
+from .mjcf import BALL, HINGE, KinematicTree, forward_kinematics as tree_fk, prepare_target
 from .planting import REPLANT_GAP_S, place_bases, plan_support
 from .resources import sample_path, skeleton_path
 from .result import RetargetResult
@@ -145,6 +145,35 @@ def _raised(tree: KinematicTree, qpos: np.ndarray, dz: float) -> np.ndarray:
     return out
 
 
+#: |sin| of the angle two horizontal hinge directions must make to count as pitch and roll.
+LEVEL_AXES_SIN = 0.5
+
+
+def ankle_can_level(tree: KinematicTree, foot: int) -> bool:
+    """Whether the ankle can tilt the sole about two different horizontal axes (pitch and roll)
+    in the rest pose: the hinges of the foot body and of the links below it while they form a
+    single chain (G1's ankle_pitch_link -> ankle_roll_link)."""
+    _, rest_quat = tree_fk(tree, tree.qpos0[None])
+    from .conventions import quat_to_matrix
+
+    bodies = [foot]
+    while True:
+        below = [b for b in range(bodies[-1] + 1, tree.num_bodies) if tree.body_parent[b] == bodies[-1]]
+        if len(below) != 1:
+            break
+        bodies.append(below[0])
+    axes = []
+    for body in bodies:
+        rot = quat_to_matrix(rest_quat[0, body])
+        for j in range(tree.body_jntadr[body], tree.body_jntadr[body] + tree.body_jntnum[body]):
+            if tree.jnt_type[j] == HINGE:
+                axes.append(rot @ tree.jnt_axis[j])
+            elif tree.jnt_type[j] == BALL:
+                return True
+    flat = [a[:2] / np.linalg.norm(a[:2]) for a in axes if np.linalg.norm(a[:2]) > LEVEL_AXES_SIN]
+    return any(abs(float(u[0] * v[1] - u[1] * v[0])) > LEVEL_AXES_SIN for i, u in enumerate(flat) for v in flat[i + 1:])
+
+
 def solver_hints(tree: KinematicTree, target_map: TargetMap, options: RunOptions) -> SolverOptions:
     """Reach windows and comfort regions from the target sidecar's [solver.joints] table.
 
@@ -192,12 +221,15 @@ def retarget_motion(motion: Motion, source_map: SourceMap, tree: KinematicTree, 
     _, rest_quat = tree_fk(tree, tree.qpos0[None])
     outlines = foot_outlines(model, tree, foot_bodies)
     rest_heights = sole_heights(outlines, rest_quat[0, foot_bodies])
-    if options.flat_feet:
+    # A sole rests flat only on an ankle that can both pitch and roll; the support foot is the
+    # solve's base, so a flat pose the ankle cannot make would swing the whole body about it.
+    flat_feet = options.flat_feet and all(ankle_can_level(tree, body) for body in foot_bodies)
+    if flat_feet:
         dz = stance_height_offset(contacts, src_pos[:, ankles, 2], rest_heights)
         src_pos, body_pos = src_pos + [0.0, 0.0, dz], body_pos + [0.0, 0.0, dz]
         qpos_transfer = _raised(tree, qpos_transfer, dz)
     gap = int(round(REPLANT_GAP_S * src.fps))
-    if options.flat_feet:
+    if flat_feet:
         plan = plan_support(contacts, src_pos[:, ankles], body_quat[:, foot_bodies], rest_heights,
                             rest_quat[0, foot_bodies], replant_gap_frames=gap)
     else:
@@ -261,10 +293,11 @@ def retarget_motion(motion: Motion, source_map: SourceMap, tree: KinematicTree, 
               "leg_ratio": scaled.leg_ratio, "foot_bodies": [tree.body_names[b] for b in foot_bodies]},
     )
     summary = summarise(result, tree, plan, src_pos[:, ankles], solved, qpos_transfer, elapsed,
-                        foot_bodies, rest_heights if options.flat_feet else None, steps)
+                        foot_bodies, rest_heights if flat_feet else None, steps)
     com = centre_of_mass(tree, xpos, xquat)
     margin = support_margins(plan, outlines, com[:, :2])
     summary["dropped_reference_frame"] = dropped
+    summary["flat_feet"] = flat_feet
     summary["balance"] = balance_summary(margin, options.balance)
     result = replace(result, com_margin=margin, info={**result.info, "summary": summary})
     return RunOutput(result=result, summary=summary, tree=tree, source_motion=src)

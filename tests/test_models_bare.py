@@ -48,3 +48,28 @@ def test_every_mapped_clip_onto_the_model(name, shared_dir):
         assert excess.max() <= 1e-9, (clip_path.name, tree.joint_names[int(np.argmax(excess.max(axis=0)))])
         ran += 1
     assert ran >= 5  # the CMU, Mixamo, Biovision, Bandai and LAFAN clips map today
+
+
+@pytest.mark.parametrize("name, level", [("humanoid", True), ("g1", True), ("op3", True),
+                                         ("h1", False), ("humanoid_CMU", False)])
+def test_which_ankles_can_hold_a_sole_flat(name, level):
+    # From the model files: H1's ankle is one pitch hinge; humanoid_CMU's lfoot turns about its
+    # z and x axes (a yaw and a pitch); G1 and OP3 chain a pitch link and a roll link.
+    from retarget.pipeline import ankle_can_level
+
+    path = require(name)
+    model, _ = prepare_target(path)
+    tree = KinematicTree.from_model(model, str(path))
+    roles = load_target_map(tree, None, model).roles
+    assert [ankle_can_level(tree, tree.body(roles[f"{s}_ankle"])) for s in ("left", "right")] == [level, level]
+
+
+def test_h1_holds_the_cmu_rest_pose(shared_dir):
+    # With the sole forced flat on H1's pitch-only ankles the body swung about the support foot:
+    # pelvis 685 mm off its target on this one-frame clip.
+    from retarget.pipeline import retarget_clip
+
+    run = retarget_clip(shared_dir / "mocap" / "bvh" / "cmu_rest_1frame.bvh", RunOptions(target=str(require("h1"))))
+    assert run.summary["flat_feet"] is False
+    assert run.summary["effector_error"]["pelvis"]["max_mm"] < 1.0
+    assert run.summary["effector_error"]["head"]["max_mm"] < 1.0
