@@ -24,9 +24,20 @@ first pose and the names (amended by --map FILE), with the evidence and the role
 of. `retarget map CLIP -o map.toml` writes that table as a map file to edit."""
 
 
+TARGET_DESCRIPTION = """
+
+Given a model (.xml MJCF or .urdf) instead: its degrees of freedom, height, mass, feet, the role
+table inferred from it (amended by its sidecar and the [target] table of --map) with what each
+role was inferred from, and the points head and hands are tracked at."""
+
+
 def register(subparsers) -> None:
-    parser = add_command(subparsers, "inspect", help="describe a BVH or MCAP clip", description=DESCRIPTION)
-    parser.add_argument("clip", nargs="?", default=str(sample_path()), metavar="CLIP", help="clip file (.bvh, .mcap)")
+    parser = add_command(subparsers, "inspect", help="describe a BVH or MCAP clip, or a target model",
+                         description=DESCRIPTION + TARGET_DESCRIPTION)
+    parser.add_argument("clip", nargs="?", default=str(sample_path()), metavar="CLIP|MODEL",
+                        help="clip file (.bvh, .mcap), or a target model (.xml MJCF, .urdf) to describe")
+    parser.add_argument("--target-up", type=str.upper, default=None, choices=("+X", "-X", "+Y", "-Y", "+Z", "-Z"),
+                        help="MODEL: its rest pose's up axis (default: detected)")
     add_reader_options(parser)
     parser.add_argument("--topic", default=None,
                         help="MCAP input: the FrameTransforms topic (None: the one with the most messages)")
@@ -154,7 +165,16 @@ def format_text(info: dict, scale_given: bool, up_given: bool) -> str:
     return "\n".join(lines + hierarchy_tree(info["hierarchy"]))
 
 
+MODEL_SUFFIXES = (".xml", ".mjcf", ".urdf")
+
+
 def run(args: argparse.Namespace) -> int:
+    if Path(args.clip).suffix.lower() in MODEL_SUFFIXES:  # a target model, not a clip
+        from retarget.roles.describe import describe_target, format_target
+
+        info = describe_target(args.clip, getattr(args, "target_up", None), args.map)
+        print(json.dumps(info) if args.json else format_target(info))
+        return 0
     options = {key: value for key, value in (("scale", args.scale), ("up", args.up)) if value is not None}
     if args.topic is not None and Path(args.clip).suffix.lower() == ".mcap":  # as `run`: BVH has no topics
         options["topic"] = args.topic

@@ -7,6 +7,7 @@ from pathlib import Path
 
 from retarget.ik import Bounce, Order, PriorityMode, SolverOptions
 from retarget.pipeline import PRIORITY_GROUPS, RunOptions
+from retarget.mjcf import UP_AXES
 from retarget.resources import skeleton_path
 
 MCAP_ENCODINGS = ("protobuf", "json")  # retarget.io.mcap_write.McapEncoding, without importing the writer
@@ -37,11 +38,19 @@ def add_run_options(parser: argparse.ArgumentParser) -> None:
     solver = defaults.solver
     parser.add_argument("--target", type=Path, default=skeleton_path(), metavar="MJCF",
                         help="target MuJoCo model")
+    parser.add_argument("--target-up", type=auto_or(str.upper), default="auto", choices=UP_AXES + (None,),
+                        metavar="{+X,-X,+Y,-Y,+Z,-Z,auto}",
+                        help="the target rest pose's up axis, or 'auto' to detect it (the motion is placed upright)")
+    parser.add_argument("--fps", type=float, default=None, metavar="N",
+                        help="resample the .csv and .tracking.npz outputs to N frames per second (slerp for rotations)")
     parser.add_argument("--topic", default=None, help="MCAP input: the FrameTransforms topic (None: the one with the most messages)")
     parser.add_argument("--priorities", default=",".join(defaults.priorities),
                         help=f"effector groups, most important first ({', '.join(PRIORITY_GROUPS)})")
     parser.add_argument("--no-reroot", action="store_true",
                         help="keep the pelvis as the base in every frame (no support-foot planting)")
+    parser.add_argument("--no-flat-feet", action="store_true",
+                        help="planted feet keep the transferred orientation instead of resting sole-flat "
+                             "(for models whose ankles cannot roll, e.g. Unitree H1, humanoid_CMU)")
     parser.add_argument("--no-reach-windows", action="store_true", help="ignore the target's reach windows")
     parser.add_argument("--no-comfort", action="store_true", help="ignore the target's comfort regions")
     parser.add_argument("--balance", action="store_true",
@@ -67,8 +76,9 @@ def run_options_from_args(args: argparse.Namespace) -> RunOptions:
                               "bounce": args.bounce, "priority_mode": args.priority_mode})
     return RunOptions(
         target=str(args.target), map_path=str(args.map) if args.map else None, scale=args.scale, up=args.up,
+        target_up=getattr(args, "target_up", None),
         topic=args.topic, priorities=tuple(p.strip() for p in args.priorities.split(",") if p.strip()),
         reroot=not args.no_reroot, reach_windows=not args.no_reach_windows, comfort_regions=not args.no_comfort,
-        balance=args.balance,
+        balance=args.balance, flat_feet=not getattr(args, "no_flat_feet", False),
         solver=solver,
     )

@@ -14,7 +14,17 @@ from .mjcf import KinematicTree
 from .result import RetargetResult, save_npz
 from .skeleton import Motion, Skeleton
 
-OUTPUT_FORMATS = (".npz", ".bvh", ".mcap")
+OUTPUT_FORMATS = (".npz", ".bvh", ".mcap", ".csv")
+#: Name endings of the robot-learning layouts (see retarget/io/robot_csv.py, tracking_npz.py).
+TRACKING_SUFFIX = ".tracking.npz"
+
+
+def output_kind(path: Path) -> str:
+    """"result", "bvh", "mcap", "robot_csv" or "tracking" for an output path."""
+    name = path.name.lower()
+    if name.endswith(TRACKING_SUFFIX):
+        return "tracking"
+    return {".npz": "result", ".bvh": "bvh", ".mcap": "mcap", ".csv": "robot_csv"}[path.suffix.lower()]
 
 
 def moving_bodies(tree: KinematicTree) -> list[int]:
@@ -74,15 +84,18 @@ def check_output_paths(paths: Sequence[str | Path], inputs: Sequence[str | Path]
 
 
 def write_outputs(result: RetargetResult, tree: KinematicTree, paths: Sequence[str | Path],
-                  mcap_options: dict | None = None, bvh_options: dict | None = None) -> list[Path]:
+                  mcap_options: dict | None = None, bvh_options: dict | None = None,
+                  fps: float | None = None) -> list[Path]:
     """Write `result` to every path, the format following its extension; returns the paths.
 
-    All or nothing: when one output fails, those already written by this call are removed.
+    `.csv` and `*.tracking.npz` are the robot-learning layouts; `fps` resamples them (slerp for
+    rotations); the other formats keep the clip's frame rate. All or nothing: when one output
+    fails, those already written by this call are removed.
     """
     written: list[Path] = []
     try:
         for path in check_output_paths(paths):
-            _write_one(result, tree, path, mcap_options, bvh_options)
+            _write_one(result, tree, path, mcap_options, bvh_options, fps)
             written.append(path)
     except BaseException:
         for path in written:
@@ -92,10 +105,24 @@ def write_outputs(result: RetargetResult, tree: KinematicTree, paths: Sequence[s
 
 
 def _write_one(result: RetargetResult, tree: KinematicTree, path: Path, mcap_options: dict | None,
-               bvh_options: dict | None) -> None:
+               bvh_options: dict | None, fps: float | None) -> None:
     suffix = path.suffix.lower()
+    kind = output_kind(path)
     try:
-        if suffix == ".npz":
+        if kind in ("robot_csv", "tracking"):
+            from .io.resample import resample_qpos
+
+            qpos = result.qpos if fps is None else resample_qpos(tree, result.qpos, result.fps, fps)
+            rate = result.fps if fps is None else float(fps)
+            if kind == "robot_csv":
+                from .io.robot_csv import save_robot_csv
+
+                save_robot_csv(path, tree, qpos)
+            else:
+                from .io.tracking_npz import save_tracking_npz
+
+                save_tracking_npz(path, tree, qpos, rate)
+        elif suffix == ".npz":
             save_npz(path, result)
         elif suffix == ".bvh":
             from .io.bvh import save_bvh

@@ -14,6 +14,7 @@ Default priority (paper 9.1): support foot (the base) > swing foot > pelvis > he
 
 from __future__ import annotations
 
+import hashlib
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field, replace
@@ -28,13 +29,14 @@ from .contacts import ContactOptions, clean_phases, detect_feet_contacts, grow_p
 from .errors import RetargetError, UnknownNameError
 from .coherence import (ease_pelvis_conflicts, largest_joint_turns, leading_reference_frame, limit_joint_steps,
                         resolve_outliers, source_steps, without_first_frame)
-from .effectors import (LIMBS, REACH_MARGIN, build_effectors, clamp_reach, effector_targets, foot_outlines,
-                        foot_soles, limb_reach, toe_point, reported_effectors, role_joint, sole_clearance, sole_heights)
+from .effectors import (LIMBS, REACH_MARGIN, build_effectors, clamp_reach, effector_points_world, effector_targets,
+                        foot_outlines, foot_soles, limb_reach, toe_point, reported_effectors, role_joint,
+                        sole_clearance, sole_heights)
 from .ik import SolverOptions, solve
 from .io import load_clip
 from .jointmap import SourceMap, TargetMap, load_target_map, resolve_source_map
 from .kinematics import forward_kinematics
-from .mjcf import KinematicTree, compile_mjcf, forward_kinematics as tree_fk
+from .mjcf import BALL, HINGE, KinematicTree, forward_kinematics as tree_fk, prepare_target
 from .planting import REPLANT_GAP_S, place_bases, plan_support
 from .resources import sample_path, skeleton_path
 from .result import RetargetResult
@@ -57,7 +59,8 @@ TOE_ROLES = ("left_toe", "right_toe")
 class RunOptions:
     """Options of a run; every default is what `retarget run` uses.
 
-    target: MJCF path (None = the bundled humanoid). map_path: joint map TOML (None = detect).
+    target: MJCF or URDF path (None = the bundled humanoid). map_path: joint map TOML (None = detect).
+    target_up: the target rest pose's up axis ("+Y", ...; None = detect, see `mjcf.prepare_target`).
     scale, up, topic: reader options (None = auto-detect / auto-select).
     priorities: most important first; "support_foot" is always the base (it is listed for
         clarity and must come first); the others are "swing_foot", "pelvis", "head", "hands".
@@ -85,6 +88,7 @@ class RunOptions:
 
     target: str | None = None
     map_path: str | None = None
+    target_up: str | None = None
     scale: float | None = None
     up: str | None = None
     topic: str | None = None
@@ -151,6 +155,35 @@ def _raised(tree: KinematicTree, qpos: np.ndarray, dz: float) -> np.ndarray:
     return out
 
 
+#: |sin| of the angle two horizontal hinge directions must make to count as pitch and roll.
+LEVEL_AXES_SIN = 0.5
+
+
+def ankle_can_level(tree: KinematicTree, foot: int) -> bool:
+    """Whether the ankle can tilt the sole about two different horizontal axes (pitch and roll)
+    in the rest pose: the hinges of the foot body and of the links below it while they form a
+    single chain (G1's ankle_pitch_link -> ankle_roll_link)."""
+    _, rest_quat = tree_fk(tree, tree.qpos0[None])
+    from .conventions import quat_to_matrix
+
+    bodies = [foot]
+    while True:
+        below = [b for b in range(bodies[-1] + 1, tree.num_bodies) if tree.body_parent[b] == bodies[-1]]
+        if len(below) != 1:
+            break
+        bodies.append(below[0])
+    axes = []
+    for body in bodies:
+        rot = quat_to_matrix(rest_quat[0, body])
+        for j in range(tree.body_jntadr[body], tree.body_jntadr[body] + tree.body_jntnum[body]):
+            if tree.jnt_type[j] == HINGE:
+                axes.append(rot @ tree.jnt_axis[j])
+            elif tree.jnt_type[j] == BALL:
+                return True
+    flat = [a[:2] / np.linalg.norm(a[:2]) for a in axes if np.linalg.norm(a[:2]) > LEVEL_AXES_SIN]
+    return any(abs(float(u[0] * v[1] - u[1] * v[0])) > LEVEL_AXES_SIN for i, u in enumerate(flat) for v in flat[i + 1:])
+
+
 def solver_hints(tree: KinematicTree, target_map: TargetMap, options: RunOptions) -> SolverOptions:
     """Reach windows and comfort regions from the target sidecar's [solver.joints] table.
 
@@ -199,7 +232,10 @@ def retarget_motion(motion: Motion, source_map: SourceMap, tree: KinematicTree, 
     outlines = foot_outlines(model, tree, foot_bodies)
     soles = foot_soles(model, tree, foot_bodies)  # the exact lowest points, for heights
     rest_heights = sole_heights(soles, rest_quat[0, foot_bodies])
-    if options.flat_feet:
+    # A sole rests flat only on an ankle that can both pitch and roll; the support foot is the
+    # solve's base, so a flat pose the ankle cannot make would swing the whole body about it.
+    flat_feet = options.flat_feet and all(ankle_can_level(tree, body) for body in foot_bodies)
+    if flat_feet:
         dz = stance_height_offset(contacts, src_pos[:, ankles, 2], rest_heights)
         src_pos, body_pos = src_pos + [0.0, 0.0, dz], body_pos + [0.0, 0.0, dz]
         qpos_transfer = _raised(tree, qpos_transfer, dz)
@@ -218,7 +254,7 @@ def retarget_motion(motion: Motion, source_map: SourceMap, tree: KinematicTree, 
                                         for k in range(2)], axis=1)
         contacts = grow_phases(contacts, on_floor)
     gap = int(round(REPLANT_GAP_S * src.fps))
-    if options.flat_feet:
+    if flat_feet:
         plan = plan_support(contacts, src_pos[:, ankles], body_quat[:, foot_bodies], rest_heights,
                             rest_quat[0, foot_bodies], replant_gap_frames=gap)
     else:
@@ -252,8 +288,10 @@ def retarget_motion(motion: Motion, source_map: SourceMap, tree: KinematicTree, 
             # leave CCD wandering between arm poses from frame to frame; pull it within reach.
             k = names.index(name)
             anchor = body_pos[:, tree.body(target_map.roles[roles[0]])]
-            target_pos[:, k] = clamp_reach(target_pos[:, k], anchor,
-                                           REACH_MARGIN * limb_reach(tree, target_map, roles, windows))
+            reach = limb_reach(tree, target_map, roles, windows)
+            if effectors[k].body == target_map.roles[roles[2]]:  # a point beyond the end body (a palm site)
+                reach += float(np.linalg.norm(effectors[k].point))
+            target_pos[:, k] = clamp_reach(target_pos[:, k], anchor, REACH_MARGIN * reach)
     solved = solve(tree, effectors, target_pos, target_quat, active, base_body, qpos_init, hints)
     solved, _ = ease_pelvis_conflicts(tree, effectors, target_pos, target_quat, active, base_body, qpos_init,
                                       hints, solved, src.fps)
@@ -268,8 +306,8 @@ def retarget_motion(motion: Motion, source_map: SourceMap, tree: KinematicTree, 
                                steps, src.fps, foot_bodies)
     qpos = solved.qpos
     xpos, xquat = tree_fk(tree, qpos)
-    # Errors of the final pose (every effector sits at its body's origin).
-    error_m = np.linalg.norm(xpos[:, [tree.body(e.body) for e in effectors]] - target_pos, axis=-1) * active
+    # Errors of the final pose at every effector's point.
+    error_m = np.linalg.norm(effector_points_world(tree, effectors, xpos, xquat) - target_pos, axis=-1) * active
     names, errors, targets = reported_effectors(effectors, error_m, target_pos, active)
     elapsed = time.perf_counter() - started
 
@@ -287,12 +325,13 @@ def retarget_motion(motion: Motion, source_map: SourceMap, tree: KinematicTree, 
                                      for k, side in enumerate(("left", "right"))}},
     )
     summary = summarise(result, tree, plan, src_pos[:, ankles], solved, qpos_transfer, elapsed,
-                        foot_bodies, rest_heights if options.flat_feet else None, steps)
+                        foot_bodies, rest_heights if flat_feet else None, steps)
     summary.update(geometry_figures(model, result, src_pos[:, ankles], src_pos[:, toes],
                                     mapped_joint_turns(src, source_map)))
     com = centre_of_mass(tree, xpos, xquat)
     margin = support_margins(plan, outlines, com[:, :2])
     summary["dropped_reference_frame"] = dropped
+    summary["flat_feet"] = flat_feet
     summary["balance"] = balance_summary(margin, options.balance)
     result = replace(result, com_margin=margin, info={**result.info, "summary": summary})
     return RunOutput(result=result, summary=summary, tree=tree, source_motion=src)
@@ -334,9 +373,15 @@ def retarget_clip(path: str | Path | None = None, options: RunOptions = RunOptio
         reader["topic"] = options.topic
     clip = load_clip(path, **reader)
     target = Path(options.target) if options.target else skeleton_path()
-    tree = compile_mjcf(target)
+    model, prep = prepare_target(target, options.target_up)
+    tree = KinematicTree.from_model(model, str(target.resolve()), hashlib.sha256(target.read_bytes()).hexdigest())
     source_map = resolve_source_map(clip.motion, options.map_path)
-    target_map = load_target_map(tree, options.map_path)
+    target_map = load_target_map(tree, options.map_path, model)
     if before_solve is not None:
         before_solve()
-    return retarget_motion(clip.motion, source_map, tree, target_map, tree.model, options, str(path))
+    out = retarget_motion(clip.motion, source_map, tree, target_map, model, options, str(path))
+    # What loading did to the model (free joint added, turned upright) travels with the result:
+    # `validate` loads the model the same way.
+    summary = {**out.summary, "target": prep.describe()}
+    info = {**out.result.info, "target_prep": prep.describe(), "summary": summary}
+    return replace(out, result=replace(out.result, info=info), summary=summary)

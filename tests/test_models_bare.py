@@ -1,0 +1,75 @@
+"""Every shared BVH clip a built-in convention maps today, onto every humanoid model, bare (no
+map): no error, no NaN, no joint outside its range. Clips are cut to their first frames (the
+whole matrix with full clips is bench/models_quality.py)."""
+
+from __future__ import annotations
+
+import hashlib
+
+import numpy as np
+import pytest
+
+from retarget.errors import JointMapError
+from retarget.io import load_clip
+from retarget.jointmap import load_target_map, resolve_source_map
+from retarget.mjcf import KinematicTree, joint_limit_excess, prepare_target
+from retarget.pipeline import RunOptions, retarget_motion
+from retarget.skeleton import Motion
+
+from robot_models import BUNDLED, ROBOTS, require
+
+FRAMES = 40
+
+
+def first_frames(motion: Motion, frames: int) -> Motion:
+    lt = None if motion.local_translations is None else motion.local_translations[:frames]
+    return Motion(skeleton=motion.skeleton, fps=motion.fps, root_translation=motion.root_translation[:frames],
+                  local_rotations=motion.local_rotations[:frames], local_translations=lt)
+
+
+@pytest.mark.parametrize("name", [*BUNDLED, *ROBOTS])
+def test_every_mapped_clip_onto_the_model(name, shared_dir):
+    path = require(name)
+    model, _ = prepare_target(path)
+    tree = KinematicTree.from_model(model, str(path.resolve()), hashlib.sha256(path.read_bytes()).hexdigest())
+    target_map = load_target_map(tree, None, model)
+    ran = 0
+    for clip_path in sorted((shared_dir / "mocap" / "bvh").glob("*.bvh")):
+        clip = load_clip(clip_path)
+        try:
+            source_map = resolve_source_map(clip.skeleton.names)
+        except JointMapError:
+            continue  # no built-in convention maps it (yet)
+        out = retarget_motion(first_frames(clip.motion, FRAMES), source_map, tree, target_map, model,
+                              RunOptions(), str(clip_path))
+        qpos = out.result.qpos
+        assert np.all(np.isfinite(qpos)), clip_path.name
+        excess = joint_limit_excess(tree, qpos)
+        assert excess.max() <= 1e-9, (clip_path.name, tree.joint_names[int(np.argmax(excess.max(axis=0)))])
+        ran += 1
+    assert ran >= 5  # the CMU, Mixamo, Biovision, Bandai and LAFAN clips map today
+
+
+@pytest.mark.parametrize("name, level", [("humanoid", True), ("g1", True), ("op3", True),
+                                         ("h1", False), ("humanoid_CMU", False)])
+def test_which_ankles_can_hold_a_sole_flat(name, level):
+    # From the model files: H1's ankle is one pitch hinge; humanoid_CMU's lfoot turns about its
+    # z and x axes (a yaw and a pitch); G1 and OP3 chain a pitch link and a roll link.
+    from retarget.pipeline import ankle_can_level
+
+    path = require(name)
+    model, _ = prepare_target(path)
+    tree = KinematicTree.from_model(model, str(path))
+    roles = load_target_map(tree, None, model).roles
+    assert [ankle_can_level(tree, tree.body(roles[f"{s}_ankle"])) for s in ("left", "right")] == [level, level]
+
+
+def test_h1_holds_the_cmu_rest_pose(shared_dir):
+    # With the sole forced flat on H1's pitch-only ankles the body swung about the support foot:
+    # pelvis 685 mm off its target on this one-frame clip.
+    from retarget.pipeline import retarget_clip
+
+    run = retarget_clip(shared_dir / "mocap" / "bvh" / "cmu_rest_1frame.bvh", RunOptions(target=str(require("h1"))))
+    assert run.summary["flat_feet"] is False
+    assert run.summary["effector_error"]["pelvis"]["max_mm"] < 1.0
+    assert run.summary["effector_error"]["head"]["max_mm"] < 1.0
