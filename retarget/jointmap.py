@@ -304,8 +304,8 @@ def _convention_name(roles: Mapping[str, str], names: Sequence[str]) -> str:
     return "inferred"
 
 
-def _amend(roles: dict[str, str], evidence: dict[str, str], convention: Convention,
-           names: Sequence[str]) -> None:
+def _amend_source_roles(roles: dict[str, str], evidence: dict[str, str], convention: Convention,
+                        names: Sequence[str]) -> None:
     """Apply the roles a map file states (and those it extends) over the inferred ones."""
     match = _match(convention, names).roles
     for role in convention.stated:
@@ -383,7 +383,7 @@ def resolve_source_map(source: Motion | Skeleton | Sequence[str], map_path: str 
     path = ""
     if convention is not None:
         roles, evidence = dict(roles), dict(evidence)
-        _amend(roles, evidence, convention, names)
+        _amend_source_roles(roles, evidence, convention, names)
         name, path = convention.name, convention.path
         unsure = tuple(r for r in unsure if r in roles and r not in convention.stated)
     missing = [role for role in REQUIRED_ROLES if role not in roles]
@@ -430,20 +430,20 @@ def load_target_map(tree: KinematicTree, map_path: str | Path | None = None, mod
     if model_path is not None:
         beside = model_path.with_suffix(".toml")
         if beside.is_file():
-            target = _amend(target, _read_sidecar(beside, stem))
+            target = _amend_target_map(target, _read_sidecar(beside, stem))
         else:
             bundled = skeletons_dir() / f"{stem}.toml"
             if bundled.is_file():
                 sidecar = _read_sidecar(bundled, stem)
                 if all(body in tree.body_names for body in sidecar.roles.values() if body):
-                    target = _amend(target, sidecar)
+                    target = _amend_target_map(target, sidecar)
     if map_path is not None:
         convention = load_convention(map_path)
         if convention.target:
             table = dict(convention.target)
             effectors = table.pop("effectors", {})
             solver = table.pop("solver", {})
-            target = _amend(target, TargetMap(convention.name, str(map_path), table, effectors, solver))
+            target = _amend_target_map(target, TargetMap(convention.name, str(map_path), table, effectors, solver))
     return _checked(tree, _with_points(tree, target))
 
 
@@ -481,7 +481,7 @@ def _inferred(tree: KinematicTree, model) -> tuple[dict, dict, dict, dict]:
     return roles, {role: "guessed from body names" for role in roles}, {}, {}
 
 
-def _amend(base: TargetMap, table: TargetMap) -> TargetMap:
+def _amend_target_map(base: TargetMap, table: TargetMap) -> TargetMap:
     """`base` with the roles, effectors and solver hints `table` gives ("" removes a role)."""
     roles = dict(base.roles)
     evidence = dict(base.evidence)

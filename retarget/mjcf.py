@@ -15,6 +15,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from .conventions import quat_multiply
 from .errors import ModelError, UnknownNameError
 from .resources import skeleton_path
 

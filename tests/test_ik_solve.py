@@ -421,7 +421,6 @@ def test_step_limited_solve_checks_the_allowance_shape():
 @pytest.mark.parametrize("warm_start", [True, False])
 def test_solving_in_chunks_for_progress_gives_the_same_result(humanoid, monkeypatch, warm_start):
     from retarget import progress
-    import retarget.ik.solve
 
     solve_module = sys.modules["retarget.ik.solve"]
 

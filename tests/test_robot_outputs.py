@@ -9,7 +9,7 @@ from scipy.spatial.transform import Rotation
 from retarget.errors import RetargetError
 from retarget.io.resample import resample_qpos
 from retarget.io.robot_csv import load_robot_csv, robot_rows, save_robot_csv
-from retarget.io.tracking_npz import save_tracking_npz, tracking_arrays
+from retarget.io.tracking_npz import tracking_arrays
 from retarget.mjcf import HINGE, compile_mjcf, forward_kinematics
 from retarget.resources import skeleton_path
 

@@ -25,7 +25,7 @@ from retarget.pipeline import RunOptions, retarget_motion
 from retarget.resources import skeleton_path
 from retarget.skeleton import Motion, Skeleton
 
-from test_roles_source import BODY, EXPECTED, TIPS, synthetic
+from test_roles_source import EXPECTED, synthetic
 
 FRAMES = 20
 SEGMENTS = tuple((f"{side}_{a}", f"{side}_{b}") for side in ("left", "right")

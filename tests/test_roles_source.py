@@ -12,7 +12,7 @@ import pytest
 
 from retarget.errors import JointMapError
 from retarget.io import load_clip
-from retarget.jointmap import REQUIRED_ROLES, infer_source_map, resolve_source_map
+from retarget.jointmap import resolve_source_map
 from retarget.roles.source import InferenceError, infer_roles
 
 
