@@ -1,37 +1,102 @@
-"""Motors turned into PD servos for the rollout."""
+"""The stepping check end to end: feasible motions are tracked, impossible ones fail, with frames."""
 
 from __future__ import annotations
 
 import mujoco
 import numpy as np
 import pytest
-from validation_cases import load
+from validation_cases import FPS, load, planted, standing, standing_qpos
 
-from retarget.validation import RolloutSettings
+from retarget.validation import ValidationConfig, validate
+from retarget.validation.kinematic import kinematic_pass
 from retarget.validation.prepared import prepare
-from retarget.validation.rollout import servo_model
+
+CONFIG = ValidationConfig()
 
 
-def test_motors_become_force_limited_servos():
-    model = load("mujoco_humanoid")
-    settings = RolloutSettings()
-    servos = servo_model(prepare(model), settings)
-    m = servos.model
-    a = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, "knee_right")
-    gear = model.actuator_gear[a, 0]
-    # joint stiffness = torque limit / saturation angle
-    assert m.actuator_gainprm[a, 0] * gear**2 == pytest.approx(80.0 / settings.motor_saturation_rad)
-    assert m.actuator_biasprm[a, 1] == -m.actuator_gainprm[a, 0]
-    assert m.actuator_forcelimited[a] and tuple(m.actuator_forcerange[a]) == (-1.0, 1.0)
-    assert m.opt.integrator == mujoco.mjtIntegrator.mjINT_IMPLICITFAST
-    assert model.opt.integrator == mujoco.mjtIntegrator.mjINT_EULER  # the caller's model is untouched
-    assert model.actuator_biastype[a] == mujoco.mjtBias.mjBIAS_NONE
-    assert len(servos.act) == model.nu
+def _joint(model, name: str) -> int:
+    return int(model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)])
 
 
-def test_position_servos_are_kept():
+def slow_squat(frames: int = 240, depth_rad: float = 0.5) -> np.ndarray:
+    """The bundled humanoid squatting down and up once in frames / FPS seconds, soles flat and
+    fixed on the floor: hip flexion a, knee flexion 2a, ankle dorsiflexion a keep each foot level
+    (the three pitch axes are parallel); the root is then moved so that the feet do not move."""
     model = load("humanoid")
-    servos = servo_model(prepare(model), RolloutSettings())
-    assert np.array_equal(servos.model.actuator_gainprm, model.actuator_gainprm)
-    assert servos.model.opt.integrator == model.opt.integrator
-    assert np.array_equal(servos.kp, model.actuator_gainprm[servos.act, 0])
+    prep = prepare(model)
+    q0 = standing_qpos(model)
+    rest = kinematic_pass(prep, q0[None])
+    feet = list(prep.feet)
+    t = np.arange(frames) / frames
+    angle = depth_rad * 0.5 * (1.0 - np.cos(2.0 * np.pi * t))
+    qpos = np.tile(q0, (frames, 1))
+    for side in ("left", "right"):
+        qpos[:, _joint(model, f"{side}_hip_flexion")] = angle
+        qpos[:, _joint(model, f"{side}_knee")] = 2.0 * angle
+        qpos[:, _joint(model, f"{side}_ankle_flexion")] = angle
+    moved = kinematic_pass(prep, qpos)
+    qpos[:, :3] -= (moved.xpos[:, feet].mean(axis=1) - rest.xpos[0, feet].mean(axis=0))
+    return qpos
+
+
+def test_slow_squat_is_tracked_all_the_way_with_small_errors():
+    model = load("humanoid")
+    qpos = slow_squat()
+    report = validate(model, qpos, FPS, planted(len(qpos)), CONFIG)
+    # the squat is well made: the soles stay put (skate well under 1 cm/s)
+    assert report.kinematic.summary["skate_max_cm_s"] < 0.5
+    roll = report.rollout.summary
+    assert not roll["fell"] and roll["tracked_fraction"] == 1.0
+    assert roll["joint_error_mean_rad"] < 0.02  # about 1 degree
+    assert roll["root_error_max_m"] < 0.02  # m
+    assert roll["effector_error_max_m"] < 0.03  # m
+    assert roll["assist_force_peak"] == 0.0
+    for name in ("rollout", "tracking", "actuator_saturation"):
+        assert name not in report.failed
+
+
+def test_pelvis_raised_20cm_and_held_with_no_support_fails_from_that_frame():
+    model = load("humanoid")
+    qpos = standing(model, 180)
+    jump = 60
+    qpos[jump:, 2] += 0.20  # the whole body 20 cm up in one frame, then held in the air
+    report = validate(model, qpos, FPS, planted(180), CONFIG)
+    assert "rollout" in report.failed
+    roll = report.rollout.summary
+    # the simulated body stays on (or falls back to) the floor: every frame from the jump on is
+    # 20 cm off (more than the 0.1 m allowed), the frames before are on track
+    assert roll["off_track_frames"][0][0] == jump
+    assert roll["off_track_frames"][-1][1] == 179 or roll["fell"]
+    assert roll["tracked_fraction"] == pytest.approx(jump / 180, abs=2 / 180)
+    reason = [c.reason for c in report.checks if c.name == "rollout"][0]
+    assert f"frames {jump}-" in reason
+
+
+def test_feet_slid_30cm_during_stance_fails_with_the_frames():
+    model = load("humanoid")
+    frames = 240
+    qpos = standing(model, frames)
+    start, end = 60, 120  # the whole body, feet planted, glides 30 cm forward in 1 s
+    shift = np.clip((np.arange(frames) - start) / (end - start), 0.0, 1.0) * 0.30
+    qpos[:, 0] += shift
+    report = validate(model, qpos, FPS, planted(frames), CONFIG)
+    assert "foot_skate" in report.failed
+    assert "rollout" in report.failed
+    roll = report.rollout.summary
+    first = roll["off_track_frames"][0][0]
+    # friction holds the simulated soles (they move < 1 cm by then): the feet are off track once
+    # the reference feet are 0.15 m ahead, halfway through the slide (frame 90)
+    assert 90 <= first <= 92
+    assert roll["tracked_fraction"] < 0.5
+
+
+def test_fixed_frames_of_fall_are_reported_with_the_check_that_saw_them():
+    model = load("humanoid")
+    qpos = standing(model, 120)
+    qpos[:, 2] += np.clip(np.arange(120) / FPS - 0.2, 0.0, None) * 2.0  # rises 2 m/s from 0.2 s
+    report = validate(model, qpos, FPS, None, CONFIG)
+    roll = report.rollout.summary
+    assert roll["fell"] and roll["fall_check"] in ("root_height", "head_height")
+    # 0.25 m height deviation reached 0.125 s after the rise starts
+    assert roll["fall_s"] == pytest.approx(0.2 + 0.125, abs=3 / FPS)
+    assert f"fell at frame {roll['fall_frame']}" in [c.reason for c in report.checks if c.name == "rollout"][0]

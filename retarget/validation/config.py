@@ -88,22 +88,46 @@ class DynamicThresholds:
 
 @dataclass(frozen=True)
 class RolloutSettings:
-    """The physics rollout that tracks the reference with the model's actuators."""
+    """The physics rollout: a whole-body QP tracker following the reference (see tracker.py),
+    its gains and weights, the fall detector and the thresholds of the verdict."""
 
     enabled: bool = True
+    assist: bool = False
+    joint_frequency_hz: float = 4.0
+    root_frequency_hz: float = 2.0
+    damping_ratio: float = 1.0
+    root_weight: float = 1.0
+    contact_weight: float = 10.0
+    contact_damping_hz: float = 5.0
+    force_weight: float = 1e-3
+    assist_weight: float = 1.0
     max_height_deviation_m: float = 0.25
     max_horizontal_deviation_m: float = 0.5
-    min_tracked_s: float = 2.0
-    feedforward: bool = True
-    motor_saturation_rad: float = 0.05
-    motor_damping_ratio: float = 1.0
-    chunk_s: float = 1.0
+    max_frame_root_error_m: float = 0.1
+    max_frame_effector_error_m: float = 0.15
+    min_tracked_fraction: float = 0.95
+    max_joint_error_mean_rad: float = 0.1
+    max_root_error_mean_m: float = 0.1
+    max_effector_error_mean_m: float = 0.1
+    max_assist_force_median: float = 0.05
+    max_assist_force_peak: float = 0.3
+    max_assist_torque_median: float = 0.05
+    max_assist_torque_peak: float = 0.3
+    assist_report_fraction: float = 0.05
+    max_saturated_fraction: float = 0.05
 
     def __post_init__(self) -> None:
-        _check_positive(self, ("max_height_deviation_m", "max_horizontal_deviation_m",
-                               "motor_saturation_rad", "motor_damping_ratio", "chunk_s"))
-        _check_positive(self, ("min_tracked_s",), allow_zero=True)
-        for name in ("enabled", "feedforward"):
+        _check_positive(self, ("joint_frequency_hz", "root_frequency_hz", "damping_ratio", "root_weight",
+                               "contact_weight", "force_weight", "assist_weight",
+                               "max_height_deviation_m", "max_horizontal_deviation_m",
+                               "max_frame_root_error_m", "max_frame_effector_error_m",
+                               "max_joint_error_mean_rad", "max_root_error_mean_m",
+                               "max_effector_error_mean_m"))
+        _check_positive(self, ("contact_damping_hz", "max_assist_force_median", "max_assist_force_peak",
+                               "max_assist_torque_median", "max_assist_torque_peak",
+                               "assist_report_fraction"), allow_zero=True)
+        _check_fraction(self, ("min_tracked_fraction", "max_saturated_fraction"))
+        for name in ("enabled", "assist"):
             if not isinstance(getattr(self, name), bool):
                 raise ValidationError(f"RolloutSettings.{name}", "true or false", repr(getattr(self, name)))
 
@@ -118,6 +142,9 @@ class ValidationConfig:
 
     def without_rollout(self) -> "ValidationConfig":
         return replace(self, rollout=replace(self.rollout, enabled=False))
+
+    def with_assist(self, assist: bool = True) -> "ValidationConfig":
+        return replace(self, rollout=replace(self.rollout, assist=assist))
 
 
 _SECTIONS = {"kinematic": KinematicThresholds, "dynamic": DynamicThresholds, "rollout": RolloutSettings}

@@ -9,7 +9,7 @@ import numpy as np
 
 from ..errors import ValidationError
 from .config import ValidationConfig
-from .dynamic import dynamic_checks
+from .dynamic import dynamic_checks, smooth_derivatives
 from .kinematic import kinematic_checks, kinematic_pass
 from .prepared import prepare
 from .report import ValidationReport
@@ -51,7 +51,10 @@ def validate(model: mujoco.MjModel, qpos: np.ndarray, fps: float, contacts: np.n
     roll = None
     if config.rollout.enabled:
         start = time.perf_counter()
-        roll = run_rollout(prep, kp, qpos, dyn.qvel, dyn.joint_torque, fps, config.rollout)
+        d = config.dynamic
+        qvel, qacc = smooth_derivatives(kp.dq, fps, d.smoothing_window_s, d.smoothing_polyorder)
+        roll = run_rollout(prep, kp, qpos, qvel, qacc, kin.contacts, fps, config.rollout,
+                           friction=d.friction, cone_edges=d.cone_edges)
         seconds["rollout"] = time.perf_counter() - start
 
     found = checks(kin, dyn, roll, config, free_root=prep.has_free_root)

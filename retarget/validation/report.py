@@ -105,6 +105,10 @@ def to_json(report: ValidationReport, per_frame: bool = True) -> dict:
                 "joint_error_rad": roll.joint_error_rad, "root_error_m": roll.root_error_m,
                 "root_height_error_m": roll.root_height_error_m,
                 "head_height_error_m": roll.head_height_error_m,
+                "effector_error_m": roll.effector_error_m, "on_track": roll.on_track,
+                "contact_force_n": roll.contact_force_n, "planned_force_n": roll.planned_force_n,
+                "contacts": roll.contacts, "assist_force": roll.assist_force,
+                "assist_torque": roll.assist_torque, "torque_ratio": roll.torque_ratio,
             }
     return _clean(out)
 

@@ -1,257 +1,285 @@
-"""Stepping check: can the model's own actuators track the motion under physics?
+"""Stepping check: can the model, under physics and its own torque limits, follow the motion?
 
-The rollout starts from the first frame (its smoothed velocity included) on the model as it is
-(free root, contacts, gravity) and drives every joint actuator toward the reference, which is
-linearly interpolated between clip frames at each physics step:
+The rollout starts from the first frame (its smoothed velocity included) on the model (free
+root, contacts, gravity) and runs the closed-loop whole-body tracker of `tracker.py` at every
+physics step: `mj_step1`, one QP for joint torques and contact forces, `mj_step2`. The reference
+between clip frames is interpolated in the tangent space (q_i integrated by a share of the
+displacement to q_{i+1}); its velocities and accelerations are the Savitzky-Golay derivatives of
+the dynamic check, interpolated linearly.
 
-- position servos (affine bias) get the reference as their target;
-- motors (fixed gain, no bias) become PD servos inside MuJoCo on a copy of the model: stiffness
-  = torque limit / `motor_saturation_rad`, damping for `motor_damping_ratio` against the joint's
-  rest-pose inertia, force limited to the motor's own range (gear x gain x ctrlrange), and
-  the copy integrates with implicitfast instead of Euler (servo damping integrated implicitly);
-- with `feedforward`, the joint torques of the inverse dynamics and the reference velocity are
-  folded into the targets: target = q_ref + (kv qd_ref + tau_ff) / kp.
-
-Because the feedback runs inside MuJoCo, the whole clip is an open-loop control sequence for
-`mujoco.rollout`, simulated in chunks so that it can stop at the first fall. The tracker has
-fallen when the root or head height leaves the reference by more than a threshold, or the root
-drifts too far horizontally.
+At every clip frame the simulated pose is compared with the reference. The tracker has fallen
+when the root or head height leaves the reference by more than `max_height_deviation_m`, the
+root drifts more than `max_horizontal_deviation_m` horizontally, or the state is no longer
+finite; the rollout stops there and reports the frame and the check that saw it. With root
+assistance the QP may add a residual wrench on the root (penalised): the help the motion needs,
+as fractions of body weight m g (force) and m g h (torque, h the rest-pose height of the centre
+of mass above the soles).
 """
 
 from __future__ import annotations
 
-import copy
 import time
 from dataclasses import dataclass
 
 import mujoco
 import numpy as np
-from mujoco import rollout as mj_rollout
 
 from .config import RolloutSettings
 from .kinematic import KinematicPass
 from .prepared import PreparedModel
-
-_J = mujoco.mjtJoint
-DEFAULT_MOTOR_HZ = 10.0  # PD bandwidth for motors without a control range
+from .tracker import WholeBodyTracker
 
 
 @dataclass(frozen=True, eq=False)
 class RolloutReport:
     """Stepping figures; per-frame arrays cover the frames simulated (S <= F).
 
+    qpos: (S, nq) simulated generalised positions at the clip frames.
     joint_error_rad: (S,) mean |angle error| over the joints (root excluded) [rad].
     root_error_m: (S,) distance of the simulated root from the reference root [m].
+    root_height_m / root_height_ref_m: (S,) simulated and reference root height [m].
     root_height_error_m, head_height_error_m: (S,) signed height errors sim - ref [m].
-    tracked_frames: frames before the first fall (F when it never falls).
+    effector_error_m: (S,) distance of the worst end body (leaves of the tree: hands, feet,
+        head) from its reference position [m].
+    contact_force_n: (S,) total normal force of the floor in the simulation [N];
+    planned_force_n: (S,) the same planned by the QP [N].
+    contacts: (S, 2) bool, a geom of the left / right foot touches the floor in the simulation.
+    assist_force / assist_torque: (S,) root assistance |F| / (m g), |T| / (m g h) (zero when off).
+    torque_ratio: (S,) largest |joint torque| / actuator limit (<= 1 by construction).
+    on_track: (S,) bool, the frame is before any fall and within max_frame_root_error_m and
+        max_frame_effector_error_m of the reference; tracked_frames: how many of the F are.
+    fall_check: None, or which check saw the fall ("root_height", "head_height",
+        "root_horizontal", "diverged").
     """
 
+    qpos: np.ndarray
     joint_error_rad: np.ndarray
     root_error_m: np.ndarray
+    root_height_m: np.ndarray
+    root_height_ref_m: np.ndarray
     root_height_error_m: np.ndarray
     head_height_error_m: np.ndarray
+    effector_error_m: np.ndarray
+    contact_force_n: np.ndarray
+    planned_force_n: np.ndarray
+    contacts: np.ndarray
+    assist_force: np.ndarray
+    assist_torque: np.ndarray
+    torque_ratio: np.ndarray
+    on_track: np.ndarray
     tracked_frames: int
     fell: bool
+    fall_check: str | None
     summary: dict
+    plot_joints: tuple[str, ...] = ()
+    plot_joint_ref: np.ndarray | None = None  # (S, k) reference angles of plot_joints [rad]
+    plot_joint_sim: np.ndarray | None = None  # (S, k) simulated angles [rad]
 
 
-@dataclass(frozen=True, eq=False)
-class _Servos:
-    model: mujoco.MjModel
-    act: np.ndarray  # actuator ids driven toward the reference
-    qadr: np.ndarray  # qpos address of each one's joint
-    dof: np.ndarray  # dof address
-    gear: np.ndarray
-    kp: np.ndarray  # actuator-space stiffness
-    kv: np.ndarray  # actuator-space damping
-    share: np.ndarray  # share of the dof's feedforward torque
+def end_bodies(model: mujoco.MjModel) -> np.ndarray:
+    """Bodies without children (hands, feet, head): the effectors of the tracking error."""
+    has_child = np.zeros(model.nbody, bool)
+    has_child[model.body_parentid[1:]] = True
+    return np.flatnonzero(~has_child[1:]) + 1
 
 
-def servo_model(prep: PreparedModel, settings: RolloutSettings) -> _Servos:
-    """Copy of the model whose joint actuators are all position servos (see module doc)."""
-    model = copy.copy(prep.model)
-    joint_trn = (int(mujoco.mjtTrn.mjTRN_JOINT), int(mujoco.mjtTrn.mjTRN_JOINTINPARENT))
-    act, qadr, dof, gear, kp, kv = [], [], [], [], [], []
-    converted = False
-    for a in range(model.nu):
-        j = int(model.actuator_trnid[a, 0])
-        if int(model.actuator_trntype[a]) not in joint_trn or int(model.jnt_type[j]) not in (_J.mjJNT_HINGE, _J.mjJNT_SLIDE):
-            continue
-        g = float(model.actuator_gear[a, 0])
-        if g == 0.0:
-            continue
-        d = int(model.jnt_dofadr[j])
-        gaintype, biastype = int(model.actuator_gaintype[a]), int(model.actuator_biastype[a])
-        fixed = gaintype == int(mujoco.mjtGain.mjGAIN_FIXED)
-        if fixed and biastype == int(mujoco.mjtBias.mjBIAS_AFFINE) and model.actuator_biasprm[a, 1] < 0:
-            k_a, v_a = float(model.actuator_gainprm[a, 0]), float(-model.actuator_biasprm[a, 2])
-        elif fixed and biastype == int(mujoco.mjtBias.mjBIAS_NONE):
-            k_a, v_a = _convert_motor(model, a, g, float(prep.model.dof_M0[d]), settings)
-            converted = True
-        else:
-            continue  # velocity servos, muscles, user-defined gains: left at zero control
-        act.append(a), qadr.append(int(model.jnt_qposadr[j])), dof.append(d)
-        gear.append(g), kp.append(k_a), kv.append(v_a)
-    if converted and int(model.opt.integrator) == int(mujoco.mjtIntegrator.mjINT_EULER):
-        # stiff servos made from motors need their damping integrated implicitly (MuJoCo's
-        # advice for position actuators with kv); explicit Euler diverges at model time steps
-        model.opt.integrator = int(mujoco.mjtIntegrator.mjINT_IMPLICITFAST)
-    dof_arr = np.array(dof, np.int64)
-    counts = np.bincount(dof_arr, minlength=model.nv) if dof_arr.size else np.zeros(model.nv)
-    share = 1.0 / counts[dof_arr] if dof_arr.size else np.zeros(0)
-    return _Servos(model, np.array(act, np.int64), np.array(qadr, np.int64), dof_arr,
-                   np.array(gear), np.array(kp), np.array(kv), share)
+def _plot_joints(prep: PreparedModel) -> np.ndarray:
+    """qpos addresses of a few hinges worth showing: the hinges that carry the largest rest
+    inertia (hips, knees, spine on a humanoid), at most four."""
+    model = prep.model
+    hinges = [j for j in range(model.njnt) if int(model.jnt_type[j]) == int(mujoco.mjtJoint.mjJNT_HINGE)]
+    hinges.sort(key=lambda j: -float(model.dof_M0[model.jnt_dofadr[j]]))
+    return np.array(hinges[:4], int)
 
 
-def _convert_motor(model: mujoco.MjModel, a: int, gear: float, inertia: float,
-                   settings: RolloutSettings) -> tuple[float, float]:
-    gain = float(model.actuator_gainprm[a, 0])
-    inertia = max(inertia, 1e-6)
-    if model.actuator_ctrllimited[a] and gain != 0.0:
-        force = np.sort(gain * np.array(model.actuator_ctrlrange[a], float))
-        torque_max = abs(gear) * float(np.max(np.abs(force)))
-        kp_joint = torque_max / settings.motor_saturation_rad
-        model.actuator_forcelimited[a] = 1
-        model.actuator_forcerange[a] = force
-    else:
-        kp_joint = (2.0 * np.pi * DEFAULT_MOTOR_HZ) ** 2 * inertia
-    kd_joint = 2.0 * settings.motor_damping_ratio * np.sqrt(kp_joint * inertia)
-    k_a, v_a = kp_joint / gear**2, kd_joint / gear**2
-    model.actuator_gaintype[a] = int(mujoco.mjtGain.mjGAIN_FIXED)
-    model.actuator_gainprm[a, :] = 0.0
-    model.actuator_gainprm[a, 0] = k_a
-    model.actuator_biastype[a] = int(mujoco.mjtBias.mjBIAS_AFFINE)
-    model.actuator_biasprm[a, :] = 0.0
-    model.actuator_biasprm[a, 1] = -k_a
-    model.actuator_biasprm[a, 2] = -v_a
-    model.actuator_ctrllimited[a] = 0
-    return k_a, v_a
-
-
-def _controls(servos: _Servos, qpos: np.ndarray, qvel: np.ndarray, tau_ff: np.ndarray | None,
-              fps: float, nstep: int) -> np.ndarray:
-    """(nstep, nu) actuator targets at each step time, references interpolated between frames."""
-    model = servos.model
+def _interp(qpos: np.ndarray, dq: np.ndarray, model: mujoco.MjModel, s: float, out: np.ndarray) -> tuple[int, float]:
     f = qpos.shape[0]
-    s = np.arange(nstep) * model.opt.timestep * fps
-    i0 = np.minimum(np.floor(s).astype(int), f - 1)
-    i1 = np.minimum(i0 + 1, f - 1)
-    w = (s - i0)[:, None]
-    lerp = lambda x: x[i0] * (1.0 - w) + x[i1] * w  # noqa: E731
-    q = lerp(qpos[:, servos.qadr])
-    qd = lerp(qvel[:, servos.dof])
-    target = servos.gear * q + servos.kv * servos.gear * qd / servos.kp
-    if tau_ff is not None:
-        target += lerp(tau_ff[:, servos.dof]) * servos.share / (servos.gear * servos.kp)
-    ctrl = np.zeros((nstep, model.nu))
-    ctrl[:, servos.act] = target
-    limited = model.actuator_ctrllimited[servos.act].astype(bool)
-    if limited.any():
-        rng = model.actuator_ctrlrange[servos.act[limited]]
-        ctrl[:, servos.act[limited]] = np.clip(ctrl[:, servos.act[limited]], rng[:, 0], rng[:, 1])
-    return ctrl
+    i = min(int(np.floor(s)), f - 1)
+    w = s - i
+    out[:] = qpos[i]
+    if i < f - 1 and w > 0:
+        mujoco.mj_integratePos(model, out, dq[i], w)
+    return i, w
 
 
 def run_rollout(prep: PreparedModel, kp: KinematicPass, qpos: np.ndarray, qvel: np.ndarray,
-                tau_ff: np.ndarray | None, fps: float, settings: RolloutSettings) -> RolloutReport:
-    servos = servo_model(prep, settings)
-    model = servos.model
+                qacc: np.ndarray, planted: np.ndarray, fps: float, settings: RolloutSettings,
+                friction: float = 0.8, cone_edges: int = 4) -> RolloutReport:
+    """Track `qpos` (F, nq) at `fps`, planted (F, 2) bool, velocities / accelerations (F, nv)."""
+    tracker = WholeBodyTracker(prep, settings, friction, cone_edges)
+    model = tracker.model
     data = mujoco.MjData(model)
     f = qpos.shape[0]
     dt = model.opt.timestep
     duration = (f - 1) / fps
     nstep = int(np.ceil(duration / dt - 1e-9))
-    ctrl = _controls(servos, qpos, qvel, tau_ff if settings.feedforward else None, fps, max(nstep, 1))
+    weight = prep.mass_kg * prep.gravity_m_s2
+    ends = end_bodies(model)
+    feet_side = tracker.body_side
 
     data.qpos[:] = qpos[0]
     data.qvel[:] = qvel[0]
-    mujoco.mj_forward(model, data)
-    spec = int(mujoco.mjtState.mjSTATE_FULLPHYSICS)
-    state = np.empty(mujoco.mj_stateSize(model, spec))
-    mujoco.mj_getState(model, data, state, spec)
-
+    q_ref = np.empty(model.nq)
     sim_q = np.empty((f, model.nq))
-    sim_q[0] = qpos[0]
-    chunk = max(1, int(round(settings.chunk_s / dt)))
-    done = 0  # steps simulated
-    frames_done = 1
-    fall_frame = None
-    wall = 0.0
-    probe = mujoco.MjData(model)
-    while done < nstep and fall_frame is None:
-        n = min(chunk, nstep - done)
-        start = time.perf_counter()
-        states, _ = mj_rollout.rollout(model, data, state[None], ctrl[None, done:done + n])
-        wall += time.perf_counter() - start
-        states = states[0]
-        # frame k sits at time k / fps = (step index + 1) * dt of the state after that step
-        last = min(f - 1, int(np.floor((done + n) * dt * fps + 1e-9)))
-        frames = np.arange(frames_done, last + 1)
-        steps = np.clip(np.round(frames / fps / dt).astype(int) - 1 - done, 0, n - 1)
-        sim_q[frames] = states[steps, 1:1 + model.nq]
-        fall_frame = _first_fall(prep, probe, kp, sim_q, frames, settings)
-        frames_done = last + 1
-        state = states[-1].copy()
-        done += n
+    rec = {k: np.zeros(f) for k in ("root_err", "root_z", "root_dz", "head_dz", "eff", "force", "planned",
+                                     "assist_f", "assist_t", "ratio")}
+    sim_contacts = np.zeros((f, 2), bool)
+    timer = {"build": 0.0, "solve": 0.0}
+    step_s = 0.0
+    frame = 0
+    fall_frame, fall_check = None, None
+    step_out = None
+    assist_f_peak = assist_t_peak = 0.0
+    ratio_peak = 0.0
+    saturated_steps = 0
+    force6 = np.zeros(6)
+    root_b, head_b = prep.root_body, prep.head_body
+    wall_start = time.perf_counter()
+    n = 0
+    while True:
+        t0 = time.perf_counter()
+        mujoco.mj_step1(model, data)
+        step_s += time.perf_counter() - t0
+        record = []
+        while frame < f and frame / fps <= n * dt + 0.5 * dt:
+            record.append(frame)
+            frame += 1
+        for k in record:
+            sim_q[k] = data.qpos
+            if not np.all(np.isfinite(data.qpos)):
+                fall_frame, fall_check = k, "diverged"
+                break
+            ref = kp.xpos[k]
+            rec["root_err"][k] = np.linalg.norm(data.xpos[root_b] - ref[root_b])
+            rec["root_z"][k] = data.xpos[root_b, 2]
+            rec["root_dz"][k] = data.xpos[root_b, 2] - ref[root_b, 2]
+            rec["head_dz"][k] = data.xpos[head_b, 2] - ref[head_b, 2]
+            rec["eff"][k] = np.linalg.norm(data.xpos[ends] - ref[ends], axis=1).max()
+            if prep.has_free_root:
+                if abs(rec["root_dz"][k]) > settings.max_height_deviation_m:
+                    fall_frame, fall_check = k, "root_height"
+                elif abs(rec["head_dz"][k]) > settings.max_height_deviation_m:
+                    fall_frame, fall_check = k, "head_height"
+                elif np.linalg.norm(data.xpos[root_b, :2] - ref[root_b, :2]) > settings.max_horizontal_deviation_m:
+                    fall_frame, fall_check = k, "root_horizontal"
+            if fall_frame is not None:
+                break
+        if fall_frame is not None or n >= nstep:
+            break
+        s = n * dt * fps
+        i, w = _interp(qpos, kp.dq, model, s, q_ref)
+        j = min(i + 1, f - 1)
+        v_ref = qvel[i] * (1 - w) + qvel[j] * w
+        a_ref = qacc[i] * (1 - w) + qacc[j] * w
+        step_out = tracker.control(data, q_ref, v_ref, a_ref, planted[i if w < 0.5 else j], timer)
+        ratio = tracker.torque_ratio(step_out.tau)
+        ratio_peak = max(ratio_peak, ratio)
+        saturated_steps += ratio >= 1.0 - 1e-6
+        af = np.linalg.norm(step_out.root_wrench[:3]) / weight
+        at = np.linalg.norm(step_out.root_wrench[3:]) / (weight * prep.com_height_m)
+        assist_f_peak, assist_t_peak = max(assist_f_peak, af), max(assist_t_peak, at)
+        t0 = time.perf_counter()
+        mujoco.mj_step2(model, data)
+        step_s += time.perf_counter() - t0
+        for k in record:  # contact forces of the step just taken, at the frame's state
+            total = 0.0
+            for c in range(data.ncon):
+                g = data.contact.geom[c]
+                bodies = model.geom_bodyid[g]
+                if (bodies[0] == 0) == (bodies[1] == 0):
+                    continue
+                mujoco.mj_contactForce(model, data, c, force6)
+                total += force6[0]
+                side = feet_side[bodies[1] if bodies[0] == 0 else bodies[0]]
+                if side >= 0:
+                    sim_contacts[k, side] = True
+            rec["force"][k] = total
+            rec["planned"][k] = float(step_out.contact_force[:, 2].sum()) if step_out.contact_force.size else 0.0
+            rec["assist_f"][k], rec["assist_t"][k], rec["ratio"][k] = af, at, ratio
+        n += 1
+    wall = time.perf_counter() - wall_start
 
-    simulated = frames_done if fall_frame is None else fall_frame + 1
-    return _report(prep, probe, kp, qpos, sim_q[:simulated], fall_frame, f, fps, done, wall)
+    simulated = frame if fall_frame is None else fall_frame + 1
+    sim_q = sim_q[:simulated]
+    return _report(prep, kp, qpos, sim_q, rec, sim_contacts[:simulated], fall_frame, fall_check, f, fps,
+                   n, wall, step_s, timer, tracker, settings,
+                   dict(assist_force_peak_all=assist_f_peak, assist_torque_peak_all=assist_t_peak,
+                        ratio_peak=ratio_peak, saturated_steps=int(saturated_steps)))
 
 
-def _body_positions(prep: PreparedModel, probe: mujoco.MjData, q: np.ndarray) -> np.ndarray:
-    out = np.empty((q.shape[0], 2, 3))
-    for i, row in enumerate(q):
-        probe.qpos[:] = row
-        mujoco.mj_kinematics(prep.model, probe)
-        out[i, 0] = probe.xpos[prep.root_body]
-        out[i, 1] = probe.xpos[prep.head_body]
-    return out
+def _runs(mask: np.ndarray) -> list[list[int]]:
+    """[first, last] frame of each run of True."""
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], mask.astype(int), [0]])))
+    return [[int(a), int(b) - 1] for a, b in zip(edges[::2], edges[1::2])]
 
 
-def _first_fall(prep: PreparedModel, probe: mujoco.MjData, kp: KinematicPass, sim_q: np.ndarray,
-                frames: np.ndarray, settings: RolloutSettings) -> int | None:
-    if not frames.size or not prep.has_free_root:
-        return None
-    sim = _body_positions(prep, probe, sim_q[frames])
-    ref = kp.xpos[frames][:, [prep.root_body, prep.head_body]]
-    dz = np.abs(sim[:, :, 2] - ref[:, :, 2]).max(axis=1)
-    dxy = np.linalg.norm(sim[:, 0, :2] - ref[:, 0, :2], axis=1)
-    bad = (dz > settings.max_height_deviation_m) | (dxy > settings.max_horizontal_deviation_m) \
-        | ~np.all(np.isfinite(sim_q[frames]), axis=1)
-    hit = np.flatnonzero(bad)
-    return int(frames[hit[0]]) if hit.size else None
-
-
-def _report(prep, probe, kp, qpos, sim_q, fall_frame, f, fps, steps, wall) -> RolloutReport:
+def _report(prep, kp, qpos, sim_q, rec, sim_contacts, fall_frame, fall_check, f, fps, steps, wall,
+            step_s, timer, tracker, settings, peaks) -> RolloutReport:
     s = sim_q.shape[0]
     model = prep.model
-    joint_dofs = prep.rot_dof.copy()
-    if prep.root_dof >= 0:
-        joint_dofs[prep.root_dof:prep.root_dof + 6] = False
+    joint_dofs = np.zeros(model.nv, bool)
+    for j in range(model.njnt):
+        if int(model.jnt_type[j]) in (int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE),
+                                      int(mujoco.mjtJoint.mjJNT_BALL)):
+            adr = int(model.jnt_dofadr[j])
+            joint_dofs[adr:adr + (3 if int(model.jnt_type[j]) == int(mujoco.mjtJoint.mjJNT_BALL) else 1)] = True
     err = np.empty((s, model.nv))
     for i in range(s):
         mujoco.mj_differentiatePos(model, err[i], 1.0, qpos[i], sim_q[i])
     joint_err = np.abs(err[:, joint_dofs]).mean(axis=1) if joint_dofs.any() else np.zeros(s)
-    sim = _body_positions(prep, probe, sim_q)
-    ref = kp.xpos[:s][:, [prep.root_body, prep.head_body]]
-    root_err = np.linalg.norm(sim[:, 0] - ref[:, 0], axis=1)
-    dz = sim[:, :, 2] - ref[:, :, 2]
-    tracked = f if fall_frame is None else fall_frame
+    cut = {k: v[:s] for k, v in rec.items()}
+    before_fall = f if fall_frame is None else fall_frame
     duration = (f - 1) / fps
-    tracked_s = duration if fall_frame is None else fall_frame / fps
+    window = slice(0, max(before_fall, 1))
+    on_track = np.zeros(f, bool)
+    on_track[:before_fall] = ((cut["root_err"] <= settings.max_frame_root_error_m)
+                              & (cut["eff"] <= settings.max_frame_effector_error_m))[:before_fall]
+    pick = lambda a, fn: float(fn(a[window])) if s else 0.0  # noqa: E731
+    assist_f, assist_t = cut["assist_f"], cut["assist_t"]
+    needed = (assist_f > settings.assist_report_fraction) | (assist_t > settings.assist_report_fraction)
+    control_steps = max(steps, 1)
     summary = {
         "fell": fall_frame is not None,
         "fall_frame": fall_frame,
-        "tracked_frames": tracked,
-        "tracked_s": tracked_s,
-        "tracked_fraction": tracked_s / duration if duration > 0 else 1.0,
+        "fall_check": fall_check,
+        "fall_s": None if fall_frame is None else fall_frame / fps,
+        "tracked_frames": int(on_track.sum()),
+        "tracked_fraction": float(on_track.mean()),
+        "off_track_frames": _runs(~on_track[:before_fall]),
+        "frames": f,
         "duration_s": duration,
-        "joint_error_mean_rad": float(joint_err[:tracked].mean()) if tracked else 0.0,
-        "joint_error_max_rad": float(joint_err[:tracked].max()) if tracked else 0.0,
-        "root_error_mean_m": float(root_err[:tracked].mean()) if tracked else 0.0,
-        "root_error_max_m": float(root_err[:tracked].max()) if tracked else 0.0,
+        "assist": tracker.assist,
+        "joint_error_mean_rad": pick(joint_err, np.mean),
+        "joint_error_max_rad": pick(joint_err, np.max),
+        "root_error_mean_m": pick(cut["root_err"], np.mean),
+        "root_error_max_m": pick(cut["root_err"], np.max),
+        "effector_error_mean_m": pick(cut["eff"], np.mean),
+        "effector_error_max_m": pick(cut["eff"], np.max),
+        "assist_force_median": pick(assist_f, np.median),
+        "assist_force_peak": peaks["assist_force_peak_all"],
+        "assist_torque_median": pick(assist_t, np.median),
+        "assist_torque_peak": peaks["assist_torque_peak_all"],
+        "assist_frames": _runs(needed),
+        "peak_torque_ratio": peaks["ratio_peak"],
+        "saturated_fraction": peaks["saturated_steps"] / control_steps,
+        "qp_failures": int(tracker.failures),
         "steps": int(steps),
         "timestep_s": float(model.opt.timestep),
-        "us_per_step": wall / steps * 1e6 if steps else 0.0,
+        "wall_s": wall,
+        "real_time_factor": (steps * model.opt.timestep) / wall if wall > 0 else 0.0,
+        "us_per_step": wall / control_steps * 1e6,
+        "us_per_step_mujoco": step_s / control_steps * 1e6,
+        "us_per_step_qp_build": timer["build"] / control_steps * 1e6,
+        "us_per_step_qp_solve": timer["solve"] / control_steps * 1e6,
     }
-    return RolloutReport(joint_err, root_err, dz[:, 0], dz[:, 1], tracked, fall_frame is not None, summary)
+    joints = _plot_joints(prep)
+    names = tuple(mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, int(j)) or f"joint{j}" for j in joints)
+    adr = model.jnt_qposadr[joints]
+    return RolloutReport(
+        qpos=sim_q, joint_error_rad=joint_err, root_error_m=cut["root_err"], root_height_m=cut["root_z"],
+        root_height_ref_m=kp.xpos[:s, prep.root_body, 2].copy(), root_height_error_m=cut["root_dz"],
+        head_height_error_m=cut["head_dz"], effector_error_m=cut["eff"], contact_force_n=cut["force"],
+        planned_force_n=cut["planned"], contacts=sim_contacts, assist_force=assist_f, assist_torque=assist_t,
+        torque_ratio=cut["ratio"], on_track=on_track[:s], tracked_frames=int(on_track.sum()), fell=fall_frame is not None, fall_check=fall_check,
+        summary=summary, plot_joints=names, plot_joint_ref=qpos[:s][:, adr].copy(), plot_joint_sim=sim_q[:, adr].copy(),
+    )

@@ -70,14 +70,52 @@ def checks(kin: KinematicReport, dyn: DynamicReport | None, roll: RolloutReport 
             check = Check(check.name, check.passed,
                           f"{check.reason} (worst: {ds['worst_joint']} at {ds['worst_joint_ratio']:.3g}x its limit)")
         out.append(check)
-    if roll is None:
-        out.append(Check("rollout", True, "skipped (--no-rollout / rollout.enabled = false)", skipped=True))
-    else:
-        rs = roll.summary
-        need = min(r.min_tracked_s, rs["duration_s"])
-        ok = (not rs["fell"]) or rs["tracked_s"] >= need
-        what = (f"fell at {rs['tracked_s']:.3g} s of {rs['duration_s']:.3g} s" if rs["fell"]
-                else f"tracked the whole clip ({rs['duration_s']:.3g} s)")
-        out.append(Check("rollout", ok, f"{what}; needs {need:.3g} s; mean joint error "
-                                        f"{rs['joint_error_mean_rad']:.3g} rad"))
+    out.extend(rollout_checks(roll, config))
     return tuple(out)
+
+
+ROLLOUT_CHECKS = ("rollout", "tracking", "assistance", "actuator_saturation")
+
+
+def _frames(runs: list[list[int]], limit: int = 4) -> str:
+    shown = ", ".join(f"{a}-{b}" if b > a else f"{a}" for a, b in runs[:limit])
+    return shown + (f" and {len(runs) - limit} more" if len(runs) > limit else "")
+
+
+def rollout_checks(roll: RolloutReport | None, config: ValidationConfig) -> list[Check]:
+    """The stepping checks: share tracked without a fall, tracking errors, assistance, torques."""
+    r = config.rollout
+    if roll is None:
+        why = "skipped (--no-rollout / rollout.enabled = false)"
+        return [Check(name, True, why, skipped=True) for name in ROLLOUT_CHECKS]
+    rs = roll.summary
+    parts = [f"fell at frame {rs['fall_frame']} ({rs['fall_s']:.3g} s of {rs['duration_s']:.3g} s, "
+             f"seen by {rs['fall_check']})" if rs["fell"] else f"no fall in {rs['duration_s']:.3g} s"]
+    if rs["off_track_frames"]:
+        parts.append(f"off track (root > {r.max_frame_root_error_m:g} m or effectors > "
+                     f"{r.max_frame_effector_error_m:g} m) at frames {_frames(rs['off_track_frames'])}")
+    passed = rs["tracked_fraction"] >= r.min_tracked_fraction
+    op = ">=" if passed else "<"
+    parts.append(f"tracked {rs['tracked_fraction']:.4g} of the clip {op} {r.min_tracked_fraction:g}"
+                 + (" with root assistance" if rs["assist"] else " without assistance"))
+    out = [Check("rollout", passed, "; ".join(parts))]
+    out.append(_limit("tracking", [
+        ("mean joint error", rs["joint_error_mean_rad"], r.max_joint_error_mean_rad, " rad"),
+        ("mean root error", rs["root_error_mean_m"], r.max_root_error_mean_m, " m"),
+        ("mean effector error", rs["effector_error_mean_m"], r.max_effector_error_mean_m, " m")]))
+    if rs["assist"]:
+        check = _limit("assistance", [
+            ("median force", rs["assist_force_median"], r.max_assist_force_median, " m g"),
+            ("peak force", rs["assist_force_peak"], r.max_assist_force_peak, " m g"),
+            ("median torque", rs["assist_torque_median"], r.max_assist_torque_median, " m g h"),
+            ("peak torque", rs["assist_torque_peak"], r.max_assist_torque_peak, " m g h")])
+        if rs["assist_frames"]:
+            check = Check(check.name, check.passed, f"{check.reason}; over {r.assist_report_fraction:g} "
+                                                    f"at frames {_frames(rs['assist_frames'])}")
+        out.append(check)
+    else:
+        out.append(Check("assistance", True, "off (rollout.assist = false): the root gets no help", skipped=True))
+    check = _limit("actuator_saturation", [
+        ("share of control steps with an actuator at its limit", rs["saturated_fraction"], r.max_saturated_fraction, "")])
+    out.append(Check(check.name, check.passed, f"{check.reason} (peak torque ratio {rs['peak_torque_ratio']:.3g})"))
+    return out
