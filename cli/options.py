@@ -72,3 +72,22 @@ def run_options_from_args(args: argparse.Namespace) -> RunOptions:
         balance=args.balance,
         solver=solver,
     )
+
+
+def add_physics_options(parser: argparse.ArgumentParser) -> None:
+    """Options of the stepping check shared by `validate` and `run`."""
+    parser.add_argument("--physics-output", type=Path, default=None, metavar="OUT.npz",
+                        help="write the motion the physics rollout produced (the tracker's simulation) "
+                             "as a result file (.npz)")
+    parser.add_argument("--assist", action="store_true",
+                        help="let the rollout help the root with a penalised residual wrench and report "
+                             "the help needed (rollout.assist)")
+
+
+def physics_output_path(path: Path | None) -> Path | None:
+    """The --physics-output path, checked before any work (a .npz file name)."""
+    from retarget.errors import RetargetError
+
+    if path is not None and path.suffix.lower() != ".npz":
+        raise RetargetError(f"--physics-output: expected a .npz file name, got {str(path)!r}")
+    return path

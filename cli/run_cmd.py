@@ -13,7 +13,8 @@ from retarget.resources import sample_path
 from retarget.summary import format_summary
 
 from .main import add_command
-from .options import add_reader_options, add_run_options, run_options_from_args
+from .options import (add_physics_options, add_reader_options, add_run_options, physics_output_path,
+                      run_options_from_args)
 
 DESCRIPTION = """\
 Retarget CLIP (BVH or MCAP; default: the bundled CMU sample) onto a MuJoCo model (default: the
@@ -28,6 +29,7 @@ def register(subparsers) -> None:
                         help="output file (.npz, .bvh, .mcap); repeat for several")
     add_reader_options(parser)
     add_run_options(parser)
+    add_physics_options(parser)
     parser.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     parser.set_defaults(handler=run)
 
@@ -36,11 +38,16 @@ def default_output(clip: Path, target: Path) -> Path:
     return Path(f"{clip.stem}_{target.stem}.npz")
 
 
-def validation_payload(result, target):
-    """(verdict dict, per-frame metrics) of `retarget validate` on a fresh result."""
-    from retarget.validation import per_frame_metrics, to_json, validate_result
+def validation_payload(result, target, assist: bool = False, physics_output: Path | None = None):
+    """(verdict dict, per-frame metrics) of `retarget validate` on a fresh result; with
+    `physics_output`, the rollout's simulated motion is written there too."""
+    from retarget.validation import ValidationConfig, per_frame_metrics, to_json, validate_result
 
-    report, _ = validate_result(result, target)
+    report, facts = validate_result(result, target, ValidationConfig().with_assist(assist))
+    if physics_output is not None:
+        from .validate_cmd import write_physics_output
+
+        write_physics_output(physics_output, result, report, facts["target_model"])
     payload = to_json(report, per_frame=False)
     return payload, per_frame_metrics(report)
 
@@ -48,13 +55,15 @@ def validation_payload(result, target):
 def run(args) -> int:
     options = run_options_from_args(args)
     outputs = check_output_paths(args.output or [default_output(Path(args.clip), Path(args.target))])
+    physics_path = physics_output_path(args.physics_output)
+    validating = args.validate or physics_path is not None or args.assist
     if not kernels_cached():
         print("retarget: compiling the CCD solver (first run only, about half a minute)...", file=sys.stderr)
     run_out = retarget_clip(args.clip, options)
     summary = dict(run_out.summary)
     per_frame = None
-    if args.validate:
-        verdict, per_frame = validation_payload(run_out.result, args.target)
+    if validating:
+        verdict, per_frame = validation_payload(run_out.result, args.target, args.assist, physics_path)
         summary["validation"] = verdict
     mcap = {"encoding": args.mcap_encoding, "include_source": args.mcap_source, "validation": per_frame}
     written = write_outputs(run_out.result, run_out.tree, outputs, mcap_options=mcap)
@@ -63,10 +72,12 @@ def run(args) -> int:
         print(json.dumps(summary))
     else:
         print(format_summary(summary, [str(p) for p in written]))
-        if args.validate:
+        if validating:
             print(f"validation: {summary['validation']['verdict']}"
                   + (f" ({', '.join(summary['validation'].get('failed', []))})"
                      if summary["validation"].get("failed") else ""))
+    if physics_path is not None:
+        summary["physics_output"] = str(physics_path)
     if args.validate and summary["validation"]["verdict"] != "pass":
         return 1
     return 0

@@ -7,15 +7,18 @@ import sys
 from pathlib import Path
 
 from retarget.atomic import atomic_write_text
+from retarget.errors import RetargetError
 from retarget.validation import load_config, load_result_file, to_json, validate_result
 
 from .main import add_command
+from .options import add_physics_options, physics_output_path
 
 DESCRIPTION = """\
 Check a result written by `retarget run` (.npz) on its target model: floor and self
 penetration, feet floating or skating while planted, joint limits, body and joint speeds,
 the external force the motion needs at the root after contact support, joint torques against
-the actuators' limits, and a physics rollout tracking the motion with the model's actuators.
+the actuators' limits, and a physics rollout: a whole-body controller tracking the motion under
+the actuators' torque limits (share of the clip tracked, tracking errors, assistance needed).
 Thresholds come from skeletons/validation.toml (or --config). Exit code 0 when every check
 passes, 1 when one fails, 2 on bad input."""
 
@@ -34,6 +37,7 @@ def register(subparsers) -> None:
     parser.add_argument("--plot", type=Path, default=None, metavar="PNG",
                         help="write a figure (a .png path, or a folder for <RESULT stem>.png); needs matplotlib")
     parser.add_argument("--no-rollout", action="store_true", help="skip the physics rollout")
+    add_physics_options(parser)
     parser.set_defaults(handler=run)
 
 
@@ -45,7 +49,12 @@ def _plot_path(plot: Path, result: Path) -> Path:
 
 def run(args) -> int:
     config = load_config(args.config)
+    physics_path = physics_output_path(args.physics_output)
+    if args.assist:
+        config = config.with_assist()
     if args.no_rollout:
+        if physics_path is not None:
+            raise RetargetError("--physics-output needs the physics rollout: drop --no-rollout")
         config = config.without_rollout()
     result_path = Path(args.result)
     result = load_result_file(result_path)
@@ -58,6 +67,8 @@ def run(args) -> int:
     payload["input"] = {"result": str(result_path), **facts}
     if args.output is not None:
         atomic_write_text(args.output, json.dumps(payload, indent=1) + "\n")
+    if physics_path is not None:
+        write_physics_output(physics_path, result, report, facts["target_model"])
     if args.plot is not None:
         from retarget.validation.plot import plot_report
 
@@ -72,3 +83,12 @@ def run(args) -> int:
             print(f"  {mark:4}  {check.name:18} {check.reason}")
         print(f"verdict: {report.verdict}")
     return 0 if report.passed else 1
+
+
+def write_physics_output(path: Path, result, report, model_path: str) -> None:
+    """Save the rollout's simulated motion as a result NPZ (atomically)."""
+    from retarget.mjcf import load_model
+    from retarget.result import save_npz
+    from retarget.validation.physics_output import physics_result
+
+    save_npz(path, physics_result(result, report, load_model(model_path)))

@@ -165,6 +165,12 @@ def run_rollout(prep: PreparedModel, kp: KinematicPass, qpos: np.ndarray, qvel: 
             if fall_frame is not None:
                 break
         if fall_frame is not None or n >= nstep:
+            if fall_frame is None and record:  # the last frame: its contact forces, same controls
+                mujoco.mj_forward(model, data)
+                _contact_figures(model, data, record, feet_side, force6, rec, sim_contacts)
+                for k in record:
+                    rec["planned"][k], rec["assist_f"][k] = rec["planned"][k - 1], rec["assist_f"][k - 1]
+                    rec["assist_t"][k], rec["ratio"][k] = rec["assist_t"][k - 1], rec["ratio"][k - 1]
             break
         s = n * dt * fps
         i, w = _interp(qpos, kp.dq, model, s, q_ref)
@@ -181,19 +187,8 @@ def run_rollout(prep: PreparedModel, kp: KinematicPass, qpos: np.ndarray, qvel: 
         t0 = time.perf_counter()
         mujoco.mj_step2(model, data)
         step_s += time.perf_counter() - t0
-        for k in record:  # contact forces of the step just taken, at the frame's state
-            total = 0.0
-            for c in range(data.ncon):
-                g = data.contact.geom[c]
-                bodies = model.geom_bodyid[g]
-                if (bodies[0] == 0) == (bodies[1] == 0):
-                    continue
-                mujoco.mj_contactForce(model, data, c, force6)
-                total += force6[0]
-                side = feet_side[bodies[1] if bodies[0] == 0 else bodies[0]]
-                if side >= 0:
-                    sim_contacts[k, side] = True
-            rec["force"][k] = total
+        _contact_figures(model, data, record, feet_side, force6, rec, sim_contacts)
+        for k in record:
             rec["planned"][k] = float(step_out.contact_force[:, 2].sum()) if step_out.contact_force.size else 0.0
             rec["assist_f"][k], rec["assist_t"][k], rec["ratio"][k] = af, at, ratio
         n += 1
@@ -205,6 +200,22 @@ def run_rollout(prep: PreparedModel, kp: KinematicPass, qpos: np.ndarray, qvel: 
                    n, wall, step_s, timer, tracker, settings,
                    dict(assist_force_peak_all=assist_f_peak, assist_torque_peak_all=assist_t_peak,
                         ratio_peak=ratio_peak, saturated_steps=int(saturated_steps)))
+
+
+def _contact_figures(model, data, frames, feet_side, force6, rec, sim_contacts) -> None:
+    """Total floor normal force [N] and which feet touch the floor, at the state of `data`."""
+    for k in frames:
+        total = 0.0
+        for c in range(data.ncon):
+            bodies = model.geom_bodyid[data.contact.geom[c]]
+            if (bodies[0] == 0) == (bodies[1] == 0):
+                continue
+            mujoco.mj_contactForce(model, data, c, force6)
+            total += force6[0]
+            side = feet_side[bodies[1] if bodies[0] == 0 else bodies[0]]
+            if side >= 0:
+                sim_contacts[k, side] = True
+        rec["force"][k] = total
 
 
 def _runs(mask: np.ndarray) -> list[list[int]]:
