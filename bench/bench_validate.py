@@ -2,26 +2,23 @@
 
     .venv/bin/python bench/bench_validate.py [--model skeletons/humanoid.xml] [--frames 2752]
 
-Prints clip frames per second of the kinematic and dynamic checks (one core), and the rollout's
-cost per physics step (on a standing clip of the same length, which runs to the end) against a
-bare `mj_step` loop and a bare `mujoco.rollout` of as many steps on the same model. The clip is synthetic (root walking at 1.2 m/s, legs and
-arms swinging) until real `retarget run` output exists; its figures are not a verdict.
+Prints clip frames per second of the kinematic and dynamic checks (one core). The clip is
+synthetic (root walking at 1.2 m/s, legs and arms swinging); its figures are not a verdict. The
+physics rollout (the whole-body tracker) has its own benchmark on real clips:
+bench/bench_tracker.py.
 """
 
 from __future__ import annotations
 
 import argparse
-import time
 from pathlib import Path
 
 import mujoco
 import numpy as np
-from mujoco import rollout as mj_rollout
 
 from retarget.validation import ValidationConfig, validate
 from retarget.validation.kinematic import kinematic_pass
 from retarget.validation.prepared import prepare
-from retarget.validation.rollout import run_rollout, servo_model
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -55,54 +52,6 @@ def walk_like(model: mujoco.MjModel, frames: int, fps: float) -> np.ndarray:
     return qpos
 
 
-def _best(fn, repeat: int = 3) -> float:
-    best = np.inf
-    for _ in range(repeat):
-        start = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - start)
-    return best
-
-
-def step_costs(model: mujoco.MjModel, frames: int, fps: float) -> dict:
-    """us per step: the validator's rollout of a standing clip of `frames` frames (it never
-    falls, so it runs the whole clip) against bare loops of the same length on the same model."""
-    prep = prepare(model)
-    qpos = np.tile(model.qpos0, (frames, 1))
-    qpos[:, 2] -= kinematic_pass(prep, model.qpos0[None]).points[0, :, 2].min()
-    kp = kinematic_pass(prep, qpos)
-    settings = ValidationConfig().rollout
-    zero = np.zeros((frames, model.nv))
-    report = run_rollout(prep, kp, qpos, zero, None, fps, settings)
-    steps = report.summary["steps"]
-    whole = _best(lambda: run_rollout(prep, kp, qpos, zero, None, fps, settings)) / steps * 1e6
-
-    servos = servo_model(prep, settings)
-    m = servos.model
-    d = mujoco.MjData(m)
-    d.qpos[:] = qpos[0]
-    d.ctrl[servos.act] = servos.gear * d.qpos[servos.qadr]
-    mujoco.mj_forward(m, d)
-    spec = int(mujoco.mjtState.mjSTATE_FULLPHYSICS)
-    state = np.empty(mujoco.mj_stateSize(m, spec))
-    mujoco.mj_getState(m, d, state, spec)
-
-    def bare_loop():
-        mujoco.mj_setState(m, d, state, spec)
-        for _ in range(steps):
-            mujoco.mj_step(m, d)
-
-    ctrl = np.tile(d.ctrl, (steps, 1))
-    rdata = mujoco.MjData(m)
-    return {
-        "steps": steps, "fell": report.fell,
-        "inside_rollout_us": report.summary["us_per_step"],
-        "whole_pass_us": whole,
-        "bare_mj_step_us": _best(bare_loop) / steps * 1e6,
-        "bare_rollout_us": _best(lambda: mj_rollout.rollout(m, rdata, state[None], ctrl[None])) / steps * 1e6,
-    }
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--model", default=str(REPO / "skeletons" / "humanoid.xml"))
@@ -112,7 +61,7 @@ def main() -> None:
     model = mujoco.MjModel.from_xml_path(args.model)
     qpos = walk_like(model, args.frames, args.fps)
     validate(model, qpos[:50], args.fps, None, ValidationConfig().without_rollout())  # warm up
-    report = validate(model, qpos, args.fps, None, ValidationConfig())
+    report = validate(model, qpos, args.fps, None, ValidationConfig().without_rollout())
     s = report.seconds
     kin_dyn = s["kinematic"] + s["dynamic"]
     print(f"model {Path(args.model).name}: nq={model.nq} nv={model.nv} timestep={model.opt.timestep} s")
@@ -120,15 +69,6 @@ def main() -> None:
     print(f"kinematic checks : {s['kinematic']:.3f} s = {args.frames / s['kinematic']:8.0f} frames/s")
     print(f"dynamic checks   : {s['dynamic']:.3f} s = {args.frames / s['dynamic']:8.0f} frames/s")
     print(f"kinematic+dynamic: {kin_dyn:.3f} s = {args.frames / kin_dyn:8.0f} frames/s (goal >= 1000)")
-    roll = report.rollout.summary
-    print(f"rollout of the walk-like clip: tracked {roll['tracked_s']:.2f} s of {roll['duration_s']:.2f} s "
-          f"({roll['steps']} steps, {roll['us_per_step']:.1f} us/step inside mujoco.rollout)")
-    c = step_costs(model, args.frames, args.fps)
-    print(f"rollout of a standing clip of the same length ({c['steps']} steps, fell: {c['fell']}):")
-    print(f"  mujoco.rollout calls of the validator : {c['inside_rollout_us']:6.1f} us/step")
-    print(f"  whole rollout pass (setup, fall checks): {c['whole_pass_us']:6.1f} us/step")
-    print(f"  baseline bare mj_step loop            : {c['bare_mj_step_us']:6.1f} us/step")
-    print(f"  baseline bare mujoco.rollout          : {c['bare_rollout_us']:6.1f} us/step")
     print(f"verdict on the synthetic clip: {report.verdict} (failed: {', '.join(report.failed) or 'none'})")
 
 

@@ -83,12 +83,12 @@ def end_bodies(model: mujoco.MjModel) -> np.ndarray:
     return np.flatnonzero(~has_child[1:]) + 1
 
 
-def _plot_joints(prep: PreparedModel) -> np.ndarray:
-    """qpos addresses of a few hinges worth showing: the hinges that carry the largest rest
-    inertia (hips, knees, spine on a humanoid), at most four."""
+def _plot_joints(prep: PreparedModel, qpos: np.ndarray) -> np.ndarray:
+    """Joint ids of a few hinges worth showing: the four that move most in the reference
+    (largest standard deviation of the angle)."""
     model = prep.model
     hinges = [j for j in range(model.njnt) if int(model.jnt_type[j]) == int(mujoco.mjtJoint.mjJNT_HINGE)]
-    hinges.sort(key=lambda j: -float(model.dof_M0[model.jnt_dofadr[j]]))
+    hinges.sort(key=lambda j: -float(qpos[:, model.jnt_qposadr[j]].std()))
     return np.array(hinges[:4], int)
 
 
@@ -283,7 +283,7 @@ def _report(prep, kp, qpos, sim_q, rec, sim_contacts, fall_frame, fall_check, f,
         "us_per_step_qp_build": timer["build"] / control_steps * 1e6,
         "us_per_step_qp_solve": timer["solve"] / control_steps * 1e6,
     }
-    joints = _plot_joints(prep)
+    joints = _plot_joints(prep, qpos)
     names = tuple(mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, int(j)) or f"joint{j}" for j in joints)
     adr = model.jnt_qposadr[joints]
     return RolloutReport(
