@@ -162,8 +162,8 @@ def test_the_retargeted_bundled_sample_passes_the_pose_checks_and_falls_after_it
     assert report.dynamic.summary["residual_force_median"] < 0.01  # of m g
     # Without assistance the tracker cannot follow the first jump, which turns in the air: the
     # torque-limited take-off gives less spin than the reference has, the body lands ~0.7 rad
-    # off in yaw (measured) and
-    # falls over after that landing (see bench/bench_tracker.py for the help it needs).
+    # off in heading (measured) and falls over after that landing (bench/bench_tracker.py
+    # gives the help it needs).
     flight = np.flatnonzero(~result.contacts.any(axis=1))
     first_landing = flight[np.flatnonzero(np.diff(flight) > 1)[0]] + 1 if np.any(np.diff(flight) > 1) else flight[-1] + 1
     roll = report.rollout.summary
