@@ -38,6 +38,7 @@ from dataclasses import dataclass
 import daqp
 import mujoco
 import numpy as np
+from scipy.linalg import lapack
 
 from .config import RolloutSettings
 from .feet import subtree_bodies
@@ -206,7 +207,10 @@ class WholeBodyTracker:
         rhs = np.empty((nv, nx + 1))
         rhs[:, :nx] = gen_all
         rhs[:, nx] = -bias
-        sol = np.linalg.solve(M, rhs)
+        chol, info = lapack.dpotrf(M, lower=1)
+        if info != 0:
+            raise FloatingPointError(f"mass matrix not positive definite (dpotrf info {info})")
+        sol, _ = lapack.dpotrs(chol, rhs, lower=1)
         B, c = sol[:, :nx], sol[:, nx]
         w_q = np.maximum(np.diag(M), 1e-9) * self.weight_scale
         Bw = B * w_q[:, None]
