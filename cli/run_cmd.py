@@ -68,6 +68,8 @@ def run(args) -> int:
     mcap = {"encoding": args.mcap_encoding, "include_source": args.mcap_source, "validation": per_frame}
     written = write_outputs(run_out.result, run_out.tree, outputs, mcap_options=mcap)
     summary["outputs"] = [str(p) for p in written]
+    if physics_path is not None:
+        summary["physics_output"] = str(physics_path)
     if args.json:
         print(json.dumps(summary))
     else:
@@ -76,8 +78,6 @@ def run(args) -> int:
             print(f"validation: {summary['validation']['verdict']}"
                   + (f" ({', '.join(summary['validation'].get('failed', []))})"
                      if summary["validation"].get("failed") else ""))
-    if physics_path is not None:
-        summary["physics_output"] = str(physics_path)
     if args.validate and summary["validation"]["verdict"] != "pass":
         return 1
     return 0

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 from validation_cases import FPS, MODELS, load, make_result, planted, standing, write_result
@@ -53,3 +55,15 @@ def test_bad_physics_output_options_are_one_line_exit_2(tmp_path, capsys, monkey
     err = capsys.readouterr().err
     assert words in err and len(err.strip().splitlines()) == 1
     assert not (tmp_path / "out.npz").exists()
+
+
+def test_run_writes_the_physics_output_next_to_the_result(repo_dir, tmp_path, capsys):
+    clip = repo_dir / "tests" / "data" / "mixamo_free_lf.bvh"
+    out, physics = tmp_path / "clip.npz", tmp_path / "clip_physics.npz"
+    code = main(["run", str(clip), "-o", str(out), "--physics-output", str(physics), "--json"])
+    assert code == 0  # without --validate the verdict does not set the exit code
+    summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert summary["physics_output"] == str(physics) and "validation" in summary
+    sim, ref = load_npz(physics), load_npz(out)
+    assert sim.body_names == ref.body_names and sim.num_frames <= ref.num_frames
+    assert sim.info["physics"]["input_frames"] == ref.num_frames
