@@ -38,7 +38,7 @@ WALKS = ("bandai_walk_6ch.bvh", "lafan_names_metres_momask_template.bvh", "smpl_
 
 
 def _frames(runs, limit=3) -> str:
-    shown = ", ".join(f"{a}-{b}" for a, b in runs[:limit])
+    shown = ", ".join(f"{a}-{b}" if b > a else f"{a}" for a, b in runs[:limit])
     return shown + (f" +{len(runs) - limit} runs" if len(runs) > limit else "")
 
 

@@ -100,3 +100,43 @@ def test_fixed_frames_of_fall_are_reported_with_the_check_that_saw_them():
     # 0.25 m height deviation reached 0.125 s after the rise starts
     assert roll["fall_s"] == pytest.approx(0.2 + 0.125, abs=3 / FPS)
     assert f"fell at frame {roll['fall_frame']}" in [c.reason for c in report.checks if c.name == "rollout"][0]
+
+
+def simulated_by_mujoco(seconds: float = 4.0, fps: float = 100.0) -> np.ndarray:
+    """A motion MuJoCo itself produces with the bundled humanoid's own position servos: arms
+    swinging, trunk twisting, legs bending; the servos cannot balance it, so it topples and lands
+    on the floor. Physically possible by construction, contacts of any body included."""
+    model = load("humanoid")
+    data = mujoco.MjData(model)
+    data.qpos[:] = standing_qpos(model)
+    act = {mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_ACTUATOR, a): a for a in range(model.nu)}
+    per_frame = int(round(1.0 / fps / model.opt.timestep))
+    frames = []
+    for k in range(int(seconds * fps)):
+        t = k / fps
+        data.ctrl[:] = 0.0
+        for side, sign in (("left", 1.0), ("right", -1.0)):
+            data.ctrl[act[f"{side}_shoulder_abduction"]] = -0.8 + 0.3 * np.sin(np.pi * t)
+            data.ctrl[act[f"{side}_elbow"]] = 0.8 + 0.5 * np.sin(np.pi * t + sign)
+            bend = 0.1 * (1.0 - np.cos(np.pi * t / 2.0))
+            data.ctrl[act[f"{side}_hip_flexion"]] = bend
+            data.ctrl[act[f"{side}_knee"]] = 2.0 * bend
+            data.ctrl[act[f"{side}_ankle_flexion"]] = bend
+        data.ctrl[act["lumbar_rotation"]] = 0.15 * np.sin(np.pi * t)
+        frames.append(data.qpos.copy())
+        for _ in range(per_frame):
+            mujoco.mj_step(model, data)
+    return np.array(frames)
+
+
+def test_a_motion_mujoco_simulated_on_the_model_is_tracked_to_the_end():
+    model = load("humanoid")
+    qpos = simulated_by_mujoco()
+    assert qpos[:, 2].min() < 0.5  # m: it did topple (the root ends near the floor)
+    report = validate(model, qpos, 100.0, None, CONFIG)
+    roll = report.rollout.summary
+    assert not roll["fell"] and roll["tracked_fraction"] == 1.0
+    assert "rollout" not in report.failed and "tracking" not in report.failed
+    # a fifth of the verdict's limits: 0.02 rad mean joint error, 0.02 m mean root error
+    assert roll["joint_error_mean_rad"] < 0.02
+    assert roll["root_error_mean_m"] < 0.02

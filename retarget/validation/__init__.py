@@ -2,7 +2,8 @@
 
 Kinematic checks (penetration, floating, skate, limits, speeds), dynamic checks (the root's
 "hand of god" residual after contact support, joint torques against actuator limits), a physics
-rollout with the model's actuators, and a pass/fail verdict from `skeletons/validation.toml`.
+rollout in which a whole-body QP controller tracks the motion under the actuators' torque limits
+(`tracker.py`), and a pass/fail verdict from `skeletons/validation.toml`.
 """
 
 from .config import (DynamicThresholds, KinematicThresholds, RolloutSettings, ValidationConfig,
