@@ -6,20 +6,21 @@ those of the current state) the tracker
 1. forms desired generalised accelerations in the tangent space:
    a_des = a_ref + kp * (q_ref (-) q) + kd * (v_ref - v), with (-) = `mj_differentiatePos`
    (free root and hinges alike), kp = (2 pi f)^2 and kd = 2 zeta (2 pi f) per dof family;
-2. solves, with `daqp`, for x = [lambda, qacc, w] (w only with root assistance):
+2. solves, with `daqp`, for x = [lambda, tau, w] (w only with root assistance), eliminating the
+   accelerations through the equations of motion M qacc + b = G lambda + S^T tau + R^T w, i.e.
+   qacc = B x + c with B = M^-1 [G, S^T, R^T], c = -M^-1 b:
 
        minimise   sum_i W_i (qacc_i - a_des_i)^2                 (W = diag(M), root x root_weight)
                 + c m sum_k |J_k qacc + Jdot_k v + kv J_k v|^2   (planted-foot contacts do not slip)
-                + r / m |E lambda|^2 + assist_weight / m (|w_F|^2 + |w_T / h|^2)
-       subject to M qacc + b = S^T tau + sum_k J_k^T E_k lambda_k + [w on the root]
-                  lambda >= 0                                    (unilateral, friction pyramid)
+                + r / m (|E lambda|^2 + |tau|^2) + assist_weight / m (|w_F|^2 + |w_T / h|^2)
+       subject to lambda >= 0                                    (unilateral, friction pyramid)
                   tau_lo <= tau <= tau_hi                        (the actuators' limits)
-                  free root and unactuated joints: no torque
 
-   where b = qfrc_bias - qfrc_passive, M includes dt * damping (implicit integrators), E_k the
-   unit edges of an inner friction pyramid at each floor contact of the simulation, and the
-   joint torques tau = (M qacc + b - J^T E lambda)[actuated] are eliminated (their bounds are
-   the general constraints);
+   where b = qfrc_bias - qfrc_passive, M includes dt * damping (implicit integrators), G = J^T E
+   maps the edge forces of an inner friction pyramid at each floor contact of the simulation to
+   joint space, S selects the actuated dofs (the free root and unactuated joints get no torque)
+   and R the root (assistance). Every constraint is a simple bound (measured: a third of the
+   solve time of the same QP with the dynamics as equality constraints over [lambda, qacc, w]);
 3. applies tau (and w) as `qfrc_applied` on a copy of the model with actuation disabled.
 
 Why qfrc_applied instead of actuator controls: the QP already enforces each actuator's own
@@ -33,6 +34,7 @@ torques within its forcerange; motors would be exact either way.
 from __future__ import annotations
 
 import copy
+import time
 from dataclasses import dataclass
 
 import daqp
@@ -74,7 +76,8 @@ class TrackerStep:
     root_wrench: (6,) assistance on the root dofs (force world [N], torque local [N m]).
     contact_pos: (C, 3) world [m]; contact_frame: (C, 3, 3) rows normal, tangent 1, tangent 2;
     contact_force: (C, 3) world force the QP plans at each floor contact [N]; friction: (C,).
-    qacc: (nv,) planned accelerations; solved: False when the QP failed (previous torques kept).
+    qacc: (nv,) planned accelerations (zeros when the QP failed); solved: False when the QP
+    failed (the previous torques stay applied).
     """
 
     tau: np.ndarray
@@ -106,7 +109,6 @@ class WholeBodyTracker:
             root[prep.root_dof:prep.root_dof + 6] = True
         self.root_dofs = np.flatnonzero(root)
         self.act = np.flatnonzero(prep.actuated & ~root)
-        self.eq_dofs = np.flatnonzero(~prep.actuated | root)  # no joint torque there
         self.tau_lo = np.maximum(np.nan_to_num(prep.torque_lo[self.act], neginf=-INF), -INF)
         self.tau_hi = np.minimum(np.nan_to_num(prep.torque_hi[self.act], posinf=INF), INF)
         self.assist = bool(settings.assist) and self.root_dofs.size == 6
@@ -167,8 +169,6 @@ class WholeBodyTracker:
     def control(self, data: mujoco.MjData, q_ref: np.ndarray, v_ref: np.ndarray, a_ref: np.ndarray,
                 planted: np.ndarray, timer: dict | None = None) -> TrackerStep:
         """Solve the QP at the state of `data` (after mj_step1) and set data.qfrc_applied."""
-        import time
-
         start = time.perf_counter()
         model, nv = self.model, self.nv
         a_des = self.desired_acceleration(data, q_ref, v_ref, a_ref)
@@ -208,8 +208,8 @@ class WholeBodyTracker:
         rhs[:, :nx] = gen_all
         rhs[:, nx] = -bias
         chol, info = lapack.dpotrf(M, lower=1)
-        if info != 0:
-            raise FloatingPointError(f"mass matrix not positive definite (dpotrf info {info})")
+        if info != 0 or not np.all(np.isfinite(rhs)):  # a diverged state: keep the last torques
+            return self._failed(data, pos, frame, friction)
         sol, _ = lapack.dpotrs(chol, rhs, lower=1)
         B, c = sol[:, :nx], sol[:, nx]
         w_q = np.maximum(np.diag(M), 1e-9) * self.weight_scale
@@ -245,25 +245,31 @@ class WholeBodyTracker:
             timer["build"] = timer.get("build", 0.0) + built - start
             timer["solve"] = timer.get("solve", 0.0) + solved_at - built
 
-        ok = flag >= 1 and np.all(np.isfinite(x))
-        if ok:
-            lam = np.maximum(x[:nl], 0.0)
-            qacc = B @ x + c
-            tau = np.zeros(nv)
-            tau[act] = np.clip(x[nl:nl + na], self.tau_lo, self.tau_hi)
-            self._tau = tau
-            self._wrench = x[nl + na:].copy() if nw else np.zeros(6)
-            forces = np.einsum("kdi,ki->kd", edges, lam.reshape(nc, ne)) if nc else np.zeros((0, 3))
-        else:
-            self.failures += 1
-            qacc = np.full(nv, np.nan)
-            forces = np.zeros((nc, 3))
+        if flag < 1 or not np.all(np.isfinite(x)):
+            return self._failed(data, pos, frame, friction)
+        lam = np.maximum(x[:nl], 0.0)
+        tau = np.zeros(nv)
+        tau[act] = np.clip(x[nl:nl + na], self.tau_lo, self.tau_hi)
+        self._tau = tau
+        self._wrench = x[nl + na:].copy() if nw else np.zeros(6)
+        forces = np.einsum("kdi,ki->kd", edges, lam.reshape(nc, ne)) if nc else np.zeros((0, 3))
+        self._apply(data)
+        return TrackerStep(tau=self._tau.copy(), root_wrench=self._wrench.copy(), contact_pos=pos,
+                           contact_frame=frame, contact_force=forces, friction=friction, qacc=B @ x + c,
+                           solved=True)
+
+    def _apply(self, data: mujoco.MjData) -> None:
         data.qfrc_applied[:] = self._tau
         if self.root_dofs.size:
             data.qfrc_applied[self.root_dofs] = self._wrench
+
+    def _failed(self, data, pos, frame, friction) -> TrackerStep:
+        """The QP could not be solved: the previous torques stay applied (counted in failures)."""
+        self.failures += 1
+        self._apply(data)
         return TrackerStep(tau=self._tau.copy(), root_wrench=self._wrench.copy(), contact_pos=pos,
-                           contact_frame=frame, contact_force=forces, friction=friction, qacc=qacc,
-                           solved=bool(ok))
+                           contact_frame=frame, contact_force=np.zeros((len(pos), 3)), friction=friction,
+                           qacc=np.zeros(self.nv), solved=False)
 
     def torque_ratio(self, tau: np.ndarray) -> float:
         """Largest |tau| / limit in its direction over the actuated dofs (1 = at the limit)."""
