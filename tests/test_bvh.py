@@ -30,6 +30,20 @@ EXPECTED = {
     "biovision_2frames.bvh": (2, 30, 18, 5, "in", "Y"),
     "chain_no_endsite.bvh": (120, 60, 4, 0, "cm (assumed)", "Y"),
     "bandai_walk_6ch.bvh": (195, 30, 22, 5, "cm", "Y"),
+    "asf_lower_noendsite_cartwheel_zup.bvh": (726, 119.875, 21, 0, "in", "Z"),
+    "cmu_asf_names_units_jumpingjacks.bvh": (125, 30.003, 31, 7, "cmu (0.056444 m)", "Y"),
+    "cmu_like_video_zup_mm_cxk.bvh": (900, 30, 22, 5, "mm", "Z"),
+    "hik_character1_kick_mass.bvh": (231, 120, 37, 21, "cm", "Y"),
+    "hik_character1_squat_mass.bvh": (416, 120, 37, 21, "cm", "Y"),
+    "lafan_names_metres_momask_template.bvh": (720, 59.999, 22, 5, "m", "Y"),
+    "mixamo_noprefix_flyingkick.bvh": (46, 30, 55, 15, "cm", "Y"),
+    "perception_neuron_axis_first1400f.bvh": (1400, 125, 59, 13, "cm", "Y"),
+    "rokoko_video_dance_jesse.bvh": (1007, 100, 60, 13, "cm", "Y"),
+    "root_above_pelvis_walkcircle_sst.bvh": (1313, 120.005, 20, 5, "cm", "Y"),
+    "smpl_smpl2bvh_names_momask.bvh": (720, 59.999, 24, 5, "cm", "Y"),
+    "trinity_tcd_vicon_talking.bvh": (100, 120, 56, 13, "cm", "Y"),
+    "vicon_handend_child_jump_zup.bvh": (654, 119.875, 27, 7, "in", "Z"),
+    "xsens_100style_deg0to360_camdm.bvh": (2540, 30, 23, 5, "cm", "Y"),
 }
 POS_TOL_M = 1e-6
 ANGLE_TOL_RAD = 1e-6
@@ -306,3 +320,39 @@ def test_writer_rejects_end_sites_that_bvh_cannot_express(tmp_path):
     with pytest.raises(ValidationError, match="End Site 'tip': expected a leaf below the root"):
         save_bvh(tmp_path / "x.bvh", skeleton, motion)
     assert not list(tmp_path.iterdir())
+
+
+# ------------------------------------------------------------------------- six-number OFFSETs (SOMA)
+# tests/data/soma_style_apose.bvh is written by tests/data/make_soma_style.py from a table of world
+# A-pose positions [cm, Y-up]; a few of them, converted here to metres and Z-up (x, -z, y) by hand:
+SOMA_REST_M = {
+    "Hips": (0.0, 0.0, 0.95),
+    "LeftShin": (0.10, -0.01, 0.50),       # the knee: SOMA's LeftLeg is the thigh
+    "LeftForeArm": (0.375, 0.01, 1.225),   # A-pose: the elbow hangs 45 degrees below the shoulder
+    "LeftHand": (0.552, 0.0, 1.048),
+    "RightHand": (-0.552, 0.0, 1.048),
+    "Head": (0.0, -0.01, 1.60),
+    "LeftEye": (0.03, -0.09, 1.67),
+}
+
+
+def test_six_number_offsets_are_translation_then_rest_rotation():
+    clip = load_bvh(DATA / "soma_style_apose.bvh", scale=0.01, up="Y")
+    positions, _ = forward_kinematics(clip.motion)
+    for name, expected in SOMA_REST_M.items():
+        np.testing.assert_allclose(positions[0, clip.skeleton.index(name)], expected, atol=1e-5, err_msg=name)
+    # frame 2: the root walked 2 x 2 cm forward (+Z in the file, -Y here after Y-up -> Z-up)
+    np.testing.assert_allclose(positions[2, 0], (0.0, -0.04, 0.0), atol=1e-9)
+
+
+def test_six_number_offset_with_three_numbers_elsewhere_still_reads(tmp_path):
+    text = (DATA / "tiny_2joint_crlf.bvh").read_text()
+    lines = text.splitlines()
+    at = next(i for i, line in enumerate(lines) if "OFFSET" in line)
+    lines[at] = lines[at].rstrip() + " 0 0 90"
+    path = tmp_path / "rest.bvh"
+    path.write_text("\n".join(lines) + "\n")
+    plain, turned = load_bvh(DATA / "tiny_2joint_crlf.bvh", scale=0.01, up="Y"), load_bvh(path, scale=0.01, up="Y")
+    extra = Rotation.from_quat(plain.motion.local_rotations[:, 0], scalar_first=True).inv() * \
+        Rotation.from_quat(turned.motion.local_rotations[:, 0], scalar_first=True)
+    np.testing.assert_allclose(extra.magnitude(), np.radians(90), atol=1e-9)
