@@ -9,7 +9,7 @@ from validation_cases import load, standing_qpos
 
 from retarget.validation import RolloutSettings
 from retarget.validation.prepared import prepare
-from retarget.validation.tracker import WholeBodyTracker, pyramid_edges_batch
+from retarget.validation.tracker import WholeBodyTracker, full_mass_matrix, pyramid_edges_batch
 
 FRICTION = 0.8
 
@@ -99,3 +99,77 @@ def test_pyramid_edges_lie_on_the_cone():
     tangent = np.linalg.norm(edges - normal[:, None, :] * frames[:, 0, :, None], axis=1)
     assert np.allclose(np.linalg.norm(edges, axis=1), 1.0, atol=1e-12)
     assert np.allclose(tangent, mu[:, None] * normal, atol=1e-12)
+
+
+@pytest.mark.parametrize("name", ["humanoid", "mujoco_humanoid"])
+@pytest.mark.parametrize("assist", [False, True])
+def test_qp_equals_the_explicit_elimination_of_the_accelerations(name, assist):
+    # the QP written out as the module doc states it: qacc = B x + c, B = M^-1 [G, S^T, R^T],
+    # cost sum W_i (qacc_i - a_des_i)^2 + c m |J_c qacc - r_c|^2 + regularisation; the tracker
+    # assembles it through P = M^-1 W M^-1 instead, which must give the same H and f
+    model = load(name)
+    prep = prepare(model)
+    settings = RolloutSettings(assist=assist)
+    tracker = WholeBodyTracker(prep, settings, FRICTION, 4)
+    data = mujoco.MjData(tracker.model)
+    q0 = standing_qpos(model)
+    data.qpos[:] = q0
+    data.qpos[2] -= 0.003  # 3 mm into the floor: every sole geom touches it
+    rng = np.random.default_rng(7)
+    data.qvel[:] = rng.normal(0.0, 0.3, model.nv)  # velocity terms (bias, Jdot v) matter
+    ref = q0.copy()
+    ref[7:] += rng.normal(0.0, 0.2, model.nq - 7)
+    v_ref, a_ref = rng.normal(0.0, 0.5, model.nv), rng.normal(0.0, 1.0, model.nv)
+    planted = np.array([True, False])  # one foot's contacts rigid, the other's free to slide
+    mujoco.mj_step1(tracker.model, data)
+    qp = tracker.build_qp(data, ref, v_ref, a_ref, planted)
+    assert qp.ok
+
+    nv, nc = model.nv, len(qp.contact_pos)
+    rigid = (tracker.body_side[qp.contact_body] == 0)
+    assert nc >= 2 and rigid.any() and not rigid.all()  # both kinds of contact are exercised
+    M = np.zeros((nv, nv))
+    full_mass_matrix(tracker.model, data, M)
+    # both models integrate implicitly (implicitfast, or Euler with its implicit damping)
+    M += np.diag(tracker.model.opt.timestep * tracker.model.dof_damping)
+    edges = pyramid_edges_batch(qp.contact_frame, qp.friction, 4)
+    jacs, jdots = [], []
+    for k in range(nc):
+        jac, jdot = np.zeros((3, nv)), np.zeros((3, nv))
+        mujoco.mj_jac(tracker.model, data, jac, None, qp.contact_pos[k], int(qp.contact_body[k]))
+        mujoco.mj_jacDot(tracker.model, data, jdot, None, qp.contact_pos[k], int(qp.contact_body[k]))
+        jacs.append(jac)
+        jdots.append(jdot)
+    G_lambda = np.hstack([jacs[k].T @ edges[k] for k in range(nc)])
+    act, root = tracker.act, np.arange(prep.root_dof, prep.root_dof + 6)
+    selected = np.concatenate([act, root]) if assist else act
+    G = np.hstack([G_lambda, np.eye(nv)[:, selected]])
+    B = np.linalg.solve(M, G)
+    c = np.linalg.solve(M, data.qfrc_passive - data.qfrc_bias)
+    err = np.zeros(nv)
+    mujoco.mj_differentiatePos(tracker.model, err, 1.0, data.qpos, ref)
+    a_des = a_ref + tracker.kp * err + tracker.kd * (v_ref - data.qvel)
+    W = np.diag(np.diag(M) * tracker.weight_scale)
+    Jc = np.vstack([jacs[k] for k in np.flatnonzero(rigid)])
+    rc = np.concatenate([-(jdots[k] @ data.qvel) - 2 * np.pi * settings.contact_damping_hz * (jacs[k] @ data.qvel)
+                         for k in np.flatnonzero(rigid)])
+    wc = 2.0 * settings.contact_weight * prep.mass_kg
+    H = 2.0 * B.T @ W @ B + wc * (Jc @ B).T @ (Jc @ B)
+    f = 2.0 * B.T @ W @ (c - a_des) + wc * (Jc @ B).T @ (Jc @ c - rc)
+    nl = 4 * nc
+    reg = 2.0 * settings.force_weight / prep.mass_kg
+    E = np.zeros((3 * nc, nl))
+    for k in range(nc):
+        E[3 * k:3 * k + 3, 4 * k:4 * k + 4] = edges[k]
+    H[:nl, :nl] += reg * E.T @ E
+    diag = np.full(G.shape[1], reg)
+    if assist:
+        diag[-6:] = 2.0 * settings.assist_weight / prep.mass_kg * np.array([1, 1, 1] + [prep.com_height_m**-2] * 3)
+    H += np.diag(diag)
+
+    assert qp.H.shape == H.shape
+    assert np.allclose(qp.H, H, rtol=1e-9, atol=1e-9 * np.abs(H).max())
+    assert np.allclose(qp.f, f, rtol=1e-9, atol=1e-9 * np.abs(f).max())
+    assert np.array_equal(qp.lower[:nl], np.zeros(nl))  # lambda >= 0
+    assert np.array_equal(qp.lower[nl:nl + act.size], prep.torque_lo[act])
+    assert np.array_equal(qp.upper[nl:nl + act.size], prep.torque_hi[act])

@@ -16,8 +16,8 @@ those of the current state) the tracker
        subject to lambda >= 0                                    (unilateral, friction pyramid)
                   tau_lo <= tau <= tau_hi                        (the actuators' limits)
 
-   where b = qfrc_bias - qfrc_passive, M includes dt * damping (implicit integrators), G = J^T E
-   maps the edge forces of an inner friction pyramid at each floor contact of the simulation to
+   where b = qfrc_bias - qfrc_passive, M includes dt * damping (the implicit integrators and
+   Euler's implicit damping), G = J^T E maps the edge forces of an inner friction pyramid at each floor contact of the simulation to
    joint space, S selects the actuated dofs (the free root and unactuated joints get no torque)
    and R the root (assistance). Every constraint is a simple bound (measured: a third of the
    solve time of the same QP with the dynamics as equality constraints over [lambda, qacc, w]);
@@ -90,6 +90,37 @@ class TrackerStep:
     solved: bool
 
 
+@dataclass(frozen=True, eq=False)
+class QpTerms:
+    """One control step's QP over x = [lambda (nl), tau (na), w (nw)]: minimise
+    x^T H x / 2 + f^T x subject to lower <= x <= upper (see the module doc).
+
+    contact_pos (C, 3) world [m], contact_frame (C, 3, 3), friction (C,), contact_body (C,):
+    the floor contacts;
+    edge_map: (3C, nl) world contact forces [N] from lambda; gen: (nv, nl) their generalised
+    forces; minv: (nv, nv) M^-1; c: (nv,) -M^-1 b [unit/s^2]. ok: False for a diverged state
+    (then only the contact fields are set).
+    """
+
+    ok: bool
+    H: np.ndarray | None
+    f: np.ndarray | None
+    lower: np.ndarray | None
+    upper: np.ndarray | None
+    contact_pos: np.ndarray
+    contact_frame: np.ndarray
+    friction: np.ndarray
+    contact_body: np.ndarray | None = None
+    edge_map: np.ndarray | None = None
+    gen: np.ndarray | None = None
+    minv: np.ndarray | None = None
+    c: np.ndarray | None = None
+
+    @staticmethod
+    def failed(pos: np.ndarray, frame: np.ndarray, friction: np.ndarray) -> "QpTerms":
+        return QpTerms(False, None, None, None, None, pos, frame, friction)
+
+
 class WholeBodyTracker:
     """QP tracking controller for one model (see module doc). `model` is the copy to step."""
 
@@ -123,16 +154,42 @@ class WholeBodyTracker:
         self.kd = np.where(root, kd_r, kd_j)
         self.weight_scale = np.where(root, settings.root_weight, 1.0)
         integrator = int(model.opt.integrator)
-        implicit = integrator in (int(mujoco.mjtIntegrator.mjINT_IMPLICIT),
-                                  int(mujoco.mjtIntegrator.mjINT_IMPLICITFAST))
+        # the implicit integrators, and Euler unless its implicit damping is disabled, integrate
+        # joint damping implicitly: the accelerations they take are those of M + dt * damping
+        euler_damped = (integrator == int(mujoco.mjtIntegrator.mjINT_EULER)
+                        and not model.opt.disableflags & int(mujoco.mjtDisableBit.mjDSBL_EULERDAMP))
+        implicit = euler_damped or integrator in (int(mujoco.mjtIntegrator.mjINT_IMPLICIT),
+                                                  int(mujoco.mjtIntegrator.mjINT_IMPLICITFAST))
         self.implicit_damping = model.opt.timestep * model.dof_damping if implicit else np.zeros(nv)
         side = np.full(model.nbody, -1)
         side[subtree_bodies(model, prep.feet[0])] = 0
         side[subtree_bodies(model, prep.feet[1])] = 1
         self.body_side = side
         self._M = np.zeros((nv, nv))
-        self._jac = np.zeros((3, nv))
+        self._eye = np.eye(nv)
+        self._err = np.zeros(nv)
         self._jacdot = np.zeros((3, nv))
+        angle = 2.0 * np.pi * np.arange(self.cone_edges) / self.cone_edges
+        self._cos, self._sin = np.cos(angle), np.sin(angle)
+        self._no_contacts = (np.zeros((0, 3)), np.zeros((0, 3, 3)), np.zeros(0, int), np.zeros(0),
+                             np.zeros(0, bool))
+        self._empty_rows: dict[int, np.ndarray] = {}
+        # the dofs the torques (then the assistance) act on, and the constant parts of the QP
+        self._sel = np.concatenate([self.act, self.root_dofs if self.assist else np.zeros(0, int)]).astype(int)
+        self._sel_grid = np.ix_(self._sel, self._sel)
+        self._force_reg = 2.0 * settings.force_weight / self.mass
+        var_reg = np.full(self._sel.size, self._force_reg)
+        if self.assist:
+            var_reg[self.act.size:] = 2.0 * settings.assist_weight / self.mass * np.array(
+                [1.0, 1.0, 1.0] + [1.0 / self.lever**2] * 3)
+        self._var_reg = var_reg
+        # 1 / limit per direction (0 where the limit is 0: such dofs are checked apart)
+        self._inv_hi = np.divide(1.0, self.tau_hi, out=np.zeros(self.act.size), where=self.tau_hi > 0)
+        self._inv_lo = np.divide(-1.0, self.tau_lo, out=np.zeros(self.act.size), where=self.tau_lo < 0)
+        self._zero_hi, self._zero_lo = self.tau_hi <= 0, self.tau_lo >= 0
+        self._any_zero_limit = bool(self._zero_hi.any() or self._zero_lo.any())
+        self._lo = np.concatenate([self.tau_lo, np.full(6 if self.assist else 0, -INF)])
+        self._hi = np.concatenate([self.tau_hi, np.full(6 if self.assist else 0, INF)])
         self._tau = np.zeros(nv)
         self._wrench = np.zeros(6)
         self.failures = 0
@@ -141,7 +198,7 @@ class WholeBodyTracker:
     # -- the QP --------------------------------------------------------------------------
     def desired_acceleration(self, data: mujoco.MjData, q_ref: np.ndarray, v_ref: np.ndarray,
                              a_ref: np.ndarray) -> np.ndarray:
-        err = np.empty(self.nv)
+        err = self._err
         mujoco.mj_differentiatePos(self.model, err, 1.0, data.qpos, q_ref)
         return a_ref + self.kp * err + self.kd * (v_ref - data.qvel)
 
@@ -149,114 +206,140 @@ class WholeBodyTracker:
         """Floor contacts of the simulation: (pos, frame, body, friction, rigid) arrays."""
         n = data.ncon
         if n == 0:
-            return np.zeros((0, 3)), np.zeros((0, 3, 3)), np.zeros(0, int), np.zeros(0), np.zeros(0, bool)
+            return self._no_contacts
         con = data.contact
-        geom = np.asarray(con.geom[:n])
+        geom = con.geom
         body = self.model.geom_bodyid[geom]
         floor = (body[:, 0] == 0) ^ (body[:, 1] == 0)
-        keep = np.flatnonzero(floor & (np.asarray(con.exclude[:n]) == 0) & (np.asarray(con.efc_address[:n]) >= 0))
-        moving = np.where(body[keep, 0] == 0, body[keep, 1], body[keep, 0])
-        frame = np.asarray(con.frame[:n])[keep].reshape(-1, 3, 3).copy()
+        keep = np.flatnonzero(floor & (con.exclude == 0) & (con.efc_address >= 0))
+        body = body[keep]
+        first_moves = body[:, 0] != 0
+        moving = np.where(first_moves, body[:, 0], body[:, 1])
+        frame = con.frame[keep].reshape(-1, 3, 3)
         # contact frames point from geom 1 to geom 2: make the normal push the moving body
-        flip = body[keep, 0] != 0
-        frame[flip, 0] *= -1.0
-        frame[flip, 1] *= -1.0
-        friction = np.minimum(np.asarray(con.friction[:n])[keep, 0], self.friction)
+        frame[first_moves, :2] *= -1.0
+        friction = np.minimum(con.friction[keep, 0], self.friction)
         side = self.body_side[moving]
         rigid = (side >= 0) & planted[np.maximum(side, 0)]
-        return np.asarray(con.pos[:n])[keep], frame, moving, friction, rigid
+        return con.pos[keep], frame, moving, friction, rigid
+
+    def edges(self, frame: np.ndarray, friction: np.ndarray) -> np.ndarray:
+        """(C, 3, n) pyramid edges (as pyramid_edges_batch, with the angles precomputed)."""
+        mu = friction[:, None, None]
+        edges = frame[:, 0, :, None] + mu * (frame[:, 1, :, None] * self._cos + frame[:, 2, :, None] * self._sin)
+        edges /= np.sqrt(1.0 + mu**2)
+        return edges
+
+    def build_qp(self, data: mujoco.MjData, q_ref: np.ndarray, v_ref: np.ndarray, a_ref: np.ndarray,
+                 planted: np.ndarray) -> "QpTerms":
+        """The QP at the state of `data` (after mj_step1); `ok` is False for a diverged state.
+
+        With B = M^-1 G (G = [G_lambda, S^T, R^T]) and c = -M^-1 b, the cost's Hessian and
+        gradient are G^T P G and G^T g with the (nv, nv) P = 2 M^-1 W M^-1 + w_c K^T K and
+        g = 2 M^-1 W (c - a_des) + w_c K^T (J_c c - r_c), K = J_c M^-1 (J_c: the rigid
+        contacts' rows). S^T and R^T select dofs, so their blocks of G^T P G are entries of P:
+        only the contact-force columns need products.
+        """
+        model, nv = self.model, self.nv
+        a_des = self.desired_acceleration(data, q_ref, v_ref, a_ref)
+        M = self._M
+        full_mass_matrix(model, data, M)
+        M.flat[::nv + 1] += self.implicit_damping
+        w_q = np.maximum(M.diagonal(), 1e-9) * self.weight_scale
+        chol, info = lapack.dpotrf(M, lower=1)
+        pos, frame, bodies, friction, rigid = self._contacts(data, planted)
+        if info != 0 or not np.all(np.isfinite(data.qvel)):
+            return QpTerms.failed(pos, frame, friction)
+        minv, _ = lapack.dpotrs(chol, self._eye, lower=1)
+        c = minv @ (data.qfrc_passive - data.qfrc_bias)
+        if not np.all(np.isfinite(c)):
+            return QpTerms.failed(pos, frame, friction)
+
+        nc, ne = pos.shape[0], self.cone_edges
+        nl = nc * ne
+        jac = np.empty((3 * nc, nv))  # stacked contact point Jacobians (world)
+        for k in range(nc):
+            mujoco.mj_jac(model, data, jac[3 * k:3 * k + 3], None, pos[k], int(bodies[k]))
+        edges = self.edges(frame, friction)  # (nc, 3, ne)
+        blocks = np.zeros((nc, 3, nc, ne))
+        blocks[np.arange(nc), :, np.arange(nc), :] = edges
+        edge_map = blocks.reshape(3 * nc, nl)  # world forces of all contacts from lambda
+        gen = jac.T @ edge_map  # (nv, nl) generalised force of a unit force along each edge
+
+        minv_w = minv * w_q  # M^-1 W (columns scaled)
+        P = 2.0 * (minv_w @ minv)
+        g = 2.0 * (minv_w @ (c - a_des))
+        if rigid.any():
+            which = np.flatnonzero(rigid)
+            jc = jac.reshape(nc, 3, nv)[which].reshape(-1, nv)
+            jdv = np.empty(3 * which.size)
+            qvel = data.qvel
+            for i, k in enumerate(which):
+                mujoco.mj_jacDot(model, data, self._jacdot, None, pos[k], int(bodies[k]))
+                jdv[3 * i:3 * i + 3] = self._jacdot @ qvel
+            target = -jdv - self._contact_kv * (jc @ qvel)
+            K = jc @ minv
+            wc = 2.0 * self.settings.contact_weight * self.mass
+            P += wc * (K.T @ K)
+            g += wc * (K.T @ (jc @ c - target))
+
+        # x = [lambda (nl), tau (na), w (nw)]; sel: the dofs tau and w act on
+        sel = self._sel
+        nx = nl + sel.size
+        H = np.empty((nx, nx))
+        f = np.empty(nx)
+        p_gen = P @ gen
+        H[:nl, :nl] = gen.T @ p_gen
+        H[:nl, :nl] += self._force_reg * (edge_map.T @ edge_map)  # |E lambda|^2 per contact
+        H[nl:, :nl] = p_gen[sel]
+        H[:nl, nl:] = H[nl:, :nl].T
+        H[nl:, nl:] = P[self._sel_grid]
+        # every variable: the same small weight per N m or N (keeps H definite); assistance more
+        H.flat[:nl * (nx + 1):nx + 1] += self._force_reg
+        H.flat[nl * (nx + 1)::nx + 1] += self._var_reg
+        f[:nl] = gen.T @ g
+        f[nl:] = g[sel]
+        lower = np.concatenate([np.zeros(nl), self._lo])
+        upper = np.concatenate([np.full(nl, INF), self._hi])
+        return QpTerms(True, H, f, lower, upper, pos, frame, friction, bodies, edge_map, gen, minv, c)
 
     def control(self, data: mujoco.MjData, q_ref: np.ndarray, v_ref: np.ndarray, a_ref: np.ndarray,
                 planted: np.ndarray, timer: dict | None = None) -> TrackerStep:
         """Solve the QP at the state of `data` (after mj_step1) and set data.qfrc_applied."""
         start = time.perf_counter()
-        model, nv = self.model, self.nv
-        a_des = self.desired_acceleration(data, q_ref, v_ref, a_ref)
-        full_mass_matrix(model, data, self._M)
-        M = self._M
-        M[np.diag_indices(nv)] += self.implicit_damping
-        bias = data.qfrc_bias - data.qfrc_passive
-        pos, frame, bodies, friction, rigid = self._contacts(data, planted)
-        nc, ne = pos.shape[0], self.cone_edges
-        nl = nc * ne
-        nw = 6 if self.assist else 0
-        edges = pyramid_edges_batch(frame, friction, ne)  # (nc, 3, ne)
-        gen = np.empty((nv, nl))  # generalised force of a unit force along each edge
-        jac_rows, jac_target = [], []
-        qvel = data.qvel
-        jac = self._jac
-        for k in range(nc):
-            mujoco.mj_jac(model, data, jac, None, pos[k], int(bodies[k]))
-            gen[:, k * ne:(k + 1) * ne] = jac.T @ edges[k]
-            if rigid[k]:
-                mujoco.mj_jacDot(model, data, self._jacdot, None, pos[k], int(bodies[k]))
-                jac_rows.append(jac.copy())
-                jac_target.append(-(self._jacdot @ qvel) - self._contact_kv * (jac @ qvel))
-
-        # variables x = [lambda (nl), tau (na), w (nw)]; the equations of motion give
-        # qacc = B x + c with B = M^-1 [G, S^T, R^T] and c = -M^-1 bias (G: edge forces in
-        # joint space, S: torque selection, R: root selection), so that every constraint left
-        # is a simple bound (lambda >= 0, tau_lo <= tau <= tau_hi, w free)
-        act, na = self.act, self.act.size
-        nx = nl + na + nw
-        gen_all = np.zeros((nv, nx))
-        gen_all[:, :nl] = gen
-        gen_all[act, nl + np.arange(na)] = 1.0
-        if nw:
-            gen_all[self.root_dofs, nl + na + np.arange(6)] = 1.0
-        rhs = np.empty((nv, nx + 1))
-        rhs[:, :nx] = gen_all
-        rhs[:, nx] = -bias
-        chol, info = lapack.dpotrf(M, lower=1)
-        if info != 0 or not np.all(np.isfinite(rhs)):  # a diverged state: keep the last torques
-            return self._failed(data, pos, frame, friction)
-        sol, _ = lapack.dpotrs(chol, rhs, lower=1)
-        B, c = sol[:, :nx], sol[:, nx]
-        w_q = np.maximum(np.diag(M), 1e-9) * self.weight_scale
-        Bw = B * w_q[:, None]
-        H = 2.0 * (B.T @ Bw)
-        f = 2.0 * Bw.T @ (c - a_des)
-        if jac_rows:
-            jc = np.vstack(jac_rows)
-            rc = np.concatenate(jac_target)
-            wc = 2.0 * self.settings.contact_weight * self.mass
-            jb = jc @ B
-            H += wc * jb.T @ jb
-            f += wc * jb.T @ (jc @ c - rc)
-        if nl:
-            # regularise the contact forces themselves, |E lambda|^2 per contact
-            gram = np.einsum("kdi,kdj->kij", edges, edges)
-            reg = 2.0 * self.settings.force_weight / self.mass
-            for k in range(nc):
-                sl = slice(k * ne, (k + 1) * ne)
-                H[sl, sl] += reg * gram[k]
-        # torques: the same small weight per N m as the contact forces per N (keeps H definite)
-        diag = np.full(nx, 2.0 * self.settings.force_weight / self.mass)
-        if nw:
-            scale = np.array([1.0, 1.0, 1.0] + [1.0 / self.lever**2] * 3)
-            diag[nl + na:] = 2.0 * self.settings.assist_weight / self.mass * scale
-        H[np.diag_indices(nx)] += diag
-        lower = np.concatenate([np.zeros(nl), self.tau_lo, np.full(nw, -INF)])
-        upper = np.concatenate([np.full(nl, INF), self.tau_hi, np.full(nw, INF)])
+        qp = self.build_qp(data, q_ref, v_ref, a_ref, planted)
+        if not qp.ok:  # a diverged state: keep the last torques
+            return self._failed(data, qp.contact_pos, qp.contact_frame, qp.friction)
+        nx = qp.f.size
         built = time.perf_counter()
-        x, _, flag, _ = daqp.solve(H, f, np.zeros((0, nx)), upper, lower, np.zeros(nx, dtype=np.int32))
+        x, _, flag, _ = daqp.solve(qp.H, qp.f, self._no_rows(nx), qp.upper, qp.lower, np.zeros(nx, dtype=np.int32))
         solved_at = time.perf_counter()
         if timer is not None:
             timer["build"] = timer.get("build", 0.0) + built - start
             timer["solve"] = timer.get("solve", 0.0) + solved_at - built
 
         if flag < 1 or not np.all(np.isfinite(x)):
-            return self._failed(data, pos, frame, friction)
+            return self._failed(data, qp.contact_pos, qp.contact_frame, qp.friction)
+        nl = qp.gen.shape[1]
         lam = np.maximum(x[:nl], 0.0)
-        tau = np.zeros(nv)
-        tau[act] = np.clip(x[nl:nl + na], self.tau_lo, self.tau_hi)
+        na = self.act.size
+        tau = np.zeros(self.nv)
+        tau[self.act] = np.clip(x[nl:nl + na], self.tau_lo, self.tau_hi)
         self._tau = tau
-        self._wrench = x[nl + na:].copy() if nw else np.zeros(6)
-        forces = np.einsum("kdi,ki->kd", edges, lam.reshape(nc, ne)) if nc else np.zeros((0, 3))
+        self._wrench = x[nl + na:].copy() if self.assist else np.zeros(6)
+        applied = qp.gen @ lam
+        applied[self._sel] += x[nl:]
+        forces = (qp.edge_map @ lam).reshape(-1, 3)
         self._apply(data)
-        return TrackerStep(tau=self._tau.copy(), root_wrench=self._wrench.copy(), contact_pos=pos,
-                           contact_frame=frame, contact_force=forces, friction=friction, qacc=B @ x + c,
-                           solved=True)
+        return TrackerStep(tau=tau, root_wrench=self._wrench, contact_pos=qp.contact_pos,
+                           contact_frame=qp.contact_frame, contact_force=forces, friction=qp.friction,
+                           qacc=qp.minv @ applied + qp.c, solved=True)
+
+    def _no_rows(self, nx: int) -> np.ndarray:
+        rows = self._empty_rows.get(nx)
+        if rows is None:
+            rows = self._empty_rows[nx] = np.zeros((0, nx))
+        return rows
 
     def _apply(self, data: mujoco.MjData) -> None:
         data.qfrc_applied[:] = self._tau
@@ -272,9 +355,11 @@ class WholeBodyTracker:
                            qacc=np.zeros(self.nv), solved=False)
 
     def torque_ratio(self, tau: np.ndarray) -> float:
-        """Largest |tau| / limit in its direction over the actuated dofs (1 = at the limit)."""
+        """Largest |tau| / limit in its direction over the actuated dofs (1 = at the limit; a
+        torque on a dof whose limit in that direction is 0 counts as infinitely over)."""
+        if not self.act.size:
+            return 0.0
         t = tau[self.act]
-        limit = np.where(t >= 0, self.tau_hi, -self.tau_lo)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            ratio = np.where(limit > 0, np.abs(t) / limit, np.where(t != 0, np.inf, 0.0))
-        return float(ratio.max()) if ratio.size else 0.0
+        if self._any_zero_limit and (np.any(t[self._zero_hi] > 0) or np.any(t[self._zero_lo] < 0)):
+            return float("inf")
+        return float(max((t * self._inv_hi).max(), (-t * self._inv_lo).max()))
