@@ -30,7 +30,7 @@ def _steps(name: str, settings: RolloutSettings, n: int = 50, push: float = 0.0)
     out = []
     for _ in range(n):
         mujoco.mj_step1(tracker.model, data)
-        out.append((tracker.control(data, ref, zero, zero, np.array([True, True])), data.qfrc_applied.copy()))
+        out.append((tracker.control(data, ref, zero, zero), data.qfrc_applied.copy()))
         mujoco.mj_step2(tracker.model, data)
     return prep, tracker, out
 
@@ -85,7 +85,7 @@ def test_assistance_on_helps_a_reference_the_feet_cannot_reach():
     ref[2] += 0.3
     zero = np.zeros(model.nv)
     mujoco.mj_step1(tracker.model, data)
-    step = tracker.control(data, ref, zero, zero, np.array([True, True]))
+    step = tracker.control(data, ref, zero, zero)
     assert step.root_wrench[2] > 0.0  # pushes up [N]
     assert np.array_equal(data.qfrc_applied[prep.root_dof:prep.root_dof + 6], step.root_wrench)
 
@@ -120,14 +120,13 @@ def test_qp_equals_the_explicit_elimination_of_the_accelerations(name, assist):
     ref = q0.copy()
     ref[7:] += rng.normal(0.0, 0.2, model.nq - 7)
     v_ref, a_ref = rng.normal(0.0, 0.5, model.nv), rng.normal(0.0, 1.0, model.nv)
-    planted = np.array([True, False])  # one foot's contacts rigid, the other's free to slide
     mujoco.mj_step1(tracker.model, data)
-    qp = tracker.build_qp(data, ref, v_ref, a_ref, planted)
+    qp = tracker.build_qp(data, ref, v_ref, a_ref)
     assert qp.ok
 
     nv, nc = model.nv, len(qp.contact_pos)
-    rigid = (tracker.body_side[qp.contact_body] == 0)
-    assert nc >= 2 and rigid.any() and not rigid.all()  # both kinds of contact are exercised
+    rigid = tracker.body_side[qp.contact_body] >= 0  # foot contacts must not slip
+    assert nc >= 4 and rigid.all()
     M = np.zeros((nv, nv))
     full_mass_matrix(tracker.model, data, M)
     # both models integrate implicitly (implicitfast, or Euler with its implicit damping)

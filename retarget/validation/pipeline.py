@@ -53,7 +53,7 @@ def validate(model: mujoco.MjModel, qpos: np.ndarray, fps: float, contacts: np.n
         start = time.perf_counter()
         d = config.dynamic
         qvel, qacc = smooth_derivatives(kp.dq, fps, d.smoothing_window_s, d.smoothing_polyorder)
-        roll = run_rollout(prep, kp, qpos, qvel, qacc, kin.contacts, fps, config.rollout,
+        roll = run_rollout(prep, kp, qpos, qvel, qacc, fps, config.rollout,
                            friction=d.friction, cone_edges=d.cone_edges)
         seconds["rollout"] = time.perf_counter() - start
 

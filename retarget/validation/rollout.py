@@ -103,9 +103,9 @@ def _interp(qpos: np.ndarray, dq: np.ndarray, model: mujoco.MjModel, s: float, o
 
 
 def run_rollout(prep: PreparedModel, kp: KinematicPass, qpos: np.ndarray, qvel: np.ndarray,
-                qacc: np.ndarray, planted: np.ndarray, fps: float, settings: RolloutSettings,
+                qacc: np.ndarray, fps: float, settings: RolloutSettings,
                 friction: float = 0.8, cone_edges: int = 4) -> RolloutReport:
-    """Track `qpos` (F, nq) at `fps`, planted (F, 2) bool, velocities / accelerations (F, nv)."""
+    """Track `qpos` (F, nq) at `fps`, velocities / accelerations (F, nv)."""
     tracker = WholeBodyTracker(prep, settings, friction, cone_edges)
     model = tracker.model
     data = mujoco.MjData(model)
@@ -177,7 +177,7 @@ def run_rollout(prep: PreparedModel, kp: KinematicPass, qpos: np.ndarray, qvel: 
         j = min(i + 1, f - 1)
         v_ref = qvel[i] * (1 - w) + qvel[j] * w
         a_ref = qacc[i] * (1 - w) + qacc[j] * w
-        step_out = tracker.control(data, q_ref, v_ref, a_ref, planted[i if w < 0.5 else j], timer)
+        step_out = tracker.control(data, q_ref, v_ref, a_ref, timer)
         ratio = tracker.torque_ratio(step_out.tau)
         ratio_peak = max(ratio_peak, ratio)
         saturated_steps += ratio >= 1.0 - 1e-6

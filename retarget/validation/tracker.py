@@ -11,7 +11,7 @@ those of the current state) the tracker
    qacc = B x + c with B = M^-1 [G, S^T, R^T], c = -M^-1 b:
 
        minimise   sum_i W_i (qacc_i - a_des_i)^2                 (W = diag(M), root x root_weight)
-                + c m sum_k |J_k qacc + Jdot_k v + kv J_k v|^2   (planted-foot contacts do not slip)
+                + c m sum_k |J_k qacc + Jdot_k v + kv J_k v|^2   (foot contacts do not slip)
                 + r / m (|E lambda|^2 + |tau|^2) + assist_weight / m (|w_F|^2 + |w_T / h|^2)
        subject to lambda >= 0                                    (unilateral, friction pyramid)
                   tau_lo <= tau <= tau_hi                        (the actuators' limits)
@@ -202,8 +202,11 @@ class WholeBodyTracker:
         mujoco.mj_differentiatePos(self.model, err, 1.0, data.qpos, q_ref)
         return a_ref + self.kp * err + self.kd * (v_ref - data.qvel)
 
-    def _contacts(self, data: mujoco.MjData, planted: np.ndarray):
-        """Floor contacts of the simulation: (pos, frame, body, friction, rigid) arrays."""
+    def _contacts(self, data: mujoco.MjData):
+        """Floor contacts of the simulation: (pos, frame, body, friction, rigid) arrays; rigid:
+        the contact is at a foot, whether or not the result labels that foot planted (the
+        floor's friction holds a touching foot either way: planning it as free to slide made
+        the plan disagree with the physics, and swing feet that skim the floor caught it)."""
         n = data.ncon
         if n == 0:
             return self._no_contacts
@@ -219,8 +222,7 @@ class WholeBodyTracker:
         # contact frames point from geom 1 to geom 2: make the normal push the moving body
         frame[first_moves, :2] *= -1.0
         friction = np.minimum(con.friction[keep, 0], self.friction)
-        side = self.body_side[moving]
-        rigid = (side >= 0) & planted[np.maximum(side, 0)]
+        rigid = self.body_side[moving] >= 0
         return con.pos[keep], frame, moving, friction, rigid
 
     def edges(self, frame: np.ndarray, friction: np.ndarray) -> np.ndarray:
@@ -230,8 +232,8 @@ class WholeBodyTracker:
         edges /= np.sqrt(1.0 + mu**2)
         return edges
 
-    def build_qp(self, data: mujoco.MjData, q_ref: np.ndarray, v_ref: np.ndarray, a_ref: np.ndarray,
-                 planted: np.ndarray) -> "QpTerms":
+    def build_qp(self, data: mujoco.MjData, q_ref: np.ndarray, v_ref: np.ndarray,
+                 a_ref: np.ndarray) -> "QpTerms":
         """The QP at the state of `data` (after mj_step1); `ok` is False for a diverged state.
 
         With B = M^-1 G (G = [G_lambda, S^T, R^T]) and c = -M^-1 b, the cost's Hessian and
@@ -247,7 +249,7 @@ class WholeBodyTracker:
         M.flat[::nv + 1] += self.implicit_damping
         w_q = np.maximum(M.diagonal(), 1e-9) * self.weight_scale
         chol, info = lapack.dpotrf(M, lower=1)
-        pos, frame, bodies, friction, rigid = self._contacts(data, planted)
+        pos, frame, bodies, friction, rigid = self._contacts(data)
         if info != 0 or not np.all(np.isfinite(data.qvel)):
             return QpTerms.failed(pos, frame, friction)
         minv, _ = lapack.dpotrs(chol, self._eye, lower=1)
@@ -304,10 +306,10 @@ class WholeBodyTracker:
         return QpTerms(True, H, f, lower, upper, pos, frame, friction, bodies, edge_map, gen, minv, c)
 
     def control(self, data: mujoco.MjData, q_ref: np.ndarray, v_ref: np.ndarray, a_ref: np.ndarray,
-                planted: np.ndarray, timer: dict | None = None) -> TrackerStep:
+                timer: dict | None = None) -> TrackerStep:
         """Solve the QP at the state of `data` (after mj_step1) and set data.qfrc_applied."""
         start = time.perf_counter()
-        qp = self.build_qp(data, q_ref, v_ref, a_ref, planted)
+        qp = self.build_qp(data, q_ref, v_ref, a_ref)
         if not qp.ok:  # a diverged state: keep the last torques
             return self._failed(data, qp.contact_pos, qp.contact_frame, qp.friction)
         nx = qp.f.size
