@@ -45,6 +45,8 @@ def test_unknown_names_list_the_valid_ones(table, words):
     {"kinematic": {"max_floating_fraction": 1.5}},
     {"dynamic": {"cone_edges": 2}},
     {"rollout": {"enabled": "yes"}},
+    {"rollout": {"control_every": 0}},
+    {"rollout": {"control_every": 1.5}},
 ])
 def test_bad_values_are_rejected(table):
     with pytest.raises(ValidationError):

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import mujoco
 import numpy as np
 import pytest
@@ -53,6 +55,17 @@ def test_slow_squat_is_tracked_all_the_way_with_small_errors():
     assert roll["assist_force_peak"] == 0.0
     for name in ("rollout", "tracking", "actuator_saturation"):
         assert name not in report.failed
+
+
+def test_slow_squat_controlled_every_second_step_is_tracked_as_closely():
+    # the torques held for two 2 ms steps: the squat (1 Hz content) loses nothing
+    model = load("humanoid")
+    config = replace(CONFIG, rollout=replace(CONFIG.rollout, control_every=2))
+    qpos = slow_squat()
+    roll = validate(model, qpos, FPS, planted(len(qpos)), config).rollout.summary
+    assert not roll["fell"] and roll["tracked_fraction"] == 1.0
+    assert roll["joint_error_mean_rad"] < 0.02  # rad
+    assert roll["root_error_max_m"] < 0.02  # m
 
 
 def test_pelvis_raised_20cm_and_held_with_no_support_fails_from_that_frame():

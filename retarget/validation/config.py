@@ -93,6 +93,7 @@ class RolloutSettings:
 
     enabled: bool = True
     assist: bool = False
+    control_every: int = 1
     joint_frequency_hz: float = 4.0
     root_frequency_hz: float = 2.0
     damping_ratio: float = 1.0
@@ -127,6 +128,9 @@ class RolloutSettings:
                                "max_assist_torque_median", "max_assist_torque_peak",
                                "assist_report_fraction"), allow_zero=True)
         _check_fraction(self, ("min_tracked_fraction", "max_saturated_fraction"))
+        every = self.control_every
+        if not (isinstance(every, int) and not isinstance(every, bool) and every >= 1):
+            raise ValidationError("RolloutSettings.control_every", "an integer >= 1", repr(every))
         for name in ("enabled", "assist"):
             if not isinstance(getattr(self, name), bool):
                 raise ValidationError(f"RolloutSettings.{name}", "true or false", repr(getattr(self, name)))

@@ -2,7 +2,8 @@
 
 The rollout starts from the first frame (its smoothed velocity included) on the model (free
 root, contacts, gravity) and runs the closed-loop whole-body tracker of `tracker.py` at every
-physics step: `mj_step1`, one QP for joint torques and contact forces, `mj_step2`. The reference
+physics step (or every `control_every` steps, the torques held in between): `mj_step1`, one QP
+for joint torques and contact forces, `mj_step2`. The reference
 between clip frames is interpolated in the tangent space (q_i integrated by a share of the
 displacement to q_{i+1}); its velocities and accelerations are the Savitzky-Golay derivatives of
 the dynamic check, interpolated linearly.
@@ -172,18 +173,19 @@ def run_rollout(prep: PreparedModel, kp: KinematicPass, qpos: np.ndarray, qvel: 
                     rec["planned"][k], rec["assist_f"][k] = rec["planned"][k - 1], rec["assist_f"][k - 1]
                     rec["assist_t"][k], rec["ratio"][k] = rec["assist_t"][k - 1], rec["ratio"][k - 1]
             break
-        s = n * dt * fps
-        i, w = _interp(qpos, kp.dq, model, s, q_ref)
-        j = min(i + 1, f - 1)
-        v_ref = qvel[i] * (1 - w) + qvel[j] * w
-        a_ref = qacc[i] * (1 - w) + qacc[j] * w
-        step_out = tracker.control(data, q_ref, v_ref, a_ref, timer)
-        ratio = tracker.torque_ratio(step_out.tau)
-        ratio_peak = max(ratio_peak, ratio)
+        if n % settings.control_every == 0:  # otherwise qfrc_applied holds the last control
+            s = n * dt * fps
+            i, w = _interp(qpos, kp.dq, model, s, q_ref)
+            j = min(i + 1, f - 1)
+            v_ref = qvel[i] * (1 - w) + qvel[j] * w
+            a_ref = qacc[i] * (1 - w) + qacc[j] * w
+            step_out = tracker.control(data, q_ref, v_ref, a_ref, timer)
+            ratio = tracker.torque_ratio(step_out.tau)
+            ratio_peak = max(ratio_peak, ratio)
+            af = np.linalg.norm(step_out.root_wrench[:3]) / weight
+            at = np.linalg.norm(step_out.root_wrench[3:]) / (weight * prep.com_height_m)
+            assist_f_peak, assist_t_peak = max(assist_f_peak, af), max(assist_t_peak, at)
         saturated_steps += ratio >= 1.0 - 1e-6
-        af = np.linalg.norm(step_out.root_wrench[:3]) / weight
-        at = np.linalg.norm(step_out.root_wrench[3:]) / (weight * prep.com_height_m)
-        assist_f_peak, assist_t_peak = max(assist_f_peak, af), max(assist_t_peak, at)
         t0 = time.perf_counter()
         mujoco.mj_step2(model, data)
         step_s += time.perf_counter() - t0
