@@ -484,7 +484,7 @@ def test_outputs_that_cannot_be_written_are_refused_before_work(capsys, tmp_path
         (["run", str(clip), "-o", str(clip)], clip, "is the input"),
         (["cleanup", str(clip), "-o", str(clip)], clip, "is the input"),
         (["cleanup", str(clip), "-o", str(tmp_path / "out.npz")], tmp_path / "out.npz", "expected a .bvh output"),
-        (["run", str(clip), "-o", str(tmp_path / "out.csv")], tmp_path / "out.csv", "unknown output format"),
+        (["run", str(clip), "-o", str(tmp_path / "out.fbx")], tmp_path / "out.fbx", "unknown output format"),
     ]
     for argv, named, expected in cases:
         message = refused(capsys, argv, named, tmp_path)

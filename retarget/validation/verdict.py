@@ -43,7 +43,7 @@ def _foot_skate(ks: dict, k) -> Check:
 
 def checks(kin: KinematicReport, dyn: DynamicReport | None, roll: RolloutReport | None,
            config: ValidationConfig, free_root: bool = True) -> tuple[Check, ...]:
-    k, d, r = config.kinematic, config.dynamic, config.rollout
+    k, d = config.kinematic, config.dynamic
     ks = kin.summary
     out = [
         _limit("floor_penetration", [
