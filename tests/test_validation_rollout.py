@@ -153,3 +153,20 @@ def test_a_motion_mujoco_simulated_on_the_model_is_tracked_to_the_end():
     # a fifth of the verdict's limits: 0.02 rad mean joint error, 0.02 m mean root error
     assert roll["joint_error_mean_rad"] < 0.02
     assert roll["root_error_mean_m"] < 0.02
+
+
+def test_the_rollout_reports_its_progress_up_to_the_last_frame():
+    from retarget import progress
+
+    seen = []
+
+    class Recorder:
+        def update(self, label, done, total):
+            seen.append((label, done, total))
+
+    frames = 600  # more than two report intervals (kinematic.PROGRESS_EVERY = 256 frames)
+    with progress.reporting(Recorder()):
+        validate(load("humanoid"), slow_squat(frames), FPS, planted(frames), CONFIG)
+    rollout = [(done, total) for label, done, total in seen if label == "validating: physics rollout"]
+    assert rollout[0] == (0, frames) and rollout[-1] == (frames, frames)
+    assert (256, frames) in rollout and (512, frames) in rollout

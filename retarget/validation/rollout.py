@@ -25,8 +25,9 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from .. import progress
 from .config import RolloutSettings
-from .kinematic import KinematicPass
+from .kinematic import PROGRESS_EVERY, KinematicPass
 from .prepared import PreparedModel
 from .tracker import WholeBodyTracker
 
@@ -137,6 +138,7 @@ def run_rollout(prep: PreparedModel, kp: KinematicPass, qpos: np.ndarray, qvel: 
     root_b, head_b = prep.root_body, prep.head_body
     wall_start = time.perf_counter()
     n = 0
+    progress.report("validating: physics rollout", 0, f)
     while True:
         t0 = time.perf_counter()
         mujoco.mj_step1(model, data)
@@ -145,6 +147,8 @@ def run_rollout(prep: PreparedModel, kp: KinematicPass, qpos: np.ndarray, qvel: 
         while frame < f and frame / fps <= n * dt + 0.5 * dt:
             record.append(frame)
             frame += 1
+            if frame % PROGRESS_EVERY == 0:
+                progress.report("validating: physics rollout", frame, f)
         for k in record:
             sim_q[k] = data.qpos
             if not np.all(np.isfinite(data.qpos)):
@@ -195,6 +199,7 @@ def run_rollout(prep: PreparedModel, kp: KinematicPass, qpos: np.ndarray, qvel: 
             rec["assist_f"][k], rec["assist_t"][k], rec["ratio"][k] = af, at, ratio
         n += 1
     wall = time.perf_counter() - wall_start
+    progress.report("validating: physics rollout", f, f)  # a fall ends the rollout early
 
     simulated = frame if fall_frame is None else fall_frame + 1
     sim_q = sim_q[:simulated]
