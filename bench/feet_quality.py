@@ -4,7 +4,8 @@
 
 Prints a Markdown table: per clip and target, the tool's figures (`validation.foot_geometry`,
 the run summary's "foot_geometry") beside the scaled source's, computed the same way, and which
-of issue 13's tolerances the tool misses. Clips no built-in joint map fits are listed as such.
+of issue 13's tolerances the tool misses. Clips that are refused (not humanoids: `JointMapError`)
+are listed with the error.
 The shared clips (../shared/mocap/bvh) are skipped when absent.
 """
 

@@ -3,9 +3,9 @@
 Every clip of ../shared/mocap/bvh onto both bundled targets, with the issue's tolerances:
 skid mean <= 1 cm/s, drag share <= 0.5% of touching foot-frames, skid per contact p95 <= 2 cm,
 penetration <= 5 mm, and no foot more than 1 cm above the floor while the source's foot is on
-its floor. A clip no built-in joint map fits yet is expected to raise `JointMapError` (source
-role inference lands later); once it maps it must meet the tolerances like the others. Known
-failures are marked with the frames that fail and why (strict: a fix shows up as XPASS).
+its floor. Clips that are not humanoids (a chain of joints, two joints) are refused with
+`JointMapError` (test_non_humanoid_clips_are_refused). Known failures are marked with the
+frames that fail and why (strict: a fix shows up as XPASS).
 """
 
 from __future__ import annotations
@@ -26,7 +26,10 @@ from retarget.skeleton import Motion
 
 REPO = Path(__file__).resolve().parents[1]
 CLIPS_DIR = REPO.parent / "shared" / "mocap" / "bvh"
-CLIPS = sorted(p.name for p in CLIPS_DIR.glob("*.bvh")) if CLIPS_DIR.is_dir() else ["(no shared clips)"]
+#: Shared clips that are not humanoids: no joint has two legs and a trunk below it.
+NOT_HUMANOIDS = ("chain_no_endsite.bvh", "tiny_2joint_crlf.bvh")
+CLIPS = (sorted(p.name for p in CLIPS_DIR.glob("*.bvh") if p.name not in NOT_HUMANOIDS) if CLIPS_DIR.is_dir()
+         else ["(no shared clips)"])
 TARGETS = ("humanoid.xml", "mujoco_humanoid.xml")
 
 SKID_MEAN_CM_S = 1.0
@@ -35,11 +38,6 @@ CONTACT_SKID_P95_CM = 2.0
 PENETRATION_MM = 5.0
 HOVER_LIMIT_MM = 10.0  # the summary's hover figure counts feet above 1 cm
 
-#: Clips no built-in joint map fits today (checked by running them: they raise JointMapError).
-UNMAPPED = {"asf_lower_noendsite_cartwheel_zup.bvh", "chain_no_endsite.bvh", "cmu_asf_names_units_jumpingjacks.bvh",
-            "cmu_like_video_zup_mm_cxk.bvh", "hik_character1_kick_mass.bvh", "hik_character1_squat_mass.bvh",
-            "root_above_pelvis_walkcircle_sst.bvh", "smpl_smpl2bvh_names_momask.bvh", "tiny_2joint_crlf.bvh",
-            "xsens_100style_deg0to360_camdm.bvh"}
 #: (clip, target) -> why it misses a tolerance today (see the issue note for the frames).
 BANDAI = ("30 fps walk: at take-offs (frames 26, 59, 75, 91, 140, 188) and heel strikes (8, 75, 107, 139, 171) "
           "the leg cannot reach the plant or the eased foot target (IK errors 16-130 mm), so the foot drags at "
@@ -52,6 +50,40 @@ ROKOKO = ("video capture: the source's feet sink up to 8 cm below its floor and 
           "(frames 9, 16, 158, 441); a source foot below its floor and never still is not planted (hover)")
 VICON = ("jump landings (frames 285-290): the target's foot reaches the floor before the source's contact while "
          "the leg cannot reach down from the flight pelvis: skid at touch-down and up to 9 cm of hover")
+#: Several below share one cause: where a plant ends and the pelvis becomes the base (flight), it
+#: is placed at its goal, away from where the held legs kept it, so the foot leaves in one frame.
+CARTWHEEL = ("cartwheel onto the hands (not a support the tool plans): at frame 309 the last foot leaves, the pelvis "
+             "becomes the base at its goal 52-60 mm from the stance pose and the foot jumps 6 cm up in one frame "
+             "while the source's heel is still at its planted level (hover 58-62 mm, frames 310-311); landing "
+             "on the toes (frames 380-383) the target's foot, pitched as the source's, keeps its lowest point "
+             "26-31 mm up while the source's toe joint reaches its floor")
+JACKS = ("30 fps jumping jacks, 125 frames: at frame 122 the right foot takes off from double support, the base "
+         "becomes the left foot and the pelvis (55 mm from its goal while both feet were held) moves at once: "
+         "the foot leaves 11 cm up and 4.5 cm sideways in one frame (skid 59-135 cm/s), one drag foot-frame of "
+         "~125 touching ones (0.8% > 0.5%; on the humanoid also skid mean 1.58 cm/s)")
+KICK = ("kick on one leg: the stance foot pivots on its toe in the source (toe sliding 25-80 cm/s, heel turning "
+        "11 cm over frames 128-141, likewise 51-61); the plan holds it, then releases it when the source's heel "
+        "passes the detector's exit speed (frames 51, 135) while the kicking foot is up, so the pelvis becomes "
+        "the base at its goal 90 mm away and the foot jumps 10 cm (skid up to 19.6 m/s) or is dragged along the "
+        "floor out of reach (IK errors 16-175 mm, frames 52-61, 136-140), hovering up to 84 mm while the "
+        "source's toe is down")
+VIDEO = ("video-estimated (VideoPose3D), 30 fps, no toe joints (the End Site is 0.1 mm below the ankle, so a foot "
+         "is one point): the source's ankles never sit still (its skid mean 27 cm/s, 53% of its touching "
+         "frames drag), contacts are found on 21-25% of frames, and in the flight frames between them swing "
+         "feet cross the floor out of reach from the pelvis base (IK errors 40-300 mm; frames 12, 282, "
+         "427-438, 732; 10-24 mm into the floor at 428-429)")
+WALK_CIRCLE = ("push-offs: the source rolls onto its toe joint (heel 10 cm up, toe at its planted level until frames "
+               "98, 189, 276, 369) and the target's foot, released when the source's heel speeds up (184, 273, "
+               "365), has its lowest point 10-17 mm up for 2-5 frames; skid and penetration pass")
+GENERATED = ("generated walk (MoMask), 60 fps: the source's feet slide (skid mean 25 cm/s, 46% of its touching "
+             "frames drag); plants end with a one-frame jump where the base changes (frames 58, 106-108, 255, "
+             "287-288, 346, 373, 433, 524, 648; up to 8 m/s), and at 288 (humanoid) the released left foot lands 22 mm "
+             "into the floor out of reach (IK error 98 mm)")
+XSENS = ("100STYLE locomotion at 1.9 m/s and 30 fps, 2540 frames: the source's feet never stand still (its skid "
+         "mean 102 cm/s, 80% of its touching frames drag), contacts are found on 10% of frames (two or three "
+         "frames a step), so most steps are flight with the pelvis as base and the swing feet pass through the "
+         "floor out of reach (IK errors 20-110 mm, 13-67 mm deep; frames 29-31, 92-93, 103, 113-115, 133, "
+         "143, 184, 194, 214 and on)")
 KNOWN_FAILURES: dict[tuple[str, str], str] = {
     ("bandai_walk_6ch.bvh", "humanoid.xml"): BANDAI,
     ("bandai_walk_6ch.bvh", "mujoco_humanoid.xml"): BANDAI,
@@ -67,6 +99,20 @@ KNOWN_FAILURES: dict[tuple[str, str], str] = {
     ("rokoko_video_dance_jesse.bvh", "mujoco_humanoid.xml"): ROKOKO,
     ("vicon_handend_child_jump_zup.bvh", "humanoid.xml"): VICON,
     ("vicon_handend_child_jump_zup.bvh", "mujoco_humanoid.xml"): VICON,
+    ("asf_lower_noendsite_cartwheel_zup.bvh", "humanoid.xml"): CARTWHEEL,
+    ("asf_lower_noendsite_cartwheel_zup.bvh", "mujoco_humanoid.xml"): CARTWHEEL,
+    ("cmu_asf_names_units_jumpingjacks.bvh", "humanoid.xml"): JACKS,
+    ("cmu_asf_names_units_jumpingjacks.bvh", "mujoco_humanoid.xml"): JACKS,
+    ("cmu_like_video_zup_mm_cxk.bvh", "humanoid.xml"): VIDEO,
+    ("cmu_like_video_zup_mm_cxk.bvh", "mujoco_humanoid.xml"): VIDEO,
+    ("hik_character1_kick_mass.bvh", "humanoid.xml"): KICK,
+    ("hik_character1_kick_mass.bvh", "mujoco_humanoid.xml"): KICK,
+    ("root_above_pelvis_walkcircle_sst.bvh", "humanoid.xml"): WALK_CIRCLE,
+    ("root_above_pelvis_walkcircle_sst.bvh", "mujoco_humanoid.xml"): WALK_CIRCLE,
+    ("smpl_smpl2bvh_names_momask.bvh", "humanoid.xml"): GENERATED,
+    ("smpl_smpl2bvh_names_momask.bvh", "mujoco_humanoid.xml"): GENERATED,
+    ("xsens_100style_deg0to360_camdm.bvh", "humanoid.xml"): XSENS,
+    ("xsens_100style_deg0to360_camdm.bvh", "mujoco_humanoid.xml"): XSENS,
 }
 
 
@@ -74,10 +120,7 @@ def _params():
     for clip in CLIPS:
         for target in TARGETS:
             marks = []
-            if clip in UNMAPPED:
-                marks.append(pytest.mark.xfail(raises=JointMapError, strict=False,
-                                               reason="no built-in joint map fits it yet (source role inference)"))
-            elif (clip, target) in KNOWN_FAILURES:
+            if (clip, target) in KNOWN_FAILURES:
                 marks.append(pytest.mark.xfail(strict=True, reason=KNOWN_FAILURES[(clip, target)]))
             yield pytest.param(clip, target, id=f"{Path(clip).stem}-{Path(target).stem}", marks=marks)
 
@@ -106,6 +149,15 @@ def test_feet_do_not_skid_on_shared_clips(shared_dir, clip, target):
     run = retarget_clip(path, RunOptions(target=str(skeleton_path(target))))
     geometry = run.summary["foot_geometry"]
     assert not misses(geometry), misses(geometry)
+
+
+@pytest.mark.parametrize("clip", NOT_HUMANOIDS)
+def test_non_humanoid_clips_are_refused(shared_dir, clip):
+    path = shared_dir / "mocap" / "bvh" / clip
+    if not path.is_file():
+        pytest.skip(f"{path} not present")
+    with pytest.raises(JointMapError, match="no joint has two legs and a trunk below it"):
+        retarget_clip(path, RunOptions(target=str(skeleton_path("humanoid.xml"))))
 
 
 def _standing_frame(motion: Motion, feet: list[int]) -> int:
