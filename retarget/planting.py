@@ -223,3 +223,49 @@ def place_bases(tree: KinematicTree, qpos: np.ndarray, base_body: np.ndarray, ba
     qpos[frames, adr:adr + 3] = base_pos[frames] + turn.apply(root_pos - xpos[idx, base_body[frames]])
     qpos[frames, adr + 3:adr + 7] = (turn * r_root).as_quat(canonical=True, scalar_first=True)
     return qpos
+
+
+
+
+def carry_weights(held: np.ndarray, ease_frames: int) -> np.ndarray:
+    """(F,) 1 on the first frame of each run of frames not held that follows a held frame,
+    falling smoothly to 0 over `ease_frames` frames; 0 elsewhere."""
+    held = np.asarray(held, bool)
+    out = np.zeros(held.size)
+    for start, end in contact_phases(~held):
+        if start == 0:
+            continue
+        t = np.clip(np.arange(end - start) / max(int(ease_frames), 1), 0.0, 1.0)
+        out[start:end] = 1.0 - t * t * (3.0 - 2.0 * t)
+    return out
+
+
+def carried_offsets(held: np.ndarray, offsets: np.ndarray, ease_frames: int) -> np.ndarray:
+    """(F, 3): on the frames where `held` (F,) is False, the offset of the held frame before
+    each such run, faded out over `ease_frames` frames (`carry_weights`); 0 elsewhere."""
+    held = np.asarray(held, bool)
+    offsets = np.asarray(offsets, float)
+    out = np.zeros_like(offsets)
+    weight = carry_weights(held, ease_frames)
+    for start, end in contact_phases(~held):
+        if start > 0:
+            out[start:end] = weight[start:end, None] * offsets[start - 1]
+    return out
+
+
+def carried_turns(held: np.ndarray, reached_quat: np.ndarray, goal_quat: np.ndarray, ease_frames: int) -> np.ndarray:
+    """(F, 4) world (w, x, y, z): on the frames where `held` (F,) is False, the goal (F, 4)
+    turned by the reached-vs-goal turn of the held frame before each such run, faded out as
+    `carried_offsets`; the goal elsewhere."""
+    held = np.asarray(held, bool)
+    goal = Rotation.from_quat(np.asarray(goal_quat, float), scalar_first=True)
+    reached = Rotation.from_quat(np.asarray(reached_quat, float), scalar_first=True)
+    out = np.asarray(goal_quat, float).copy()
+    weight = carry_weights(held, ease_frames)
+    for start, end in contact_phases(~held):
+        if start == 0:
+            continue
+        turn = (reached[start - 1] * goal[start - 1].inv()).as_rotvec()
+        faded = Rotation.from_rotvec(weight[start:end, None] * turn[None])
+        out[start:end] = (faded * goal[start:end]).as_quat(canonical=True, scalar_first=True)
+    return out
