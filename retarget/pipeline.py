@@ -6,9 +6,7 @@ where the target's foot (or the source's, on its own floor) is on the floor and 
 plan (which body is the fixed base of each frame, where planted feet stay) -> effector targets
 (swing feet above the floor by at least SWING_CLEARANCE_M and the source's clearance, landings
 and take-offs eased with no horizontal speed at the floor, take-offs rolling over the toe) ->
-CCD solve of the whole clip (flight frames after a take-off start from the stance's pelvis
-pose and ease to the source's, so the last planted foot does not leave in one frame) ->
-`RetargetResult` and a summary, whose foot figures are measured
+CCD solve of the whole clip -> `RetargetResult` and a summary, whose foot figures are measured
 on the result's geometry (`validation.foot_geometry`) beside the source's.
 
 Default priority (paper 9.1): support foot (the base) > swing foot > pelvis > head > hands.
@@ -32,12 +30,12 @@ from .coherence import (ease_pelvis_conflicts, largest_joint_turns, leading_refe
                         resolve_outliers, source_steps, without_first_frame)
 from .effectors import (LIMBS, REACH_MARGIN, build_effectors, clamp_reach, effector_targets, foot_outlines,
                         foot_soles, limb_reach, toe_point, reported_effectors, role_joint, sole_clearance, sole_heights)
-from .ik import IKResult, SolverOptions, solve
+from .ik import SolverOptions, solve
 from .io import load_clip
 from .jointmap import SourceMap, TargetMap, load_target_map, resolve_source_map
 from .kinematics import forward_kinematics
 from .mjcf import KinematicTree, compile_mjcf, forward_kinematics as tree_fk
-from .planting import REPLANT_GAP_S, carried_offsets, carried_turns, carry_weights, place_bases, plan_support
+from .planting import REPLANT_GAP_S, place_bases, plan_support
 from .resources import sample_path, skeleton_path
 from .result import RetargetResult
 from .scaling import scale_source, stance_height_offset
@@ -153,40 +151,6 @@ def _raised(tree: KinematicTree, qpos: np.ndarray, dz: float) -> np.ndarray:
     return out
 
 
-def _continue_pelvis_in_flight(tree, effectors, target_pos, target_quat, active, base_body, base_pos, base_quat,
-                               qpos_transfer, hints, solved, pelvis_body: int, pelvis_goal: np.ndarray,
-                               pelvis_goal_quat: np.ndarray, ease_frames: int):
-    """Flight frames after a take-off solved again with the pelvis base carried on from the stance.
-
-    In stance the pelvis goes where the planted legs let it (its goal ranks below the feet); in
-    flight it is the base, at its goal. Where the two differ the body would jump at every
-    take-off (the last planted foot leaving the floor in one frame), so the flight pelvis starts
-    with the offset from its goal (and the turn away from the goal's orientation) of the frame
-    before and fades it out over `ease_frames`. Landings are left as they are: the offset the
-    landing stance will have is no goal for the flight before it (it would put the feet into
-    the floor).
-    Returns (solved, base_pos, base_quat, qpos_init).
-    """
-    frames = base_body.shape[0]
-    flight = base_body == pelvis_body
-    qpos_init = place_bases(tree, qpos_transfer, base_body, base_pos, base_quat, np.arange(frames))
-    if tree.root_free_joint() is None or not flight.any() or flight.all():
-        return solved, base_pos, base_quat, qpos_init
-    xpos, xquat = tree_fk(tree, solved.qpos)
-    offsets = carried_offsets(~flight, xpos[:, pelvis_body] - pelvis_goal, ease_frames)
-    base_pos, base_quat = base_pos.copy(), base_quat.copy()
-    base_pos[flight] += offsets[flight]
-    base_quat[flight] = carried_turns(~flight, xquat[:, pelvis_body], pelvis_goal_quat, ease_frames)[flight]
-    qpos_init = place_bases(tree, qpos_transfer, base_body, base_pos, base_quat, np.arange(frames))
-    idx = np.flatnonzero(flight & (carry_weights(~flight, ease_frames) > 0.0))  # the others are unchanged
-    again = solve(tree, effectors, target_pos[idx], target_quat[idx], active[idx], base_body[idx], qpos_init[idx],
-                  hints)
-    merged = [np.array(a, copy=True) for a in solved]
-    for whole, part in zip(merged, again):
-        whole[idx] = part
-    return IKResult(*merged), base_pos, base_quat, qpos_init
-
-
 def solver_hints(tree: KinematicTree, target_map: TargetMap, options: RunOptions) -> SolverOptions:
     """Reach windows and comfort regions from the target sidecar's [solver.joints] table.
 
@@ -291,10 +255,6 @@ def retarget_motion(motion: Motion, source_map: SourceMap, tree: KinematicTree, 
             target_pos[:, k] = clamp_reach(target_pos[:, k], anchor,
                                            REACH_MARGIN * limb_reach(tree, target_map, roles, windows))
     solved = solve(tree, effectors, target_pos, target_quat, active, base_body, qpos_init, hints)
-    solved, base_pos, base_quat, qpos_init = _continue_pelvis_in_flight(
-        tree, effectors, target_pos, target_quat, active, base_body, base_pos, base_quat, qpos_transfer, hints,
-        solved, pelvis_body, body_pos[:, pelvis_body], body_quat[:, pelvis_body],
-        max(1, int(round(options.blend_s * src.fps))))
     solved, _ = ease_pelvis_conflicts(tree, effectors, target_pos, target_quat, active, base_body, qpos_init,
                                       hints, solved, src.fps)
     solved = resolve_outliers(tree, effectors, target_pos, target_quat, active, base_body, base_pos, base_quat,

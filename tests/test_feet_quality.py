@@ -41,53 +41,56 @@ HOVER_LIMIT_MM = 10.0  # the summary's hover figure counts feet above 1 cm
 #: (clip, target) -> why it misses a tolerance today (see the issue note for the frames).
 BANDAI = ("30 fps walk: at take-offs (frames 26, 59, 75, 91, 140, 188) and heel strikes (8, 75, 107, 139, 171) "
           "the leg cannot reach the plant or the eased foot target (IK errors 16-130 mm), so the foot drags at "
-          "0.3-4 m/s, dips up to 20 mm into the floor and is 14 mm up at 92 and 189")
+          "0.3-4 m/s and dips up to 15 mm into the floor")
+LAFAN = ("60 fps run and jumps: take-offs (frames 287, 346, 373, 524) where the leg cannot reach the plant from "
+         "the pelvis the source dictates, and a flight frame (288) whose foot misses its target by 98 mm "
+         "(22 mm into the floor on the humanoid)")
 ROKOKO = ("video capture: the source's feet sink up to 8 cm below its floor and its pelvis sits 10-14 cm from "
           "where the target's legs can hold it, so the body jumps at every switch between stance and flight "
           "(frames 9, 16, 158, 441); a source foot below its floor and never still is not planted (hover)")
-VICON = ("jump landings (frames 285-291): the target's foot reaches the floor before the source's contact "
-         "while the leg cannot reach down from the flight pelvis: skid at touch-down and up to 6-9 cm of hover")
-CARTWHEEL = ("cartwheel onto the hands (not a support the tool plans): at frame 309 the last foot leaves and "
-             "lifts 26-58 mm by frames 310-311 while the source's heel is still at its planted level (hover up to "
-             "31 mm on the humanoid, 58 mm on mujoco_humanoid); landing on the toes (frames 380-383) the "
-             "target's foot, pitched as the source's, keeps its lowest point 26-31 mm up while the source's toe "
-             "joint reaches its floor")
-JACKS = ("30 fps jumping jacks, 125 frames: at frame 122 the right foot takes off from double support, the "
-         "base becomes the left foot and the pelvis (55 mm from its goal while both feet were held) moves at "
-         "once: the foot leaves 11 cm up and 4.5 cm sideways in one frame (skid 59-135 cm/s), one drag "
-         "foot-frame of ~125 touching ones (0.8% > 0.5%; on the humanoid also skid mean 1.57 cm/s)")
-KICK = ("kick on one leg: the source's stance foot pivots on its toe (toe sliding 25-80 cm/s, heel turning "
-        "11 cm over frames 51-61 and 128-141). humanoid: held, then released at 135 (its last planted frame "
-        "skids 47 cm/s) and 12 mm up at 137-138 while the source's toe is down; mujoco_humanoid: released at "
-        "51 while the kicking foot is up, it is dragged along the floor out of reach from the flight pelvis "
-        "(IK errors 16-175 mm, frames 51-61, up to 3.8 m/s), up to 84 mm up at 57-61")
-VIDEO = ("video-estimated (VideoPose3D), 30 fps, no toe joints (the End Site is 0.1 mm below the ankle, so "
-         "a foot is one point): the source's ankles never sit still (its skid mean 27 cm/s, 53% of its "
-         "touching frames drag), contacts are found on 21-25% of frames, and in the flight frames between "
-         "them swing feet cross the floor out of reach from the pelvis base (IK errors 40-300 mm; frames 12, "
-         "282, 427-438, 732; 15 mm into the floor at 428 on the humanoid, 10-29 mm at 282, 429, 435 on "
-         "mujoco_humanoid)")
+VICON = ("jump landings (frames 285-290): the target's foot reaches the floor before the source's contact while "
+         "the leg cannot reach down from the flight pelvis: skid at touch-down and up to 9 cm of hover")
+#: Several below share one cause: where a plant ends and the pelvis becomes the base (flight), it
+#: is placed at its goal, away from where the held legs kept it, so the foot leaves in one frame.
+CARTWHEEL = ("cartwheel onto the hands (not a support the tool plans): at frame 309 the last foot leaves, the pelvis "
+             "becomes the base at its goal 52-60 mm from the stance pose and the foot jumps 6 cm up in one frame "
+             "while the source's heel is still at its planted level (hover 58-62 mm, frames 310-311); landing "
+             "on the toes (frames 380-383) the target's foot, pitched as the source's, keeps its lowest point "
+             "26-31 mm up while the source's toe joint reaches its floor")
+JACKS = ("30 fps jumping jacks, 125 frames: at frame 122 the right foot takes off from double support, the base "
+         "becomes the left foot and the pelvis (55 mm from its goal while both feet were held) moves at once: "
+         "the foot leaves 11 cm up and 4.5 cm sideways in one frame (skid 59-135 cm/s), one drag foot-frame of "
+         "~125 touching ones (0.8% > 0.5%; on the humanoid also skid mean 1.58 cm/s)")
+KICK = ("kick on one leg: the stance foot pivots on its toe in the source (toe sliding 25-80 cm/s, heel turning "
+        "11 cm over frames 128-141, likewise 51-61); the plan holds it, then releases it when the source's heel "
+        "passes the detector's exit speed (frames 51, 135) while the kicking foot is up, so the pelvis becomes "
+        "the base at its goal 90 mm away and the foot jumps 10 cm (skid up to 19.6 m/s) or is dragged along the "
+        "floor out of reach (IK errors 16-175 mm, frames 52-61, 136-140), hovering up to 84 mm while the "
+        "source's toe is down")
+VIDEO = ("video-estimated (VideoPose3D), 30 fps, no toe joints (the End Site is 0.1 mm below the ankle, so a foot "
+         "is one point): the source's ankles never sit still (its skid mean 27 cm/s, 53% of its touching "
+         "frames drag), contacts are found on 21-25% of frames, and in the flight frames between them swing "
+         "feet cross the floor out of reach from the pelvis base (IK errors 40-300 mm; frames 12, 282, "
+         "427-438, 732; 10-24 mm into the floor at 428-429)")
 WALK_CIRCLE = ("push-offs: the source rolls onto its toe joint (heel 10 cm up, toe at its planted level until frames "
                "98, 189, 276, 369) and the target's foot, released when the source's heel speeds up (184, 273, "
                "365), has its lowest point 10-17 mm up for 2-5 frames; skid and penetration pass")
-GENERATED = ("generated walk (MoMask; the LAFAN-named file is the same motion), 60 fps: the source's feet "
-             "slide (skid mean 25 cm/s, 46% of its touching frames drag); a plant's last frame, where the "
-             "source's foot is already travelling, skids 20-135 cm/s (humanoid frames 58, 106-108, 237, 289, "
-             "327, 464, 552-553, 647-648; mujoco_humanoid 84, 175, 255, 279, 354, 443, 451-454, 532, 623, "
-             "629): 1.2-1.6% of touching foot-frames drag; on the humanoid the foot is up to 14 mm up at "
-             "107, 374, 465")
-XSENS = ("100STYLE locomotion at 1.9 m/s and 30 fps, 2540 frames: the source's feet never stand still (its "
-         "skid mean 102 cm/s, 80% of its touching frames drag), contacts are found on 10% of frames (two or "
-         "three frames a step), so most steps are flight with the pelvis as base and the swing feet pass "
-         "through the floor out of reach (IK errors 20-110 mm, up to 49 mm deep on the humanoid and 32 mm "
-         "on mujoco_humanoid; frames 29-31, 92-93, 103, 113-115, 133, 143, 184, 194, 214 and on)")
+GENERATED = ("generated walk (MoMask), 60 fps: the source's feet slide (skid mean 25 cm/s, 46% of its touching "
+             "frames drag); plants end with a one-frame jump where the base changes (frames 58, 106-108, 255, "
+             "287-288, 346, 373, 433, 524, 648; up to 8 m/s), and at 288 (humanoid) the released left foot lands 22 mm "
+             "into the floor out of reach (IK error 98 mm)")
+XSENS = ("100STYLE locomotion at 1.9 m/s and 30 fps, 2540 frames: the source's feet never stand still (its skid "
+         "mean 102 cm/s, 80% of its touching frames drag), contacts are found on 10% of frames (two or three "
+         "frames a step), so most steps are flight with the pelvis as base and the swing feet pass through the "
+         "floor out of reach (IK errors 20-110 mm, 13-67 mm deep; frames 29-31, 92-93, 103, 113-115, 133, "
+         "143, 184, 194, 214 and on)")
 KNOWN_FAILURES: dict[tuple[str, str], str] = {
     ("bandai_walk_6ch.bvh", "humanoid.xml"): BANDAI,
     ("bandai_walk_6ch.bvh", "mujoco_humanoid.xml"): BANDAI,
     ("cmu_01_01_walk.bvh", "humanoid.xml"): ("frame 2016: the right foot lands in double support at full stride "
                                              "and the held foot misses its plant by 14 mm (18 mm up, one foot-frame)"),
-    ("lafan_names_metres_momask_template.bvh", "humanoid.xml"): GENERATED,
-    ("lafan_names_metres_momask_template.bvh", "mujoco_humanoid.xml"): GENERATED,
+    ("lafan_names_metres_momask_template.bvh", "humanoid.xml"): LAFAN,
+    ("lafan_names_metres_momask_template.bvh", "mujoco_humanoid.xml"): LAFAN,
     ("mixamo_free_crlf.bvh", "humanoid.xml"): "frame 24: one foot-frame 14 mm up near a plant at 30 fps (IK error)",
     ("mixamo_free_lf.bvh", "humanoid.xml"): "frame 24: one foot-frame 14 mm up near a plant at 30 fps (IK error)",
     ("mixamo_free_crlf.bvh", "mujoco_humanoid.xml"): "30 fps walk: take-offs (frames 9, 43, 60) out of the leg's reach",

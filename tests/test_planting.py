@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from retarget.planting import blend_toward_planted, carried_offsets, carried_turns, carry_weights, plan_support
+from retarget.planting import blend_toward_planted, plan_support
 from retarget.result import Support
 
 FRAMES = 40
@@ -81,29 +81,3 @@ def test_swing_targets_arrive_exactly_at_the_planted_pose_without_a_jump():
     offset = np.linalg.norm(plan.planted_pos[25, 0] - pos[24, 0])
     assert steps[14:25].max() <= free_steps.max() + offset / 2 + 1e-9
     assert np.all(np.isfinite(target_quat)) and np.allclose(np.linalg.norm(target_quat, axis=1), 1.0)
-
-
-def test_flight_carries_the_take_off_offset_and_fades_it_out():
-    # Stance 0-3, flight 4-11, stance 12-15: the pelvis was 9 cm behind its goal at take-off.
-    held = np.array([1] * 4 + [0] * 8 + [1] * 4, bool)
-    offsets = np.zeros((16, 3))
-    offsets[:4] = [-0.09, 0.0, 0.0]
-    offsets[12:] = [0.2, 0.0, 0.0]  # the landing's offset is not carried back into the flight
-    carried = carried_offsets(held, offsets, ease_frames=4)
-    np.testing.assert_allclose(carried[4], [-0.09, 0.0, 0.0], atol=1e-12)  # no jump at take-off
-    np.testing.assert_allclose(carried[8:], 0.0, atol=1e-12)  # faded out after 4 frames
-    np.testing.assert_allclose(carried[held], 0.0, atol=1e-12)
-    steps = np.abs(np.diff(carried[4:9, 0]))
-    assert steps.max() <= 0.09 * 0.35  # smoothstep over 4 frames: weights 1, 0.84, 0.5, 0.16, 0
-    np.testing.assert_allclose(carry_weights(~np.zeros(5, bool), 3), 0.0)  # no take-off: nothing
-    assert carry_weights(np.array([0, 0, 1, 1], bool), 3).sum() == 0.0  # flight at the clip's start
-
-
-def test_flight_carries_the_take_off_turn():
-    held = np.array([1, 1, 0, 0, 0, 0, 0], bool)
-    goal = np.tile([1.0, 0.0, 0.0, 0.0], (7, 1))
-    reached = goal.copy()
-    reached[:2] = Rotation.from_euler("z", 0.4).as_quat(scalar_first=True)
-    out = Rotation.from_quat(carried_turns(held, reached, goal, ease_frames=2), scalar_first=True)
-    yaw = out.as_euler("zyx")[:, 0]
-    np.testing.assert_allclose(yaw, [0.0, 0.0, 0.4, 0.2, 0.0, 0.0, 0.0], atol=1e-9)
