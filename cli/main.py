@@ -2,7 +2,9 @@
 
 Each subcommand lives in its own module `<name>_cmd.py` exposing `register(subparsers)`, which
 adds a parser whose `handler(args) -> int` runs it. Any `RetargetError` becomes one line on
-stderr and exit code 2.
+stderr and exit code 2. Only the module of the command being run is imported (the others pull in
+scipy.signal, MuJoCo rollouts, ...: about a second of start-up); `retarget --help` and a
+mistyped command import them all, to list every command.
 """
 
 from __future__ import annotations
@@ -38,7 +40,16 @@ def add_command(subparsers, name: str, help: str, description: str | None = None
     return subparsers.add_parser(name, help=help, description=description or help, formatter_class=HelpFormatter)
 
 
-def build_parser() -> argparse.ArgumentParser:
+def requested_command(argv: list[str]) -> str | None:
+    """The subcommand named by argv (the first word that is not an option), if it is one."""
+    for word in argv:
+        if not word.startswith("-"):
+            return word if word in SUBCOMMANDS else None
+    return None
+
+
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The parser with every subcommand, or only `command`'s (the one being run)."""
     parser = argparse.ArgumentParser(
         prog="retarget",
         description="Retarget BVH and MCAP motion capture onto MuJoCo humanoids.",
@@ -46,13 +57,14 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"retarget {__version__}")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
-    for name in SUBCOMMANDS:
+    for name in SUBCOMMANDS if command is None else [command]:
         importlib.import_module(f"{__package__}.{name}_cmd").register(subparsers)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser(requested_command(argv))
     args = parser.parse_args(argv)
     try:
         return int(args.handler(args))

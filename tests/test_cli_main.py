@@ -1,15 +1,19 @@
-"""retarget_cli.main: every error one line, with the documented exit code."""
+"""retarget_cli.main: every error one line, with the documented exit code; only the command
+being run is imported."""
 
 from __future__ import annotations
 
 import errno
 import os
+import subprocess
+import sys
 
 import pytest
 
 import retarget_cli.inspect_cmd as inspect_cmd
 from retarget.errors import ModelError, OutputWriteError
-from retarget_cli.main import EXIT_BAD_INPUT, EXIT_WRITE_FAILED, main, one_line
+from retarget_cli.main import (EXIT_BAD_INPUT, EXIT_WRITE_FAILED, SUBCOMMANDS, build_parser, main, one_line,
+                               requested_command)
 
 
 def test_one_line_joins_the_lines_of_a_message():
@@ -44,3 +48,43 @@ def _register_with(handler):
         parser.set_defaults(handler=handler)
 
     return register
+
+
+
+@pytest.mark.parametrize("argv, expected", [
+    (["run", "clip.bvh"], "run"),
+    (["batch", "--workers", "2", "in", "out"], "batch"),
+    (["--version"], None),
+    ([], None),
+    (["runn"], None),          # mistyped: every command, so argparse can list them
+    (["-h", "validate"], "validate"),
+])
+def test_requested_command(argv, expected):
+    assert requested_command(argv) == expected
+
+
+def test_parser_for_one_command_has_only_that_command():
+    parser = build_parser("run")
+    sub = next(a for a in parser._actions if a.dest == "command")
+    assert list(sub.choices) == ["run"]
+    full = build_parser()
+    assert list(next(a for a in full._actions if a.dest == "command").choices) == SUBCOMMANDS
+
+
+def test_run_parser_does_not_import_validation():
+    # scipy.signal (validation's filters) costs about a second of start-up; `run` without
+    # --validate never uses it.
+    code = ("import sys; from retarget_cli.main import build_parser; build_parser('run');"
+            "print('retarget.validation' in sys.modules, 'scipy.signal' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.split() == ["False", "False"]
+
+
+def test_mistyped_command_lists_every_command(capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["runn"])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert "invalid choice: 'runn'" in err
+    for name in SUBCOMMANDS:
+        assert name in err
