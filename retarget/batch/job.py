@@ -18,7 +18,8 @@ from pathlib import Path
 
 from ..errors import RetargetError
 from ..export import write_outputs
-from ..pipeline import RunOptions, retarget_clip
+from ..pipeline import RunOptions
+from .targets import retarget_clip
 from .manifest import file_sha256
 
 

@@ -1,0 +1,55 @@
+"""Per-worker target cache of the batch: one compile per target, the same result as `run`."""
+
+from __future__ import annotations
+
+import os
+import shutil
+
+import numpy as np
+import pytest
+
+from retarget.batch import targets
+from retarget.errors import ModelError
+from retarget.pipeline import RunOptions
+from retarget.pipeline import retarget_clip as pipeline_retarget_clip
+from retarget.resources import sample_path, skeleton_path
+
+
+@pytest.fixture(autouse=True)
+def empty_cache():
+    targets._targets.clear()
+    yield
+    targets._targets.clear()
+
+
+def test_target_compiled_once_and_shared():
+    first = targets.target_for(skeleton_path(), None)
+    second = targets.target_for(skeleton_path(), None)
+    assert first[0] is second[0] and first[1] is second[1]
+    assert len(targets._targets) == 1
+
+
+def test_edited_target_is_compiled_again(tmp_path):
+    copy = tmp_path / "humanoid.xml"
+    shutil.copy(skeleton_path(), copy)
+    shutil.copy(skeleton_path().with_suffix(".toml"), tmp_path / "humanoid.toml")
+    first, _ = targets.target_for(copy, None)
+    stat = copy.stat()
+    os.utime(copy, ns=(stat.st_atime_ns, stat.st_mtime_ns + 10**9))
+    again, _ = targets.target_for(copy, None)
+    assert again is not first
+    assert again.nq == first.nq
+
+
+def test_missing_target_is_the_usual_error(tmp_path):
+    with pytest.raises(ModelError, match="no such MJCF file"):
+        targets.target_for(tmp_path / "none.xml", None)
+    assert not targets._targets
+
+
+def test_same_result_as_pipeline_on_a_reused_target():
+    options = RunOptions()
+    targets.retarget_clip(sample_path(), options)  # fills the cache
+    cached = targets.retarget_clip(sample_path(), options).result
+    plain = pipeline_retarget_clip(sample_path(), options).result
+    np.testing.assert_array_equal(cached.qpos, plain.qpos)
