@@ -7,6 +7,7 @@ pieces of 2-4 s (lengths drawn with a fixed seed; a second pass from a shifted s
 gives fewer than --min-clips), written to a temporary folder. Then, for this checkout and, with
 --baseline-ref, for that git ref (`git archive` into a temporary folder, run from there), side by
 side, both on the same pieces:
+- one `retarget run` of a piece first (numba compiles or loads its kernels, untimed);
 - `retarget batch --force -o OUT PIECES --workers N` as a fresh process for each N: wall time,
   frames/s, clips/s (spawn, imports, numba cache load and every clip included);
 - the per-clip overhead, one process per ref: start an interpreter (`python -c pass`), import
@@ -128,9 +129,16 @@ def cut_pieces(out: Path, min_clips: int) -> list[str]:
     return pieces
 
 
-def checkout(ref: str, into: Path) -> Path:
-    """`git archive ref` unpacked in `into`, with the CLI package under its installed name."""
-    into.mkdir(parents=True)
+def checkout(ref: str) -> Path:
+    """`git archive ref` unpacked in a folder of the temp dir named by its commit, with the CLI
+    package under its installed name. The folder is kept, so that numba's cache (beside the
+    sources) spares a second run of the same ref the half minute of compiling."""
+    sha = subprocess.run(["git", "-C", str(REPO), "rev-parse", ref], check=True, capture_output=True,
+                         text=True).stdout.strip()
+    into = Path(tempfile.gettempdir()) / f"retarget-bench-{sha[:12]}"
+    if (into / "retarget_cli").exists():
+        return into
+    into.mkdir(parents=True, exist_ok=True)
     archive = subprocess.run(["git", "-C", str(REPO), "archive", ref], check=True, capture_output=True).stdout
     subprocess.run(["tar", "-x", "-C", str(into)], input=archive, check=True)
     (into / "retarget_cli").symlink_to("cli")
@@ -139,6 +147,13 @@ def checkout(ref: str, into: Path) -> Path:
 
 def env_for(root: Path) -> dict:
     return dict(os.environ, PYTHONPATH=str(root) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+
+
+def warm_up(root: Path, piece: str, out: Path) -> None:
+    """One `retarget run` of a piece: numba compiles (or loads) the kernels before any timing."""
+    cmd = [sys.executable, "-c", "import sys; from retarget_cli.main import main; sys.exit(main())", "run", piece,
+           "-o", str(out)]
+    subprocess.run(cmd, capture_output=True, env=env_for(root), cwd=root, check=True)
 
 
 def run_batch_cli(root: Path, pieces_dir: Path, out: Path, workers: int) -> dict:
@@ -196,8 +211,10 @@ def main() -> None:
               f"{os.cpu_count()} cores")
         roots = {"this": REPO}
         if args.baseline_ref:
-            roots[args.baseline_ref] = checkout(args.baseline_ref, tmp / "baseline")
+            roots[args.baseline_ref] = checkout(args.baseline_ref)
         names = list(roots)
+        for i, name in enumerate(names):
+            warm_up(roots[name], pieces[0], tmp / f"warm-{i}.npz")
         batch = {name: {} for name in names}
         for workers in (int(w) for w in args.workers.split(",")):
             for name in names:  # interleaved, so a drift of the machine hits both columns
