@@ -23,9 +23,9 @@ def empty_cache():
 
 
 def test_target_compiled_once_and_shared():
-    first = targets.target_for(skeleton_path(), None)
-    second = targets.target_for(skeleton_path(), None)
-    assert first[0] is second[0] and first[1] is second[1]
+    first = targets.target_for(skeleton_path(), None, None)
+    second = targets.target_for(skeleton_path(), None, None)
+    assert all(a is b for a, b in zip(first, second))
     assert len(targets._targets) == 1
 
 
@@ -33,17 +33,17 @@ def test_edited_target_is_compiled_again(tmp_path):
     copy = tmp_path / "humanoid.xml"
     shutil.copy(skeleton_path(), copy)
     shutil.copy(skeleton_path().with_suffix(".toml"), tmp_path / "humanoid.toml")
-    first, _ = targets.target_for(copy, None)
+    first = targets.target_for(copy, None, None)[2]
     stat = copy.stat()
     os.utime(copy, ns=(stat.st_atime_ns, stat.st_mtime_ns + 10**9))
-    again, _ = targets.target_for(copy, None)
+    again = targets.target_for(copy, None, None)[2]
     assert again is not first
     assert again.nq == first.nq
 
 
 def test_missing_target_is_the_usual_error(tmp_path):
     with pytest.raises(ModelError, match="no such MJCF file"):
-        targets.target_for(tmp_path / "none.xml", None)
+        targets.target_for(tmp_path / "none.xml", None, None)
     assert not targets._targets
 
 
@@ -53,3 +53,4 @@ def test_same_result_as_pipeline_on_a_reused_target():
     cached = targets.retarget_clip(sample_path(), options).result
     plain = pipeline_retarget_clip(sample_path(), options).result
     np.testing.assert_array_equal(cached.qpos, plain.qpos)
+    assert cached.info["target_prep"] == plain.info["target_prep"]

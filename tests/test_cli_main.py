@@ -75,7 +75,7 @@ def test_run_parser_does_not_import_validation():
     # scipy.signal (validation's filters) costs about a second of start-up; `run` without
     # --validate never uses it.
     code = ("import sys; from retarget_cli.main import build_parser; build_parser('run');"
-            "print('retarget.validation' in sys.modules, 'scipy.signal' in sys.modules)")
+            "print('retarget.validation.dynamic' in sys.modules, 'scipy.signal' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.split() == ["False", "False"]
 

@@ -6,12 +6,27 @@ rollout in which a whole-body QP controller tracks the motion under the actuator
 (`tracker.py`), and a pass/fail verdict from `skeletons/validation.toml`.
 """
 
-from .config import (DynamicThresholds, KinematicThresholds, RolloutSettings, ValidationConfig,
-                     config_from_dict, load_config)
-from .inputs import load_result_file, resolve_target, validate_result
-from .pipeline import validate
-from .report import ValidationReport, per_frame_metrics, to_json
-from .verdict import Check
+from importlib import import_module
+
+#: Exported name -> submodule, imported on first use (PEP 562): `retarget run` imports
+#: `validation.foot_geometry` alone, and the rollout stack (scipy.signal, the QP tracker) costs
+#: about a second of start-up that a run without --validate never needs.
+_EXPORTS = {
+    "DynamicThresholds": ".config", "KinematicThresholds": ".config", "RolloutSettings": ".config",
+    "ValidationConfig": ".config", "config_from_dict": ".config", "load_config": ".config",
+    "load_result_file": ".inputs", "resolve_target": ".inputs", "validate_result": ".inputs",
+    "validate": ".pipeline", "ValidationReport": ".report", "per_frame_metrics": ".report",
+    "to_json": ".report", "Check": ".verdict",
+}
+
+
+def __getattr__(name: str):
+    if name not in _EXPORTS:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(import_module(_EXPORTS[name], __name__), name)
+    globals()[name] = value
+    return value
+
 
 __all__ = [
     "Check", "DynamicThresholds", "KinematicThresholds", "RolloutSettings", "ValidationConfig",
