@@ -36,7 +36,7 @@ from .ik import SolverOptions, solve
 from .io import load_clip
 from .jointmap import SourceMap, TargetMap, load_target_map, resolve_source_map
 from .kinematics import forward_kinematics
-from .mjcf import BALL, HINGE, KinematicTree, forward_kinematics as tree_fk, prepare_target
+from .mjcf import BALL, HINGE, KinematicTree, TargetPrep, forward_kinematics as tree_fk, prepare_target
 from .planting import REPLANT_GAP_S, place_bases, plan_support
 from .resources import sample_path, skeleton_path
 from .result import RetargetResult
@@ -360,28 +360,50 @@ def geometry_figures(model: mujoco.MjModel, result: RetargetResult, source_heels
             "hinge_jumps": hinge_jumps(model, result.qpos, source_turns)}
 
 
+@dataclass(frozen=True, eq=False)
+class LoadedTarget:
+    """A target model as a run uses it: compiled and prepared once (`load_target`).
+
+    model: the prepared `MjModel` (free joint added, turned upright); prep: what loading did;
+    tree: its `KinematicTree`; target_map: roles, effectors and solver hints (map file applied).
+    """
+
+    model: mujoco.MjModel
+    prep: TargetPrep
+    tree: KinematicTree
+    target_map: TargetMap
+
+
+def load_target(target: str | Path, up: str | None = None, map_path: str | Path | None = None) -> LoadedTarget:
+    """Compile and prepare `target` (MJCF or URDF) and read its target map (`--map` amending it)."""
+    target = Path(target)
+    model, prep = prepare_target(target, up)
+    tree = KinematicTree.from_model(model, str(target.resolve()), hashlib.sha256(target.read_bytes()).hexdigest())
+    return LoadedTarget(model=model, prep=prep, tree=tree, target_map=load_target_map(tree, map_path, model))
+
+
 def retarget_clip(path: str | Path | None = None, options: RunOptions = RunOptions(),
-                  before_solve: Callable[[], None] | None = None) -> RunOutput:
+                  before_solve: Callable[[], None] | None = None,
+                  target: LoadedTarget | None = None) -> RunOutput:
     """Read a clip (default: the bundled sample) and retarget it onto `options.target`.
 
     before_solve: called once every input is read and checked, before the timed work (the CLI
     compiles the solver there, so a bad input fails at once and compile time is not counted).
+    target: `options.target` already loaded (`load_target`; a batch worker keeps one per model).
     """
     path = Path(path) if path is not None else sample_path()
     reader = {k: v for k, v in (("scale", options.scale), ("up", options.up)) if v is not None}
     if options.topic is not None and path.suffix.lower() == ".mcap":
         reader["topic"] = options.topic
     clip = load_clip(path, **reader)
-    target = Path(options.target) if options.target else skeleton_path()
-    model, prep = prepare_target(target, options.target_up)
-    tree = KinematicTree.from_model(model, str(target.resolve()), hashlib.sha256(target.read_bytes()).hexdigest())
+    if target is None:
+        target = load_target(options.target or skeleton_path(), options.target_up, options.map_path)
     source_map = resolve_source_map(clip.motion, options.map_path)
-    target_map = load_target_map(tree, options.map_path, model)
     if before_solve is not None:
         before_solve()
-    out = retarget_motion(clip.motion, source_map, tree, target_map, model, options, str(path))
+    out = retarget_motion(clip.motion, source_map, target.tree, target.target_map, target.model, options, str(path))
     # What loading did to the model (free joint added, turned upright) travels with the result:
     # `validate` loads the model the same way.
-    summary = {**out.summary, "target": prep.describe()}
-    info = {**out.result.info, "target_prep": prep.describe(), "summary": summary}
+    summary = {**out.summary, "target": target.prep.describe()}
+    info = {**out.result.info, "target_prep": target.prep.describe(), "summary": summary}
     return replace(out, result=replace(out.result, info=info), summary=summary)

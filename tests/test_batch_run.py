@@ -23,9 +23,9 @@ def calls(monkeypatch) -> list[str]:
     seen: list[str] = []
     real = job_module.retarget_clip
 
-    def counting(path, options):
+    def counting(path, options, **kw):
         seen.append(Path(path).name)
-        return real(path, options)
+        return real(path, options, **kw)
 
     monkeypatch.setattr(job_module, "retarget_clip", counting)
     return seen
@@ -152,10 +152,10 @@ def test_unexpected_exception_is_reported_and_the_batch_goes_on(tmp_path, monkey
     copy("biovision_2frames.bvh", lib / "bio.bvh")
     real = job_module.retarget_clip
 
-    def flaky(path, options):
+    def flaky(path, options, **kw):
         if Path(path).name == "bio.bvh":
             raise ZeroDivisionError("division by zero\nsecond line")
-        return real(path, options)
+        return real(path, options, **kw)
 
     monkeypatch.setattr(job_module, "retarget_clip", flaky)
     report = run_batch([lib], BatchOptions(out_dir=tmp_path / "out", workers=0))

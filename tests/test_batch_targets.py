@@ -25,7 +25,7 @@ def empty_cache():
 def test_target_compiled_once_and_shared():
     first = targets.target_for(skeleton_path(), None, None)
     second = targets.target_for(skeleton_path(), None, None)
-    assert all(a is b for a, b in zip(first, second))
+    assert first is second
     assert len(targets._targets) == 1
 
 
@@ -33,10 +33,10 @@ def test_edited_target_is_compiled_again(tmp_path):
     copy = tmp_path / "humanoid.xml"
     shutil.copy(skeleton_path(), copy)
     shutil.copy(skeleton_path().with_suffix(".toml"), tmp_path / "humanoid.toml")
-    first = targets.target_for(copy, None, None)[2]
+    first = targets.target_for(copy, None, None).tree
     stat = copy.stat()
     os.utime(copy, ns=(stat.st_atime_ns, stat.st_mtime_ns + 10**9))
-    again = targets.target_for(copy, None, None)[2]
+    again = targets.target_for(copy, None, None).tree
     assert again is not first
     assert again.nq == first.nq
 
@@ -49,8 +49,9 @@ def test_missing_target_is_the_usual_error(tmp_path):
 
 def test_same_result_as_pipeline_on_a_reused_target():
     options = RunOptions()
-    targets.retarget_clip(sample_path(), options)  # fills the cache
-    cached = targets.retarget_clip(sample_path(), options).result
+    loaded = targets.target_for(skeleton_path(), None, None)
+    pipeline_retarget_clip(sample_path(), options, target=loaded)  # the cached target, used once already
+    cached = pipeline_retarget_clip(sample_path(), options, target=targets.target_for(skeleton_path(), None, None)).result
     plain = pipeline_retarget_clip(sample_path(), options).result
     np.testing.assert_array_equal(cached.qpos, plain.qpos)
     assert cached.info["target_prep"] == plain.info["target_prep"]

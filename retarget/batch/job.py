@@ -18,8 +18,9 @@ from pathlib import Path
 
 from ..errors import RetargetError
 from ..export import write_outputs
-from ..pipeline import RunOptions
-from .targets import retarget_clip
+from ..pipeline import RunOptions, retarget_clip
+from ..resources import skeleton_path
+from .targets import target_for
 from .manifest import file_sha256
 
 
@@ -118,7 +119,8 @@ def process_clip(job: ClipJob) -> dict:
     started = time.perf_counter()
     record: dict = {"clip": job.name, "source": job.source, "status": Status.ERROR, "message": ""}
     try:
-        run = retarget_clip(job.source, job.options)
+        target = target_for(job.options.target or skeleton_path(), job.options.target_up, job.options.map_path)
+        run = retarget_clip(job.source, job.options, target=target)
         record.update(summary_fields(run.summary))
         per_frame = None
         if job.validate:
