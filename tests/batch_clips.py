@@ -36,6 +36,13 @@ def copy(name: str, dest: Path) -> Path:
     return dest
 
 
+def copies_of_one_clip(lib: Path, count: int, name: str = "mixamo_free_lf.bvh") -> Path:
+    """lib/ with `count` copies of one test clip (clip00.bvh, clip01.bvh, ...)."""
+    for k in range(count):
+        copy(name, lib / f"clip{k:02d}.bvh")
+    return lib
+
+
 def small_library(root: Path) -> Path:
     """root/ with good clips in a sub-folder, a 1-frame CMU rest pose and an unmappable chain."""
     copy("mixamo_free_lf.bvh", root / "mixamo" / "free.bvh")

@@ -11,7 +11,7 @@ import time
 
 import pytest
 
-from batch_clips import REPO, copy
+from batch_clips import REPO, copies_of_one_clip
 from retarget.batch import OutputLock, OutputLockedError
 from retarget.batch.lock import LOCK_NAME, fcntl
 
@@ -40,10 +40,8 @@ def test_lock_file_left_by_a_dead_holder_does_not_block(tmp_path):
 
 
 def test_two_batch_processes_on_one_folder(tmp_path):
-    lib = tmp_path / "lib"
     clips = 10
-    for k in range(clips):
-        copy("mixamo_free_lf.bvh", lib / f"clip{k:02d}.bvh")
+    lib = copies_of_one_clip(tmp_path / "lib", clips)
     out = tmp_path / "out"
     command = [sys.executable, "-m", "retarget_cli.main", "batch", str(lib), "-o", str(out), "--workers", "1"]
     first = subprocess.Popen(command, cwd=REPO, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from batch_clips import (CMU_SAMPLE, DIE_ALWAYS, DIE_ONCE, REPO, attempts_log, copy, cut_bvh, dying_work, npz_qpos,
+from batch_clips import (CMU_SAMPLE, DIE_ALWAYS, DIE_ONCE, REPO, attempts_log, copies_of_one_clip, copy, cut_bvh, dying_work, npz_qpos,
                          quick_work)
 from retarget.batch import BatchOptions, ClipJob, WorkerPool, file_sha256, run_batch
 from retarget.batch import job as job_module
@@ -46,10 +46,8 @@ def test_pool_of_two_equals_in_process_run(tmp_path):
 
 
 def test_ctrl_c_keeps_finished_outputs_only_and_exits_130(tmp_path):
-    lib = tmp_path / "lib"
     clips = 12
-    for k in range(clips):
-        copy("mixamo_free_lf.bvh", lib / f"clip{k:02d}.bvh")
+    lib = copies_of_one_clip(tmp_path / "lib", clips)
     out = tmp_path / "out"
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     process = subprocess.Popen(
@@ -155,10 +153,8 @@ def _alive(pid: int) -> bool:
 
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
 def test_sigkill_of_the_batch_ends_its_workers_and_leaves_only_listed_outputs(tmp_path):
-    lib = tmp_path / "lib"
     clips = 8
-    for k in range(clips):
-        copy("mixamo_free_lf.bvh", lib / f"clip{k:02d}.bvh")
+    lib = copies_of_one_clip(tmp_path / "lib", clips)
     out = tmp_path / "out"
     command = [sys.executable, "-m", "retarget_cli.main", "batch", str(lib), "-o", str(out), "--workers", "2",
                "--format", "npz,bvh"]

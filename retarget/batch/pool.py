@@ -207,6 +207,10 @@ class WorkerPool:
                 worker.conn.send(None)
             except OSError:
                 pass
+        self._reap()
+
+    def _reap(self) -> None:
+        """Wait for every worker to end (killing one that does not), then forget them."""
         for worker in self.workers:
             worker.process.join(_STOP_WAIT_S)
             if worker.process.is_alive():
@@ -220,13 +224,7 @@ class WorkerPool:
         for worker in self.workers:
             if worker.process.is_alive():
                 worker.process.terminate()
-        for worker in self.workers:
-            worker.process.join(_STOP_WAIT_S)
-            if worker.process.is_alive():
-                worker.process.kill()
-                worker.process.join(_STOP_WAIT_S)
-            worker.conn.close()
-        self.workers.clear()
+        self._reap()
 
 
 def run_pool(jobs: Sequence[ClipJob], workers: int, on_done: OnDone, work: Work) -> None:
