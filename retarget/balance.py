@@ -13,7 +13,7 @@ import numpy as np
 from scipy.ndimage import gaussian_filter1d
 from scipy.spatial import ConvexHull, QhullError
 
-from .coherence import replace_frames
+from .coherence import HUNG_FROM_TRUNK, replace_frames
 from .conventions import quat_to_matrix
 from .ik import SolverOptions, solve
 from .mjcf import KinematicTree, forward_kinematics
@@ -88,7 +88,7 @@ def keep_balance(tree: KinematicTree, effectors, target_pos: np.ndarray, target_
             break
         # Head and hands hang from the trunk: they move with the pelvis goal, or they would
         # pull the trunk (and through it the support leg) back.
-        for k in [pelvis] + [names.index(n) for n in ("head", "left_hand", "right_hand") if n in names]:
+        for k in [pelvis] + [names.index(n) for n in HUNG_FROM_TRUNK if n in names]:
             goals[frames, k, :2] += shift[frames]
         again = solve(tree, effectors, goals[frames], target_quat[frames], active[frames], base_body[frames],
                       qpos_init[frames], hints)

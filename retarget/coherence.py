@@ -144,6 +144,8 @@ def without_first_frame(motion: Motion) -> Motion:
 #: pelvis goals around it are replaced by the smoothed path it did reach, and re-solved, so the
 #: legs do not jump when the conflict ends (a base switch, a take-off).
 PELVIS_CONFLICT_M = 0.01
+#: Effectors whose goals move with an eased or shifted pelvis goal.
+HUNG_FROM_TRUNK = ("head", "left_hand", "right_hand")
 CONFLICT_WINDOW_S = 0.15
 CONFLICT_SMOOTHING_S = 0.04
 
@@ -168,6 +170,12 @@ def ease_pelvis_conflicts(tree: KinematicTree, effectors: list[Effector], target
     path = gaussian_filter1d(reached[:, tree.body(effectors[k].body)], CONFLICT_SMOOTHING_S * fps, axis=0, mode="nearest")
     eased = target_pos.copy()
     eased[window, k] = path[window]
+    # Head and hands hang from the trunk: they move with the eased pelvis goal, or their goals
+    # (now at the head top and the palms, far from the trunk's joints) pull the trunk back to
+    # where the planted feet forbid it and the body jumps at the base switch.
+    for name in HUNG_FROM_TRUNK:
+        if name in names:
+            eased[window, names.index(name)] += path[window] - target_pos[window, k]
     frames = np.flatnonzero(window)
     again = solve(tree, effectors, eased[frames], target_quat[frames], active[frames], base_body[frames],
                   qpos_init[frames], options)
