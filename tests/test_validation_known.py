@@ -174,13 +174,13 @@ def test_the_retargeted_bundled_sample_passes_the_pose_checks_and_falls_after_it
     assert report.kinematic.joint_speed_rad_s.max() <= 36.0 + 1e-6  # rad/s: the run's own step limit
     assert report.kinematic.body_speed_m_s.max() < 15.0  # m/s
     assert report.dynamic.summary["residual_force_median"] < 0.01  # of m g
-    # Without assistance the tracker cannot follow the first jump, which turns in the air: its
-    # flight is not ballistic on this model (the dynamic check needs root torque there that no
-    # contact gives) and the take-off saturates the legs, so the body lands ~0.7 rad off in
-    # heading (measured) and falls over after that landing (bench/bench_tracker.py gives the
-    # help it needs).
-    flight = np.flatnonzero(~result.contacts.any(axis=1))
-    first_landing = flight[np.flatnonzero(np.diff(flight) > 1)[0]] + 1 if np.any(np.diff(flight) > 1) else flight[-1] + 1
+    # Without assistance the tracker cannot follow the jumps, which turn in the air: their
+    # flights are not ballistic on this model (the dynamic check needs root torque there that no
+    # contact gives) and the take-offs saturate the legs (bench/bench_tracker.py gives the help
+    # needed). Since head and hands are tracked at their points the body survives the first
+    # landing (frame 277) and falls at the second jump (frame 445, its take-off is at 422-434).
+    flight = ~result.contacts.any(axis=1)
+    landings = np.flatnonzero(flight[:-1] & ~flight[1:]) + 1
     roll = report.rollout.summary
     assert "rollout" in report.failed and roll["fell"]
-    assert flight[0] < first_landing < roll["fall_frame"] < first_landing + result.fps  # within 1 s of landing
+    assert landings[0] < roll["fall_frame"] < landings[1] + result.fps  # by 1 s after the second landing
