@@ -20,9 +20,9 @@ def events(monkeypatch) -> list[str]:
     real = job_module.retarget_clip
     monkeypatch.setattr(warmup, "compile_solver", lambda: seen.append("compile"))
 
-    def counting(path, options):
+    def counting(path, options, **kw):
         seen.append("clip")
-        return real(path, options)
+        return real(path, options, **kw)
 
     monkeypatch.setattr(job_module, "retarget_clip", counting)
     return seen
