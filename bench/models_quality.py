@@ -18,7 +18,7 @@ Per run, measured on the output itself (the model posed by the result's qpos):
 - limits: joint values outside their range (count of frame x joint); nan: whether any qpos is NaN;
 - validate: `retarget validate`'s verdict (kinematic and dynamic checks; the physics rollout only
   with --rollout) and the failed checks.
-A clip no built-in source convention maps is listed as "no map" (that is the source-roles work).
+A clip whose roles cannot be inferred (not a humanoid) is listed as "no map".
 """
 
 from __future__ import annotations
@@ -92,7 +92,7 @@ def _below(model, body, root) -> bool:
 def run_one(clip_path: Path, model_path: Path, frames: int, rollout: bool, flat_feet: bool = True) -> dict:
     clip = load_clip(clip_path)
     try:
-        source_map = resolve_source_map(clip.skeleton.names)
+        source_map = resolve_source_map(clip.motion)
     except RetargetError:
         return {"status": "no map"}
     model, prep = prepare_target(model_path)

@@ -56,7 +56,7 @@ def add_stick(scene: mujoco.MjvScene, a: np.ndarray, b: np.ndarray, radius: floa
 def render(model_path: Path, clip_path: Path, frames: list[int], max_frames: int, size: int = 360,
            side_deg: float = 0.0) -> np.ndarray:
     clip = load_clip(clip_path)
-    source_map = resolve_source_map(clip.skeleton.names)
+    source_map = resolve_source_map(clip.motion)
     model, _ = prepare_target(model_path)
     tree = KinematicTree.from_model(model, str(model_path.resolve()), hashlib.sha256(model_path.read_bytes()).hexdigest())
     target_map = load_target_map(tree, None, model)

@@ -37,9 +37,9 @@ def test_every_mapped_clip_onto_the_model(name, shared_dir):
     for clip_path in sorted((shared_dir / "mocap" / "bvh").glob("*.bvh")):
         clip = load_clip(clip_path)
         try:
-            source_map = resolve_source_map(clip.skeleton.names)
+            source_map = resolve_source_map(clip.motion)
         except JointMapError:
-            continue  # no built-in convention maps it (yet)
+            continue  # not a humanoid (the two toy files)
         out = retarget_motion(first_frames(clip.motion, FRAMES), source_map, tree, target_map, model,
                               RunOptions(), str(clip_path))
         qpos = out.result.qpos
@@ -47,7 +47,7 @@ def test_every_mapped_clip_onto_the_model(name, shared_dir):
         excess = joint_limit_excess(tree, qpos)
         assert excess.max() <= 1e-9, (clip_path.name, tree.joint_names[int(np.argmax(excess.max(axis=0)))])
         ran += 1
-    assert ran >= 5  # the CMU, Mixamo, Biovision, Bandai and LAFAN clips map today
+    assert ran >= 21  # every humanoid clip of ../shared/mocap/bvh (21 of its 23 files today)
 
 
 @pytest.mark.parametrize("name, level", [("humanoid", True), ("g1", True), ("op3", True),
