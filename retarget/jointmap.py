@@ -453,6 +453,8 @@ def _inferred(tree: KinematicTree, model) -> tuple[dict, dict, dict, dict]:
     from .roles.target import infer_target_roles
 
     if model is None and tree.model_path:
+        model = tree.model  # the tree's own compiled model (prepared as it was loaded)
+    if model is None and tree.model_path:
         from .mjcf import load_model
 
         try:

@@ -412,12 +412,17 @@ def default_target_path() -> Path:
     return skeleton_path()
 
 
+def prepare_tree(path: str | Path, up: str | None = None) -> tuple[KinematicTree, TargetPrep]:
+    """`prepare_target` as a `KinematicTree` (its `model` the prepared MjModel, with the file's
+    path and SHA-256) and what loading did."""
+    path = Path(path)
+    model, prep = prepare_target(path, up)
+    return KinematicTree.from_model(model, str(path.resolve()), hashlib.sha256(path.read_bytes()).hexdigest()), prep
+
+
 def compile_mjcf(path: str | Path, up: str | None = None) -> KinematicTree:
     """Compile a target at `path` (see `prepare_target`) into its `KinematicTree`."""
-    path = Path(path)
-    model = load_model(path, up)
-    digest = hashlib.sha256(path.read_bytes()).hexdigest()
-    return KinematicTree.from_model(model, str(path.resolve()), digest)
+    return prepare_tree(path, up)[0]
 
 
 def forward_kinematics(tree: KinematicTree, qpos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -14,7 +14,6 @@ Default priority (paper 9.1): support foot (the base) > swing foot > pelvis > he
 
 from __future__ import annotations
 
-import hashlib
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field, replace
@@ -36,7 +35,7 @@ from .ik import SolverOptions, solve
 from .io import load_clip
 from .jointmap import SourceMap, TargetMap, load_target_map, resolve_source_map
 from .kinematics import forward_kinematics
-from .mjcf import BALL, HINGE, KinematicTree, TargetPrep, forward_kinematics as tree_fk, prepare_target
+from .mjcf import BALL, HINGE, KinematicTree, TargetPrep, forward_kinematics as tree_fk, prepare_tree
 from .planting import REPLANT_GAP_S, place_bases, plan_support
 from .resources import sample_path, skeleton_path
 from .result import RetargetResult
@@ -376,10 +375,8 @@ class LoadedTarget:
 
 def load_target(target: str | Path, up: str | None = None, map_path: str | Path | None = None) -> LoadedTarget:
     """Compile and prepare `target` (MJCF or URDF) and read its target map (`--map` amending it)."""
-    target = Path(target)
-    model, prep = prepare_target(target, up)
-    tree = KinematicTree.from_model(model, str(target.resolve()), hashlib.sha256(target.read_bytes()).hexdigest())
-    return LoadedTarget(model=model, prep=prep, tree=tree, target_map=load_target_map(tree, map_path, model))
+    tree, prep = prepare_tree(target, up)
+    return LoadedTarget(model=tree.model, prep=prep, tree=tree, target_map=load_target_map(tree, map_path, tree.model))
 
 
 def retarget_clip(path: str | Path | None = None, options: RunOptions = RunOptions(),

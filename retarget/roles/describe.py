@@ -2,22 +2,20 @@
 
 from __future__ import annotations
 
-import hashlib
 from pathlib import Path
 
 import mujoco
 import numpy as np
 
 from ..jointmap import load_target_map
-from ..mjcf import FREE, JOINT_TYPE_NAMES, KinematicTree, prepare_target
+from ..mjcf import FREE, JOINT_TYPE_NAMES, prepare_tree
 
 
 def describe_target(path: str | Path, up: str | None = None, map_path: str | Path | None = None) -> dict:
     """JSON-ready description of a target: degrees of freedom, height, mass, feet, the role table
     with the evidence of each role, the effector points, and what loading did to the model."""
-    path = Path(path)
-    model, prep = prepare_target(path, up)
-    tree = KinematicTree.from_model(model, str(path.resolve()), hashlib.sha256(path.read_bytes()).hexdigest())
+    tree, prep = prepare_tree(path, up)
+    model = tree.model
     target = load_target_map(tree, map_path, model)
     data = mujoco.MjData(model)
     mujoco.mj_kinematics(model, data)
