@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import ValidationError
+from .errors import InvariantError
 
 #: Percentile of the per-frame lowest foot point taken as the ground: robust to a few frames of
 #: marker glitches below the floor, and low enough for clips that spend most time in the air.
@@ -61,16 +61,16 @@ class ContactOptions:
         for name in self.__dataclass_fields__:
             value = float(getattr(self, name))
             if not np.isfinite(value) or value < 0:
-                raise ValidationError(f"ContactOptions.{name}", "a finite value >= 0", repr(value))
+                raise InvariantError(f"ContactOptions.{name}", "a finite value >= 0", repr(value))
             object.__setattr__(self, name, value)
         if self.height_exit_m < self.height_enter_m:
-            raise ValidationError("ContactOptions.height_exit_m", f">= height_enter_m ({self.height_enter_m})",
+            raise InvariantError("ContactOptions.height_exit_m", f">= height_enter_m ({self.height_enter_m})",
                                   repr(self.height_exit_m))
         if self.speed_exit_mps < self.speed_enter_mps:
-            raise ValidationError("ContactOptions.speed_exit_mps", f">= speed_enter_mps ({self.speed_enter_mps})",
+            raise InvariantError("ContactOptions.speed_exit_mps", f">= speed_enter_mps ({self.speed_enter_mps})",
                                   repr(self.speed_exit_mps))
         if not 0.0 <= self.clearance_percentile <= 100.0:
-            raise ValidationError("ContactOptions.clearance_percentile", "a percentile in [0, 100]",
+            raise InvariantError("ContactOptions.clearance_percentile", "a percentile in [0, 100]",
                                   repr(self.clearance_percentile))
 
 
@@ -116,16 +116,16 @@ class FeetContacts:
 def _points(what: str, points: np.ndarray) -> np.ndarray:
     points = np.asarray(points, dtype=float)
     if points.ndim != 2 or points.shape[1] != 3 or points.shape[0] < 1:
-        raise ValidationError(what, "shape (F>=1, 3) [m]", f"shape {points.shape}")
+        raise InvariantError(what, "shape (F>=1, 3) [m]", f"shape {points.shape}")
     if not np.all(np.isfinite(points)):
-        raise ValidationError(what, "finite positions", "NaN or infinite entries")
+        raise InvariantError(what, "finite positions", "NaN or infinite entries")
     return points
 
 
 def _fps(fps: float) -> float:
     fps = float(fps)
     if not np.isfinite(fps) or fps <= 0:
-        raise ValidationError("fps", "a positive frame rate", repr(fps))
+        raise InvariantError("fps", "a positive frame rate", repr(fps))
     return fps
 
 
@@ -139,9 +139,9 @@ def estimate_ground_height(points: np.ndarray, percentile: float = GROUND_PERCEN
     if points.ndim == 2:
         points = points[:, None, :]
     if points.ndim != 3 or points.shape[-1] != 3 or points.shape[0] < 1 or points.shape[1] < 1:
-        raise ValidationError("foot points", "shape (F>=1, K>=1, 3) [m]", f"shape {points.shape}")
+        raise InvariantError("foot points", "shape (F>=1, K>=1, 3) [m]", f"shape {points.shape}")
     if not np.all(np.isfinite(points)):
-        raise ValidationError("foot points", "finite positions", "NaN or infinite entries")
+        raise InvariantError("foot points", "finite positions", "NaN or infinite entries")
     lowest = points[..., 2].min(axis=1)
     return float(np.percentile(lowest, percentile))
 
@@ -237,11 +237,11 @@ def detect_contacts(
     heel = _points("heel_pos", heel_pos)
     toe = _points("toe_pos", toe_pos)
     if heel.shape != toe.shape:
-        raise ValidationError("toe_pos", f"shape {heel.shape} like heel_pos", f"shape {toe.shape}")
+        raise InvariantError("toe_pos", f"shape {heel.shape} like heel_pos", f"shape {toe.shape}")
     fps = _fps(fps)
     ground = estimate_ground_height(np.stack([heel, toe], axis=1)) if ground_height is None else float(ground_height)
     if not np.isfinite(ground):
-        raise ValidationError("ground_height", "a finite height [m]", repr(ground_height))
+        raise InvariantError("ground_height", "a finite height [m]", repr(ground_height))
     heel_c = _clearance(heel, ground, options) if heel_clearance is None else float(heel_clearance)
     toe_c = _clearance(toe, ground, options) if toe_clearance is None else float(toe_clearance)
     min_contact = int(round(options.min_contact_s * fps))
@@ -270,7 +270,7 @@ def detect_feet_contacts(
     toe_pos = np.asarray(toe_pos, dtype=float)
     for what, arr in (("heel_pos", heel_pos), ("toe_pos", toe_pos)):
         if arr.ndim != 3 or arr.shape[1:] != (2, 3):
-            raise ValidationError(what, "shape (F, 2, 3) [m] (left, right)", f"shape {arr.shape}")
+            raise InvariantError(what, "shape (F, 2, 3) [m] (left, right)", f"shape {arr.shape}")
     if ground_height is None:
         ground_height = estimate_ground_height(np.concatenate([heel_pos, toe_pos], axis=1))
     left = detect_contacts(heel_pos[:, 0], toe_pos[:, 0], fps, ground_height, options)
@@ -286,7 +286,7 @@ def foot_skate(points: np.ndarray, mask: np.ndarray, fps: float) -> float:
     points = _points("points", points)
     mask = np.asarray(mask, dtype=bool)
     if mask.shape != (points.shape[0],):
-        raise ValidationError("mask", f"shape ({points.shape[0]},)", f"shape {mask.shape}")
+        raise InvariantError("mask", f"shape ({points.shape[0]},)", f"shape {mask.shape}")
     fps = _fps(fps)
     both = mask[1:] & mask[:-1]
     if not np.any(both):

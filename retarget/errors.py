@@ -64,8 +64,12 @@ class UnknownNameError(RetargetError):
         super().__init__(f"unknown {kind} {name!r}; valid: {_names(self.valid)}")
 
 
-class ValidationError(RetargetError):
-    """Data that violates a dataclass invariant (shape, dtype, finiteness, ranges)."""
+class InvariantError(RetargetError):
+    """Data that breaks a dataclass invariant (shape, dtype, finiteness, ranges).
+
+    Not to be confused with the physics check `retarget validate`: that reports its findings in
+    a `ValidationReport` and raises nothing for a motion that fails it.
+    """
 
     def __init__(self, what: str, expected: str, actual: str):
         self.what = what
@@ -74,8 +78,16 @@ class ValidationError(RetargetError):
         super().__init__(f"{what}: expected {expected}, got {actual}")
 
 
-class SolverInputError(ValidationError):
+#: The former name of `InvariantError`, kept for code that imports it.
+ValidationError = InvariantError
+
+
+class SolverInputError(InvariantError):
     """An IK problem with NaN/inf or inconsistent shapes."""
+
+
+class UsageError(RetargetError):
+    """A library object used out of order (a writer used outside its `with` block)."""
 
 
 class ResourceMissingError(RetargetError):

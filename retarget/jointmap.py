@@ -430,11 +430,11 @@ def load_target_map(tree: KinematicTree, map_path: str | Path | None = None, mod
     if model_path is not None:
         beside = model_path.with_suffix(".toml")
         if beside.is_file():
-            target = _amend_target_map(target, _read_sidecar(beside, stem))
+            target = _amend_target_map(target, read_sidecar(beside, stem))
         else:
             bundled = skeletons_dir() / f"{stem}.toml"
             if bundled.is_file():
-                sidecar = _read_sidecar(bundled, stem)
+                sidecar = read_sidecar(bundled, stem)
                 if all(body in tree.body_names for body in sidecar.roles.values() if body):
                     target = _amend_target_map(target, sidecar)
     if map_path is not None:
@@ -520,7 +520,12 @@ def _with_points(tree: KinematicTree, target: TargetMap) -> TargetMap:
                      points=points, evidence=target.evidence, joints=target.joints)
 
 
-def _read_sidecar(path: Path, stem: str) -> TargetMap:
+def read_sidecar(path: str | Path, stem: str | None = None) -> TargetMap:
+    """The `[roles]`, `[effectors]` and `[solver]` tables of a target's sidecar TOML (schema in
+    skeletons/humanoid.toml), checked; raises `JointMapError` naming the file when it cannot be
+    read or a table is not one. `stem`: the name when the file gives none (default: its stem)."""
+    path = Path(path)
+    stem = path.stem if stem is None else stem
     data = _read_toml(path)
     tables = {key: data.get(key, {}) for key in ("roles", "effectors", "solver")}
     for key, table in tables.items():

@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from .atomic import atomic_write
-from .errors import ParseError, ValidationError
+from .errors import InvariantError, ParseError
 
 
 class Support(IntEnum):
@@ -83,10 +83,10 @@ class RetargetResult:
 
     def __post_init__(self) -> None:
         if not (np.isfinite(self.fps) and self.fps > 0):
-            raise ValidationError("RetargetResult.fps", "a positive frame rate", repr(self.fps))
+            raise InvariantError("RetargetResult.fps", "a positive frame rate", repr(self.fps))
         qpos = _ro(self.qpos, float)
         if qpos.ndim != 2 or qpos.shape[0] < 1:
-            raise ValidationError("RetargetResult.qpos", "shape (F>=1, nq)", f"shape {qpos.shape}")
+            raise InvariantError("RetargetResult.qpos", "shape (F>=1, nq)", f"shape {qpos.shape}")
         f = qpos.shape[0]
         b = len(self.body_names)
         e = len(self.effector_names)
@@ -108,12 +108,12 @@ class RetargetResult:
         for name, (value, shape, dtype) in expected.items():
             arr = _ro(value, dtype)
             if arr.shape != shape:
-                raise ValidationError(f"RetargetResult.{name}", f"shape {shape}", f"shape {arr.shape}")
+                raise InvariantError(f"RetargetResult.{name}", f"shape {shape}", f"shape {arr.shape}")
             object.__setattr__(self, name, arr)
         for name in ("qpos", "body_pos", "body_quat"):
             arr = qpos if name == "qpos" else getattr(self, name)
             if not np.all(np.isfinite(arr)):
-                raise ValidationError(f"RetargetResult.{name}", "finite values", "NaN or infinite entries")
+                raise InvariantError(f"RetargetResult.{name}", "finite values", "NaN or infinite entries")
         object.__setattr__(self, "qpos", qpos)
         for name in ("joint_names", "body_names", "effector_names", "source_names"):
             object.__setattr__(self, name, tuple(str(x) for x in getattr(self, name)))
@@ -281,6 +281,6 @@ def load_npz(path: str | Path) -> RetargetResult:
             com_margin=get("com_margin"),
             info=info,
         )
-    except ValidationError as exc:  # shapes that do not agree across keys
+    except InvariantError as exc:  # shapes that do not agree across keys
         key = exc.what.rsplit(".", 1)[-1]
         raise ParseError(path, f"key {key!r}: expected {exc.expected}, got {exc.actual}") from None

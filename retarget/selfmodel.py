@@ -11,7 +11,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from .errors import ValidationError
+from .errors import InvariantError
 from .mjcf import KinematicTree
 from .skeleton import Motion, Skeleton
 
@@ -85,7 +85,7 @@ def qpos_to_motion(qpos: np.ndarray, tree: KinematicTree, template: Motion) -> M
     """Inverse of `motion_to_qpos`: a Motion on `template.skeleton` from self-model qpos (F, nq)."""
     qpos = np.asarray(qpos, float)
     if qpos.ndim != 2 or qpos.shape[1] != tree.nq:
-        raise ValidationError("qpos", f"shape (F, {tree.nq})", f"shape {qpos.shape}")
+        raise InvariantError("qpos", f"shape (F, {tree.nq})", f"shape {qpos.shape}")
     skel = template.skeleton
     rotations = np.tile([1.0, 0.0, 0.0, 0.0], (qpos.shape[0], skel.num_joints, 1))
     root = np.zeros((qpos.shape[0], 3))

@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import UnknownNameError, ValidationError
+from .errors import InvariantError, UnknownNameError
 
 
 def _frozen(array: np.ndarray, dtype=float) -> np.ndarray:
@@ -24,13 +24,13 @@ def _check_shape(what: str, array: np.ndarray, shape: tuple) -> None:
     ok = array.ndim == len(shape) and all(s is None or a == s for a, s in zip(array.shape, shape))
     if not ok:
         expected = "(" + ", ".join("N" if s is None else str(s) for s in shape) + ")"
-        raise ValidationError(what, f"shape {expected}", f"shape {array.shape}")
+        raise InvariantError(what, f"shape {expected}", f"shape {array.shape}")
 
 
 def _check_finite(what: str, array: np.ndarray) -> None:
     if not np.all(np.isfinite(array)):
         bad = int(np.count_nonzero(~np.isfinite(array)))
-        raise ValidationError(what, "finite values", f"{bad} NaN or infinite entries")
+        raise InvariantError(what, "finite values", f"{bad} NaN or infinite entries")
 
 
 @dataclass(frozen=True)
@@ -53,10 +53,10 @@ class Skeleton:
         object.__setattr__(self, "names", names)
         n = len(names)
         if n == 0:
-            raise ValidationError("Skeleton.names", "at least one joint", "none")
+            raise InvariantError("Skeleton.names", "at least one joint", "none")
         if len(set(names)) != n:
             dupes = sorted({x for x in names if names.count(x) > 1})
-            raise ValidationError("Skeleton.names", "unique names", f"duplicates {dupes}")
+            raise InvariantError("Skeleton.names", "unique names", f"duplicates {dupes}")
         parents = _frozen(self.parents, dtype=np.int64)
         offsets = _frozen(self.offsets)
         end_site = _frozen(
@@ -67,9 +67,9 @@ class Skeleton:
         _check_shape("Skeleton.end_site", end_site, (n,))
         _check_finite("Skeleton.offsets", offsets)
         if parents[0] != -1 or np.any(parents[1:] < 0):
-            raise ValidationError("Skeleton.parents", "one root at index 0 (-1)", str(parents.tolist()))
+            raise InvariantError("Skeleton.parents", "one root at index 0 (-1)", str(parents.tolist()))
         if np.any(parents[1:] >= np.arange(1, n)):
-            raise ValidationError("Skeleton.parents", "parents[j] < j", str(parents.tolist()))
+            raise InvariantError("Skeleton.parents", "parents[j] < j", str(parents.tolist()))
         object.__setattr__(self, "parents", parents)
         object.__setattr__(self, "offsets", offsets)
         object.__setattr__(self, "end_site", end_site)
@@ -119,13 +119,13 @@ class Motion:
     def __post_init__(self) -> None:
         fps = float(self.fps)
         if not np.isfinite(fps) or fps <= 0:
-            raise ValidationError("Motion.fps", "a positive frame rate", repr(self.fps))
+            raise InvariantError("Motion.fps", "a positive frame rate", repr(self.fps))
         object.__setattr__(self, "fps", fps)
         j = self.skeleton.num_joints
         root = _frozen(self.root_translation)
         rot = np.array(self.local_rotations, dtype=float)
         if root.ndim != 2 or root.shape[0] < 1:
-            raise ValidationError("Motion.root_translation", "shape (F>=1, 3)", f"shape {root.shape}")
+            raise InvariantError("Motion.root_translation", "shape (F>=1, 3)", f"shape {root.shape}")
         f = root.shape[0]
         _check_shape("Motion.root_translation", root, (f, 3))
         _check_shape("Motion.local_rotations", rot, (f, j, 4))
@@ -133,7 +133,7 @@ class Motion:
         _check_finite("Motion.local_rotations", rot)
         norms = np.linalg.norm(rot, axis=-1)
         if np.any(np.abs(norms - 1.0) > 1e-6):
-            raise ValidationError(
+            raise InvariantError(
                 "Motion.local_rotations", "unit quaternions", f"norms in [{norms.min()}, {norms.max()}]"
             )
         rot /= norms[..., None]

@@ -41,7 +41,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from .conventions import matrix_to_quat, quat_to_matrix
-from .errors import ValidationError
+from .errors import InvariantError
 from .hinges import compose, solve_hinge_angles
 from .kinematics import forward_kinematics_matrices
 from .mjcf import BALL, FREE, HINGE, KinematicTree, forward_kinematics as tree_fk
@@ -343,7 +343,7 @@ def transfer_rotations(motion: Motion, alignment: RestAlignment, tree: Kinematic
     motion: the (scaled) source clip on the skeleton `alignment` was computed for.
     """
     if motion.skeleton.names != alignment.source_names:
-        raise ValidationError("transfer_rotations motion", "the skeleton the alignment was computed for",
+        raise InvariantError("transfer_rotations motion", "the skeleton the alignment was computed for",
                               f"joints {list(motion.skeleton.names)[:5]}...")
     pairs = alignment.pairs
     src_pos, src_rot = forward_kinematics_matrices(motion)

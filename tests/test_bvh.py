@@ -9,7 +9,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from retarget.conventions import R_ZUP_FROM_YUP, quat_angle
-from retarget.errors import UnknownNameError, ValidationError
+from retarget.errors import InvariantError, UnknownNameError
 from retarget.io import load_clip
 from retarget.io.bvh import BvhClip, load_bvh, save_bvh, save_bvh_clip
 from retarget.kinematics import forward_kinematics
@@ -288,9 +288,9 @@ def test_writer_is_atomic_and_rejects_unwritable_skeletons(tmp_path):
     clip = load_bvh(DATA / "tiny_2joint_crlf.bvh")
     out = tmp_path / "keep.bvh"
     out.write_text("previous content")
-    with pytest.raises(ValidationError, match="channels"):
+    with pytest.raises(InvariantError, match="channels"):
         save_bvh(out, clip.skeleton, clip.motion, channels=[("Xposition",), ("Qrotation",), ()])
-    with pytest.raises(ValidationError, match="rotation order"):
+    with pytest.raises(InvariantError, match="rotation order"):
         save_bvh(out, clip.skeleton, clip.motion, rotation_order="ZZY")
     assert out.read_text() == "previous content"
     assert [p.name for p in tmp_path.iterdir()] == ["keep.bvh"]  # no temporary file left behind
@@ -308,7 +308,7 @@ def test_load_clip_dispatches_by_extension(tmp_path):
 def test_bad_options_are_rejected_before_reading():
     with pytest.raises(UnknownNameError, match="up axis"):
         load_bvh(DATA / "tiny_2joint_crlf.bvh", up="X")
-    with pytest.raises(ValidationError, match="scale"):
+    with pytest.raises(InvariantError, match="scale"):
         load_bvh(DATA / "tiny_2joint_crlf.bvh", scale=0.0)
 
 
@@ -317,7 +317,7 @@ def test_writer_rejects_end_sites_that_bvh_cannot_express(tmp_path):
 
     skeleton = Skeleton(("tip", "child"), np.array([-1, 0]), np.zeros((2, 3)), np.array([True, False]))
     motion = Motion(skeleton, 30, np.zeros((1, 3)), np.tile([1.0, 0, 0, 0], (1, 2, 1)))
-    with pytest.raises(ValidationError, match="End Site 'tip': expected a leaf below the root"):
+    with pytest.raises(InvariantError, match="End Site 'tip': expected a leaf below the root"):
         save_bvh(tmp_path / "x.bvh", skeleton, motion)
     assert not list(tmp_path.iterdir())
 

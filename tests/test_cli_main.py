@@ -7,11 +7,12 @@ import errno
 import os
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
 import retarget_cli.inspect_cmd as inspect_cmd
-from retarget.errors import ModelError, OutputWriteError
+from retarget.errors import InvariantError, ModelError, OutputWriteError, ValidationError
 from retarget_cli.main import (EXIT_BAD_INPUT, EXIT_WRITE_FAILED, SUBCOMMANDS, build_parser, main, one_line,
                                requested_command)
 
@@ -27,6 +28,10 @@ def test_one_line_joins_the_lines_of_a_message():
      "retarget inspect: error: m.xml: MuJoCo could not compile it: | line 1 | line 2"),
     (OutputWriteError("o.npz", "No space left on device"), EXIT_WRITE_FAILED,
      "retarget inspect: error: o.npz: cannot write: No space left on device; nothing was written"),
+    (InvariantError("qpos", "finite values", "NaN or infinite entries"), EXIT_BAD_INPUT,
+     "retarget inspect: error: qpos: expected finite values, got NaN or infinite entries"),
+    (ValidationError("fps", "a positive frame rate", "0.0"), EXIT_BAD_INPUT,  # the former name
+     "retarget inspect: error: fps: expected a positive frame rate, got 0.0"),
     (OSError(errno.EIO, os.strerror(errno.EIO), "/mnt/x.bvh"), EXIT_WRITE_FAILED,
      "retarget inspect: error: /mnt/x.bvh: Input/output error"),
 ])
@@ -88,3 +93,14 @@ def test_mistyped_command_lists_every_command(capsys):
     assert "invalid choice: 'runn'" in err
     for name in SUBCOMMANDS:
         assert name in err
+
+
+def test_an_invariant_broken_by_the_input_exits_2(tmp_path, capsys):
+    # An MCAP clip is Z-up by Foxglove's convention: asking for Y breaks the reader's invariant.
+    clip = Path(__file__).parent / "data" / "mixamo_free_frametransforms.mcap"
+    out = tmp_path / "x.npz"
+    assert main(["run", str(clip), "--up", "Y", "-o", str(out)]) == EXIT_BAD_INPUT
+    err = capsys.readouterr().err
+    assert err.splitlines() == ["retarget run: error: up axis of an MCAP clip: expected Z (Foxglove's convention), "
+                                "got 'Y'"]
+    assert not out.exists()

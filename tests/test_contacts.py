@@ -15,7 +15,7 @@ from retarget.contacts import (
     foot_skate,
     hysteresis,
 )
-from retarget.errors import ValidationError
+from retarget.errors import InvariantError
 
 GROUND = 0.37  # deliberately not zero: the ground must be estimated
 
@@ -112,17 +112,17 @@ def test_foot_skate_is_mean_horizontal_speed_in_contact():
 
 def test_bad_input_raises_validation_errors():
     heel, toe = rest_lift_rest()
-    with pytest.raises(ValidationError):
+    with pytest.raises(InvariantError):
         detect_contacts(heel[:, :2], toe, 120.0)
-    with pytest.raises(ValidationError):
+    with pytest.raises(InvariantError):
         detect_contacts(heel, toe[:-1], 120.0)
-    with pytest.raises(ValidationError):
+    with pytest.raises(InvariantError):
         detect_contacts(heel, toe, 0.0)
-    with pytest.raises(ValidationError):
+    with pytest.raises(InvariantError):
         ContactOptions(height_enter_m=0.05, height_exit_m=0.01)
     nan = heel.copy()
     nan[3, 2] = np.nan
-    with pytest.raises(ValidationError):
+    with pytest.raises(InvariantError):
         detect_contacts(nan, toe, 120.0)
 
 

@@ -3,7 +3,7 @@
 import pytest
 
 from ik_models import HUMANOID, chain_tip, chain_tree, humanoid_effectors
-from retarget.errors import UnknownNameError, ValidationError
+from retarget.errors import InvariantError, UnknownNameError
 from retarget.ik import SolverOptions
 from retarget.ik.plan import build_plan, model_arrays
 from retarget.mjcf import compile_mjcf
@@ -29,7 +29,7 @@ def test_reach_windows_intersect_ranges_and_unknown_names_fail():
     assert m.j_mhi[1] == pytest.approx(tree.jnt_range[1, 1])
     with pytest.raises(UnknownNameError, match="lj0"):
         model_arrays(tree, effs, SolverOptions(comfort_regions={"elbow": 0.1}))
-    with pytest.raises(ValidationError):
+    with pytest.raises(InvariantError):
         model_arrays(tree, effs, SolverOptions(reach_windows={"lj1": (4.0, 5.0)}))
 
 

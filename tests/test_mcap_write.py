@@ -14,10 +14,10 @@ from mcap.reader import make_reader
 from scipy.spatial.transform import Rotation
 
 from retarget import __version__
-from retarget.errors import ValidationError
+from retarget.errors import InvariantError, RetargetError, UsageError
 from retarget.io import mcap as rmcap
 from retarget.io.foxglove import guess_foot, local_from_world
-from retarget.io.mcap_write import json_schema_bytes
+from retarget.io.mcap_write import McapMotionWriter, json_schema_bytes
 from retarget.result import RetargetResult
 
 BODY_NAMES = ("world", "pelvis", "torso", "head", "left_thigh", "left_foot", "right_thigh", "right_foot")
@@ -271,7 +271,7 @@ def test_writer_is_atomic_on_error(tmp_path):
 
 def test_failed_write_leaves_no_file(tmp_path):
     path = tmp_path / "out.mcap"
-    with pytest.raises(ValidationError, match="validation"):
+    with pytest.raises(InvariantError, match="validation"):
         rmcap.write_result_mcap(path, make_result(), validation={"x": [1.0, 2.0]})
     assert list(tmp_path.iterdir()) == []
 
@@ -288,7 +288,7 @@ def test_clean_exit_leaves_only_the_file(tmp_path):
     ({"include_source": True}, "source_pos"),
 ])
 def test_bad_options_raise(tmp_path, kwargs, match):
-    with pytest.raises(ValidationError, match=match):
+    with pytest.raises(InvariantError, match=match):
         rmcap.write_result_mcap(tmp_path / "out.mcap", make_result(frames=2), **kwargs)
     assert list(tmp_path.iterdir()) == []
 
@@ -341,3 +341,11 @@ def test_metrics_carry_the_feet_measured_on_the_target_geometry(tmp_path, repo_d
             assert foot["clearance_mm"] == pytest.approx(0.0 if k < 5 else 20.0, abs=1e-6)
             assert foot["tilt_deg"] == pytest.approx(0.0, abs=1e-6)
             assert foot["skid_cm_s"] == pytest.approx(0.0, abs=1e-6)
+
+
+def test_writer_outside_its_with_block_is_a_usage_error(tmp_path):
+    writer = McapMotionWriter(tmp_path / "x.mcap")
+    with pytest.raises(UsageError, match="with"):
+        writer.write_json("/t", "foxglove.FrameTransforms", {"transforms": []}, 0)
+    assert issubclass(UsageError, RetargetError)
+    assert not (tmp_path / "x.mcap").exists()

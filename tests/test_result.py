@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from retarget.errors import ParseError, ValidationError
+from retarget.errors import InvariantError, ParseError
 from retarget.result import RetargetResult, Support, load_npz, save_npz
 
 
@@ -58,7 +58,7 @@ def test_arrays_are_read_only():
 
 def test_shape_mismatch_is_rejected_with_expected_and_actual():
     good = make_result()
-    with pytest.raises(ValidationError, match=r"body_pos: expected shape \(4, 3, 3\), got shape \(4, 2, 3\)"):
+    with pytest.raises(InvariantError, match=r"body_pos: expected shape \(4, 3, 3\), got shape \(4, 2, 3\)"):
         RetargetResult(**{**good.__dict__, "body_pos": np.zeros((4, 2, 3))})
 
 
@@ -66,7 +66,7 @@ def test_nan_qpos_is_rejected():
     good = make_result()
     qpos = np.array(good.qpos)
     qpos[1, 2] = np.nan
-    with pytest.raises(ValidationError, match="finite"):
+    with pytest.raises(InvariantError, match="finite"):
         RetargetResult(**{**good.__dict__, "qpos": qpos})
 
 

@@ -1,4 +1,4 @@
-"""Skeleton and Motion reject bad input with ValidationError; properties on random valid input."""
+"""Skeleton and Motion reject bad input with InvariantError; properties on random valid input."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from retarget.errors import UnknownNameError, ValidationError
+from retarget.errors import InvariantError, UnknownNameError
 from retarget.skeleton import Motion, Skeleton
 
 
@@ -50,7 +50,7 @@ def test_duplicate_names_are_rejected(tree, dup):
     assume(n >= 2)
     names = [f"n{i}" for i in range(n)]
     names[dup % (n - 1) + 1] = names[0]
-    with pytest.raises(ValidationError, match="unique names"):
+    with pytest.raises(InvariantError, match="unique names"):
         Skeleton(tuple(names), parents, offsets)
 
 
@@ -59,16 +59,16 @@ def test_duplicate_names_are_rejected(tree, dup):
     [([0, 0, 1], "one root"), ([-1, -1, 1], "one root"), ([-1, 2, 0], r"parents\[j\] < j"), ([-1, 0], "shape")],
 )
 def test_bad_parents_are_rejected(parents, match):
-    with pytest.raises(ValidationError, match=match):
+    with pytest.raises(InvariantError, match=match):
         Skeleton(("a", "b", "c"), np.array(parents), np.zeros((3, 3)))
 
 
 def test_bad_offsets_and_empty_skeletons_are_rejected():
-    with pytest.raises(ValidationError, match=r"shape \(3, 3\)"):
+    with pytest.raises(InvariantError, match=r"shape \(3, 3\)"):
         Skeleton(("a", "b", "c"), np.array([-1, 0, 1]), np.zeros((3, 2)))
-    with pytest.raises(ValidationError, match="finite"):
+    with pytest.raises(InvariantError, match="finite"):
         Skeleton(("a", "b", "c"), np.array([-1, 0, 1]), np.array([[0, 0, 0], [np.nan, 0, 0], [0, 0, 0]]))
-    with pytest.raises(ValidationError, match="at least one joint"):
+    with pytest.raises(InvariantError, match="at least one joint"):
         Skeleton((), np.array([], int), np.zeros((0, 3)))
 
 
@@ -96,7 +96,7 @@ def test_non_unit_quaternions_are_rejected(error, shrink):
     quats = identity(2, 3)
     # Shrinking w by exactly 2 gives -1, a unit quaternion again: scale the norm instead.
     quats[1, 2, 0] = 1 / (1 + error) if shrink else 1 + error
-    with pytest.raises(ValidationError, match="unit quaternions"):
+    with pytest.raises(InvariantError, match="unit quaternions"):
         Motion(chain(), 30, np.zeros((2, 3)), quats)
 
 
@@ -104,15 +104,15 @@ def test_non_unit_quaternions_are_rejected(error, shrink):
 def test_nan_and_inf_are_rejected_in_every_motion_array(bad):
     root = np.zeros((2, 3))
     root[1, 1] = bad
-    with pytest.raises(ValidationError, match="root_translation: expected finite"):
+    with pytest.raises(InvariantError, match="root_translation: expected finite"):
         Motion(chain(), 30, root, identity(2, 3))
     quats = identity(2, 3)
     quats[0, 1, 2] = bad
-    with pytest.raises(ValidationError, match="local_rotations: expected finite"):
+    with pytest.raises(InvariantError, match="local_rotations: expected finite"):
         Motion(chain(), 30, np.zeros((2, 3)), quats)
     trans = np.zeros((2, 3, 3))
     trans[1, 2, 0] = bad
-    with pytest.raises(ValidationError, match="local_translations: expected finite"):
+    with pytest.raises(InvariantError, match="local_translations: expected finite"):
         Motion(chain(), 30, np.zeros((2, 3)), identity(2, 3), trans)
 
 
@@ -128,13 +128,13 @@ def test_nan_and_inf_are_rejected_in_every_motion_array(bad):
     ],
 )
 def test_bad_motion_shapes_are_rejected(root, quats, trans, match):
-    with pytest.raises(ValidationError, match=match):
+    with pytest.raises(InvariantError, match=match):
         Motion(chain(), 30, root, quats, trans)
 
 
 @pytest.mark.parametrize("fps", [0, -30, np.nan, np.inf])
 def test_bad_frame_rates_are_rejected(fps):
-    with pytest.raises(ValidationError, match="positive frame rate"):
+    with pytest.raises(InvariantError, match="positive frame rate"):
         Motion(chain(), fps, np.zeros((1, 3)), identity(1, 3))
 
 

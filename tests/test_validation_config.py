@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from retarget.errors import ParseError, ValidationError
+from retarget.errors import InvariantError, ParseError
 from retarget.validation import KinematicThresholds, ValidationConfig, config_from_dict, load_config
 from retarget.validation.config import default_config_path
 
@@ -49,7 +49,7 @@ def test_unknown_names_list_the_valid_ones(table, words):
     {"rollout": {"control_every": 1.5}},
 ])
 def test_bad_values_are_rejected(table):
-    with pytest.raises(ValidationError):
+    with pytest.raises(InvariantError):
         config_from_dict(table)
 
 

@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import shutil
+
 import mujoco
 import pytest
 from validation_cases import MODELS, load
 
-from retarget.errors import ModelError, UnknownNameError
+from retarget.errors import JointMapError, ModelError, UnknownNameError
 from retarget.validation.feet import find_feet, name_side, roles_from_sidecar
+from retarget.validation.inputs import target_roles
 
 
 @pytest.mark.parametrize("name, side", [
@@ -59,3 +62,31 @@ def test_no_feet_is_a_model_error():
         '<mujoco><worldbody><body name="a"><freejoint/><geom size=".1"/></body></worldbody></mujoco>')
     with pytest.raises(ModelError, match="no feet"):
         find_feet(model)
+
+
+BROKEN_SIDECARS = {
+    "not TOML": "[roles\nleft_ankle = 'left_foot'\n",
+    "roles not a table": "roles = 'left_foot'\n",
+    "unknown role": "[roles]\nleft_heel_bone = 'left_foot'\n",
+}
+
+
+@pytest.mark.parametrize("text", BROKEN_SIDECARS.values(), ids=BROKEN_SIDECARS.keys())
+def test_broken_sidecar_is_an_error_naming_it(tmp_path, text):
+    model_path = tmp_path / "humanoid.xml"
+    shutil.copy(MODELS["humanoid"], model_path)
+    (tmp_path / "humanoid.toml").write_text(text, encoding="utf-8")
+    with pytest.raises(JointMapError, match="humanoid.toml"):
+        roles_from_sidecar(model_path)
+    # The roles validation uses: the broken file is reported, not replaced by feet from geometry.
+    with pytest.raises(JointMapError, match="humanoid.toml"):
+        target_roles(load("humanoid"), model_path)
+
+
+def test_model_without_sidecar_has_no_sidecar_roles(tmp_path):
+    model_path = tmp_path / "humanoid.xml"
+    shutil.copy(MODELS["humanoid"], model_path)
+    assert roles_from_sidecar(model_path) == {}
+    # the model's own roles (inferred, amended by the bundled sidecar of the same stem)
+    roles = target_roles(load("humanoid"), model_path)
+    assert (roles["left_ankle"], roles["right_ankle"]) == ("left_foot", "right_foot")

@@ -6,7 +6,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from retarget.errors import ValidationError
+from retarget.errors import InvariantError
 from retarget.validation.foot_geometry import (DRAG_CM_S, JUMP_RAD, TOUCH_M, hinge_jumps, hover, measure_feet,
                                                measure_source_feet)
 from validation_cases import FPS, FRAMES, MODELS, load, standing
@@ -180,9 +180,9 @@ def test_hinge_jumps_are_counted_with_the_source_step():
 
 def test_bad_input_is_named():
     model = load("humanoid")
-    with pytest.raises(ValidationError, match="qpos"):
+    with pytest.raises(InvariantError, match="qpos"):
         measure_feet(model, np.zeros((3, model.nq + 1)), FPS)
-    with pytest.raises(ValidationError, match="fps"):
+    with pytest.raises(InvariantError, match="fps"):
         measure_feet(model, standing(model, 3), 0.0)
-    with pytest.raises(ValidationError, match="heel_pos"):
+    with pytest.raises(InvariantError, match="heel_pos"):
         measure_source_feet(np.zeros((3, 3)), np.zeros((3, 3)), FPS)

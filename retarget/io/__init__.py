@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..errors import UnknownNameError, ValidationError
+from ..errors import InvariantError, UnknownNameError
 
 SUPPORTED_EXTENSIONS = (".bvh", ".mcap")
 
@@ -25,6 +25,6 @@ def load_clip(path: str | Path, **options):
 
         up = options.pop("up", None)
         if up is not None and up.upper() != "Z":
-            raise ValidationError("up axis of an MCAP clip", "Z (Foxglove's convention)", repr(up))
+            raise InvariantError("up axis of an MCAP clip", "Z (Foxglove's convention)", repr(up))
         return load_mcap(path, **options)
     raise UnknownNameError("clip file extension", suffix or str(path), SUPPORTED_EXTENSIONS)

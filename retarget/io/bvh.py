@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from ..errors import ValidationError
+from ..errors import InvariantError
 from ..skeleton import Motion, Skeleton
 from ..units import basis_to_zup, conjugate_quats, detect_unit, detect_up_axis, height_along, reference_poses
 from .bvh_read import POSITION_CHANNELS, RawBvh, read_bvh_raw
@@ -130,7 +130,7 @@ def load_bvh(path: str | Path, scale: float | None = None, up: str | None = None
     Raises `BvhParseError` (file and line) on malformed input.
     """
     if scale is not None and not (np.isfinite(scale) and scale > 0):
-        raise ValidationError("scale", "a positive number of metres per file unit", repr(scale))
+        raise InvariantError("scale", "a positive number of metres per file unit", repr(scale))
     if up is not None:
         up = up.upper()
         basis_to_zup(up)

@@ -17,7 +17,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from ..atomic import atomic_write_text
-from ..errors import ValidationError
+from ..errors import InvariantError
 from ..skeleton import Motion, Skeleton
 from ..units import basis_to_zup, conjugate_quats
 from .bvh_read import POSITION_CHANNELS, VALID_CHANNELS
@@ -30,7 +30,7 @@ ANGLE_DECIMALS = 6
 def _check_order(order: str, joint: str) -> str:
     order = order.upper()
     if len(order) != 3 or sorted(order) != ["X", "Y", "Z"]:
-        raise ValidationError(f"rotation order of {joint!r}", "a permutation of XYZ such as ZXY", repr(order))
+        raise InvariantError(f"rotation order of {joint!r}", "a permutation of XYZ such as ZXY", repr(order))
     return order
 
 
@@ -56,13 +56,13 @@ def default_channels(
 def _check_layout(skeleton: Skeleton, channels: Sequence[Sequence[str]]) -> tuple[tuple[str, ...], ...]:
     layout = tuple(tuple(c) for c in channels)
     if len(layout) != skeleton.num_joints:
-        raise ValidationError("channels", f"one channel list per joint ({skeleton.num_joints})", f"{len(layout)} lists")
+        raise InvariantError("channels", f"one channel list per joint ({skeleton.num_joints})", f"{len(layout)} lists")
     for name, chans, is_end in zip(skeleton.names, layout, skeleton.end_site):
         unknown = [c for c in chans if c not in VALID_CHANNELS]
         if unknown:
-            raise ValidationError(f"channels of {name!r}", f"names among {', '.join(VALID_CHANNELS)}", str(unknown))
+            raise InvariantError(f"channels of {name!r}", f"names among {', '.join(VALID_CHANNELS)}", str(unknown))
         if len(set(chans)) != len(chans) or (is_end and chans):
-            raise ValidationError(f"channels of {name!r}", "distinct channels, none on End Sites", str(list(chans)))
+            raise InvariantError(f"channels of {name!r}", "distinct channels, none on End Sites", str(list(chans)))
     return layout
 
 
@@ -87,11 +87,11 @@ def _hierarchy(skeleton: Skeleton, layout, offsets_file: np.ndarray, digits: int
         name = skeleton.names[j]
         if skeleton.end_site[j]:
             if depth == 0 or skeleton.children(j):
-                raise ValidationError(f"End Site {name!r}", "a leaf below the root", f"children {skeleton.children(j)}")
+                raise InvariantError(f"End Site {name!r}", "a leaf below the root", f"children {skeleton.children(j)}")
             lines.extend([f"{pad}End Site", f"{pad}{{", f"{pad}\t{offset(j)}", f"{pad}}}"])
             return
         if not name or any(ch.isspace() for ch in name) or name in "{}":
-            raise ValidationError("BVH joint name", "a name without whitespace", repr(name))
+            raise InvariantError("BVH joint name", "a name without whitespace", repr(name))
         order.append(j)
         keyword = "ROOT" if depth == 0 else "JOINT"
         lines.extend([f"{pad}{keyword} {name}", f"{pad}{{", f"{pad}\t{offset(j)}"])
@@ -145,12 +145,12 @@ def save_bvh(
     frame_time: seconds per frame written; None uses 1 / motion.fps.
     """
     if motion.skeleton.num_joints != skeleton.num_joints:
-        raise ValidationError("motion", f"{skeleton.num_joints} joints like the skeleton", str(motion.skeleton.num_joints))
+        raise InvariantError("motion", f"{skeleton.num_joints} joints like the skeleton", str(motion.skeleton.num_joints))
     if not (math.isfinite(scale_m) and scale_m > 0):
-        raise ValidationError("scale_m", "a positive number of metres per file unit", repr(scale_m))
+        raise InvariantError("scale_m", "a positive number of metres per file unit", repr(scale_m))
     frame_time = 1.0 / motion.fps if frame_time is None else float(frame_time)
     if not (math.isfinite(frame_time) and frame_time > 0):
-        raise ValidationError("frame_time", "a positive number of seconds", repr(frame_time))
+        raise InvariantError("frame_time", "a positive number of seconds", repr(frame_time))
     basis = basis_to_zup(up.upper())
     layout = default_channels(skeleton, motion, rotation_order) if channels is None else _check_layout(skeleton, channels)
     digits = max(0, math.ceil(-math.log10(POSITION_RESOLUTION_M / scale_m)))
@@ -158,7 +158,7 @@ def save_bvh(
     lines, order = _hierarchy(skeleton, layout, offsets_file, digits)
     values = np.concatenate(_columns(motion, layout, order, basis, scale_m) + [np.empty((motion.num_frames, 0))], axis=1)
     if values.shape[1] == 0:
-        raise ValidationError("channels", "at least one channel in the clip", "none")
+        raise InvariantError("channels", "at least one channel in the clip", "none")
     formats = [f"%.{ANGLE_DECIMALS if c.endswith('rotation') else digits}f" for j in order for c in layout[j]]
     row = " ".join(formats)
     lines += ["MOTION", f"Frames: {motion.num_frames}", f"Frame Time: {frame_time!r}"]

@@ -41,7 +41,7 @@ from mcap.writer import Writer as RawMcapWriter
 from mcap_protobuf.schema import register_schema
 
 from .. import __version__
-from ..errors import ValidationError
+from ..errors import InvariantError, UsageError
 from ..result import RetargetResult, Support
 from . import foxglove as fg
 
@@ -82,7 +82,7 @@ def _encoding(value: McapEncoding | str) -> McapEncoding:
         return McapEncoding(value)
     except ValueError:
         valid = ", ".join(e.value for e in McapEncoding)
-        raise ValidationError("MCAP encoding", f"one of {valid}", repr(value)) from None
+        raise InvariantError("MCAP encoding", f"one of {valid}", repr(value)) from None
 
 
 class McapMotionWriter:
@@ -146,16 +146,16 @@ class McapMotionWriter:
         known = self._channels.get(topic)
         if known is not None:
             if known[1] != schema_name:
-                raise ValidationError(f"MCAP topic {topic}", f"messages of {known[1]}", schema_name)
+                raise InvariantError(f"MCAP topic {topic}", f"messages of {known[1]}", schema_name)
             return known[0]
         if self._writer is None:
-            raise RuntimeError("McapMotionWriter used outside its `with` block")
+            raise UsageError("McapMotionWriter used outside its `with` block")
         if encoding is McapEncoding.PROTOBUF:
             schema_id = register_schema(self._writer, message_type)
             message_encoding = MessageEncoding.Protobuf
         else:
             if schema_name not in _JSON_SCHEMA_FILES:
-                raise ValidationError(f"MCAP topic {topic} (JSON)", f"a message with a bundled JSON schema "
+                raise InvariantError(f"MCAP topic {topic} (JSON)", f"a message with a bundled JSON schema "
                                       f"({', '.join(_JSON_SCHEMA_FILES)})", schema_name)
             schema_id = self._writer.register_schema(
                 name=schema_name, encoding=SchemaEncoding.JSONSchema, data=json_schema_bytes(schema_name)
@@ -209,7 +209,7 @@ def _check_validation(validation: dict | None, num_frames: int) -> dict[str, lis
     for name, values in validation.items():
         values = list(np.asarray(values).tolist()) if isinstance(values, np.ndarray) else list(values)
         if len(values) != num_frames:
-            raise ValidationError(f"validation[{name!r}]", f"{num_frames} per-frame values", f"{len(values)}")
+            raise InvariantError(f"validation[{name!r}]", f"{num_frames} per-frame values", f"{len(values)}")
         out[str(name)] = values
     return out
 
@@ -294,7 +294,7 @@ def _support_name(code: int) -> str:
     try:
         return Support(code).name
     except ValueError:
-        raise ValidationError("RetargetResult.support", "codes 0..3 (retarget.result.Support)", str(code)) from None
+        raise InvariantError("RetargetResult.support", "codes 0..3 (retarget.result.Support)", str(code)) from None
 
 
 def _jsonable(value):
@@ -362,11 +362,11 @@ def write_result_mcap(
         metrics (None: measured here on `result.target_model` when that file is readable).
     """
     if int(start_time_ns) < 0:
-        raise ValidationError("start_time_ns", "a time >= 0 [ns]", str(start_time_ns))
+        raise InvariantError("start_time_ns", "a time >= 0 [ns]", str(start_time_ns))
     if include_source and result.source_pos is None:
-        raise ValidationError("include_source", "a result with source_pos", "a result without source data")
+        raise InvariantError("include_source", "a result with source_pos", "a result without source data")
     if include_source and not np.all(np.isfinite(result.source_pos)):
-        raise ValidationError("RetargetResult.source_pos", "finite values", "NaN or infinite entries")
+        raise InvariantError("RetargetResult.source_pos", "finite values", "NaN or infinite entries")
     encoding = _encoding(encoding)
     frames = result.num_frames
     checked_validation = _check_validation(validation, frames)

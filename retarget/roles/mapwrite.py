@@ -12,6 +12,7 @@ import json
 from collections.abc import Mapping
 
 from .. import __version__
+from ..errors import JointMapError
 
 
 def toml_string(text: str) -> str:
@@ -30,7 +31,7 @@ def _value(value) -> str:
         return "[" + ", ".join(_value(v) for v in value) + "]"
     if isinstance(value, Mapping):
         return "{ " + ", ".join(f"{k} = {_value(v)}" for k, v in value.items()) + " }"
-    raise TypeError(f"no TOML form for {value!r}")
+    raise JointMapError(f"no TOML form for {value!r} (expected a string, number, boolean, list or table)")
 
 
 def _comment(text: str) -> list[str]:

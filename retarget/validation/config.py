@@ -12,7 +12,7 @@ import tomllib
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 
-from ..errors import ParseError, ValidationError
+from ..errors import InvariantError, ParseError
 
 
 def _check_positive(owner: object, names: tuple[str, ...], allow_zero: bool = False) -> None:
@@ -22,14 +22,14 @@ def _check_positive(owner: object, names: tuple[str, ...], allow_zero: bool = Fa
         ok = ok and (value >= 0 if allow_zero else value > 0)
         if not ok:
             kind = "a number >= 0" if allow_zero else "a number > 0"
-            raise ValidationError(f"{type(owner).__name__}.{name}", kind, repr(value))
+            raise InvariantError(f"{type(owner).__name__}.{name}", kind, repr(value))
 
 
 def _check_fraction(owner: object, names: tuple[str, ...]) -> None:
     for name in names:
         value = getattr(owner, name)
         if not (isinstance(value, (int, float)) and 0.0 <= value <= 1.0):
-            raise ValidationError(f"{type(owner).__name__}.{name}", "a fraction in [0, 1]", repr(value))
+            raise InvariantError(f"{type(owner).__name__}.{name}", "a fraction in [0, 1]", repr(value))
 
 
 @dataclass(frozen=True)
@@ -85,7 +85,7 @@ class DynamicThresholds:
         for name, low in (("smoothing_polyorder", 1), ("cone_edges", 3)):
             value = getattr(self, name)
             if not (isinstance(value, int) and not isinstance(value, bool) and value >= low):
-                raise ValidationError(f"DynamicThresholds.{name}", f"an integer >= {low}", repr(value))
+                raise InvariantError(f"DynamicThresholds.{name}", f"an integer >= {low}", repr(value))
 
 
 @dataclass(frozen=True)
@@ -132,10 +132,10 @@ class RolloutSettings:
         _check_fraction(self, ("min_tracked_fraction", "max_saturated_fraction"))
         every = self.control_every
         if not (isinstance(every, int) and not isinstance(every, bool) and every >= 1):
-            raise ValidationError("RolloutSettings.control_every", "an integer >= 1", repr(every))
+            raise InvariantError("RolloutSettings.control_every", "an integer >= 1", repr(every))
         for name in ("enabled", "assist"):
             if not isinstance(getattr(self, name), bool):
-                raise ValidationError(f"RolloutSettings.{name}", "true or false", repr(getattr(self, name)))
+                raise InvariantError(f"RolloutSettings.{name}", "true or false", repr(getattr(self, name)))
 
 
 @dataclass(frozen=True)

@@ -9,7 +9,6 @@ left = +Y as in MuJoCo's convention of facing +X).
 from __future__ import annotations
 
 import re
-import tomllib
 from pathlib import Path
 
 import mujoco
@@ -60,18 +59,18 @@ def _depth(model: mujoco.MjModel, body: int) -> int:
 
 
 def roles_from_sidecar(model_path: str | Path | None) -> dict[str, str]:
-    """`[roles]` of the TOML beside an MJCF (`humanoid.xml` -> `humanoid.toml`), or {}."""
+    """`[roles]` of the sidecar TOML beside an MJCF (`humanoid.xml` -> `humanoid.toml`); {} when
+    there is none. A sidecar that cannot be read raises `JointMapError` naming the file (read
+    as `retarget run` reads it): a broken file must not silently become feet guessed from the
+    geometry."""
     if not model_path:
         return {}
     sidecar = Path(model_path).with_suffix(".toml")
     if not sidecar.is_file():
         return {}
-    try:
-        table = tomllib.loads(sidecar.read_text(encoding="utf-8"))
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError):
-        return {}
-    roles = table.get("roles", {})
-    return {str(k): str(v) for k, v in roles.items()} if isinstance(roles, dict) else {}
+    from ..jointmap import read_sidecar  # the role machinery is not needed to find feet by name
+
+    return dict(read_sidecar(sidecar).roles)
 
 
 def find_feet(model: mujoco.MjModel, roles: dict[str, str] | None = None) -> tuple[int, int]:

@@ -38,7 +38,7 @@ import mujoco
 import numpy as np
 
 from ..contacts import contact_phases, estimate_ground_height
-from ..errors import ModelError, ValidationError
+from ..errors import InvariantError, ModelError
 from .feet import find_feet, subtree_bodies
 from .geometry import GeomPoints
 
@@ -192,11 +192,11 @@ def _geom_nearest(model: mujoco.MjModel, qpos: np.ndarray, geoms: np.ndarray):
 def _check_motion(qpos: np.ndarray, fps: float, nq: int) -> tuple[np.ndarray, float]:
     qpos = np.asarray(qpos, float)
     if qpos.ndim != 2 or qpos.shape[0] < 1 or qpos.shape[1] != nq:
-        raise ValidationError("qpos", f"shape (F>=1, nq={nq})", f"shape {qpos.shape}")
+        raise InvariantError("qpos", f"shape (F>=1, nq={nq})", f"shape {qpos.shape}")
     if not np.all(np.isfinite(qpos)):
-        raise ValidationError("qpos", "finite values", "NaN or infinite entries")
+        raise InvariantError("qpos", "finite values", "NaN or infinite entries")
     if not (np.isfinite(fps) and fps > 0):
-        raise ValidationError("fps", "a positive frame rate", repr(fps))
+        raise InvariantError("fps", "a positive frame rate", repr(fps))
     return qpos, float(fps)
 
 
@@ -253,14 +253,14 @@ def measure_source_feet(heel_pos: np.ndarray, toe_pos: np.ndarray, fps: float,
     toe = np.asarray(toe_pos, float)
     for what, arr in (("heel_pos", heel), ("toe_pos", toe)):
         if arr.ndim != 3 or arr.shape[1:] != (2, 3) or arr.shape[0] < 1:
-            raise ValidationError(what, "shape (F>=1, 2, 3) [m] (left, right)", f"shape {arr.shape}")
+            raise InvariantError(what, "shape (F>=1, 2, 3) [m] (left, right)", f"shape {arr.shape}")
         if not np.all(np.isfinite(arr)):
-            raise ValidationError(what, "finite positions", "NaN or infinite entries")
+            raise InvariantError(what, "finite positions", "NaN or infinite entries")
     if heel.shape != toe.shape:
-        raise ValidationError("toe_pos", f"shape {heel.shape} like heel_pos", f"shape {toe.shape}")
+        raise InvariantError("toe_pos", f"shape {heel.shape} like heel_pos", f"shape {toe.shape}")
     fps = float(fps)
     if not (np.isfinite(fps) and fps > 0):
-        raise ValidationError("fps", "a positive frame rate", repr(fps))
+        raise InvariantError("fps", "a positive frame rate", repr(fps))
     points = np.stack([heel, toe], axis=2)  # (F, 2 feet, 2 points, 3)
     ground = estimate_ground_height(points.reshape(points.shape[0], -1, 3))
     level = np.maximum(np.percentile(points[..., 2], planted_percentile, axis=0), ground)  # (2, 2)
@@ -290,7 +290,7 @@ def hover(result: FootMeasure, source: FootMeasure, limit_m: float = 0.01) -> di
     `limit_m` above the floor: their count, share of the source's touching foot-frames, and the
     highest such clearance [mm]."""
     if result.touching.shape != source.touching.shape:
-        raise ValidationError("source measure", f"shape {result.touching.shape}", f"shape {source.touching.shape}")
+        raise InvariantError("source measure", f"shape {result.touching.shape}", f"shape {source.touching.shape}")
     high = source.touching & (result.clearance_m > limit_m)
     return {"frames": int(high.sum()),
             "share": round(float(high.sum()) / max(int(source.touching.sum()), 1), 4),
@@ -321,7 +321,7 @@ def hinge_jumps(model: mujoco.MjModel, qpos: np.ndarray, source_step_rad: np.nda
     frame, joint = np.nonzero(steps > JUMP_RAD)
     source = None if source_step_rad is None else np.asarray(source_step_rad, float)
     if source is not None and source.shape != (qpos.shape[0] - 1,):
-        raise ValidationError("source_step_rad", f"shape ({qpos.shape[0] - 1},)", f"shape {source.shape}")
+        raise InvariantError("source_step_rad", f"shape ({qpos.shape[0] - 1},)", f"shape {source.shape}")
     order = np.argsort(steps[frame, joint])[::-1][:WORST_LISTED]
     largest = [{"frame": int(frame[i]), "joint": names[joint[i]], "step_rad": round(float(steps[frame[i], joint[i]]), 4),
                 "source_step_rad": None if source is None else round(float(source[frame[i]]), 4)} for i in order]

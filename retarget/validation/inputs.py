@@ -61,7 +61,9 @@ def target_roles(model: mujoco.MjModel, path: Path, map_path: str | Path | None 
     """Roles of the target as `retarget run` sees them: inferred from the model, amended by its
     sidecar and by the `[target]` table of `map_path` (see `retarget.jointmap.load_target_map`).
     A map that cannot be applied is an error; without a map, a model whose roles cannot be
-    inferred falls back to the sidecar's `[roles]` (the foot search does the rest)."""
+    inferred falls back to the sidecar's `[roles]` (the foot search does the rest). A sidecar
+    that cannot be read is an error either way (`JointMapError` naming it), never feet guessed
+    from the geometry."""
     from ..jointmap import load_target_map
 
     tree = KinematicTree.from_model(model, str(path.resolve()))
