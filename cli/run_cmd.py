@@ -11,6 +11,7 @@ from retarget.pipeline import retarget_clip
 from retarget.progress import progress_reporting
 from retarget.resources import sample_path
 from retarget.summary import format_summary
+from retarget.validation.verdict import Verdict
 from retarget.warmup import warm_up_solver
 
 from .main import add_command
@@ -45,12 +46,12 @@ def validation_payload(result, target, map_path=None, assist: bool = False, phys
     result is still written). With `physics_output`, the rollout's simulated motion is written
     there too."""
     from retarget.errors import RetargetError
-    from retarget.validation import ValidationConfig, per_frame_metrics, to_json, validate_result
+    from retarget.validation import ValidationConfig, Verdict, per_frame_metrics, to_json, validate_result
 
     try:
         report, facts = validate_result(result, target, ValidationConfig().with_assist(assist), map_path=map_path)
     except RetargetError as exc:
-        return {"verdict": "error", "error": str(exc)}, None
+        return {"verdict": Verdict.ERROR.value, "error": str(exc)}, None
     if physics_output is not None:
         from .validate_cmd import write_physics_output
 
@@ -91,6 +92,6 @@ def run(args) -> int:
                   + (f" ({', '.join(summary['validation'].get('failed', []))})"
                      if summary["validation"].get("failed") else "")
                   + (f" ({summary['validation']['error']})" if "error" in summary["validation"] else ""))
-    if args.validate and summary["validation"]["verdict"] != "pass":
+    if args.validate and summary["validation"]["verdict"] != Verdict.PASS:
         return 1
     return 0

@@ -4,10 +4,14 @@ from __future__ import annotations
 
 import json
 
+import dataclasses
+
 import numpy as np
+import pytest
 from validation_cases import FPS, load, planted, standing
 
-from retarget.validation import ValidationConfig, to_json, validate
+from retarget.errors import InvariantError
+from retarget.validation import ValidationConfig, Verdict, to_json, validate
 
 
 def test_json_has_verdict_every_check_and_no_nan():
@@ -34,7 +38,21 @@ def test_skipped_rollout_is_reported_as_skipped():
     report = validate(model, standing(model, 10), FPS, planted(10), ValidationConfig().without_rollout())
     rollout = [c for c in to_json(report)["checks"] if c["name"] == "rollout"][0]
     assert rollout["skipped"] and rollout["passed"]
-    assert report.rollout is None and report.verdict == "pass"
+    assert report.rollout is None and report.verdict is Verdict.PASS and report.passed
+
+
+def test_verdict_is_an_enum_whose_json_is_the_plain_string():
+    model = load("humanoid")
+    report = validate(model, standing(model, 10), FPS, planted(10), ValidationConfig().without_rollout())
+    payload = to_json(report, per_frame=False)
+    assert type(payload["verdict"]) is str and payload["verdict"] == "pass"
+    assert json.loads(json.dumps(payload))["verdict"] == "pass"
+    assert f"{Verdict.FAIL}" == "fail" and Verdict("fail") is Verdict.FAIL
+    failed = dataclasses.replace(report, verdict="fail")  # a plain string is taken as the enum
+    assert failed.verdict is Verdict.FAIL and not failed.passed
+    for wrong in ("error", "passed", None):
+        with pytest.raises(InvariantError, match="ValidationReport.verdict"):
+            dataclasses.replace(report, verdict=wrong)
 
 
 def test_per_frame_metrics_are_one_value_per_frame():

@@ -22,6 +22,7 @@ from ..pipeline import RunOptions, retarget_clip
 from ..resources import skeleton_path
 from .targets import target_for
 from .manifest import file_sha256
+from ..validation.verdict import Verdict
 
 
 class Status:
@@ -134,7 +135,7 @@ def process_clip(job: ClipJob) -> dict:
         out_dir = Path(job.out_dir)
         record["outputs"] = {Path(final).relative_to(out_dir).as_posix(): file_sha256(tmp)
                              for tmp, final in zip(staged, job.outputs)}
-        failed = job.validate and record["validation"] != "pass"
+        failed = job.validate and record["validation"] != Verdict.PASS
         record["status"] = Status.FAILED_VALIDATION if failed else Status.OK
         if failed:
             record["message"] = "validation failed: " + ", ".join(record["validation_failed"])

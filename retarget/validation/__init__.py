@@ -16,7 +16,7 @@ _EXPORTS = {
     "ValidationConfig": ".config", "config_from_dict": ".config", "load_config": ".config",
     "load_result_file": ".inputs", "resolve_target": ".inputs", "validate_result": ".inputs",
     "validate": ".pipeline", "ValidationReport": ".report", "per_frame_metrics": ".report",
-    "to_json": ".report", "Check": ".verdict",
+    "to_json": ".report", "Check": ".verdict", "Verdict": ".verdict",
 }
 
 
@@ -32,5 +32,5 @@ __all__ = [
     "Check", "DynamicThresholds", "KinematicThresholds", "RolloutSettings", "ValidationConfig",
     "ValidationReport", "config_from_dict", "load_config", "load_result_file", "per_frame_metrics",
     "resolve_target",
-    "to_json", "validate", "validate_result",
+    "to_json", "validate", "validate_result", "Verdict",
 ]

@@ -7,14 +7,14 @@ import time
 import mujoco
 import numpy as np
 
-from ..errors import ValidationError
+from ..errors import InvariantError
 from .config import ValidationConfig
 from .dynamic import dynamic_checks, smooth_derivatives
 from .kinematic import kinematic_checks, kinematic_pass
 from .prepared import prepare
 from .report import ValidationReport
 from .rollout import run_rollout
-from .verdict import checks
+from .verdict import Verdict, checks
 
 
 def validate(model: mujoco.MjModel, qpos: np.ndarray, fps: float, contacts: np.ndarray | None = None,
@@ -29,15 +29,15 @@ def validate(model: mujoco.MjModel, qpos: np.ndarray, fps: float, contacts: np.n
     config = config or ValidationConfig()
     qpos = np.asarray(qpos, dtype=float)
     if qpos.ndim != 2 or qpos.shape[0] < 1 or qpos.shape[1] != model.nq:
-        raise ValidationError("qpos", f"shape (F>=1, nq={model.nq})", f"shape {qpos.shape}")
+        raise InvariantError("qpos", f"shape (F>=1, nq={model.nq})", f"shape {qpos.shape}")
     if not np.all(np.isfinite(qpos)):
-        raise ValidationError("qpos", "finite values", "NaN or infinite entries")
+        raise InvariantError("qpos", "finite values", "NaN or infinite entries")
     if not (np.isfinite(fps) and fps > 0):
-        raise ValidationError("fps", "a positive frame rate", repr(fps))
+        raise InvariantError("fps", "a positive frame rate", repr(fps))
     if contacts is not None:
         contacts = np.asarray(contacts, dtype=bool)
         if contacts.shape != (qpos.shape[0], 2):
-            raise ValidationError("contacts", f"shape ({qpos.shape[0]}, 2)", f"shape {contacts.shape}")
+            raise InvariantError("contacts", f"shape ({qpos.shape[0]}, 2)", f"shape {contacts.shape}")
 
     seconds = {}
     start = time.perf_counter()
@@ -60,7 +60,7 @@ def validate(model: mujoco.MjModel, qpos: np.ndarray, fps: float, contacts: np.n
     found = checks(kin, dyn, roll, config, free_root=prep.has_free_root)
     failed = tuple(c.name for c in found if not c.passed)
     return ValidationReport(
-        verdict="fail" if failed else "pass", failed=failed, checks=found,
+        verdict=Verdict.of(found), failed=failed, checks=found,
         frames=int(qpos.shape[0]), fps=float(fps),
         feet=(prep.body_names[prep.feet[0]], prep.body_names[prep.feet[1]]),
         kinematic=kin, dynamic=dyn, rollout=roll, seconds=seconds,

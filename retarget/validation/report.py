@@ -9,7 +9,8 @@ import numpy as np
 from .dynamic import DynamicReport
 from .kinematic import KinematicReport
 from .rollout import RolloutReport
-from .verdict import Check
+from ..errors import InvariantError
+from .verdict import Check, Verdict
 
 REPORT_VERSION = 1
 
@@ -18,13 +19,13 @@ REPORT_VERSION = 1
 class ValidationReport:
     """Everything `validate` found about one clip on one model.
 
-    verdict: "pass" or "fail"; failed: names of the failed checks; checks: every check with its
+    verdict: `Verdict.PASS` or `Verdict.FAIL` (a plain "pass"/"fail" is converted); failed: names of the failed checks; checks: every check with its
     reason. kinematic / dynamic / rollout: per-frame arrays and summary figures of each family
     (dynamic is None for a motion that was not analysed dynamically, rollout None when skipped).
     feet: (left, right) body names; frames, fps [1/s]; seconds: wall time of each pass [s].
     """
 
-    verdict: str
+    verdict: Verdict
     failed: tuple[str, ...]
     checks: tuple[Check, ...]
     frames: int
@@ -37,12 +38,13 @@ class ValidationReport:
     model: dict
 
     def __post_init__(self) -> None:
-        if self.verdict not in ("pass", "fail"):
-            raise ValueError(f"verdict must be 'pass' or 'fail', got {self.verdict!r}")
+        if self.verdict not in (Verdict.PASS, Verdict.FAIL):
+            raise InvariantError("ValidationReport.verdict", "'pass' or 'fail'", repr(self.verdict))
+        object.__setattr__(self, "verdict", Verdict(self.verdict))
 
     @property
     def passed(self) -> bool:
-        return self.verdict == "pass"
+        return self.verdict is Verdict.PASS
 
 
 def _clean(value):
@@ -68,7 +70,7 @@ def to_json(report: ValidationReport, per_frame: bool = True) -> dict:
     kin = report.kinematic
     out = {
         "report_version": REPORT_VERSION,
-        "verdict": report.verdict,
+        "verdict": report.verdict.value,
         "failed": list(report.failed),
         "checks": [{"name": c.name, "passed": c.passed, "skipped": c.skipped, "reason": c.reason}
                    for c in report.checks],

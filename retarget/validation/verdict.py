@@ -2,12 +2,32 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass
+from enum import StrEnum
+from typing import TYPE_CHECKING
 
-from .config import ValidationConfig
-from .dynamic import DynamicReport
-from .kinematic import KinematicReport
-from .rollout import RolloutReport
+if TYPE_CHECKING:  # annotations only: `Verdict` is imported where the physics stack is not
+    from .config import ValidationConfig
+    from .dynamic import DynamicReport
+    from .kinematic import KinematicReport
+    from .rollout import RolloutReport
+
+
+class Verdict(StrEnum):
+    """The outcome of a validation. Its value is the string the JSON summaries and the batch
+    CSV carry ("pass", "fail", "error"), and it compares equal to that string."""
+
+    PASS = "pass"
+    FAIL = "fail"
+    #: The validation could not run (`retarget run --validate` on a result it cannot check);
+    #: never the verdict of a `ValidationReport`.
+    ERROR = "error"
+
+    @classmethod
+    def of(cls, found: Iterable["Check"]) -> "Verdict":
+        """FAIL when any check failed, else PASS."""
+        return cls.FAIL if any(not c.passed for c in found) else cls.PASS
 
 
 @dataclass(frozen=True)
