@@ -47,11 +47,20 @@ def quat_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return (ra * rb).as_quat(scalar_first=True).reshape(a.shape)
 
 
-def quat_angle(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Angle [rad] of the rotation between (..., 4) quaternions a and b, in [0, pi]."""
-    a, b = np.broadcast_arrays(np.asarray(a, float), np.asarray(b, float))
-    dot = np.abs(np.sum(a * b, axis=-1)) / (
-        np.linalg.norm(a, axis=-1) * np.linalg.norm(b, axis=-1)
-    )
-    return 2.0 * np.arccos(np.clip(dot, 0.0, 1.0))
+def quat_angle(a: np.ndarray, b: np.ndarray | None = None) -> np.ndarray:
+    """Angle [rad] in [0, pi] of the rotation between (..., 4) quaternions a and b, or of the
+    rotation `a` itself when `b` is None: 2 acos(|a . b| / (|a| |b|)). Neither needs unit
+    length; a zero quaternion counts as a half turn (never NaN).
+
+    The one numpy form of the quaternion angle; the compiled kernels use `ik.rotmath.quat_angle`.
+    """
+    a = np.asarray(a, float)
+    if b is None:
+        dot = np.abs(a[..., 0])
+        norm = np.linalg.norm(a, axis=-1)
+    else:
+        a, b = np.broadcast_arrays(a, np.asarray(b, float))
+        dot = np.abs(np.sum(a * b, axis=-1))
+        norm = np.linalg.norm(a, axis=-1) * np.linalg.norm(b, axis=-1)
+    return 2.0 * np.arccos(np.clip(dot / np.maximum(norm, 1e-12), 0.0, 1.0))
 

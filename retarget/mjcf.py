@@ -15,7 +15,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from .conventions import quat_multiply
+from .conventions import quat_angle, quat_multiply
 from .errors import ModelError, UnknownNameError
 from .resources import skeleton_path
 
@@ -471,7 +471,5 @@ def joint_limit_excess(model, qpos: np.ndarray) -> np.ndarray:
         if jtype in (HINGE, SLIDE):
             excess[:, j] = np.maximum(lo - qpos[:, adr], qpos[:, adr] - hi)
         elif jtype == BALL:
-            quat = qpos[:, adr:adr + 4]
-            w = np.abs(quat[:, 0]) / np.maximum(np.linalg.norm(quat, axis=1), 1e-12)
-            excess[:, j] = 2.0 * np.arccos(np.clip(w, 0.0, 1.0)) - hi
+            excess[:, j] = quat_angle(qpos[:, adr:adr + 4]) - hi
     return np.maximum(excess, 0.0)

@@ -87,3 +87,17 @@ def test_local_translations_replace_offsets():
     np.testing.assert_allclose(
         positions[:, 2], positions[:, 1] + np.einsum("fab,fb->fa", rotations[:, 1], moved[:, 2]), atol=1e-12
     )
+
+
+def test_quat_angle_of_one_rotation_and_between_two():
+    from scipy.spatial.transform import Rotation
+
+    rng = np.random.default_rng(3)
+    rot = Rotation.random(200, random_state=rng)
+    quat = rot.as_quat(scalar_first=True) * rng.uniform(0.5, 2.0, (200, 1))  # any length
+    np.testing.assert_allclose(quat_angle(quat), rot.magnitude(), atol=1e-7)
+    other = Rotation.random(200, random_state=rng)
+    np.testing.assert_allclose(quat_angle(quat, other.as_quat(scalar_first=True)),
+                               (other.inv() * rot).magnitude(), atol=1e-7)
+    assert quat_angle(np.array([0.0, 0.0, 1.0, 0.0])) == pytest.approx(np.pi)  # a half turn
+    assert quat_angle(np.zeros(4)) == pytest.approx(np.pi)  # degenerate, but never NaN
