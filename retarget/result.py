@@ -31,7 +31,9 @@ class Support(IntEnum):
     PELVIS = 0  # flight: no foot planted
     LEFT = 1
     RIGHT = 2
-    BOTH = 3  # double support: the foot planted first is the base, the other is held by the top-priority effector
+    # Double support: the foot planted first is the base (left on a tie, see planting.plan_support),
+    # the other is held by the top-priority effector.
+    BOTH = 3
 
 
 def _ro(a, dtype=None) -> np.ndarray:

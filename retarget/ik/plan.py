@@ -22,6 +22,28 @@ from .reroot import ancestors, base_tables, dof_path, subtree_mask
 #: Stand-in for an unlimited range end (finite so that range arithmetic never makes inf - inf).
 UNLIMITED = 1e9
 
+#: The model, the effectors and the options as flat arrays (B bodies, J joints, E effectors; body 0
+#: is the world; frames and quaternions as in `KinematicTree`).
+#: b_parent (B,) int parent body (-1 for the world); b_pos (B, 3) body origin in the parent frame
+#:   [m]; b_mat (B, 3, 3) body rotation in the parent frame; b_jntadr, b_jntnum (B,) int first joint
+#:   and joint count of each body.
+#: free_jnt: int index of the root free joint, -1 for a fixed base; free_body: int its body (0
+#:   without one); free_sub (S,) int bodies that move with the free joint (its body's subtree).
+#: j_type (J,) int FREE/BALL/SLIDE/HINGE; j_body (J,) int owning body; j_qadr (J,) int qpos address;
+#:   j_axis (J, 3) axis in the body frame (unit); j_pos (J, 3) anchor in the body frame [m];
+#:   j_q0 (J,) hinge/slide reference value qpos0 [rad or m] (0 for ball/free).
+#: j_lo, j_hi (J,) the range the solver keeps to [rad or m]: the MJCF range, narrowed by the reach
+#:   windows, +-UNLIMITED when unlimited (ball/free: +-UNLIMITED); the clip driver's bounded
+#:   re-solve narrows them in place and restores them. j_mlo, j_mhi (J,): the MJCF range alone
+#:   (no kernel reads them). j_limited (J,) bool.
+#: j_twist_axis (J, 3) ball twist axis in the body frame (unit, towards the first child body);
+#:   j_swing_max, j_twist_max, j_total_max (J,) ball swing / twist / total angle limits [rad], pi
+#:   when unlimited. j_comfort (J,) comfort distance [m] (0: none): the joint rests while every
+#:   effector it serves is closer to its target.
+#: e_body (E,) int effector body; e_point (E, 3) effector point in the body frame [m]; e_weight (E,)
+#:   relative weight; e_level (E,) int priority level, 0 first (all 0 for equal priorities);
+#:   e_ow (E,) orientation weight (0: position only); e_tol (E,) position tolerance [m].
+#: nlevels: int number of priority levels (>= 1).
 ModelArrays = namedtuple("ModelArrays", [
     "b_parent", "b_pos", "b_mat", "b_jntadr", "b_jntnum",
     "free_jnt", "free_body", "free_sub",
@@ -30,6 +52,18 @@ ModelArrays = namedtuple("ModelArrays", [
     "e_body", "e_point", "e_weight", "e_level", "e_ow", "e_tol", "nlevels",
 ])
 
+#: Re-rooting tables for the S distinct base bodies of a clip (slot s solves with bases[s] fixed;
+#: see `reroot.base_tables`; J joints, E effectors, L priority levels).
+#: base_body (S,) int the base body of each slot. side (S, J) int +1 when the joint moves its child
+#:   side, -1 when it lies between the base and the root and moves the root side.
+#: moves (S, J, E) bool the joint physically moves the effector; infl (S, J, E) bool the joint may
+#:   serve the effector (moves it and is within its link limit).
+#: lev_order (S, L, J) int the joints a sweep updates for each level, in update order (first
+#:   lev_len[s, l] entries valid); lev_len (S, L) int.
+#: mdof (S, J, J) int the joints whose world axis/anchor joint j's update moves (first mdof_len[s, j]
+#:   entries valid); mdof_len (S, J) int.
+#: knee, hip (E,) int the knee-like hinge and the joint before it of each effector's chain for the
+#:   two-bone initialisation, -1 when none (or two_bone_init is off).
 Plan = namedtuple("Plan", [
     "base_body", "side", "moves", "infl", "lev_order", "lev_len", "mdof", "mdof_len", "knee", "hip",
 ])
