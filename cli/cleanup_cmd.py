@@ -10,7 +10,7 @@ from retarget.atomic import check_distinct, check_writable
 from retarget.cleanup import cleanup_file
 from retarget.errors import OutputPathError
 from retarget.progress import progress_reporting
-from retarget.warmup import warm_up_solver
+from retarget.warmup import warm_up_on_stderr
 
 from .main import add_command
 from .options import add_reader_options
@@ -39,7 +39,7 @@ def run(args) -> int:
     with progress_reporting(sys.stderr, args.json, "retarget cleanup"):
         out = cleanup_file(args.clip, args.output, scale=args.scale, up=args.up,
                            map_path=str(args.map) if args.map else None,
-                           before_solve=lambda: warm_up_solver(sys.stderr))
+                           before_solve=warm_up_on_stderr)
     if args.json:
         print(json.dumps(out.summary))
         return 0

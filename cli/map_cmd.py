@@ -82,8 +82,9 @@ def run(args: argparse.Namespace) -> int:
             raise RetargetError(f"{args.output}: a map is a .toml file, got {args.output.suffix or 'no extension'!r}")
         if args.clip is not None and Path(args.clip).resolve() == args.output.resolve():
             raise RetargetError(f"{args.output}: the output would overwrite the clip")
+    notes: list[str] = []
     if args.bundled is not None:
-        text, notes = bundled_text(args.bundled), []
+        text = bundled_text(args.bundled)
     elif args.clip is None:
         raise RetargetError("give a CLIP to infer its map, or --bundled NAME to print a bundled one")
     else:

@@ -12,7 +12,7 @@ from retarget.progress import progress_reporting
 from retarget.resources import sample_path
 from retarget.summary import format_summary
 from retarget.validation.verdict import Verdict
-from retarget.warmup import warm_up_solver
+from retarget.warmup import warm_up_on_stderr
 
 from .main import add_command
 from .options import (add_physics_options, add_reader_options, add_run_options, physics_output_path,
@@ -71,7 +71,7 @@ def run(args) -> int:
     validating = args.validate or physics_path is not None or args.assist
     with progress_reporting(sys.stderr, args.json, "retarget run"):
         # Compiled once the inputs are known good, outside the summary's "solved in" figure.
-        run_out = retarget_clip(args.clip, options, before_solve=lambda: warm_up_solver(sys.stderr))
+        run_out = retarget_clip(args.clip, options, before_solve=warm_up_on_stderr)
     summary = dict(run_out.summary)
     per_frame = None
     if validating:

@@ -48,7 +48,10 @@ def _new_file_mode(path: Path) -> int:
 def atomic_write_text(path: str | Path, text: str) -> None:
     """Write `text` as UTF-8 to `path` atomically, line ends exactly as given."""
     data = text.encode("utf-8")
-    atomic_write(path, lambda stream: stream.write(data))
+    def write(stream: BinaryIO) -> None:
+        stream.write(data)
+
+    atomic_write(path, write)
 
 
 def _nearest_existing(path: Path) -> Path:
@@ -92,9 +95,9 @@ def _same_file(a: Path, b: Path) -> bool:
 def check_distinct(outputs: Sequence[str | Path], inputs: Iterable[str | Path] = ()) -> None:
     """Raise `OutputPathError` when an output is given twice or is one of the inputs (it would
     overwrite the clip being read)."""
-    outputs = [Path(p) for p in outputs]
-    for k, path in enumerate(outputs):
-        for earlier in outputs[:k]:
+    paths = [Path(p) for p in outputs]
+    for k, path in enumerate(paths):
+        for earlier in paths[:k]:
             if _same_file(path, earlier):
                 raise OutputPathError(path, f"given twice as an output (also as {earlier})")
         for source in inputs:

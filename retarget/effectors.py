@@ -7,6 +7,7 @@ inside the limb's reach and swing feet above the floor.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -103,7 +104,7 @@ def _sole(outline: np.ndarray | FootSole) -> FootSole:
     return FootSole(np.asarray(outline, float), np.zeros(len(outline)))
 
 
-def sole_heights(outlines: list[np.ndarray | FootSole], rest_quat: np.ndarray) -> np.ndarray:
+def sole_heights(outlines: Sequence[np.ndarray | FootSole], rest_quat: np.ndarray) -> np.ndarray:
     """Height of each foot body above its lowest point in the rest orientation [m]."""
     return np.array([-float(sole_clearance(np.zeros((1, 3)), q[None], outline)[0])
                      for outline, q in zip(outlines, rest_quat)])
@@ -161,8 +162,8 @@ def reanchored_target(src_pos: np.ndarray, body_pos: np.ndarray, src: Motion, so
             continue
         anchor_joint = role_joint(src, source_map, anchor)
         anchor_body = tree.body(target_map.roles[anchor])
-        source_length = np.linalg.norm(source_rest[joint] - source_rest[anchor_joint])
-        target_length = np.linalg.norm(target_rest_pos[body] - target_rest_pos[anchor_body])
+        source_length = float(np.linalg.norm(source_rest[joint] - source_rest[anchor_joint]))
+        target_length = float(np.linalg.norm(target_rest_pos[body] - target_rest_pos[anchor_body]))
         # Only an anchor whose span the scaling matched keeps the target reachable.
         if abs(source_length - target_length) <= ANCHOR_LENGTH_TOLERANCE * max(target_length, 1e-6):
             return body_pos[:, anchor_body] + (src_pos[:, joint] - src_pos[:, anchor_joint])
@@ -239,7 +240,7 @@ def _near(mask: np.ndarray, frames: int) -> np.ndarray:
 def effector_targets(effectors: list[Effector], src: Motion, src_pos: np.ndarray, body_pos: np.ndarray,
                      body_quat: np.ndarray, plan: SupportPlan, source_map: SourceMap, tree: KinematicTree,
                      target_map: TargetMap, ankles: list[int], foot_bodies: list[int],
-                     blend_frames: int, outlines: list[np.ndarray],
+                     blend_frames: int, outlines: Sequence[np.ndarray | FootSole],
                      swing_clearance: np.ndarray | None = None,
                      toe_points: list[np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Targets (F, E, 3), orientations (F, E, 4) and the on/off mask (F, E) of every effector.

@@ -53,7 +53,7 @@ def result_to_motion(result: RetargetResult, tree: KinematicTree) -> Motion:
     parents = [-1] + [index[int(tree.body_parent[b])] for b in bodies[1:]]
     skeleton = Skeleton(
         names=tuple(tree.body_names[b] for b in bodies),
-        parents=parents,
+        parents=np.array(parents, dtype=np.int64),
         offsets=np.array([np.zeros(3)] + [tree.body_pos[b] for b in bodies[1:]]),
     )
     world = Rotation.from_quat(result.body_quat[:, bodies].reshape(-1, 4), scalar_first=True)

@@ -386,9 +386,9 @@ def resolve_source_map(source: Motion | Skeleton | Sequence[str], map_path: str 
         _amend_source_roles(roles, evidence, convention, names)
         name, path = convention.name, convention.path
         unsure = tuple(r for r in unsure if r in roles and r not in convention.stated)
-    missing = [role for role in REQUIRED_ROLES if role not in roles]
-    if missing:
-        raise JointMapError(missing_roles_message(missing, names, path), found=names)
+    unmapped = [role for role in REQUIRED_ROLES if role not in roles]
+    if unmapped:
+        raise JointMapError(missing_roles_message(unmapped, names, path), found=names)
     ordered = {role: roles[role] for role in ROLES if role in roles}
     return SourceMap(name, path, ordered, {r: evidence.get(r, "") for r in ordered}, unsure, warnings)
 

@@ -105,6 +105,13 @@ class KinematicTree:
         except ValueError:
             raise UnknownNameError("site", name, self.site_names) from None
 
+    def compiled_model(self) -> mujoco.MjModel:
+        """The compiled `MjModel`; raises `ModelError` for a tree built without one."""
+        if self.model is None:
+            raise ModelError("this kinematic tree has no compiled MuJoCo model (build it with "
+                             "KinematicTree.from_model)")
+        return self.model
+
     def root_free_joint(self) -> int | None:
         """Index of the free joint of the first moving body, or None for a fixed-base model."""
         free = np.flatnonzero(self.jnt_type == FREE)
@@ -377,7 +384,7 @@ def prepare_target(path: str | Path, up: str | None = None, floor: bool = False)
         free_added = True
         model = _compile(spec, path)
     detected = up is None
-    if detected:
+    if up is None:
         up = detect_up_axis(model) or "+Z"
     rotated = up != "+Z"
     if rotated:
@@ -433,9 +440,7 @@ def forward_kinematics(tree: KinematicTree, qpos: np.ndarray) -> tuple[np.ndarra
     qpos = np.atleast_2d(np.asarray(qpos, dtype=float))
     if qpos.shape[-1] != tree.nq:
         raise ModelError(f"qpos has {qpos.shape[-1]} entries per frame, the model has nq={tree.nq}")
-    if tree.model is None:
-        raise ModelError("this kinematic tree has no compiled MuJoCo model (build it with KinematicTree.from_model)")
-    model = tree.model
+    model = tree.compiled_model()
     data = mujoco.MjData(model)
     frames = qpos.shape[0]
     xpos = np.empty((frames, model.nbody, 3))

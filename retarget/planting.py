@@ -105,11 +105,10 @@ def plan_support(contacts: np.ndarray, foot_pos: np.ndarray, foot_quat: np.ndarr
     planted_quat = np.full((frames, 2, 4), np.nan)
     phase_start = np.full((frames, 2), -1)
     phases = (contact_phases(contacts[:, 0]), contact_phases(contacts[:, 1]))
-    flatten = rest_height_m is not None and rest_quat is not None
     for foot in range(2):
         for start, end in phases[foot]:
             seen = Rotation.from_quat(foot_quat[start:end, foot], scalar_first=True)
-            if flatten:
+            if rest_height_m is not None and rest_quat is not None:  # flat on the floor at rest height
                 rest = Rotation.from_quat(rest_quat[foot], scalar_first=True)
                 yaw = _yaw(seen * rest.inv())
                 mean_yaw = np.arctan2(np.sin(yaw).mean(), np.cos(yaw).mean())
@@ -175,8 +174,8 @@ def blend_toward_planted(target_pos: np.ndarray, target_quat: np.ndarray, plan: 
     window = max(int(blend_frames), 1)
     for n, (start, end) in enumerate(phases):
         anchor_pos, anchor_quat = plan.planted_pos[start, foot], plan.planted_quat[start, foot]
-        previous = phases[n - 1][1] if n > 0 else None
-        stepped = previous is not None and start - previous <= 2 * window
+        previous = phases[n - 1][1] if n > 0 else -1
+        stepped = n > 0 and start - previous <= 2 * window
         if stepped:
             gap = np.arange(previous, start)  # a step: from the previous plant to this one
             before_pos, before_quat = plan.planted_pos[previous - 1, foot], plan.planted_quat[previous - 1, foot]

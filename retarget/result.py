@@ -18,6 +18,7 @@ import zlib
 from dataclasses import dataclass, field
 from enum import IntEnum
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -92,7 +93,7 @@ class RetargetResult:
         f = qpos.shape[0]
         b = len(self.body_names)
         e = len(self.effector_names)
-        expected = {
+        expected: dict[str, tuple[np.ndarray | None, tuple[int, ...], Any]] = {
             "body_parents": (self.body_parents, (b,), np.int64),
             "body_pos": (self.body_pos, (f, b, 3), float),
             "body_quat": (self.body_quat, (f, b, 4), float),
@@ -127,7 +128,7 @@ class RetargetResult:
 
 def save_npz(path: str | Path, result: RetargetResult) -> None:
     """Write `result` as NPZ, atomically (temporary file, then rename)."""
-    arrays = dict(
+    arrays: dict[str, Any] = dict(
         fps=np.float64(result.fps),
         qpos=result.qpos,
         joint_names=np.array(result.joint_names, dtype=str),

@@ -24,7 +24,8 @@ TRUNK_ROLES = ("pelvis", "spine", "chest", "neck", "head")
 
 
 class HasRoles(Protocol):
-    roles: Mapping[str, str]
+    @property
+    def roles(self) -> Mapping[str, str]: ...
 
 
 @dataclass(frozen=True)

@@ -32,7 +32,7 @@ def skeleton_spec(skeleton: Skeleton, offsets: np.ndarray | None = None, model_n
     spec.option.timestep = 0.002
     spec.worldbody.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[20, 20, 0.1],
                             contype=1, conaffinity=1)
-    bodies = []
+    bodies: list[mujoco.MjsBody] = []
     for j, name in enumerate(skeleton.names):
         parent = skeleton.parents[j]
         container = spec.worldbody if parent < 0 else bodies[parent]
@@ -51,8 +51,8 @@ def skeleton_spec(skeleton: Skeleton, offsets: np.ndarray | None = None, model_n
                                     fromto=np.concatenate([np.zeros(3), offsets[j]]), density=500,
                                     contype=0, conaffinity=0)
             has_geom[parent] = True
-    for j in np.flatnonzero(~has_geom):
-        bodies[j].add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[BONE_RADIUS_M, 0, 0], density=500,
+    for bare in np.flatnonzero(~has_geom):
+        bodies[bare].add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[BONE_RADIUS_M, 0, 0], density=500,
                            contype=0, conaffinity=0)
     return spec
 

@@ -46,7 +46,7 @@ class Skeleton:
     names: tuple[str, ...]
     parents: np.ndarray
     offsets: np.ndarray
-    end_site: np.ndarray = field(default=None)  # type: ignore[assignment]
+    end_site: np.ndarray = field(default=None)  # type: ignore[arg-type]  # None: no end sites (zeros)
 
     def __post_init__(self) -> None:
         names = tuple(str(n) for n in self.names)

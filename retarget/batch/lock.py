@@ -18,9 +18,11 @@ import socket
 import time
 from datetime import datetime, timezone
 from pathlib import Path
+from types import ModuleType
 
 from ..errors import RetargetError
 
+fcntl: ModuleType | None
 try:
     import fcntl
 except ImportError:  # Windows

@@ -13,7 +13,7 @@ from .. import __version__
 from .job import Status
 from ..atomic import atomic_write_text
 
-LEADING_COLUMNS = ("clip", "status", "previous_status", "frames", "fps", "time_s", "frames_per_s",
+LEADING_COLUMNS: tuple[str, ...] = ("clip", "status", "previous_status", "frames", "fps", "time_s", "frames_per_s",
                    "skate_left_source_cm_s", "skate_left_result_cm_s",
                    "skate_right_source_cm_s", "skate_right_result_cm_s")
 #: Foot figures from the result's geometry (`validation.foot_geometry`), the tool's beside the
@@ -134,7 +134,7 @@ TABLE_HEADER = ("clip", "status", "frames", "time s", "frames/s", "skate L src->
 def table_rows(records: Sequence[dict]) -> list[tuple[str, ...]]:
     """One row per clip: skate in the scaled source -> retargeted, and the worst effector's
     median and p95 error."""
-    rows = []
+    rows: list[tuple[str, ...]] = []
     for r in records:
         status = r.get("status", "")
         if status == Status.SKIPPED:

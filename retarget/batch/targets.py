@@ -19,9 +19,7 @@ MAX_TARGETS = 8
 _targets: dict[tuple, LoadedTarget] = {}
 
 
-def _stamp(path: str | Path | None) -> tuple | None:
-    if path is None:
-        return None
+def _stamp(path: str | Path) -> tuple:
     path = Path(path)
     try:
         stat = path.stat()
@@ -33,8 +31,10 @@ def _stamp(path: str | Path | None) -> tuple | None:
 def target_for(target: str | Path, up: str | None, map_path: str | Path | None) -> LoadedTarget:
     """`pipeline.load_target(target, up, map_path)`, loaded once per process."""
     target = Path(target)
-    key = (_stamp(target), up, _stamp(map_path))
-    if key[0][1] is None or key[2] is not None and key[2][1] is None:
+    target_stamp = _stamp(target)
+    map_stamp = _stamp(map_path) if map_path is not None else None
+    key = (target_stamp, up, map_stamp)
+    if target_stamp[1] is None or map_stamp is not None and map_stamp[1] is None:
         return load_target(target, up, map_path)  # a missing file: the usual error, nothing cached
     if key not in _targets:
         if len(_targets) >= MAX_TARGETS:

@@ -180,7 +180,7 @@ def _two_bone_pairs(tree: KinematicTree, m: ModelArrays, root: int) -> tuple[np.
     for e in range(ne):
         chain = [j for j, s in dof_path(tree, root, int(m.e_body[e])) if s > 0]
         p_eff = xpos[m.e_body[e]] + xmat[m.e_body[e]] @ m.e_point[e]
-        best = 0.0
+        best: float | np.floating = 0.0
         for i in range(1, len(chain)):
             j = chain[i]
             if m.j_type[j] != HINGE or m.j_hi[j] - m.j_lo[j] < 1.5:

@@ -85,10 +85,10 @@ class Effector:
                "None or an integer >= 1", self.link_limit)
 
 
-def _frozen_mapping(value: Mapping | None, what: str, pair: bool) -> tuple:
+def _frozen_mapping(value: Mapping | tuple | None, what: str, pair: bool) -> tuple:
     if value is None:
         return ()
-    items = []
+    items: list[tuple[str, object]] = []
     for name, v in dict(value).items():
         if pair:
             lo, hi = (float(x) for x in v)

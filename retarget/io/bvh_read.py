@@ -21,6 +21,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import NoReturn
 
 import numpy as np
 
@@ -147,10 +148,14 @@ class _Hierarchy:
 
     def _offset(self, index: int, name: str) -> None:
         self.tok.expect("OFFSET", f"in {name!r}")
-        self.offsets[index] = tuple(self.tok.number(f"in the OFFSET of {name!r}") for _ in range(3))
+        self.offsets[index] = self._three(f"in the OFFSET of {name!r}")
         item = self.tok.peek()
         if item is not None and _is_number(item[0]):
-            self.rest_rotations[index] = tuple(self.tok.number(f"in the OFFSET rotation of {name!r}") for _ in range(3))
+            self.rest_rotations[index] = self._three(f"in the OFFSET rotation of {name!r}")
+
+    def _three(self, where: str) -> tuple[float, float, float]:
+        x, y, z = (self.tok.number(where) for _ in range(3))
+        return x, y, z
 
     def _joint(self, parent: int) -> None:
         """The joint whose name comes next and everything inside it, with an explicit stack of
@@ -294,14 +299,15 @@ def _motion_values(path: str, lines: list[str], start: int, frames: int, width: 
     text = " ".join(line for _, line in rows)
     try:
         values = np.array(text.split(), dtype=float)
+        readable = True
     except ValueError:
-        values = None
-    if values is None or not np.all(np.abs(values) <= MAX_ABS_VALUE):  # also False for NaN
+        readable = False
+    if not readable or not np.all(np.abs(values) <= MAX_ABS_VALUE):  # also False for NaN
         _raise_bad_value(path, rows)
     return values.reshape(frames, width)
 
 
-def _raise_bad_value(path: str, rows: list[tuple[int, str]]) -> None:
+def _raise_bad_value(path: str, rows: list[tuple[int, str]]) -> NoReturn:
     for number, line in rows:
         for tok in line.split():
             try:

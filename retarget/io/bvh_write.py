@@ -42,7 +42,7 @@ def default_channels(
     moving = np.zeros(skeleton.num_joints, bool)
     if motion.local_translations is not None:
         moving = np.any(np.abs(motion.local_translations - skeleton.offsets) > 1e-12, axis=(0, 2))
-    layout = []
+    layout: list[tuple[str, ...]] = []
     for j, name in enumerate(skeleton.names):
         if skeleton.end_site[j]:
             layout.append(())

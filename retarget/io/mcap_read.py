@@ -68,10 +68,10 @@ try:  # mcap decompresses chunks with zstandard when it is installed
     from zstandard import ZstdError as _ZstdError
     from zstandard import frame_content_size
 except ImportError:  # pragma: no cover - without zstandard, mcap refuses zstd chunks itself
-    class _ZstdError(Exception):
+    class _ZstdError(Exception):  # type: ignore[no-redef]
         pass
 
-    def frame_content_size(data: bytes) -> int:
+    def frame_content_size(data: bytes) -> int:  # type: ignore[misc]
         return -1
 
 #: What the mcap library and its decompressors raise on damaged bytes (lz4 raises RuntimeError,
@@ -168,8 +168,10 @@ def _scan(path: str, stream: BinaryIO, size: int, topic: str | None, complete_en
     complete_end: the file ends with the MCAP magic (else a damage is reported as a cut).
     """
     scan = _Scan()
-    stream = _ClampedReader(stream, size)
-    reader = StreamReader(stream, emit_chunks=True, validate_crcs=True, record_size_limit=size)
+    clamped = _ClampedReader(stream, size)
+    # _ClampedReader is a file as far as StreamReader goes (read, tell).
+    reader = StreamReader(clamped, emit_chunks=True, validate_crcs=True,  # type: ignore[arg-type]
+                          record_size_limit=size)
     data_ended = False
 
     def take(record) -> None:
@@ -312,6 +314,8 @@ def _decoder(path: str, scan: _Scan, channel: Channel) -> Callable[[bytes], list
         decode = DecoderFactory().decoder_for(channel.message_encoding, schema)
     except (McapError, DecodeError, TypeError, ValueError, KeyError) as exc:
         raise McapReadError(path, f"topic {channel.topic!r}: unreadable protobuf schema {schema.name} ({exc})") from None
+    if decode is None:
+        raise McapReadError(path, f"topic {channel.topic!r}: no protobuf decoder for schema {schema.name}")
     return lambda data: _protobuf_transforms(decode(data))
 
 

@@ -32,6 +32,7 @@ from functools import cache
 from importlib import resources
 from pathlib import Path
 from types import TracebackType
+from typing import BinaryIO
 
 import numpy as np
 from google.protobuf.message import Message
@@ -100,7 +101,7 @@ class McapMotionWriter:
         self.encoding = _encoding(encoding)
         self._chunk_size = chunk_size
         self._writer: RawMcapWriter | None = None
-        self._handle = None
+        self._handle: BinaryIO | None = None
         self._tmp: Path | None = None
         self._channels: dict[str, tuple[int, str]] = {}
 
@@ -108,10 +109,10 @@ class McapMotionWriter:
         self.path.parent.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(prefix=f".{self.path.name}.", suffix=".tmp", dir=self.path.parent)
         self._tmp = Path(tmp)
-        self._handle = os.fdopen(fd, "wb")
+        self._handle = handle = os.fdopen(fd, "wb")
         try:
             self._writer = RawMcapWriter(
-                self._handle,
+                handle,
                 chunk_size=self._chunk_size,
                 compression=CompressionType.ZSTD,
                 index_types=IndexType.ALL,
@@ -129,9 +130,11 @@ class McapMotionWriter:
             self._discard()
             return
         try:
-            self._writer.finish()
-            self._handle.close()
-            os.replace(self._tmp, self.path)
+            self._live().finish()
+            if self._handle is not None:
+                self._handle.close()
+            if self._tmp is not None:
+                os.replace(self._tmp, self.path)
         except BaseException:
             self._discard()
             raise
@@ -148,20 +151,19 @@ class McapMotionWriter:
             if known[1] != schema_name:
                 raise InvariantError(f"MCAP topic {topic}", f"messages of {known[1]}", schema_name)
             return known[0]
-        if self._writer is None:
-            raise UsageError("McapMotionWriter used outside its `with` block")
+        writer = self._live()
         if encoding is McapEncoding.PROTOBUF:
-            schema_id = register_schema(self._writer, message_type)
+            schema_id = register_schema(writer, message_type)
             message_encoding = MessageEncoding.Protobuf
         else:
             if schema_name not in _JSON_SCHEMA_FILES:
                 raise InvariantError(f"MCAP topic {topic} (JSON)", f"a message with a bundled JSON schema "
                                       f"({', '.join(_JSON_SCHEMA_FILES)})", schema_name)
-            schema_id = self._writer.register_schema(
+            schema_id = writer.register_schema(
                 name=schema_name, encoding=SchemaEncoding.JSONSchema, data=json_schema_bytes(schema_name)
             )
             message_encoding = MessageEncoding.JSON
-        channel_id = self._writer.register_channel(topic=topic, message_encoding=message_encoding,
+        channel_id = writer.register_channel(topic=topic, message_encoding=message_encoding,
                                                    schema_id=schema_id)
         self._channels[topic] = (channel_id, schema_name)
         return channel_id
@@ -174,13 +176,19 @@ class McapMotionWriter:
             data = message.SerializeToString()
         else:
             data = _json_bytes(fg.message_to_json(message))
-        self._writer.add_message(channel_id=channel_id, log_time=time_ns, publish_time=time_ns, data=data)
+        self._live().add_message(channel_id=channel_id, log_time=time_ns, publish_time=time_ns, data=data)
 
     def write_json(self, topic: str, schema_name: str, payload: dict, time_ns: int) -> None:
         """Write `payload` as JSON on `topic` with the bundled JSON schema `schema_name`."""
         channel_id = self._channel(topic, schema_name, McapEncoding.JSON)
-        self._writer.add_message(channel_id=channel_id, log_time=time_ns, publish_time=time_ns,
+        self._live().add_message(channel_id=channel_id, log_time=time_ns, publish_time=time_ns,
                                  data=_json_bytes(payload))
+
+    def _live(self) -> RawMcapWriter:
+        """The open writer; raises `UsageError` outside the `with` block."""
+        if self._writer is None:
+            raise UsageError("McapMotionWriter used outside its `with` block")
+        return self._writer
 
 
 def _json_bytes(payload: dict) -> bytes:
@@ -332,12 +340,12 @@ def _info(result: RetargetResult) -> dict:
     }
 
 
-def _source_tree(result: RetargetResult):
-    """Frame ids and world-axis translations of the source skeleton (identity rotations)."""
+def _source_tree(result: RetargetResult, pos: np.ndarray):
+    """Frame ids and world-axis translations of the source skeleton (identity rotations);
+    pos: (F, Js, 3) the result's source joint positions, world [m]."""
     names = [SOURCE_FRAME_PREFIX + n for n in result.source_names]
     parents = np.asarray(result.source_parents, dtype=np.int64)
     parent_ids = [fg.WORLD_FRAME if p < 0 else names[p] for p in parents]
-    pos = result.source_pos
     parent_pos = np.where((parents >= 0)[None, :, None], pos[:, np.maximum(parents, 0)], 0.0)
     return parent_ids, names, pos - parent_pos, parents
 
@@ -363,9 +371,10 @@ def write_result_mcap(
     """
     if int(start_time_ns) < 0:
         raise InvariantError("start_time_ns", "a time >= 0 [ns]", str(start_time_ns))
-    if include_source and result.source_pos is None:
+    source_pos = result.source_pos if include_source else None
+    if include_source and source_pos is None:
         raise InvariantError("include_source", "a result with source_pos", "a result without source data")
-    if include_source and not np.all(np.isfinite(result.source_pos)):
+    if source_pos is not None and not np.all(np.isfinite(source_pos)):
         raise InvariantError("RetargetResult.source_pos", "finite values", "NaN or infinite entries")
     encoding = _encoding(encoding)
     frames = result.num_frames
@@ -376,10 +385,8 @@ def write_result_mcap(
     world_pos = result.body_pos[:, bodies]
     translations, rotations = fg.local_from_world(parents_in_list, world_pos, result.body_quat[:, bodies])
     feet = _planted_bodies(result, bodies)
-    source = _source_tree(result) if include_source else None
-    identity = None
-    if source is not None:
-        identity = np.tile([1.0, 0.0, 0.0, 0.0], (len(source[1]), 1))
+    source = _source_tree(result, source_pos) if source_pos is not None else None
+    identity = np.tile([1.0, 0.0, 0.0, 0.0], (len(source[1]), 1)) if source is not None else np.zeros((0, 4))
 
     with McapMotionWriter(path, encoding) as writer:
         writer.write_json(INFO_TOPIC, INFO_SCHEMA, _info(result), times[0])
@@ -392,7 +399,7 @@ def write_result_mcap(
                     planted[body] = True
             scene = fg.skeleton_scene(
                 time_ns, world_pos[k], parents_in_list, planted, result.effector_targets[k],
-                source_pos=None if source is None else result.source_pos[k],
+                source_pos=None if source_pos is None else source_pos[k],
                 source_parents=None if source is None else source[3],
             )
             writer.write(SKELETON_TOPIC, scene, time_ns)

@@ -14,6 +14,7 @@ Keys (F frames, H hinge/slide joints in qpos order, B bodies of the model withou
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any, BinaryIO
 
 import numpy as np
 from scipy.spatial.transform import Rotation
@@ -62,5 +63,9 @@ def _angular_velocity(quat: np.ndarray, dt: float) -> np.ndarray:
 
 def save_tracking_npz(path: str | Path, tree: KinematicTree, qpos: np.ndarray, fps: float) -> None:
     """Write the tracking layout to `path` atomically."""
-    arrays = tracking_arrays(tree, qpos, fps)
-    atomic_write(path, lambda stream: np.savez(stream, **arrays))
+    arrays: dict[str, Any] = tracking_arrays(tree, qpos, fps)
+
+    def write(stream: BinaryIO) -> None:
+        np.savez(stream, **arrays)
+
+    atomic_write(path, write)

@@ -15,7 +15,7 @@ def describe_target(path: str | Path, up: str | None = None, map_path: str | Pat
     """JSON-ready description of a target: degrees of freedom, height, mass, feet, the role table
     with the evidence of each role, the effector points, and what loading did to the model."""
     tree, prep = prepare_tree(path, up)
-    model = tree.model
+    model = tree.compiled_model()
     target = load_target_map(tree, map_path, model)
     data = mujoco.MjData(model)
     mujoco.mj_kinematics(model, data)

@@ -85,8 +85,8 @@ class InferredRoles:
 class _Tree:
     """Parents, children and first-frame geometry of a skeleton (indices in file order)."""
 
-    def __init__(self, names: Sequence[str], parents: Sequence[int], positions: np.ndarray,
-                 end_site: Sequence[bool]):
+    def __init__(self, names: Sequence[str], parents: Sequence[int] | np.ndarray, positions: np.ndarray,
+                 end_site: Sequence[bool] | np.ndarray):
         self.names = list(names)
         self.parents = [int(p) for p in parents]
         self.pos = np.array(positions, dtype=float)
@@ -316,8 +316,8 @@ def _assign_sides(tree: _Tree, pair: list[_Side], anchor: str, lateral: np.ndarr
     return ordered, how, sure
 
 
-def infer_roles(names: Sequence[str], parents: Sequence[int], positions: np.ndarray,
-                end_site: Sequence[bool]) -> InferredRoles:
+def infer_roles(names: Sequence[str], parents: Sequence[int] | np.ndarray, positions: np.ndarray,
+                end_site: Sequence[bool] | np.ndarray) -> InferredRoles:
     """Roles of a skeleton from its tree and first-frame world positions (J, 3) [m], Z-up.
 
     Raises `InferenceError` when the tree has no pelvis with two legs and a trunk, or no chest
@@ -334,10 +334,10 @@ def infer_roles(names: Sequence[str], parents: Sequence[int], positions: np.ndar
             break
     if pelvis is None:  # the legs and the trunk hang from two joints: a root above a leg joint
         for j in sorted(range(1, len(tree.names)), key=tree.depth):
-            legs = [c for c in tree.children[j] if tree.limb_like(c)]
+            leg_joints = [c for c in tree.children[j] if tree.limb_like(c)]
             above = [c for c in tree.children[tree.parents[j]] if c != j and tree.limb_like(c)]
-            if len(legs) == 2 and above:
-                pelvis, pelvis_limbs = j, [max(above, key=lambda c: tree.mass[c])] + legs
+            if len(leg_joints) == 2 and above:
+                pelvis, pelvis_limbs = j, [max(above, key=lambda c: tree.mass[c])] + leg_joints
                 break
     if pelvis is None:
         raise InferenceError("no joint has two legs and a trunk below it")

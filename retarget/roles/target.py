@@ -208,7 +208,7 @@ def _farthest_from_both(mm: _Model, links: list[int], start: np.ndarray, end: np
         axis = mm.hinge_axis(b)
         if axis is None or abs(float(np.dot(axis, direction))) > TWIST_COS:
             continue
-        here = min(np.linalg.norm(mm.xpos[b] - start), np.linalg.norm(end - mm.xpos[b]))
+        here = float(min(np.linalg.norm(mm.xpos[b] - start), np.linalg.norm(end - mm.xpos[b])))
         if here > score:
             best, score = b, here
     return best
@@ -381,8 +381,8 @@ def infer_target_roles(model: mujoco.MjModel) -> TargetRoles:
         f"{s}_{p}" for s in ("left", "right") for p in ("hip", "knee", "ankle", "toe", "collar", "shoulder", "elbow", "wrist"))
     roles = {r: names[b.roles[r]] for r in order if r in b.roles}
     return TargetRoles(roles=roles, joints={r: joints[r] for r in roles}, evidence={r: b.evidence[r] for r in roles},
-                       points=points, up=tuple(up), forward=tuple(float(v) for v in forward),
-                       left=tuple(float(v) for v in left_axis), height_m=float(mm.high[2] - mm.low[2]))
+                       points=points, up=tuple(up), forward=_triple(forward),
+                       left=_triple(left_axis), height_m=float(mm.high[2] - mm.low[2]))
 
 
 def _trunk(mm: _Model, pelvis: int, leg_bodies: set[int]) -> list[int]:
@@ -492,8 +492,13 @@ def _trunk_roles(b: _Builder, trunk: list[int], pelvis: int, arms: dict, chains:
         chains["head"] = trunk[trunk.index(head):]
 
 
+def _triple(v) -> tuple[float, float, float]:
+    x, y, z = (float(c) for c in v)
+    return x, y, z
+
+
 def _local(mm: _Model, body: int, world: np.ndarray) -> tuple[float, float, float]:
-    return tuple(float(v) for v in mm.xmat[body].T @ (world - mm.xpos[body]))
+    return _triple(mm.xmat[body].T @ (world - mm.xpos[body]))
 
 
 def _effector_points(b: _Builder, trunk: list[int], arms: dict, chains: dict) -> dict[str, EffectorPoint]:

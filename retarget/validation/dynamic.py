@@ -15,6 +15,7 @@ effect of the fitted contact forces, compared with the actuators' limits.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -187,7 +188,7 @@ def torque_ratios(prep: PreparedModel, torque: np.ndarray) -> np.ndarray:
 def _torque_summary(prep: PreparedModel, torque: np.ndarray, per: np.ndarray) -> dict:
     ratio = per.max(axis=1) if per.shape[1] else np.zeros(per.shape[0])
     over = ratio > 1.0
-    out = {
+    out: dict[str, Any] = {
         "torque_over_frames": int(over.sum()),
         "torque_over_fraction": float(over.mean()) if over.size else 0.0,
         "max_torque_ratio": float(ratio.max()) if ratio.size else 0.0,

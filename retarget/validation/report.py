@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -68,7 +69,7 @@ def to_json(report: ValidationReport, per_frame: bool = True) -> dict:
     """JSON-ready dict: top-level "verdict", "failed", "checks", one section per family with
     its "summary" and (with `per_frame`) its per-frame arrays."""
     kin = report.kinematic
-    out = {
+    out: dict[str, Any] = {
         "report_version": REPORT_VERSION,
         "verdict": report.verdict.value,
         "failed": list(report.failed),

@@ -186,8 +186,8 @@ def run_rollout(prep: PreparedModel, kp: KinematicPass, qpos: np.ndarray, qvel: 
             step_out = tracker.control(data, q_ref, v_ref, a_ref, timer)
             ratio = tracker.torque_ratio(step_out.tau)
             ratio_peak = max(ratio_peak, ratio)
-            af = np.linalg.norm(step_out.root_wrench[:3]) / weight
-            at = np.linalg.norm(step_out.root_wrench[3:]) / (weight * prep.com_height_m)
+            af = float(np.linalg.norm(step_out.root_wrench[:3]) / weight)
+            at = float(np.linalg.norm(step_out.root_wrench[3:]) / (weight * prep.com_height_m))
             assist_f_peak, assist_t_peak = max(assist_f_peak, af), max(assist_t_peak, at)
         saturated_steps += ratio >= 1.0 - 1e-6
         t0 = time.perf_counter()
@@ -195,7 +195,8 @@ def run_rollout(prep: PreparedModel, kp: KinematicPass, qpos: np.ndarray, qvel: 
         step_s += time.perf_counter() - t0
         _contact_figures(model, data, record, feet_side, force6, rec, sim_contacts)
         for k in record:
-            rec["planned"][k] = float(step_out.contact_force[:, 2].sum()) if step_out.contact_force.size else 0.0
+            rec["planned"][k] = (float(step_out.contact_force[:, 2].sum())
+                                 if step_out is not None and step_out.contact_force.size else 0.0)
             rec["assist_f"][k], rec["assist_t"][k], rec["ratio"][k] = af, at, ratio
         n += 1
     wall = time.perf_counter() - wall_start

@@ -276,9 +276,9 @@ class WholeBodyTracker:
             jc = jac.reshape(nc, 3, nv)[which].reshape(-1, nv)
             jdv = np.empty(3 * which.size)
             qvel = data.qvel
-            for i, k in enumerate(which):
-                mujoco.mj_jacDot(model, data, self._jacdot, None, pos[k], int(bodies[k]))
-                jdv[3 * i:3 * i + 3] = self._jacdot @ qvel
+            for row, contact in enumerate(which):
+                mujoco.mj_jacDot(model, data, self._jacdot, None, pos[contact], int(bodies[contact]))
+                jdv[3 * row:3 * row + 3] = self._jacdot @ qvel
             target = -jdv - self._contact_kv * (jc @ qvel)
             K = jc @ minv
             wc = 2.0 * self.settings.contact_weight * self.mass
@@ -312,6 +312,8 @@ class WholeBodyTracker:
         qp = self.build_qp(data, q_ref, v_ref, a_ref)
         if not qp.ok:  # a diverged state: keep the last torques
             return self._failed(data, qp.contact_pos, qp.contact_frame, qp.friction)
+        # set whenever ok (see QpTerms)
+        assert qp.f is not None and qp.gen is not None and qp.edge_map is not None and qp.minv is not None
         nx = qp.f.size
         built = time.perf_counter()
         x, _, flag, _ = daqp.solve(qp.H, qp.f, self._no_rows(nx), qp.upper, qp.lower, np.zeros(nx, dtype=np.int32))
