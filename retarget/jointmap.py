@@ -596,8 +596,6 @@ def _window(spec, key: str, outer: np.ndarray, where: str) -> np.ndarray:
 
 # ------------------------------------------------------------------------- guessing targets
 
-_SIDE_TOKENS = {"left": "left", "l": "left", "lt": "left", "lft": "left",
-                "right": "right", "r": "right", "rt": "right", "rgt": "right"}
 _NOISE_TOKENS = {"link", "body", "bone", "jnt", "joint", "frame", "mesh", "geom"}
 # Per role, patterns in priority order, searched in the body name with side and noise tokens
 # removed and the rest joined in lower case ("upper_arm_left" -> "upperarm").
@@ -620,32 +618,11 @@ _CHAINS = (("hip", "knee", "ankle"), ("shoulder", "elbow", "wrist"))
 
 
 def _split_name(name: str) -> tuple[str | None, str]:
-    """(side or None, stem) of a body name: "thigh_right" -> ("right", "thigh"), "LThigh" -> ("left", "thigh")."""
-    tokens = re.findall(r"[A-Z]+(?=[A-Z][a-z])|[A-Z]?[a-z]+|[A-Z]+|\d+", name.rsplit(":", 1)[-1])
-    side = None
-    stem = []
-    for token in tokens:
-        lower = token.lower()
-        if lower in _SIDE_TOKENS and side is None:
-            side = _SIDE_TOKENS[lower]
-        elif lower not in _NOISE_TOKENS:
-            stem.append(lower)
-    return side, "".join(stem)
-
-
-def _depths(tree: KinematicTree) -> np.ndarray:
-    depth = np.zeros(tree.num_bodies, dtype=int)
-    for b in range(1, tree.num_bodies):
-        depth[b] = depth[tree.body_parent[b]] + 1
-    return depth
-
-
-def _is_ancestor(tree: KinematicTree, ancestor: int, body: int) -> bool:
-    while body > 0:
-        if body == ancestor:
-            return True
-        body = int(tree.body_parent[body])
-    return ancestor == 0
+    """(side or None, stem) of a body name, side and words from `roles.names.split_name`, the
+    noise words dropped: "thigh_right" -> ("right", "thigh"), "LThigh" -> ("left", "thigh"),
+    "upper_arm_left" -> ("left", "upperarm")."""
+    split = split_name(name)
+    return split.side, "".join(w for w in split.words if w not in _NOISE_TOKENS)
 
 
 def guess_target_roles(tree: KinematicTree) -> dict[str, str]:
@@ -656,7 +633,8 @@ def guess_target_roles(tree: KinematicTree) -> dict[str, str]:
 def _guess_by_names(tree: KinematicTree) -> dict[str, str]:
     """Roles of a model from body names and the tree's structure alone (no geometry).
 
-    Names: side from left/right/l/r/L/R tokens (prefix, suffix or camel case), part from keywords
+    Names: side and words from `roles.names.split_name` (left/right/l/r tokens as prefix, suffix,
+    camel case or glued: `lthigh`), part from keywords
     (thigh/upper_leg/hip, shin/calf/knee, foot/ankle, upper_arm/shoulder, forearm/elbow,
     hand/wrist, torso/chest, waist/abdomen/spine, neck, head, pelvis/hips/root). Of several
     matching bodies the one nearest the root wins, descending while exactly one child also matches
@@ -664,11 +642,8 @@ def _guess_by_names(tree: KinematicTree) -> dict[str, str]:
     limb role left unnamed between two named ones takes the body on the path between them; a
     missing wrist takes the elbow's only child.
     """
-    depth = _depths(tree)
+    depth = tree.depths()
     split = [_split_name(name) for name in tree.body_names]
-    children: dict[int, list[int]] = {}
-    for b in range(1, tree.num_bodies):
-        children.setdefault(int(tree.body_parent[b]), []).append(b)
     claimed: set[int] = set()
     roles: dict[str, int] = {}
 
@@ -685,7 +660,7 @@ def _guess_by_names(tree: KinematicTree) -> dict[str, str]:
             else:
                 body = min(found, key=lambda b: depth[b])
                 while True:
-                    below = [c for c in children.get(body, []) if c in found]
+                    below = [c for c in tree.children(body) if c in found]
                     if len(below) != 1:
                         break
                     body = below[0]
@@ -706,12 +681,11 @@ def _guess_by_names(tree: KinematicTree) -> dict[str, str]:
             roles["pelvis"] = root
     for side in SIDES:
         for chain in _CHAINS:
-            _fill_chain(tree, roles, [f"{side}_{part}" for part in chain], children)
+            _fill_chain(tree, roles, [f"{side}_{part}" for part in chain])
     return {role: tree.body_names[roles[role]] for role in ROLES if role in roles}
 
 
-def _fill_chain(tree: KinematicTree, roles: dict[str, int], chain: list[str],
-                children: Mapping[int, list[int]]) -> None:
+def _fill_chain(tree: KinematicTree, roles: dict[str, int], chain: list[str]) -> None:
     taken = set(roles.values())
     first, middle, last = chain
     if middle not in roles and first in roles and last in roles:
@@ -725,7 +699,7 @@ def _fill_chain(tree: KinematicTree, roles: dict[str, int], chain: list[str],
             roles[middle] = free[-1]  # the body right below `first` on the way to `last`
             taken.add(free[-1])
     if last not in roles and middle in roles:
-        below = [c for c in children.get(roles[middle], []) if c not in taken]
+        below = [c for c in tree.children(roles[middle]) if c not in taken]
         if len(below) == 1:
             roles[last] = below[0]
 
@@ -759,7 +733,7 @@ def guess_effectors(tree: KinematicTree, roles: Mapping[str, str]) -> dict[str, 
 
 
 def _within(tree: KinematicTree, ancestor_name: str, body_name: str) -> bool:
-    return _is_ancestor(tree, tree.body(ancestor_name), tree.body(body_name))
+    return tree.is_ancestor(tree.body(ancestor_name), tree.body(body_name))
 
 
 def effector_anchor(tree: KinematicTree, frame: str) -> tuple[int, np.ndarray]:

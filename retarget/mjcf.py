@@ -24,6 +24,38 @@ FREE, BALL, SLIDE, HINGE = (int(mujoco.mjtJoint.mjJNT_FREE), int(mujoco.mjtJoint
 JOINT_TYPE_NAMES = {FREE: "free", BALL: "ball", SLIDE: "slide", HINGE: "hinge"}
 
 
+# Tree walks over a parent array whose walks end at body 0, the world: `KinematicTree.body_parent`
+# (the world's parent -1) or an `MjModel.body_parentid` (the world its own parent); MuJoCo orders
+# bodies topologically (a parent before its children). `KinematicTree` has them as methods; these
+# serve code that holds only an `MjModel`.
+
+def chain_to_world(parent: np.ndarray, body: int) -> list[int]:
+    """[body, parent(body), ..., 0]: the body itself, every body above it and the world.
+    (Its ancestors alone: `KinematicTree.ancestors`.)"""
+    out = [int(body)]
+    while out[-1] > 0:
+        out.append(int(parent[out[-1]]))
+    return out
+
+
+def subtree_bodies(parent: np.ndarray, body: int) -> np.ndarray:
+    """Ids of `body` and all its descendants, ascending."""
+    inside = np.zeros(len(parent), bool)
+    inside[body] = True
+    for b in range(int(body) + 1, len(parent)):
+        inside[b] = inside[parent[b]]
+    return np.flatnonzero(inside)
+
+
+def body_depths(parent: np.ndarray) -> np.ndarray:
+    """(B,) int how many bodies lie between each body and the world, itself included: 0 for the
+    world, 1 for its children."""
+    depth = np.zeros(len(parent), dtype=int)
+    for b in range(1, len(parent)):
+        depth[b] = depth[parent[b]] + 1
+    return depth
+
+
 def _ro(a, dtype=float) -> np.ndarray:
     out = np.array(a, dtype=dtype, copy=True)
     out.flags.writeable = False
@@ -104,6 +136,40 @@ class KinematicTree:
             return self.site_names.index(name)
         except ValueError:
             raise UnknownNameError("site", name, self.site_names) from None
+
+    # Tree walks (body 0 is the world; see `chain_to_world` for the arrays' conventions).
+
+    def children(self, body: int) -> list[int]:
+        """The bodies whose parent is `body`, ascending."""
+        return [int(c) for c in np.flatnonzero(self.body_parent == body)]
+
+    def ancestors(self, body: int) -> list[int]:
+        """The bodies above `body`, nearest first, ending with the world 0 (`body` excluded;
+        [] for the world)."""
+        return chain_to_world(self.body_parent, body)[1:]
+
+    def chain_to_world(self, body: int) -> list[int]:
+        """[body, parent(body), ..., 0]: `body` itself, then its ancestors."""
+        return chain_to_world(self.body_parent, body)
+
+    def is_ancestor(self, ancestor: int, body: int) -> bool:
+        """Whether `ancestor` is `body` or lies above it (the world lies above every body)."""
+        return int(ancestor) in chain_to_world(self.body_parent, body)
+
+    def subtree(self, body: int) -> np.ndarray:
+        """Ids of `body` and all its descendants, ascending."""
+        return subtree_bodies(self.body_parent, body)
+
+    def subtree_mask(self) -> np.ndarray:
+        """(B, B) bool: [c, b] is True when body c lies in the subtree of body b (c == b included)."""
+        mask = np.zeros((self.num_bodies, self.num_bodies), dtype=bool)
+        for c in range(self.num_bodies):
+            mask[c, chain_to_world(self.body_parent, c)] = True
+        return mask
+
+    def depths(self) -> np.ndarray:
+        """(B,) int bodies between each body and the world (see `body_depths`)."""
+        return body_depths(self.body_parent)
 
     def compiled_model(self) -> mujoco.MjModel:
         """The compiled `MjModel`; raises `ModelError` for a tree built without one."""
@@ -252,13 +318,7 @@ def _root_body(spec: mujoco.MjSpec, model: mujoco.MjModel, path: Path):
 
 
 def _subtree_has_joints(model: mujoco.MjModel, root: int) -> bool:
-    for b in range(root, model.nbody):
-        up = b
-        while up > 0 and up != root:
-            up = int(model.body_parentid[up])
-        if up == root and model.body_jntnum[b] > 0:
-            return True
-    return False
+    return bool(np.any(model.body_jntnum[subtree_bodies(model.body_parentid, root)] > 0))
 
 
 #: Two feet stand apart by at least this share of the body's height (a hip width is ~10 %;
@@ -321,16 +381,10 @@ def _geom_corners(model: mujoco.MjModel, data: mujoco.MjData) -> tuple[np.ndarra
 
 
 def _two_branches(model: mujoco.MjModel, bodies: np.ndarray) -> bool:
-    def chain(b):
-        out = set()
-        while b > 0:
-            out.add(int(b))
-            b = int(model.body_parentid[b])
-        return out
-
+    """Whether two of `bodies` lie on different branches (neither above the other)."""
     for i, a in enumerate(bodies):
         for b in bodies[i + 1:]:
-            if a not in chain(b) and b not in chain(a):
+            if a not in chain_to_world(model.body_parentid, b) and b not in chain_to_world(model.body_parentid, a):
                 return True
     return False
 

@@ -103,13 +103,3 @@ def target_rest(tree: KinematicTree) -> tuple[np.ndarray, np.ndarray]:
     pos.flags.writeable = False
     rot.flags.writeable = False
     return pos, rot
-
-
-def ancestors(parents: np.ndarray, index: int) -> list[int]:
-    """Proper ancestors of `index`, nearest first (parents[root] < 0)."""
-    out = []
-    p = int(parents[index])
-    while p >= 0:
-        out.append(p)
-        p = int(parents[p])
-    return out

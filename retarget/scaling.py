@@ -25,7 +25,7 @@ import numpy as np
 from .contacts import estimate_ground_height
 from .kinematics import forward_kinematics_matrices
 from .mjcf import KinematicTree
-from .rolepairs import TRUNK_ROLES, HasRoles, RolePairs, ancestors, pair_roles, rest_offsets, rest_positions, target_rest
+from .rolepairs import TRUNK_ROLES, HasRoles, RolePairs, pair_roles, rest_offsets, rest_positions, target_rest
 from .skeleton import Motion, Skeleton
 
 #: Source segments shorter than this [m] are merged into the next one (their ratio is undefined).
@@ -71,7 +71,7 @@ def foot_joints(skeleton: Skeleton, pairs: RolePairs) -> list[int]:
         return list(range(skeleton.num_joints))
     out = []
     for j in range(skeleton.num_joints):
-        if j in roots or any(a in roots for a in ancestors(skeleton.parents, j)):
+        if j in roots or any(a in roots for a in skeleton.ancestors(j)):
             out.append(j)
     return out
 
@@ -87,7 +87,7 @@ def _segment_anchors(skel: Skeleton, rest: np.ndarray, pairs: RolePairs) -> dict
     mapped = set(pairs.joint.values())
     upper: dict[int, int] = {}
     for j in sorted(mapped):
-        up = next((a for a in ancestors(skel.parents, j) if a in mapped), None)
+        up = next((a for a in skel.ancestors(j) if a in mapped), None)
         if up is None:
             continue
         if np.linalg.norm(rest[j] - rest[up]) < MIN_SEGMENT_M:
@@ -101,9 +101,9 @@ def _lower_anchor(skel: Skeleton, j: int, anchors: set[int], role_of: dict[int, 
     """The mapped joint a bone leads to: in j's subtree, trunk roles first, then nearest."""
     best, best_key = None, None
     for d in sorted(anchors):
-        if d != j and j not in ancestors(skel.parents, d):
+        if d != j and j not in skel.ancestors(d):
             continue
-        hops = 0 if d == j else ancestors(skel.parents, d).index(j) + 1
+        hops = 0 if d == j else skel.ancestors(d).index(j) + 1
         role = role_of.get(d, "")
         key = (0 if role in TRUNK_ROLES else 1, hops, d)
         if best_key is None or key < best_key:
@@ -134,17 +134,17 @@ def scale_source(motion: Motion, source_map: HasRoles, target_tree: KinematicTre
 
     leg_ratio = _leg_ratio(lengths, ratios)
     pelvis = pairs.joint["pelvis"]
-    root_path = {pelvis, *ancestors(skel.parents, pelvis)}
+    root_path = {pelvis, *skel.ancestors(pelvis)}
     scale = np.ones(skel.num_joints)
     for j in range(skel.num_joints):
-        if j in root_path or pelvis not in ancestors(skel.parents, j):
+        if j in root_path or pelvis not in skel.ancestors(j):
             scale[j] = leg_ratio
             continue
         below = _lower_anchor(skel, j, anchors - {pelvis}, role_of)
         if below is not None and below in ratio_into:
             scale[j] = ratio_into[below]
             continue
-        above = next(a for a in ancestors(skel.parents, j) if a in anchors)
+        above = next(a for a in skel.ancestors(j) if a in anchors)
         scale[j] = ratio_into.get(above, leg_ratio)
 
     feet = foot_joints(skel, pairs)

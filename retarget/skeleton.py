@@ -88,8 +88,12 @@ class Skeleton:
     def children(self, joint: int) -> list[int]:
         return [int(c) for c in np.flatnonzero(self.parents == joint)]
 
+    def ancestors(self, joint: int) -> list[int]:
+        """The joints above `joint`, nearest first, ending with the root (`joint` excluded)."""
+        return self.chain_to_root(joint)[1:]
+
     def chain_to_root(self, joint: int) -> list[int]:
-        """Joint indices from `joint` up to the root, inclusive."""
+        """Joint indices from `joint` up to the root, inclusive (`joint`, then its ancestors)."""
         chain = [joint]
         while self.parents[chain[-1]] >= 0:
             chain.append(int(self.parents[chain[-1]]))

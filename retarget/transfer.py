@@ -45,7 +45,7 @@ from .errors import InvariantError
 from .hinges import compose, solve_hinge_angles
 from .kinematics import forward_kinematics_matrices
 from .mjcf import BALL, FREE, HINGE, KinematicTree, forward_kinematics as tree_fk
-from .rolepairs import TRUNK_ROLES, HasRoles, RolePairs, ancestors, pair_roles, target_rest
+from .rolepairs import TRUNK_ROLES, HasRoles, RolePairs, pair_roles, target_rest
 from .skeleton import Motion, Skeleton
 
 #: Per role, the child roles whose direction defines its bone, first mapped one wins.
@@ -236,7 +236,7 @@ def align_rest_poses(
     for role, joint in pairs.joint.items():
         bone = _bone(role, pairs, src_pos, tgt_pos)
         if bone is None:
-            up = next((role_of[a] for a in ancestors(skeleton.parents, joint) if a in role_of), None)
+            up = next((role_of[a] for a in skeleton.ancestors(joint) if a in role_of), None)
             deltas[role] = deltas[up] if up is not None else heading
             continue
         es, et = bone
@@ -272,20 +272,19 @@ def _world_deltas(tree: KinematicTree, pairs: RolePairs, mapped: dict[int, np.nd
     """World-frame rotation deltas W (F, 3, 3) for every jointed body."""
     role_of_body = {b: r for r, b in pairs.body.items()}
     deltas = dict(mapped)
-    parents = tree.body_parent
     for b in range(1, tree.num_bodies):
         if b in deltas or not _rotational(tree, b):
             continue
-        chain_up = ancestors(parents, b)
+        chain_up = tree.ancestors(b)
         anc = next((a for a in chain_up if a in mapped), None)
-        below = [d for d in mapped if b in ancestors(parents, d)]
+        below = [d for d in mapped if b in tree.ancestors(d)]
         desc = None
         if below:
             def key(d):
-                return (0 if role_of_body.get(d) in TRUNK_ROLES else 1, ancestors(parents, d).index(b), d)
+                return (0 if role_of_body.get(d) in TRUNK_ROLES else 1, tree.ancestors(d).index(b), d)
             desc = min(below, key=key)
         if anc is not None and desc is not None:
-            path = [x for x in [desc, *ancestors(parents, desc)] if x != anc and anc in ancestors(parents, x)]
+            path = [x for x in [desc, *tree.ancestors(desc)] if x != anc and anc in tree.ancestors(x)]
             jointed = [x for x in reversed(path) if _rotational(tree, x)]
             fraction = (jointed.index(b) + 1) / len(jointed)
             deltas[b] = _slerp_world(mapped[anc], mapped[desc], fraction)

@@ -10,7 +10,7 @@ import pytest
 from retarget.errors import JointMapError
 from retarget.jointmap import (EFFECTORS, REQUIRED_ROLES, ROLES, SourceMap, TargetMap,
                                builtin_conventions, detect_source_map, effector_anchor,
-                               guess_target_roles, load_target_map, resolve_source_map)
+                               _guess_by_names, guess_target_roles, load_target_map, resolve_source_map)
 from retarget.mjcf import compile_mjcf, default_target_path
 from retarget.resources import skeleton_path
 
@@ -319,7 +319,9 @@ def test_guess_a_robot_without_spine(tmp_path):
      "RUpperArm", "RForeArm", "RHand"),
     ("thigh_l", "calf_l", "foot_l", "thigh_r", "calf_r", "foot_r", "upperarm_l", "lowerarm_l",
      "hand_l", "upperarm_r", "lowerarm_r", "hand_r"),
-], ids=["camel_prefix", "suffix"])
+    ("lthigh", "lshin", "lfoot", "rthigh", "rshin", "rfoot", "luparm", "lforearm", "lhand",
+     "ruparm", "rforearm", "rhand"),
+], ids=["camel_prefix", "suffix", "glued_lower_case"])
 def test_guess_side_prefixes_and_suffixes(tmp_path, names):
     leg_l, shin_l, foot_l, leg_r, shin_r, foot_r, arm_l, fore_l, hand_l, arm_r, fore_r, hand_r = names
 
@@ -334,10 +336,12 @@ def test_guess_side_prefixes_and_suffixes(tmp_path, names):
            f'<body name="head" pos="0 0 0.6"><geom size="0.1"/></body>'
            f'<body name="arms_l" pos="0 0 0.45">{chain("0 0.2 0", arm_l, fore_l, hand_l)}</body>'
            f'<body name="arms_r" pos="0 0 0.45">{chain("0 -0.2 0", arm_r, fore_r, hand_r)}</body></body>')
-    roles = guess_target_roles(compile_mjcf(write_model(tmp_path, "m.xml", xml)))
-    assert roles["pelvis"] == "hips"
-    assert [roles[f"left_{p}"] for p in ("hip", "knee", "ankle")] == [leg_l, shin_l, foot_l]
-    assert [roles[f"right_{p}"] for p in ("shoulder", "elbow", "wrist")] == [arm_r, fore_r, hand_r]
+    tree = compile_mjcf(write_model(tmp_path, "m.xml", xml))
+    # From the model (structure and geometry), and from the body names alone: the same table.
+    for roles in (guess_target_roles(tree), _guess_by_names(tree)):
+        assert roles["pelvis"] == "hips"
+        assert [roles[f"left_{p}"] for p in ("hip", "knee", "ankle")] == [leg_l, shin_l, foot_l]
+        assert [roles[f"right_{p}"] for p in ("shoulder", "elbow", "wrist")] == [arm_r, fore_r, hand_r]
 
 
 def test_guess_fills_a_chain_by_structure(tmp_path):

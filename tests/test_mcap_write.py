@@ -16,7 +16,7 @@ from scipy.spatial.transform import Rotation
 from retarget import __version__
 from retarget.errors import InvariantError, RetargetError, UsageError
 from retarget.io import mcap as rmcap
-from retarget.io.foxglove import guess_foot, local_from_world
+from retarget.io.foxglove import local_from_world
 from retarget.io.mcap_write import McapMotionWriter, json_schema_bytes
 from retarget.result import RetargetResult
 
@@ -305,19 +305,6 @@ def test_local_from_world_inverts_composition():
         np.testing.assert_allclose(pp + rp.apply(t[:, j]), pos[:, j], atol=1e-12)
         composed = rp * Rotation.from_quat(q[:, j], scalar_first=True)
         assert np.all((composed.inv() * Rotation.from_quat(quat[:, j], scalar_first=True)).magnitude() < 1e-9)
-
-
-@pytest.mark.parametrize("names, left, right", [
-    (("pelvis", "left_foot", "right_foot"), 1, 2),
-    (("pelvis", "foot_left", "foot_right"), 1, 2),
-    (("Hips", "LeftFoot", "RightFoot"), 1, 2),
-    (("Hips", "Foot_L", "Foot_R", "Toes_L"), 1, 2),
-    (("Hips", "l_ankle", "r_ankle"), 1, 2),
-    (("Hips", "LeftLeg", "Spine"), None, None),
-])
-def test_guess_foot(names, left, right):
-    assert guess_foot(names, "left") == left
-    assert guess_foot(names, "right") == right
 
 
 def test_metrics_carry_the_feet_measured_on_the_target_geometry(tmp_path, repo_dir):

@@ -260,3 +260,25 @@ def lowest_point_z(model: mujoco.MjModel, data: mujoco.MjData, geom: int) -> flo
         radius_drop = size[0] if gtype == mujoco.mjtGeom.mjGEOM_CAPSULE else size[0] * np.hypot(rot[2, 0], rot[2, 1])
         return float(data.geom_xpos[geom][2] - axis_drop - radius_drop)
     raise AssertionError(f"geom type {gtype} not handled")
+
+
+def test_tree_walks_of_the_bundled_humanoid():
+    # skeletons/humanoid.xml: world > pelvis > left_thigh > left_shin > left_foot, and the
+    # lumbar > chest > neck > head trunk beside the legs.
+    tree = compile_mjcf(default_target_path())
+
+    def names(ids):
+        return [tree.body_names[b] for b in ids]
+
+    foot, thigh = tree.body("left_foot"), tree.body("left_thigh")
+    assert names(tree.chain_to_world(foot)) == ["left_foot", "left_shin", "left_thigh", "pelvis", "world"]
+    assert names(tree.ancestors(foot)) == ["left_shin", "left_thigh", "pelvis", "world"]  # itself excluded
+    assert tree.ancestors(0) == [] and tree.chain_to_world(0) == [0]
+    assert names(tree.subtree(thigh)) == ["left_thigh", "left_shin", "left_foot"]
+    assert names(tree.children(tree.body("chest"))) == ["neck", "left_clavicle", "right_clavicle"]
+    assert tree.depths()[foot] == 4 and tree.depths()[0] == 0
+    assert tree.is_ancestor(thigh, foot) and tree.is_ancestor(foot, foot) and tree.is_ancestor(0, foot)
+    assert not tree.is_ancestor(foot, thigh) and not tree.is_ancestor(tree.body("right_thigh"), foot)
+    mask = tree.subtree_mask()
+    assert list(np.flatnonzero(mask[:, thigh])) == list(tree.subtree(thigh))
+    assert all(mask[b, 0] for b in range(tree.num_bodies))  # everything hangs from the world

@@ -9,17 +9,31 @@ import pytest
 from validation_cases import MODELS, load
 
 from retarget.errors import JointMapError, ModelError, UnknownNameError
-from retarget.validation.feet import find_feet, name_side, roles_from_sidecar
+from retarget.validation.feet import find_feet, foot_by_name, roles_from_sidecar
 from retarget.validation.inputs import target_roles
 
 
-@pytest.mark.parametrize("name, side", [
-    ("foot_left", "left"), ("LeftFoot", "left"), ("l_ankle", "left"), ("mixamorig:LeftToeBase", "left"),
-    ("lfoot", "left"), ("RightFoot", "right"), ("right_ankle", "right"), ("R_Toe", "right"),
-    ("rfoot", "right"), ("pelvis", None), ("Spine1", None),
+@pytest.mark.parametrize("names, left, right", [
+    (("pelvis", "left_foot", "right_foot"), 1, 2),
+    (("pelvis", "foot_left", "foot_right"), 1, 2),
+    (("Hips", "LeftFoot", "RightFoot"), 1, 2),
+    (("Hips", "Foot_L", "Foot_R", "Toes_L"), 1, 2),
+    (("Hips", "l_ankle", "r_ankle"), 1, 2),
+    (("Hips", "mixamorig:LeftToeBase", "R_Toe"), 1, 2),
+    (("root", "lfoot", "rfoot"), 1, 2),  # a side letter glued to the part (CMU ASF)
+    (("Hips", "LeftLeg", "Spine", "pelvis", "Spine1"), None, None),  # no foot part named
+    (("Hips", "foot", "toe"), None, None),  # no side
 ])
-def test_name_side(name, side):
-    assert name_side(name) == side
+def test_foot_by_name(names, left, right):
+    assert foot_by_name(names, "left") == left
+    assert foot_by_name(names, "right") == right
+
+
+def test_foot_by_name_takes_the_foot_nearest_the_root():
+    # toe_l hangs below foot_l but comes first in the list
+    names, depths = ("hips", "toe_l", "foot_l", "foot_r"), (0, 2, 1, 1)
+    assert foot_by_name(names, "left") == 1
+    assert foot_by_name(names, "left", depths) == 2
 
 
 def _names(model, ids):

@@ -17,7 +17,7 @@ from ..mjcf import BALL, FREE, HINGE, SLIDE, KinematicTree
 from ..conventions import quat_to_matrix
 from .fk import forward
 from .problem import Effector, Order, PriorityMode, SolverOptions
-from .reroot import ancestors, base_tables, dof_path, subtree_mask
+from .reroot import base_tables, dof_path
 
 #: Stand-in for an unlimited range end (finite so that range arithmetic never makes inf - inf).
 UNLIMITED = 1e9
@@ -85,7 +85,7 @@ def model_arrays(tree: KinematicTree, effectors: Sequence[Effector], options: So
     nj = len(tree.jnt_type)
     free = tree.root_free_joint()
     free_body = int(tree.jnt_body[free]) if free is not None else 0
-    in_sub = subtree_mask(tree.body_parent)
+    in_sub = tree.subtree_mask()
     free_sub = np.flatnonzero(in_sub[:, free_body]) if free is not None else np.zeros(0, dtype=np.int64)
 
     j_q0 = np.zeros(nj)
@@ -253,5 +253,4 @@ def free_subtree_bodies(tree: KinematicTree) -> set[int]:
     free = tree.root_free_joint()
     if free is None:
         return set(range(tree.num_bodies))
-    body = int(tree.jnt_body[free])
-    return {b for b in range(tree.num_bodies) if body in ancestors(tree.body_parent, b)}
+    return {int(b) for b in tree.subtree(int(tree.jnt_body[free]))}

@@ -19,23 +19,6 @@ import numpy as np
 from ..mjcf import FREE, KinematicTree
 
 
-def ancestors(parent: np.ndarray, body: int) -> list[int]:
-    """[body, parent(body), ..., 0]."""
-    out = [int(body)]
-    while parent[out[-1]] >= 0:
-        out.append(int(parent[out[-1]]))
-    return out
-
-
-def subtree_mask(parent: np.ndarray) -> np.ndarray:
-    """(B, B) bool: [c, b] is True when body c lies in the subtree of body b (c == b included)."""
-    nb = len(parent)
-    mask = np.zeros((nb, nb), dtype=bool)
-    for c in range(nb):
-        mask[c, ancestors(parent, c)] = True
-    return mask
-
-
 def body_joints(tree: KinematicTree, body: int) -> list[int]:
     start = int(tree.body_jntadr[body])
     return [j for j in range(start, start + int(tree.body_jntnum[body])) if tree.jnt_type[j] != FREE] \
@@ -49,8 +32,8 @@ def dof_path(tree: KinematicTree, base: int, body: int) -> list[tuple[int, int]]
     of each body first (the base side of a body is its last joint); down to `body` they are
     ordinary joints (side +1), first joint of each body first.
     """
-    up = ancestors(tree.body_parent, base)
-    down = ancestors(tree.body_parent, body)
+    up = tree.chain_to_world(base)
+    down = tree.chain_to_world(body)
     down_set = set(down)
     lca = next(b for b in up if b in down_set)
     path: list[tuple[int, int]] = []
@@ -72,8 +55,8 @@ def base_tables(tree: KinematicTree, base: int, eff_bodies: np.ndarray, link_lim
     """
     nj = len(tree.jnt_type)
     ne = len(eff_bodies)
-    in_sub = subtree_mask(tree.body_parent)
-    base_anc = set(ancestors(tree.body_parent, base))
+    in_sub = tree.subtree_mask()
+    base_anc = set(tree.chain_to_world(base))
     side = np.ones(nj, dtype=np.int64)
     for j in range(nj):
         if int(tree.jnt_body[j]) in base_anc:

@@ -10,7 +10,6 @@ serves both MCAP encodings.
 from __future__ import annotations
 
 import base64
-import re
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -191,29 +190,6 @@ def skeleton_scene(
             )
         )
     return SceneUpdate(entities=entities)
-
-
-_SIDES = {"left": ("left", "l"), "right": ("right", "r")}
-_FOOT_WORDS = ("foot", "ankle", "toe")
-
-
-def guess_foot(names: Sequence[str], side: str) -> int | None:
-    """Index of the body most likely to be the `side` ("left"/"right") foot, or None.
-
-    Matches a side token (``left``, ``l``, ``L`` as a separate word or ``LeftFoot`` prefix)
-    together with foot, then ankle, then toe; the first word found wins.
-    """
-    tokens = _SIDES[side]
-    for word in _FOOT_WORDS:
-        for index, name in enumerate(names):
-            lower = name.lower()
-            if word not in lower:
-                continue
-            parts = [p for p in re.split(r"[^A-Za-z0-9]+|(?<=[a-z])(?=[A-Z])", name) if p]
-            words = {p.lower() for p in parts}
-            if words & set(tokens) or lower.startswith(tokens[0]) or lower.endswith(tokens[0]):
-                return index
-    return None
 
 
 _TIME_TYPES = ("google.protobuf.Timestamp", "google.protobuf.Duration")

@@ -237,12 +237,17 @@ def _body_tree(result: RetargetResult) -> tuple[list[int], list[str], list[str],
 
 
 def _planted_bodies(result: RetargetResult, bodies: list[int]) -> list[int | None]:
-    """Position within `bodies` of the left and right foot, from info["foot_bodies"] or names."""
+    """Position within `bodies` of the left and right foot, from info["foot_bodies"] or names
+    (`validation.feet.foot_by_name`)."""
+    from ..mjcf import body_depths
+    from ..validation.feet import foot_by_name
+
     names = [result.body_names[b] for b in bodies]
     given = result.info.get("foot_bodies") if isinstance(result.info, dict) else None
     if isinstance(given, (list, tuple)) and len(given) == 2:
         return [names.index(n) if n in names else None for n in given]
-    return [fg.guess_foot(names, "left"), fg.guess_foot(names, "right")]
+    depths = body_depths(np.asarray(result.body_parents))[bodies]
+    return [foot_by_name(names, "left", depths), foot_by_name(names, "right", depths)]
 
 
 def _measured_feet(result: RetargetResult):

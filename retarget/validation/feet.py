@@ -2,60 +2,45 @@
 
 Order of preference: explicit body names (e.g. the `[roles]` left_ankle / right_ankle of the
 target's sidecar TOML), then body names that mention a foot part with a side cue (`foot_left`,
-`LeftFoot`, `l_ankle`, `RightToeBase`), then geometry (the lowest leaf bodies of the rest pose,
+`LeftFoot`, `l_ankle`, `RightToeBase`, `lfoot`; `foot_by_name`, the one foot finder by name),
+then geometry (the lowest leaf bodies of the rest pose,
 left = +Y as in MuJoCo's convention of facing +X).
 """
 
 from __future__ import annotations
 
-import re
+from collections.abc import Sequence
 from pathlib import Path
 
 import mujoco
 import numpy as np
 
 from ..errors import ModelError, UnknownNameError
+from ..mjcf import body_depths
+from ..roles.names import split_name
 
 FOOT_WORDS = ("foot", "ankle", "toe", "heel", "sole")
-LEFT_WORDS = frozenset({"left", "l", "lt", "lft"})
-RIGHT_WORDS = frozenset({"right", "r", "rt", "rgt"})
 ROLE_KEYS = {"left": ("left_ankle", "left_foot"), "right": ("right_ankle", "right_foot")}
 
 
-def _tokens(name: str) -> list[str]:
-    return [t.lower() for t in re.findall(r"[A-Z]?[a-z]+|[A-Z]+(?![a-z])|\d+", name)]
+def is_foot_name(name: str) -> bool:
+    """Whether a body name mentions a foot part (a word starting with foot/ankle/toe/heel/sole,
+    words as `roles.names.split_name` cuts them: `LeftToeBase`, `lfoot`, `ankle_roll_link`)."""
+    return any(word.startswith(part) for word in split_name(name).words for part in FOOT_WORDS)
 
 
-def _is_foot_part(tokens: list[str]) -> bool:
-    return any(t.startswith(w) for t in tokens for w in FOOT_WORDS)
-
-
-def name_side(name: str) -> str | None:
-    """"left", "right" or None from a body name's side cue."""
-    tokens = _tokens(name)
-    if LEFT_WORDS.intersection(tokens):
-        return "left"
-    if RIGHT_WORDS.intersection(tokens):
-        return "right"
-    for t in tokens:  # glued prefixes: "lfoot", "rankle"
-        for w in FOOT_WORDS:
-            if t in ("l" + w, "l" + w + "s"):
-                return "left"
-            if t in ("r" + w, "r" + w + "s"):
-                return "right"
-    return None
+def foot_by_name(names: Sequence[str], side: str, depths: Sequence[int] | np.ndarray | None = None) -> int | None:
+    """Index in `names` of the `side` ("left" / "right") foot, or None: a name that mentions a
+    foot part (`is_foot_name`) on that side (`roles.names.split_name`). Of several, the one
+    nearest the root when `depths` (each name's depth in its tree) is given, else the first."""
+    matches = [i for i, name in enumerate(names) if split_name(name).side == side and is_foot_name(name)]
+    if not matches:
+        return None
+    return min(matches, key=lambda i: (depths[i], i)) if depths is not None else matches[0]
 
 
 def _body_names(model: mujoco.MjModel) -> list[str]:
     return [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, i) or "" for i in range(model.nbody)]
-
-
-def _depth(model: mujoco.MjModel, body: int) -> int:
-    depth = 0
-    while body > 0:
-        body = int(model.body_parentid[body])
-        depth += 1
-    return depth
 
 
 def roles_from_sidecar(model_path: str | Path | None) -> dict[str, str]:
@@ -85,13 +70,13 @@ def find_feet(model: mujoco.MjModel, roles: dict[str, str] | None = None) -> tup
                     raise UnknownNameError(f"body for role {key}", roles[key], names[1:])
                 chosen[side] = names.index(roles[key])
                 break
+    depths = body_depths(model.body_parentid)
     for side in ("left", "right"):
         if side in chosen:
             continue
-        matches = [b for b in range(1, model.nbody)
-                   if _is_foot_part(_tokens(names[b])) and name_side(names[b]) == side]
-        if matches:
-            chosen[side] = min(matches, key=lambda b: (_depth(model, b), b))
+        found = foot_by_name(names[1:], side, depths[1:])  # the world is no foot
+        if found is not None:
+            chosen[side] = found + 1
     if len(chosen) < 2:
         chosen = {**_feet_by_geometry(model), **chosen}
     if chosen["left"] == chosen["right"]:
@@ -116,11 +101,3 @@ def _feet_by_geometry(model: mujoco.MjModel) -> dict[str, int]:
                          "target's [roles] (left_ankle, right_ankle)")
     return out
 
-
-def subtree_bodies(model: mujoco.MjModel, body: int) -> np.ndarray:
-    """Ids of `body` and all its descendants."""
-    inside = np.zeros(model.nbody, bool)
-    inside[body] = True
-    for b in range(body + 1, model.nbody):  # bodies are in topological order
-        inside[b] = inside[model.body_parentid[b]]
-    return np.flatnonzero(inside)

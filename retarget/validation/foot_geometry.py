@@ -39,7 +39,8 @@ import numpy as np
 
 from ..contacts import contact_phases, estimate_ground_height
 from ..errors import InvariantError, ModelError
-from .feet import find_feet, subtree_bodies
+from ..mjcf import subtree_bodies
+from .feet import find_feet
 from .geometry import GeomPoints
 
 #: A geom touches the floor when its nearest point is within this distance of it [m].
@@ -141,7 +142,7 @@ def _tilt_deg(normals: np.ndarray) -> np.ndarray:
 def foot_collision_geoms(model: mujoco.MjModel, body: int) -> np.ndarray:
     """Geom ids of `body`'s subtree that collide (contype or conaffinity set); all of its geoms
     when none does (a visual-only model still has a shape to stand on)."""
-    inside = np.isin(model.geom_bodyid, subtree_bodies(model, body))
+    inside = np.isin(model.geom_bodyid, subtree_bodies(model.body_parentid, body))
     colliding = inside & ((model.geom_contype != 0) | (model.geom_conaffinity != 0))
     geoms = np.flatnonzero(colliding if colliding.any() else inside)
     if geoms.size == 0:

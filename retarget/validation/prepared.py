@@ -15,7 +15,8 @@ import mujoco
 import numpy as np
 
 from ..errors import ModelError
-from .feet import find_feet, subtree_bodies
+from ..mjcf import subtree_bodies
+from .feet import find_feet
 from .geometry import GeomPoints
 
 _J = mujoco.mjtJoint
@@ -87,8 +88,8 @@ def prepare(model: mujoco.MjModel, feet: tuple[int, int] | None = None,
     left, right = feet if feet is not None else find_feet(model, roles)
     points = GeomPoints.from_model(model)
     body_side = np.full(model.nbody, -1)
-    body_side[subtree_bodies(model, left)] = 0
-    body_side[subtree_bodies(model, right)] = 1
+    body_side[subtree_bodies(model.body_parentid, left)] = 0
+    body_side[subtree_bodies(model.body_parentid, right)] = 1
     point_side = body_side[model.geom_bodyid[points.point_geom]] if points.point_geom.size else np.zeros(0, int)
     if not np.any(point_side == 0) or not np.any(point_side == 1):
         raise ModelError(f"the feet {body_names[left]!r} / {body_names[right]!r} carry no geoms to stand on")

@@ -43,7 +43,7 @@ import numpy as np
 from scipy.linalg import lapack
 
 from .config import RolloutSettings
-from .feet import subtree_bodies
+from ..mjcf import subtree_bodies
 from .prepared import PreparedModel
 
 INF = 1e30  # daqp's "no bound"
@@ -162,8 +162,8 @@ class WholeBodyTracker:
                                                   int(mujoco.mjtIntegrator.mjINT_IMPLICITFAST))
         self.implicit_damping = model.opt.timestep * model.dof_damping if implicit else np.zeros(nv)
         side = np.full(model.nbody, -1)
-        side[subtree_bodies(model, prep.feet[0])] = 0
-        side[subtree_bodies(model, prep.feet[1])] = 1
+        side[subtree_bodies(model.body_parentid, prep.feet[0])] = 0
+        side[subtree_bodies(model.body_parentid, prep.feet[1])] = 1
         self.body_side = side
         self._M = np.zeros((nv, nv))
         self._eye = np.eye(nv)
