@@ -37,7 +37,7 @@ def foot_outlines(model: mujoco.MjModel, tree: KinematicTree, bodies: list[int])
     signs = np.array(np.meshgrid([-1, 1], [-1, 1], [-1, 1])).reshape(3, -1).T
     out = []
     for body in bodies:
-        subtree = [b for b in range(model.nbody) if is_in_subtree(tree, body, b)]
+        subtree = [int(b) for b in tree.subtree(body)]
         corners = [np.zeros((1, 3))]
         for g in np.flatnonzero(np.isin(model.geom_bodyid, subtree)):
             local = model.geom_aabb[g, :3] + model.geom_aabb[g, 3:] * signs
@@ -129,11 +129,8 @@ def lift_above_floor(pos: np.ndarray, quat: np.ndarray, outline: np.ndarray | Fo
 
 
 def is_in_subtree(tree: KinematicTree, root: int, body: int) -> bool:
-    while body > 0:
-        if body == root:
-            return True
-        body = int(tree.body_parent[body])
-    return root == 0
+    """`tree.is_ancestor(root, body)` (kept for `coherence`; new code calls the method)."""
+    return tree.is_ancestor(root, body)
 
 
 #: Effector, its role, and the roles it may hang from: the target's torso need not have the
@@ -173,11 +170,10 @@ def reanchored_target(src_pos: np.ndarray, body_pos: np.ndarray, src: Motion, so
 def joints_between(tree: KinematicTree, body: int, top: int) -> int:
     """Joints on the bodies from `body` up to and including `top` (paper 6: a link limit)."""
     count = 0
-    while body > 0:
-        count += int(tree.body_jntnum[body])
-        if body == top:
+    for b in tree.chain_to_world(body):  # the world carries no joints
+        count += int(tree.body_jntnum[b])
+        if b == top:
             return count
-        body = int(tree.body_parent[body])
     return count
 
 

@@ -32,14 +32,8 @@ def moving_bodies(tree: KinematicTree) -> list[int]:
     jointed = [b for b in range(1, tree.num_bodies) if tree.body_jntnum[b] > 0]
     if not jointed:
         raise RetargetError("the target model has no joints: nothing to export")
-    root = jointed[0]
-    while tree.body_parent[root] > 0:
-        root = int(tree.body_parent[root])
-    keep = [root]
-    for b in range(root + 1, tree.num_bodies):
-        if tree.body_parent[b] in keep:
-            keep.append(b)
-    return keep
+    root = tree.chain_to_world(jointed[0])[-2]  # the world's child it hangs from
+    return [int(b) for b in tree.subtree(root)]
 
 
 def result_to_motion(result: RetargetResult, tree: KinematicTree) -> Motion:
