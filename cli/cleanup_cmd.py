@@ -10,7 +10,7 @@ from retarget.atomic import check_distinct, check_writable
 from retarget.cleanup import cleanup_file
 from retarget.errors import OutputPathError
 from retarget.progress import progress_reporting
-from retarget.warmup import warm_up_on_stderr
+from retarget.warmup import warm_up_solver
 
 from .main import add_command
 from .options import add_reader_options
@@ -20,6 +20,11 @@ Detect foot contacts in a BVH clip, plant the feet (each planted foot becomes th
 the solve for its whole contact phase), re-solve legs and pelvis on the clip's own skeleton and
 write BVH with the same hierarchy, channel layout, units and up axis. The upper body keeps its
 rotations. Prints foot skate before and after."""
+
+
+def _warm_up() -> None:
+    """The `before_solve` hook: compile the solver, saying so on stderr when it really compiles."""
+    warm_up_solver(sys.stderr)
 
 
 def register(subparsers) -> None:
@@ -39,7 +44,7 @@ def run(args) -> int:
     with progress_reporting(sys.stderr, args.json, "retarget cleanup"):
         out = cleanup_file(args.clip, args.output, scale=args.scale, up=args.up,
                            map_path=str(args.map) if args.map else None,
-                           before_solve=warm_up_on_stderr)
+                           before_solve=_warm_up)
     if args.json:
         print(json.dumps(out.summary))
         return 0

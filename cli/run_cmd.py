@@ -12,7 +12,7 @@ from retarget.progress import progress_reporting
 from retarget.resources import sample_path
 from retarget.summary import format_summary
 from retarget.validation.verdict import Verdict
-from retarget.warmup import warm_up_on_stderr
+from retarget.warmup import warm_up_solver
 
 from .main import add_command
 from .options import (add_physics_options, add_reader_options, add_run_options, physics_output_path,
@@ -22,6 +22,11 @@ DESCRIPTION = """\
 Retarget CLIP (BVH or MCAP; default: the bundled CMU sample) onto a MuJoCo model (default: the
 bundled humanoid). The output format follows each -o file's extension (.npz, .bvh, .mcap);
 -o may be repeated. Without -o the result goes to <clip>_<target>.npz in the current folder."""
+
+
+def _warm_up() -> None:
+    """The `before_solve` hook: compile the solver, saying so on stderr when it really compiles."""
+    warm_up_solver(sys.stderr)
 
 
 def register(subparsers) -> None:
@@ -71,7 +76,7 @@ def run(args) -> int:
     validating = args.validate or physics_path is not None or args.assist
     with progress_reporting(sys.stderr, args.json, "retarget run"):
         # Compiled once the inputs are known good, outside the summary's "solved in" figure.
-        run_out = retarget_clip(args.clip, options, before_solve=warm_up_on_stderr)
+        run_out = retarget_clip(args.clip, options, before_solve=_warm_up)
     summary = dict(run_out.summary)
     per_frame = None
     if validating:

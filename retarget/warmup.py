@@ -55,8 +55,3 @@ def warm_up_solver(stream: TextIO | None = sys.stderr, prog: str = "retarget") -
     allowed = np.zeros((frames - 1, scalar_joint_columns(tree)[1].size))
     solve_step_limited(tree, effectors, targets, quats, active, bases, qinit, solved, allowed, options)
     return compiling
-
-
-def warm_up_on_stderr() -> None:
-    """`warm_up_solver` announcing on stderr: the CLI's `before_solve` hook (which returns nothing)."""
-    warm_up_solver(sys.stderr)
