@@ -22,6 +22,11 @@ write BVH with the same hierarchy, channel layout, units and up axis. The upper 
 rotations. Prints foot skate before and after."""
 
 
+def _warm_up() -> None:
+    """The `before_solve` hook: compile the solver, saying so on stderr when it really compiles."""
+    warm_up_solver(sys.stderr)
+
+
 def register(subparsers) -> None:
     parser = add_command(subparsers, "cleanup", help="remove foot slide from a BVH clip", description=DESCRIPTION)
     parser.add_argument("clip", metavar="CLIP", help="BVH clip")
@@ -39,7 +44,7 @@ def run(args) -> int:
     with progress_reporting(sys.stderr, args.json, "retarget cleanup"):
         out = cleanup_file(args.clip, args.output, scale=args.scale, up=args.up,
                            map_path=str(args.map) if args.map else None,
-                           before_solve=lambda: warm_up_solver(sys.stderr))
+                           before_solve=_warm_up)
     if args.json:
         print(json.dumps(out.summary))
         return 0

@@ -7,6 +7,7 @@ inside the limb's reach and swing feet above the floor.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -36,7 +37,7 @@ def foot_outlines(model: mujoco.MjModel, tree: KinematicTree, bodies: list[int])
     signs = np.array(np.meshgrid([-1, 1], [-1, 1], [-1, 1])).reshape(3, -1).T
     out = []
     for body in bodies:
-        subtree = [b for b in range(model.nbody) if is_in_subtree(tree, body, b)]
+        subtree = [int(b) for b in tree.subtree(body)]
         corners = [np.zeros((1, 3))]
         for g in np.flatnonzero(np.isin(model.geom_bodyid, subtree)):
             local = model.geom_aabb[g, :3] + model.geom_aabb[g, 3:] * signs
@@ -103,7 +104,7 @@ def _sole(outline: np.ndarray | FootSole) -> FootSole:
     return FootSole(np.asarray(outline, float), np.zeros(len(outline)))
 
 
-def sole_heights(outlines: list[np.ndarray | FootSole], rest_quat: np.ndarray) -> np.ndarray:
+def sole_heights(outlines: Sequence[np.ndarray | FootSole], rest_quat: np.ndarray) -> np.ndarray:
     """Height of each foot body above its lowest point in the rest orientation [m]."""
     return np.array([-float(sole_clearance(np.zeros((1, 3)), q[None], outline)[0])
                      for outline, q in zip(outlines, rest_quat)])
@@ -128,11 +129,8 @@ def lift_above_floor(pos: np.ndarray, quat: np.ndarray, outline: np.ndarray | Fo
 
 
 def is_in_subtree(tree: KinematicTree, root: int, body: int) -> bool:
-    while body > 0:
-        if body == root:
-            return True
-        body = int(tree.body_parent[body])
-    return root == 0
+    """`tree.is_ancestor(root, body)` (kept for `coherence`; new code calls the method)."""
+    return tree.is_ancestor(root, body)
 
 
 #: Effector, its role, and the roles it may hang from: the target's torso need not have the
@@ -161,8 +159,8 @@ def reanchored_target(src_pos: np.ndarray, body_pos: np.ndarray, src: Motion, so
             continue
         anchor_joint = role_joint(src, source_map, anchor)
         anchor_body = tree.body(target_map.roles[anchor])
-        source_length = np.linalg.norm(source_rest[joint] - source_rest[anchor_joint])
-        target_length = np.linalg.norm(target_rest_pos[body] - target_rest_pos[anchor_body])
+        source_length = float(np.linalg.norm(source_rest[joint] - source_rest[anchor_joint]))
+        target_length = float(np.linalg.norm(target_rest_pos[body] - target_rest_pos[anchor_body]))
         # Only an anchor whose span the scaling matched keeps the target reachable.
         if abs(source_length - target_length) <= ANCHOR_LENGTH_TOLERANCE * max(target_length, 1e-6):
             return body_pos[:, anchor_body] + (src_pos[:, joint] - src_pos[:, anchor_joint])
@@ -172,11 +170,10 @@ def reanchored_target(src_pos: np.ndarray, body_pos: np.ndarray, src: Motion, so
 def joints_between(tree: KinematicTree, body: int, top: int) -> int:
     """Joints on the bodies from `body` up to and including `top` (paper 6: a link limit)."""
     count = 0
-    while body > 0:
-        count += int(tree.body_jntnum[body])
-        if body == top:
+    for b in tree.chain_to_world(body):  # the world carries no joints
+        count += int(tree.body_jntnum[b])
+        if b == top:
             return count
-        body = int(tree.body_parent[body])
     return count
 
 
@@ -239,7 +236,7 @@ def _near(mask: np.ndarray, frames: int) -> np.ndarray:
 def effector_targets(effectors: list[Effector], src: Motion, src_pos: np.ndarray, body_pos: np.ndarray,
                      body_quat: np.ndarray, plan: SupportPlan, source_map: SourceMap, tree: KinematicTree,
                      target_map: TargetMap, ankles: list[int], foot_bodies: list[int],
-                     blend_frames: int, outlines: list[np.ndarray],
+                     blend_frames: int, outlines: Sequence[np.ndarray | FootSole],
                      swing_clearance: np.ndarray | None = None,
                      toe_points: list[np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Targets (F, E, 3), orientations (F, E, 4) and the on/off mask (F, E) of every effector.

@@ -386,9 +386,9 @@ def resolve_source_map(source: Motion | Skeleton | Sequence[str], map_path: str 
         _amend_source_roles(roles, evidence, convention, names)
         name, path = convention.name, convention.path
         unsure = tuple(r for r in unsure if r in roles and r not in convention.stated)
-    missing = [role for role in REQUIRED_ROLES if role not in roles]
-    if missing:
-        raise JointMapError(missing_roles_message(missing, names, path), found=names)
+    unmapped = [role for role in REQUIRED_ROLES if role not in roles]
+    if unmapped:
+        raise JointMapError(missing_roles_message(unmapped, names, path), found=names)
     ordered = {role: roles[role] for role in ROLES if role in roles}
     return SourceMap(name, path, ordered, {r: evidence.get(r, "") for r in ordered}, unsure, warnings)
 
@@ -430,11 +430,11 @@ def load_target_map(tree: KinematicTree, map_path: str | Path | None = None, mod
     if model_path is not None:
         beside = model_path.with_suffix(".toml")
         if beside.is_file():
-            target = _amend_target_map(target, _read_sidecar(beside, stem))
+            target = _amend_target_map(target, read_sidecar(beside, stem))
         else:
             bundled = skeletons_dir() / f"{stem}.toml"
             if bundled.is_file():
-                sidecar = _read_sidecar(bundled, stem)
+                sidecar = read_sidecar(bundled, stem)
                 if all(body in tree.body_names for body in sidecar.roles.values() if body):
                     target = _amend_target_map(target, sidecar)
     if map_path is not None:
@@ -520,7 +520,12 @@ def _with_points(tree: KinematicTree, target: TargetMap) -> TargetMap:
                      points=points, evidence=target.evidence, joints=target.joints)
 
 
-def _read_sidecar(path: Path, stem: str) -> TargetMap:
+def read_sidecar(path: str | Path, stem: str | None = None) -> TargetMap:
+    """The `[roles]`, `[effectors]` and `[solver]` tables of a target's sidecar TOML (schema in
+    skeletons/humanoid.toml), checked; raises `JointMapError` naming the file when it cannot be
+    read or a table is not one. `stem`: the name when the file gives none (default: its stem)."""
+    path = Path(path)
+    stem = path.stem if stem is None else stem
     data = _read_toml(path)
     tables = {key: data.get(key, {}) for key in ("roles", "effectors", "solver")}
     for key, table in tables.items():
@@ -591,8 +596,6 @@ def _window(spec, key: str, outer: np.ndarray, where: str) -> np.ndarray:
 
 # ------------------------------------------------------------------------- guessing targets
 
-_SIDE_TOKENS = {"left": "left", "l": "left", "lt": "left", "lft": "left",
-                "right": "right", "r": "right", "rt": "right", "rgt": "right"}
 _NOISE_TOKENS = {"link", "body", "bone", "jnt", "joint", "frame", "mesh", "geom"}
 # Per role, patterns in priority order, searched in the body name with side and noise tokens
 # removed and the rest joined in lower case ("upper_arm_left" -> "upperarm").
@@ -615,32 +618,11 @@ _CHAINS = (("hip", "knee", "ankle"), ("shoulder", "elbow", "wrist"))
 
 
 def _split_name(name: str) -> tuple[str | None, str]:
-    """(side or None, stem) of a body name: "thigh_right" -> ("right", "thigh"), "LThigh" -> ("left", "thigh")."""
-    tokens = re.findall(r"[A-Z]+(?=[A-Z][a-z])|[A-Z]?[a-z]+|[A-Z]+|\d+", name.rsplit(":", 1)[-1])
-    side = None
-    stem = []
-    for token in tokens:
-        lower = token.lower()
-        if lower in _SIDE_TOKENS and side is None:
-            side = _SIDE_TOKENS[lower]
-        elif lower not in _NOISE_TOKENS:
-            stem.append(lower)
-    return side, "".join(stem)
-
-
-def _depths(tree: KinematicTree) -> np.ndarray:
-    depth = np.zeros(tree.num_bodies, dtype=int)
-    for b in range(1, tree.num_bodies):
-        depth[b] = depth[tree.body_parent[b]] + 1
-    return depth
-
-
-def _is_ancestor(tree: KinematicTree, ancestor: int, body: int) -> bool:
-    while body > 0:
-        if body == ancestor:
-            return True
-        body = int(tree.body_parent[body])
-    return ancestor == 0
+    """(side or None, stem) of a body name, side and words from `roles.names.split_name`, the
+    noise words dropped: "thigh_right" -> ("right", "thigh"), "LThigh" -> ("left", "thigh"),
+    "upper_arm_left" -> ("left", "upperarm")."""
+    split = split_name(name)
+    return split.side, "".join(w for w in split.words if w not in _NOISE_TOKENS)
 
 
 def guess_target_roles(tree: KinematicTree) -> dict[str, str]:
@@ -651,7 +633,8 @@ def guess_target_roles(tree: KinematicTree) -> dict[str, str]:
 def _guess_by_names(tree: KinematicTree) -> dict[str, str]:
     """Roles of a model from body names and the tree's structure alone (no geometry).
 
-    Names: side from left/right/l/r/L/R tokens (prefix, suffix or camel case), part from keywords
+    Names: side and words from `roles.names.split_name` (left/right/l/r tokens as prefix, suffix,
+    camel case or glued: `lthigh`), part from keywords
     (thigh/upper_leg/hip, shin/calf/knee, foot/ankle, upper_arm/shoulder, forearm/elbow,
     hand/wrist, torso/chest, waist/abdomen/spine, neck, head, pelvis/hips/root). Of several
     matching bodies the one nearest the root wins, descending while exactly one child also matches
@@ -659,11 +642,8 @@ def _guess_by_names(tree: KinematicTree) -> dict[str, str]:
     limb role left unnamed between two named ones takes the body on the path between them; a
     missing wrist takes the elbow's only child.
     """
-    depth = _depths(tree)
+    depth = tree.depths()
     split = [_split_name(name) for name in tree.body_names]
-    children: dict[int, list[int]] = {}
-    for b in range(1, tree.num_bodies):
-        children.setdefault(int(tree.body_parent[b]), []).append(b)
     claimed: set[int] = set()
     roles: dict[str, int] = {}
 
@@ -680,7 +660,7 @@ def _guess_by_names(tree: KinematicTree) -> dict[str, str]:
             else:
                 body = min(found, key=lambda b: depth[b])
                 while True:
-                    below = [c for c in children.get(body, []) if c in found]
+                    below = [c for c in tree.children(body) if c in found]
                     if len(below) != 1:
                         break
                     body = below[0]
@@ -701,12 +681,11 @@ def _guess_by_names(tree: KinematicTree) -> dict[str, str]:
             roles["pelvis"] = root
     for side in SIDES:
         for chain in _CHAINS:
-            _fill_chain(tree, roles, [f"{side}_{part}" for part in chain], children)
+            _fill_chain(tree, roles, [f"{side}_{part}" for part in chain])
     return {role: tree.body_names[roles[role]] for role in ROLES if role in roles}
 
 
-def _fill_chain(tree: KinematicTree, roles: dict[str, int], chain: list[str],
-                children: Mapping[int, list[int]]) -> None:
+def _fill_chain(tree: KinematicTree, roles: dict[str, int], chain: list[str]) -> None:
     taken = set(roles.values())
     first, middle, last = chain
     if middle not in roles and first in roles and last in roles:
@@ -720,7 +699,7 @@ def _fill_chain(tree: KinematicTree, roles: dict[str, int], chain: list[str],
             roles[middle] = free[-1]  # the body right below `first` on the way to `last`
             taken.add(free[-1])
     if last not in roles and middle in roles:
-        below = [c for c in children.get(roles[middle], []) if c not in taken]
+        below = [c for c in tree.children(roles[middle]) if c not in taken]
         if len(below) == 1:
             roles[last] = below[0]
 
@@ -754,7 +733,7 @@ def guess_effectors(tree: KinematicTree, roles: Mapping[str, str]) -> dict[str, 
 
 
 def _within(tree: KinematicTree, ancestor_name: str, body_name: str) -> bool:
-    return _is_ancestor(tree, tree.body(ancestor_name), tree.body(body_name))
+    return tree.is_ancestor(tree.body(ancestor_name), tree.body(body_name))
 
 
 def effector_anchor(tree: KinematicTree, frame: str) -> tuple[int, np.ndarray]:

@@ -11,7 +11,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from .errors import ValidationError
+from .errors import InvariantError
 from .mjcf import KinematicTree
 from .skeleton import Motion, Skeleton
 
@@ -32,7 +32,7 @@ def skeleton_spec(skeleton: Skeleton, offsets: np.ndarray | None = None, model_n
     spec.option.timestep = 0.002
     spec.worldbody.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[20, 20, 0.1],
                             contype=1, conaffinity=1)
-    bodies = []
+    bodies: list[mujoco.MjsBody] = []
     for j, name in enumerate(skeleton.names):
         parent = skeleton.parents[j]
         container = spec.worldbody if parent < 0 else bodies[parent]
@@ -51,8 +51,8 @@ def skeleton_spec(skeleton: Skeleton, offsets: np.ndarray | None = None, model_n
                                     fromto=np.concatenate([np.zeros(3), offsets[j]]), density=500,
                                     contype=0, conaffinity=0)
             has_geom[parent] = True
-    for j in np.flatnonzero(~has_geom):
-        bodies[j].add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[BONE_RADIUS_M, 0, 0], density=500,
+    for bare in np.flatnonzero(~has_geom):
+        bodies[bare].add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[BONE_RADIUS_M, 0, 0], density=500,
                            contype=0, conaffinity=0)
     return spec
 
@@ -85,7 +85,7 @@ def qpos_to_motion(qpos: np.ndarray, tree: KinematicTree, template: Motion) -> M
     """Inverse of `motion_to_qpos`: a Motion on `template.skeleton` from self-model qpos (F, nq)."""
     qpos = np.asarray(qpos, float)
     if qpos.ndim != 2 or qpos.shape[1] != tree.nq:
-        raise ValidationError("qpos", f"shape (F, {tree.nq})", f"shape {qpos.shape}")
+        raise InvariantError("qpos", f"shape (F, {tree.nq})", f"shape {qpos.shape}")
     skel = template.skeleton
     rotations = np.tile([1.0, 0.0, 0.0, 0.0], (qpos.shape[0], skel.num_joints, 1))
     root = np.zeros((qpos.shape[0], 3))

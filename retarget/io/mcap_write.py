@@ -32,6 +32,7 @@ from functools import cache
 from importlib import resources
 from pathlib import Path
 from types import TracebackType
+from typing import BinaryIO
 
 import numpy as np
 from google.protobuf.message import Message
@@ -41,7 +42,7 @@ from mcap.writer import Writer as RawMcapWriter
 from mcap_protobuf.schema import register_schema
 
 from .. import __version__
-from ..errors import ValidationError
+from ..errors import InvariantError, UsageError
 from ..result import RetargetResult, Support
 from . import foxglove as fg
 
@@ -82,7 +83,7 @@ def _encoding(value: McapEncoding | str) -> McapEncoding:
         return McapEncoding(value)
     except ValueError:
         valid = ", ".join(e.value for e in McapEncoding)
-        raise ValidationError("MCAP encoding", f"one of {valid}", repr(value)) from None
+        raise InvariantError("MCAP encoding", f"one of {valid}", repr(value)) from None
 
 
 class McapMotionWriter:
@@ -100,7 +101,7 @@ class McapMotionWriter:
         self.encoding = _encoding(encoding)
         self._chunk_size = chunk_size
         self._writer: RawMcapWriter | None = None
-        self._handle = None
+        self._handle: BinaryIO | None = None
         self._tmp: Path | None = None
         self._channels: dict[str, tuple[int, str]] = {}
 
@@ -108,10 +109,10 @@ class McapMotionWriter:
         self.path.parent.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(prefix=f".{self.path.name}.", suffix=".tmp", dir=self.path.parent)
         self._tmp = Path(tmp)
-        self._handle = os.fdopen(fd, "wb")
+        self._handle = handle = os.fdopen(fd, "wb")
         try:
             self._writer = RawMcapWriter(
-                self._handle,
+                handle,
                 chunk_size=self._chunk_size,
                 compression=CompressionType.ZSTD,
                 index_types=IndexType.ALL,
@@ -129,9 +130,11 @@ class McapMotionWriter:
             self._discard()
             return
         try:
-            self._writer.finish()
-            self._handle.close()
-            os.replace(self._tmp, self.path)
+            self._live().finish()
+            if self._handle is not None:
+                self._handle.close()
+            if self._tmp is not None:
+                os.replace(self._tmp, self.path)
         except BaseException:
             self._discard()
             raise
@@ -146,22 +149,21 @@ class McapMotionWriter:
         known = self._channels.get(topic)
         if known is not None:
             if known[1] != schema_name:
-                raise ValidationError(f"MCAP topic {topic}", f"messages of {known[1]}", schema_name)
+                raise InvariantError(f"MCAP topic {topic}", f"messages of {known[1]}", schema_name)
             return known[0]
-        if self._writer is None:
-            raise RuntimeError("McapMotionWriter used outside its `with` block")
+        writer = self._live()
         if encoding is McapEncoding.PROTOBUF:
-            schema_id = register_schema(self._writer, message_type)
+            schema_id = register_schema(writer, message_type)
             message_encoding = MessageEncoding.Protobuf
         else:
             if schema_name not in _JSON_SCHEMA_FILES:
-                raise ValidationError(f"MCAP topic {topic} (JSON)", f"a message with a bundled JSON schema "
+                raise InvariantError(f"MCAP topic {topic} (JSON)", f"a message with a bundled JSON schema "
                                       f"({', '.join(_JSON_SCHEMA_FILES)})", schema_name)
-            schema_id = self._writer.register_schema(
+            schema_id = writer.register_schema(
                 name=schema_name, encoding=SchemaEncoding.JSONSchema, data=json_schema_bytes(schema_name)
             )
             message_encoding = MessageEncoding.JSON
-        channel_id = self._writer.register_channel(topic=topic, message_encoding=message_encoding,
+        channel_id = writer.register_channel(topic=topic, message_encoding=message_encoding,
                                                    schema_id=schema_id)
         self._channels[topic] = (channel_id, schema_name)
         return channel_id
@@ -174,13 +176,19 @@ class McapMotionWriter:
             data = message.SerializeToString()
         else:
             data = _json_bytes(fg.message_to_json(message))
-        self._writer.add_message(channel_id=channel_id, log_time=time_ns, publish_time=time_ns, data=data)
+        self._live().add_message(channel_id=channel_id, log_time=time_ns, publish_time=time_ns, data=data)
 
     def write_json(self, topic: str, schema_name: str, payload: dict, time_ns: int) -> None:
         """Write `payload` as JSON on `topic` with the bundled JSON schema `schema_name`."""
         channel_id = self._channel(topic, schema_name, McapEncoding.JSON)
-        self._writer.add_message(channel_id=channel_id, log_time=time_ns, publish_time=time_ns,
+        self._live().add_message(channel_id=channel_id, log_time=time_ns, publish_time=time_ns,
                                  data=_json_bytes(payload))
+
+    def _live(self) -> RawMcapWriter:
+        """The open writer; raises `UsageError` outside the `with` block."""
+        if self._writer is None:
+            raise UsageError("McapMotionWriter used outside its `with` block")
+        return self._writer
 
 
 def _json_bytes(payload: dict) -> bytes:
@@ -209,7 +217,7 @@ def _check_validation(validation: dict | None, num_frames: int) -> dict[str, lis
     for name, values in validation.items():
         values = list(np.asarray(values).tolist()) if isinstance(values, np.ndarray) else list(values)
         if len(values) != num_frames:
-            raise ValidationError(f"validation[{name!r}]", f"{num_frames} per-frame values", f"{len(values)}")
+            raise InvariantError(f"validation[{name!r}]", f"{num_frames} per-frame values", f"{len(values)}")
         out[str(name)] = values
     return out
 
@@ -229,12 +237,17 @@ def _body_tree(result: RetargetResult) -> tuple[list[int], list[str], list[str],
 
 
 def _planted_bodies(result: RetargetResult, bodies: list[int]) -> list[int | None]:
-    """Position within `bodies` of the left and right foot, from info["foot_bodies"] or names."""
+    """Position within `bodies` of the left and right foot, from info["foot_bodies"] or names
+    (`validation.feet.foot_by_name`)."""
+    from ..mjcf import body_depths
+    from ..validation.feet import foot_by_name
+
     names = [result.body_names[b] for b in bodies]
     given = result.info.get("foot_bodies") if isinstance(result.info, dict) else None
     if isinstance(given, (list, tuple)) and len(given) == 2:
         return [names.index(n) if n in names else None for n in given]
-    return [fg.guess_foot(names, "left"), fg.guess_foot(names, "right")]
+    depths = body_depths(np.asarray(result.body_parents))[bodies]
+    return [foot_by_name(names, "left", depths), foot_by_name(names, "right", depths)]
 
 
 def _measured_feet(result: RetargetResult):
@@ -294,7 +307,7 @@ def _support_name(code: int) -> str:
     try:
         return Support(code).name
     except ValueError:
-        raise ValidationError("RetargetResult.support", "codes 0..3 (retarget.result.Support)", str(code)) from None
+        raise InvariantError("RetargetResult.support", "codes 0..3 (retarget.result.Support)", str(code)) from None
 
 
 def _jsonable(value):
@@ -332,12 +345,12 @@ def _info(result: RetargetResult) -> dict:
     }
 
 
-def _source_tree(result: RetargetResult):
-    """Frame ids and world-axis translations of the source skeleton (identity rotations)."""
+def _source_tree(result: RetargetResult, pos: np.ndarray):
+    """Frame ids and world-axis translations of the source skeleton (identity rotations);
+    pos: (F, Js, 3) the result's source joint positions, world [m]."""
     names = [SOURCE_FRAME_PREFIX + n for n in result.source_names]
     parents = np.asarray(result.source_parents, dtype=np.int64)
     parent_ids = [fg.WORLD_FRAME if p < 0 else names[p] for p in parents]
-    pos = result.source_pos
     parent_pos = np.where((parents >= 0)[None, :, None], pos[:, np.maximum(parents, 0)], 0.0)
     return parent_ids, names, pos - parent_pos, parents
 
@@ -362,11 +375,12 @@ def write_result_mcap(
         metrics (None: measured here on `result.target_model` when that file is readable).
     """
     if int(start_time_ns) < 0:
-        raise ValidationError("start_time_ns", "a time >= 0 [ns]", str(start_time_ns))
-    if include_source and result.source_pos is None:
-        raise ValidationError("include_source", "a result with source_pos", "a result without source data")
-    if include_source and not np.all(np.isfinite(result.source_pos)):
-        raise ValidationError("RetargetResult.source_pos", "finite values", "NaN or infinite entries")
+        raise InvariantError("start_time_ns", "a time >= 0 [ns]", str(start_time_ns))
+    source_pos = result.source_pos if include_source else None
+    if include_source and source_pos is None:
+        raise InvariantError("include_source", "a result with source_pos", "a result without source data")
+    if source_pos is not None and not np.all(np.isfinite(source_pos)):
+        raise InvariantError("RetargetResult.source_pos", "finite values", "NaN or infinite entries")
     encoding = _encoding(encoding)
     frames = result.num_frames
     checked_validation = _check_validation(validation, frames)
@@ -376,10 +390,8 @@ def write_result_mcap(
     world_pos = result.body_pos[:, bodies]
     translations, rotations = fg.local_from_world(parents_in_list, world_pos, result.body_quat[:, bodies])
     feet = _planted_bodies(result, bodies)
-    source = _source_tree(result) if include_source else None
-    identity = None
-    if source is not None:
-        identity = np.tile([1.0, 0.0, 0.0, 0.0], (len(source[1]), 1))
+    source = _source_tree(result, source_pos) if source_pos is not None else None
+    identity = np.tile([1.0, 0.0, 0.0, 0.0], (len(source[1]), 1)) if source is not None else np.zeros((0, 4))
 
     with McapMotionWriter(path, encoding) as writer:
         writer.write_json(INFO_TOPIC, INFO_SCHEMA, _info(result), times[0])
@@ -392,7 +404,7 @@ def write_result_mcap(
                     planted[body] = True
             scene = fg.skeleton_scene(
                 time_ns, world_pos[k], parents_in_list, planted, result.effector_targets[k],
-                source_pos=None if source is None else result.source_pos[k],
+                source_pos=None if source_pos is None else source_pos[k],
                 source_parents=None if source is None else source[3],
             )
             writer.write(SKELETON_TOPIC, scene, time_ns)

@@ -38,8 +38,9 @@ import mujoco
 import numpy as np
 
 from ..contacts import contact_phases, estimate_ground_height
-from ..errors import ModelError, ValidationError
-from .feet import find_feet, subtree_bodies
+from ..errors import InvariantError, ModelError
+from ..mjcf import subtree_bodies
+from .feet import find_feet
 from .geometry import GeomPoints
 
 #: A geom touches the floor when its nearest point is within this distance of it [m].
@@ -141,7 +142,7 @@ def _tilt_deg(normals: np.ndarray) -> np.ndarray:
 def foot_collision_geoms(model: mujoco.MjModel, body: int) -> np.ndarray:
     """Geom ids of `body`'s subtree that collide (contype or conaffinity set); all of its geoms
     when none does (a visual-only model still has a shape to stand on)."""
-    inside = np.isin(model.geom_bodyid, subtree_bodies(model, body))
+    inside = np.isin(model.geom_bodyid, subtree_bodies(model.body_parentid, body))
     colliding = inside & ((model.geom_contype != 0) | (model.geom_conaffinity != 0))
     geoms = np.flatnonzero(colliding if colliding.any() else inside)
     if geoms.size == 0:
@@ -192,11 +193,11 @@ def _geom_nearest(model: mujoco.MjModel, qpos: np.ndarray, geoms: np.ndarray):
 def _check_motion(qpos: np.ndarray, fps: float, nq: int) -> tuple[np.ndarray, float]:
     qpos = np.asarray(qpos, float)
     if qpos.ndim != 2 or qpos.shape[0] < 1 or qpos.shape[1] != nq:
-        raise ValidationError("qpos", f"shape (F>=1, nq={nq})", f"shape {qpos.shape}")
+        raise InvariantError("qpos", f"shape (F>=1, nq={nq})", f"shape {qpos.shape}")
     if not np.all(np.isfinite(qpos)):
-        raise ValidationError("qpos", "finite values", "NaN or infinite entries")
+        raise InvariantError("qpos", "finite values", "NaN or infinite entries")
     if not (np.isfinite(fps) and fps > 0):
-        raise ValidationError("fps", "a positive frame rate", repr(fps))
+        raise InvariantError("fps", "a positive frame rate", repr(fps))
     return qpos, float(fps)
 
 
@@ -253,14 +254,14 @@ def measure_source_feet(heel_pos: np.ndarray, toe_pos: np.ndarray, fps: float,
     toe = np.asarray(toe_pos, float)
     for what, arr in (("heel_pos", heel), ("toe_pos", toe)):
         if arr.ndim != 3 or arr.shape[1:] != (2, 3) or arr.shape[0] < 1:
-            raise ValidationError(what, "shape (F>=1, 2, 3) [m] (left, right)", f"shape {arr.shape}")
+            raise InvariantError(what, "shape (F>=1, 2, 3) [m] (left, right)", f"shape {arr.shape}")
         if not np.all(np.isfinite(arr)):
-            raise ValidationError(what, "finite positions", "NaN or infinite entries")
+            raise InvariantError(what, "finite positions", "NaN or infinite entries")
     if heel.shape != toe.shape:
-        raise ValidationError("toe_pos", f"shape {heel.shape} like heel_pos", f"shape {toe.shape}")
+        raise InvariantError("toe_pos", f"shape {heel.shape} like heel_pos", f"shape {toe.shape}")
     fps = float(fps)
     if not (np.isfinite(fps) and fps > 0):
-        raise ValidationError("fps", "a positive frame rate", repr(fps))
+        raise InvariantError("fps", "a positive frame rate", repr(fps))
     points = np.stack([heel, toe], axis=2)  # (F, 2 feet, 2 points, 3)
     ground = estimate_ground_height(points.reshape(points.shape[0], -1, 3))
     level = np.maximum(np.percentile(points[..., 2], planted_percentile, axis=0), ground)  # (2, 2)
@@ -290,7 +291,7 @@ def hover(result: FootMeasure, source: FootMeasure, limit_m: float = 0.01) -> di
     `limit_m` above the floor: their count, share of the source's touching foot-frames, and the
     highest such clearance [mm]."""
     if result.touching.shape != source.touching.shape:
-        raise ValidationError("source measure", f"shape {result.touching.shape}", f"shape {source.touching.shape}")
+        raise InvariantError("source measure", f"shape {result.touching.shape}", f"shape {source.touching.shape}")
     high = source.touching & (result.clearance_m > limit_m)
     return {"frames": int(high.sum()),
             "share": round(float(high.sum()) / max(int(source.touching.sum()), 1), 4),
@@ -321,7 +322,7 @@ def hinge_jumps(model: mujoco.MjModel, qpos: np.ndarray, source_step_rad: np.nda
     frame, joint = np.nonzero(steps > JUMP_RAD)
     source = None if source_step_rad is None else np.asarray(source_step_rad, float)
     if source is not None and source.shape != (qpos.shape[0] - 1,):
-        raise ValidationError("source_step_rad", f"shape ({qpos.shape[0] - 1},)", f"shape {source.shape}")
+        raise InvariantError("source_step_rad", f"shape ({qpos.shape[0] - 1},)", f"shape {source.shape}")
     order = np.argsort(steps[frame, joint])[::-1][:WORST_LISTED]
     largest = [{"frame": int(frame[i]), "joint": names[joint[i]], "step_rad": round(float(steps[frame[i], joint[i]]), 4),
                 "source_step_rad": None if source is None else round(float(source[frame[i]]), 4)} for i in order]
