@@ -40,8 +40,10 @@ def test_unsupported_motion_is_cut_at_the_fall(tmp_path):
     sim = load_npz(out)
     fall = sim.info["physics"]["fall_frame"]
     assert sim.info["physics"]["fell"] and sim.num_frames == fall + 1 < 120
-    # the simulated body never left the floor it stands on
-    assert sim.qpos[:, 2].max() < qpos[0, 2] + 0.02  # m
+    # the simulated body can push itself up but not fly: rising onto its toes lifts the ankles by
+    # at most the toe's reach ahead of them (0.195 m on the bundled humanoid)
+    assert sim.qpos[:, 2].max() < qpos[0, 2] + 0.195  # m
+    assert sim.qpos[fall, 2] < qpos[fall, 2] - 0.1  # m: far below the flying reference
 
 
 @pytest.mark.parametrize("args, words", [

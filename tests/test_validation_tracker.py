@@ -105,8 +105,9 @@ def test_pyramid_edges_lie_on_the_cone():
 @pytest.mark.parametrize("assist", [False, True])
 def test_qp_equals_the_explicit_elimination_of_the_accelerations(name, assist):
     # the QP written out as the module doc states it: qacc = B x + c, B = M^-1 [G, S^T, R^T],
-    # cost sum W_i (qacc_i - a_des_i)^2 + c m |J_c qacc - r_c|^2 + regularisation; the tracker
-    # assembles it through P = M^-1 W M^-1 instead, which must give the same H and f
+    # cost sum W_i (qacc_i - a_des_i)^2 + sum_t w_t |J_t qacc - r_t|^2 (stance contacts, free
+    # feet) + regularisation; the tracker assembles it through P = M^-1 W M^-1 + K^T W_t K
+    # instead, which must give the same H and f
     model = load(name)
     prep = prepare(model)
     settings = RolloutSettings(assist=assist)
@@ -125,8 +126,17 @@ def test_qp_equals_the_explicit_elimination_of_the_accelerations(name, assist):
     assert qp.ok
 
     nv, nc = model.nv, len(qp.contact_pos)
-    rigid = tracker.body_side[qp.contact_body] >= 0  # foot contacts must not slip
-    assert nc >= 4 and rigid.all()
+    assert nc >= 4
+    # stance: the contact point carried on its body into the reference pose is on the floor there
+    ref_data = mujoco.MjData(tracker.model)
+    ref_data.qpos[:] = ref
+    mujoco.mj_kinematics(tracker.model, ref_data)
+    stance = np.zeros(nc, bool)
+    for k in range(nc):
+        b = int(qp.contact_body[k])
+        local = data.xmat[b].reshape(3, 3).T @ (qp.contact_pos[k] - data.xpos[b])
+        stance[k] = (ref_data.xpos[b] + ref_data.xmat[b].reshape(3, 3) @ local)[2] <= settings.lift_height_m
+    assert np.array_equal(qp.stance, stance)  # (the noisy reference lifts some soles: both kinds occur)
     M = np.zeros((nv, nv))
     full_mass_matrix(tracker.model, data, M)
     # both models integrate implicitly (implicitfast, or Euler with its implicit damping)
@@ -149,12 +159,34 @@ def test_qp_equals_the_explicit_elimination_of_the_accelerations(name, assist):
     mujoco.mj_differentiatePos(tracker.model, err, 1.0, data.qpos, ref)
     a_des = a_ref + tracker.kp * err + tracker.kd * (v_ref - data.qvel)
     W = np.diag(np.diag(M) * tracker.weight_scale)
-    Jc = np.vstack([jacs[k] for k in np.flatnonzero(rigid)])
-    rc = np.concatenate([-(jdots[k] @ data.qvel) - 2 * np.pi * settings.contact_damping_hz * (jacs[k] @ data.qvel)
-                         for k in np.flatnonzero(rigid)])
-    wc = 2.0 * settings.contact_weight * prep.mass_kg
-    H = 2.0 * B.T @ W @ B + wc * (Jc @ B).T @ (Jc @ B)
-    f = 2.0 * B.T @ W @ (c - a_des) + wc * (Jc @ B).T @ (Jc @ c - rc)
+    held = np.flatnonzero(stance)
+    rows = [jacs[k] for k in held]
+    goals = [-(jdots[k] @ data.qvel) - 2 * np.pi * settings.contact_damping_hz * (jacs[k] @ data.qvel) for k in held]
+    weights = [np.full(3, 2.0 * settings.contact_weight * prep.mass_kg) for _ in held]
+    # a foot without a stance contact follows the reference foot (held still) in the world
+    omega = 2 * np.pi * settings.foot_frequency_hz
+    for side, foot in enumerate(prep.feet):
+        if np.any(tracker.body_side[qp.contact_body[held]] == side):
+            continue
+        jp, jr, dp, dr = (np.zeros((3, nv)) for _ in range(4))
+        mujoco.mj_jacBody(tracker.model, data, jp, jr, foot)
+        mujoco.mj_jacDot(tracker.model, data, dp, dr, data.xpos[foot], foot)
+        e_pos = ref_data.xpos[foot] - data.xpos[foot]
+        e_rot = np.zeros(3)
+        mujoco.mju_subQuat(e_rot, ref_data.xquat[foot], data.xquat[foot])
+        e_rot = data.xmat[foot].reshape(3, 3) @ e_rot
+        J6, Jd6 = np.vstack([jp, jr]), np.vstack([dp, dr])
+        e6 = np.concatenate([e_pos, e_rot])
+        low = tracker.still_targets(ref).foot_low[side]
+        if low <= settings.lift_height_m:
+            e6[2] -= settings.lift_height_m
+        rows.append(J6)
+        goals.append(omega**2 * e6 + 2 * settings.damping_ratio * omega * (0 - J6 @ data.qvel) - Jd6 @ data.qvel)
+        size = tracker.foot_size[side]
+        weights.append(2.0 * settings.foot_weight * prep.mass_kg * np.array([1, 1, 1, size**2, size**2, size**2]))
+    Jt, rt, wt = np.vstack(rows), np.concatenate(goals), np.concatenate(weights)
+    H = 2.0 * B.T @ W @ B + (Jt @ B).T @ np.diag(wt) @ (Jt @ B)
+    f = 2.0 * B.T @ W @ (c - a_des) + (Jt @ B).T @ np.diag(wt) @ (Jt @ c - rt)
     nl = 4 * nc
     reg = 2.0 * settings.force_weight / prep.mass_kg
     E = np.zeros((3 * nc, nl))

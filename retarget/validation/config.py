@@ -98,9 +98,12 @@ class RolloutSettings:
     control_every: int = 1
     joint_frequency_hz: float = 4.0
     root_frequency_hz: float = 2.0
+    foot_frequency_hz: float = 4.0
     damping_ratio: float = 1.0
     root_weight: float = 1.0
+    foot_weight: float = 1.0
     contact_weight: float = 10.0
+    lift_height_m: float = 0.01
     contact_damping_hz: float = 5.0
     force_weight: float = 1e-3
     assist_weight: float = 1.0
@@ -120,8 +123,8 @@ class RolloutSettings:
     max_saturated_fraction: float = 0.05
 
     def __post_init__(self) -> None:
-        _check_positive(self, ("joint_frequency_hz", "root_frequency_hz", "damping_ratio", "root_weight",
-                               "contact_weight", "force_weight", "assist_weight",
+        _check_positive(self, ("joint_frequency_hz", "root_frequency_hz", "foot_frequency_hz",
+                               "damping_ratio", "root_weight", "foot_weight", "contact_weight", "lift_height_m", "force_weight", "assist_weight",
                                "max_height_deviation_m", "max_horizontal_deviation_m",
                                "max_frame_root_error_m", "max_frame_effector_error_m",
                                "max_joint_error_mean_rad", "max_root_error_mean_m",

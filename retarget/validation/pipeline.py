@@ -54,7 +54,8 @@ def validate(model: mujoco.MjModel, qpos: np.ndarray, fps: float, contacts: np.n
         d = config.dynamic
         qvel, qacc = smooth_derivatives(kp.dq, fps, d.smoothing_window_s, d.smoothing_polyorder)
         roll = run_rollout(prep, kp, qpos, qvel, qacc, fps, config.rollout,
-                           friction=d.friction, cone_edges=d.cone_edges)
+                           friction=d.friction, cone_edges=d.cone_edges,
+                           smoothing_window_s=d.smoothing_window_s, smoothing_polyorder=d.smoothing_polyorder)
         seconds["rollout"] = time.perf_counter() - start
 
     found = checks(kin, dyn, roll, config, free_root=prep.has_free_root)

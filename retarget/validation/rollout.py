@@ -29,6 +29,7 @@ from .. import progress
 from .config import RolloutSettings
 from .kinematic import PROGRESS_EVERY, KinematicPass
 from .prepared import PreparedModel
+from .targets import ReferenceTasks
 from .tracker import WholeBodyTracker
 
 
@@ -106,10 +107,14 @@ def _interp(qpos: np.ndarray, dq: np.ndarray, model: mujoco.MjModel, s: float, o
 
 def run_rollout(prep: PreparedModel, kp: KinematicPass, qpos: np.ndarray, qvel: np.ndarray,
                 qacc: np.ndarray, fps: float, settings: RolloutSettings,
-                friction: float = 0.8, cone_edges: int = 4) -> RolloutReport:
-    """Track `qpos` (F, nq) at `fps`, velocities / accelerations (F, nv)."""
+                friction: float = 0.8, cone_edges: int = 4, smoothing_window_s: float = 0.15,
+                smoothing_polyorder: int = 3) -> RolloutReport:
+    """Track `qpos` (F, nq) at `fps`, velocities / accelerations (F, nv); the feet's targets
+    are differentiated with the same smoothing as those (window [s], polynomial order)."""
     tracker = WholeBodyTracker(prep, settings, friction, cone_edges)
     model = tracker.model
+    foot_low = np.stack([kp.points[:, prep.point_side == side, 2].min(axis=1) for side in (0, 1)], axis=1)
+    tasks = ReferenceTasks.build(kp.xpos, kp.xmat, foot_low, prep.feet, fps, smoothing_window_s, smoothing_polyorder)
     data = mujoco.MjData(model)
     f = qpos.shape[0]
     dt = model.opt.timestep
@@ -183,7 +188,7 @@ def run_rollout(prep: PreparedModel, kp: KinematicPass, qpos: np.ndarray, qvel: 
             j = min(i + 1, f - 1)
             v_ref = qvel[i] * (1 - w) + qvel[j] * w
             a_ref = qacc[i] * (1 - w) + qacc[j] * w
-            step_out = tracker.control(data, q_ref, v_ref, a_ref, timer)
+            step_out = tracker.control(data, q_ref, v_ref, a_ref, timer, tasks.at(i, w))
             ratio = tracker.torque_ratio(step_out.tau)
             ratio_peak = max(ratio_peak, ratio)
             af = np.linalg.norm(step_out.root_wrench[:3]) / weight

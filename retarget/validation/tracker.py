@@ -3,24 +3,37 @@
 At each control step (after `mj_step1`, so that the mass matrix, bias forces and contacts are
 those of the current state) the tracker
 
-1. forms desired generalised accelerations in the tangent space:
-   a_des = a_ref + kp * (q_ref (-) q) + kd * (v_ref - v), with (-) = `mj_differentiatePos`
-   (free root and hinges alike), kp = (2 pi f)^2 and kd = 2 zeta (2 pi f) per dof family;
+1. forms desired accelerations (the reference's own plus PD feedback, kp = (2 pi f)^2 and
+   kd = 2 zeta (2 pi f)) for weighted tasks:
+   - posture: every dof in the tangent space, a_des = a_ref + kp (q_ref (-) q) + kd (v_ref - v)
+     with (-) = `mj_differentiatePos` (free root and hinges alike);
+   - stance contacts: a floor contact of the simulation whose point, carried on its body into
+     the reference pose, is on the floor there (within lift_height_m) must not slip: its
+     acceleration (plus velocity damping) is zero. Any other touching point may still be
+     pushed by the floor (the physics pushes it whatever the plan) but is free to leave;
+   - free feet: a foot with no stance contact (swinging, or touching where the reference has
+     left the floor) follows the reference foot's position and orientation in the world, so
+     that it lands where the reference puts it whatever the trunk did; when the reference foot
+     is down (its lowest point within lift_height_m of the floor) the target is lift_height_m
+     lower, so that a foot the simulation holds just above the floor is pressed onto it rather
+     than left hovering while the reference stands on it;
 2. solves, with `daqp`, for x = [lambda, tau, w] (w only with root assistance), eliminating the
    accelerations through the equations of motion M qacc + b = G lambda + S^T tau + R^T w, i.e.
    qacc = B x + c with B = M^-1 [G, S^T, R^T], c = -M^-1 b:
 
        minimise   sum_i W_i (qacc_i - a_des_i)^2                 (W = diag(M), root x root_weight)
-                + c m sum_k |J_k qacc + Jdot_k v + kv J_k v|^2   (foot contacts do not slip)
+                + c m sum_k |J_k qacc + Jdot_k v + kv J_k v|^2   (stance contacts do not slip)
+                + sum_feet m |W_f (J_f qacc + Jdot_f v - a_f)|^2 (free feet, foot_weight)
                 + r / m (|E lambda|^2 + |tau|^2) + assist_weight / m (|w_F|^2 + |w_T / h|^2)
        subject to lambda >= 0                                    (unilateral, friction pyramid)
                   tau_lo <= tau <= tau_hi                        (the actuators' limits)
 
    where b = qfrc_bias - qfrc_passive, M includes dt * damping (the implicit integrators and
-   Euler's implicit damping), G = J^T E maps the edge forces of an inner friction pyramid at each floor contact of the simulation to
-   joint space, S selects the actuated dofs (the free root and unactuated joints get no torque)
-   and R the root (assistance). Every constraint is a simple bound (measured: a third of the
-   solve time of the same QP with the dynamics as equality constraints over [lambda, qacc, w]);
+   Euler's implicit damping), G = J^T E maps the edge forces of an inner friction pyramid at
+   each floor contact of the simulation to joint space, S selects the actuated dofs (the free
+   root and unactuated joints get no torque) and R the root (assistance). Every constraint is a
+   simple bound (measured: a third of the solve time of the same QP with the dynamics as
+   equality constraints over [lambda, qacc, w]);
 3. applies tau (and w) as `qfrc_applied` on a copy of the model with actuation disabled.
 
 Why qfrc_applied instead of actuator controls: the QP already enforces each actuator's own
@@ -44,7 +57,9 @@ from scipy.linalg import lapack
 
 from .config import RolloutSettings
 from .feet import subtree_bodies
+from .kinematic import kinematic_pass
 from .prepared import PreparedModel
+from .targets import TaskTargets
 
 INF = 1e30  # daqp's "no bound"
 
@@ -96,7 +111,7 @@ class QpTerms:
     x^T H x / 2 + f^T x subject to lower <= x <= upper (see the module doc).
 
     contact_pos (C, 3) world [m], contact_frame (C, 3, 3), friction (C,), contact_body (C,):
-    the floor contacts;
+    the floor contacts; stance (C,): those planned as not slipping;
     edge_map: (3C, nl) world contact forces [N] from lambda; gen: (nv, nl) their generalised
     forces; minv: (nv, nv) M^-1; c: (nv,) -M^-1 b [unit/s^2]. ok: False for a diverged state
     (then only the contact fields are set).
@@ -115,6 +130,7 @@ class QpTerms:
     gen: np.ndarray | None = None
     minv: np.ndarray | None = None
     c: np.ndarray | None = None
+    stance: np.ndarray | None = None
 
     @staticmethod
     def failed(pos: np.ndarray, frame: np.ndarray, friction: np.ndarray) -> "QpTerms":
@@ -128,6 +144,7 @@ class WholeBodyTracker:
         model = copy.copy(prep.model)
         model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_ACTUATION)
         self.model = model
+        self.prep = prep
         self.settings = settings
         self.friction = float(friction)
         self.cone_edges = int(cone_edges)
@@ -152,6 +169,7 @@ class WholeBodyTracker:
         kp_r, kd_r = gains(settings.root_frequency_hz)
         self.kp = np.where(root, kp_r, kp_j)
         self.kd = np.where(root, kd_r, kd_j)
+        self.kp_foot, self.kd_foot = gains(settings.foot_frequency_hz)
         self.weight_scale = np.where(root, settings.root_weight, 1.0)
         integrator = int(model.opt.integrator)
         # the implicit integrators, and Euler unless its implicit damping is disabled, integrate
@@ -165,10 +183,18 @@ class WholeBodyTracker:
         side[subtree_bodies(model, prep.feet[0])] = 0
         side[subtree_bodies(model, prep.feet[1])] = 1
         self.body_side = side
+        self.feet = (int(prep.feet[0]), int(prep.feet[1]))
+        # a foot's orientation error [rad] weighs as a position error of its own size [m]
+        self.foot_size = np.array([max(float(model.geom_rbound[model.geom_bodyid == b].max(initial=0.0)), 0.05)
+                                   for b in self.feet])
         self._M = np.zeros((nv, nv))
         self._eye = np.eye(nv)
         self._err = np.zeros(nv)
         self._jacdot = np.zeros((3, nv))
+        self._jac6 = np.zeros((6, nv))
+        self._jacdot6 = np.zeros((6, nv))
+        self._rotvec = np.zeros(3)
+        self._ref_data = mujoco.MjData(model)
         angle = 2.0 * np.pi * np.arange(self.cone_edges) / self.cone_edges
         self._cos, self._sin = np.cos(angle), np.sin(angle)
         self._no_contacts = (np.zeros((0, 3)), np.zeros((0, 3, 3)), np.zeros(0, int), np.zeros(0),
@@ -202,28 +228,38 @@ class WholeBodyTracker:
         mujoco.mj_differentiatePos(self.model, err, 1.0, data.qpos, q_ref)
         return a_ref + self.kp * err + self.kd * (v_ref - data.qvel)
 
-    def _contacts(self, data: mujoco.MjData):
-        """Floor contacts of the simulation: (pos, frame, body, friction, rigid) arrays; rigid:
-        the contact is at a foot, whether or not the result labels that foot planted (the
-        floor's friction holds a touching foot either way: planning it as free to slide made
-        the plan disagree with the physics, and swing feet that skim the floor caught it)."""
+    def still_targets(self, q_ref: np.ndarray) -> TaskTargets:
+        """The task targets of the pose q_ref held still (for callers without a reference clip)."""
+        kin = kinematic_pass(self.prep, q_ref[None])
+        low = np.array([kin.points[0, self.prep.point_side == side, 2].min() for side in (0, 1)])
+        return TaskTargets.still(self.model, q_ref, self.feet, low, self._ref_data)
+
+    def _contacts(self, data: mujoco.MjData, targets: TaskTargets):
+        """Floor contacts of the simulation: (pos, frame, body, friction, stance) arrays; stance:
+        the contact point, carried on its body into the reference pose, is within lift_height_m
+        of the floor there. Whether the result labels a foot planted does not matter: the
+        floor's friction holds any touching point, so each one the reference keeps down is
+        planned as not slipping; one the reference lifts may still be pushed but not held."""
         n = data.ncon
         if n == 0:
             return self._no_contacts
         con = data.contact
-        geom = con.geom
-        body = self.model.geom_bodyid[geom]
+        body = self.model.geom_bodyid[con.geom]
         floor = (body[:, 0] == 0) ^ (body[:, 1] == 0)
         keep = np.flatnonzero(floor & (con.exclude == 0) & (con.efc_address >= 0))
+        if keep.size == 0:
+            return self._no_contacts
         body = body[keep]
         first_moves = body[:, 0] != 0
         moving = np.where(first_moves, body[:, 0], body[:, 1])
+        pos = con.pos[keep]
         frame = con.frame[keep].reshape(-1, 3, 3)
         # contact frames point from geom 1 to geom 2: make the normal push the moving body
         frame[first_moves, :2] *= -1.0
         friction = np.minimum(con.friction[keep, 0], self.friction)
-        rigid = self.body_side[moving] >= 0
-        return con.pos[keep], frame, moving, friction, rigid
+        local = np.einsum("kji,kj->ki", data.xmat[moving].reshape(-1, 3, 3), pos - data.xpos[moving])
+        ref_z = targets.body_pos[moving, 2] + np.einsum("kj,kj->k", targets.body_mat[moving, 2], local)
+        return pos, frame, moving, friction, ref_z <= self.settings.lift_height_m
 
     def edges(self, frame: np.ndarray, friction: np.ndarray) -> np.ndarray:
         """(C, 3, n) pyramid edges (as pyramid_edges_batch, with the angles precomputed)."""
@@ -232,24 +268,49 @@ class WholeBodyTracker:
         edges /= np.sqrt(1.0 + mu**2)
         return edges
 
+    def _foot_task(self, data: mujoco.MjData, side: int, t: TaskTargets):
+        """Rows (6, nv), target (6,) and weights (6,) of a free foot following the reference
+        foot in the world: J qacc = a_ref + kp e + kd (v_ref - J v) - Jdot v (position of the
+        body origin, then orientation; an orientation error weighs as a position error of the
+        foot's own size)."""
+        model, body = self.model, self.feet[side]
+        jac, jdot = self._jac6, self._jacdot6
+        mujoco.mj_jacBody(model, data, jac[:3], jac[3:], body)
+        mujoco.mj_jacDot(model, data, jdot[:3], jdot[3:], data.xpos[body], body)
+        qvel = data.qvel
+        err = np.empty(6)
+        err[:3] = t.foot_pos[side] - data.xpos[body]
+        if t.foot_low[side] <= self.settings.lift_height_m:
+            err[2] -= self.settings.lift_height_m  # the reference stands on it: onto the floor
+        mujoco.mju_subQuat(self._rotvec, t.foot_quat[side], data.xquat[body])  # in the foot's frame
+        err[3:] = data.xmat[body].reshape(3, 3) @ self._rotvec
+        ff = np.concatenate([t.foot_acc[side], t.foot_angacc[side]])
+        ref_vel = np.concatenate([t.foot_vel[side], t.foot_angvel[side]])
+        target = ff + self.kp_foot * err + self.kd_foot * (ref_vel - jac @ qvel) - jdot @ qvel
+        weight = 2.0 * self.settings.foot_weight * self.mass * np.repeat([1.0, self.foot_size[side] ** 2], 3)
+        return jac.copy(), target, weight
+
     def build_qp(self, data: mujoco.MjData, q_ref: np.ndarray, v_ref: np.ndarray,
-                 a_ref: np.ndarray) -> "QpTerms":
+                 a_ref: np.ndarray, targets: TaskTargets | None = None) -> "QpTerms":
         """The QP at the state of `data` (after mj_step1); `ok` is False for a diverged state.
+        targets: the reference's centre of mass and feet (None: those of q_ref held still).
 
         With B = M^-1 G (G = [G_lambda, S^T, R^T]) and c = -M^-1 b, the cost's Hessian and
-        gradient are G^T P G and G^T g with the (nv, nv) P = 2 M^-1 W M^-1 + w_c K^T K and
-        g = 2 M^-1 W (c - a_des) + w_c K^T (J_c c - r_c), K = J_c M^-1 (J_c: the rigid
-        contacts' rows). S^T and R^T select dofs, so their blocks of G^T P G are entries of P:
-        only the contact-force columns need products.
+        gradient are G^T P G and G^T g with the (nv, nv) P = 2 M^-1 W M^-1 + sum_t K^T W_t K and
+        g = 2 M^-1 W (c - a_des) + sum_t K^T W_t (J_t c + Jdot_t v - r_t), K = J_t M^-1 (J_t: the
+        task rows: stance contacts, free feet). S^T and R^T select dofs, so their blocks of
+        G^T P G are entries of P: only the contact-force columns need products.
         """
         model, nv = self.model, self.nv
+        if targets is None:
+            targets = self.still_targets(q_ref)
         a_des = self.desired_acceleration(data, q_ref, v_ref, a_ref)
         M = self._M
         full_mass_matrix(model, data, M)
         M.flat[::nv + 1] += self.implicit_damping
         w_q = np.maximum(M.diagonal(), 1e-9) * self.weight_scale
         chol, info = lapack.dpotrf(M, lower=1)
-        pos, frame, bodies, friction, rigid = self._contacts(data)
+        pos, frame, bodies, friction, stance = self._contacts(data, targets)
         if info != 0 or not np.all(np.isfinite(data.qvel)):
             return QpTerms.failed(pos, frame, friction)
         minv, _ = lapack.dpotrs(chol, self._eye, lower=1)
@@ -259,9 +320,13 @@ class WholeBodyTracker:
 
         nc, ne = pos.shape[0], self.cone_edges
         nl = nc * ne
+        qvel = data.qvel
         jac = np.empty((3 * nc, nv))  # stacked contact point Jacobians (world)
+        jdv = np.empty(3 * nc)
         for k in range(nc):
             mujoco.mj_jac(model, data, jac[3 * k:3 * k + 3], None, pos[k], int(bodies[k]))
+            mujoco.mj_jacDot(model, data, self._jacdot, None, pos[k], int(bodies[k]))
+            jdv[3 * k:3 * k + 3] = self._jacdot @ qvel
         edges = self.edges(frame, friction)  # (nc, 3, ne)
         blocks = np.zeros((nc, 3, nc, ne))
         blocks[np.arange(nc), :, np.arange(nc), :] = edges
@@ -271,19 +336,24 @@ class WholeBodyTracker:
         minv_w = minv * w_q  # M^-1 W (columns scaled)
         P = 2.0 * (minv_w @ minv)
         g = 2.0 * (minv_w @ (c - a_des))
-        if rigid.any():
-            which = np.flatnonzero(rigid)
-            jc = jac.reshape(nc, 3, nv)[which].reshape(-1, nv)
-            jdv = np.empty(3 * which.size)
-            qvel = data.qvel
-            for i, k in enumerate(which):
-                mujoco.mj_jacDot(model, data, self._jacdot, None, pos[k], int(bodies[k]))
-                jdv[3 * i:3 * i + 3] = self._jacdot @ qvel
-            target = -jdv - self._contact_kv * (jc @ qvel)
-            K = jc @ minv
-            wc = 2.0 * self.settings.contact_weight * self.mass
-            P += wc * (K.T @ K)
-            g += wc * (K.T @ (jc @ c - target))
+        # task rows on the accelerations: stance contacts do not slip, free feet follow theirs
+        held = np.repeat(stance, 3)
+        rows, goals = [jac[held]], [(-jdv - self._contact_kv * (jac @ qvel))[held]]
+        weights = [np.full(int(held.sum()), 2.0 * self.settings.contact_weight * self.mass)]
+        stance_side = self.body_side[bodies[stance]]
+        for side in (0, 1):
+            if not np.any(stance_side == side):
+                a, r, w = self._foot_task(data, side, targets)
+                rows.append(a)
+                goals.append(r)
+                weights.append(w)
+        A = np.concatenate(rows)
+        if A.shape[0]:
+            K = A @ minv
+            wk = np.concatenate(weights)
+            Kw = K.T * wk
+            P += Kw @ K
+            g += Kw @ (A @ c - np.concatenate(goals))
 
         # x = [lambda (nl), tau (na), w (nw)]; sel: the dofs tau and w act on
         sel = self._sel
@@ -303,13 +373,13 @@ class WholeBodyTracker:
         f[nl:] = g[sel]
         lower = np.concatenate([np.zeros(nl), self._lo])
         upper = np.concatenate([np.full(nl, INF), self._hi])
-        return QpTerms(True, H, f, lower, upper, pos, frame, friction, bodies, edge_map, gen, minv, c)
+        return QpTerms(True, H, f, lower, upper, pos, frame, friction, bodies, edge_map, gen, minv, c, stance)
 
     def control(self, data: mujoco.MjData, q_ref: np.ndarray, v_ref: np.ndarray, a_ref: np.ndarray,
-                timer: dict | None = None) -> TrackerStep:
+                timer: dict | None = None, targets: TaskTargets | None = None) -> TrackerStep:
         """Solve the QP at the state of `data` (after mj_step1) and set data.qfrc_applied."""
         start = time.perf_counter()
-        qp = self.build_qp(data, q_ref, v_ref, a_ref)
+        qp = self.build_qp(data, q_ref, v_ref, a_ref, targets)
         if not qp.ok:  # a diverged state: keep the last torques
             return self._failed(data, qp.contact_pos, qp.contact_frame, qp.friction)
         nx = qp.f.size
