@@ -22,7 +22,9 @@ directly becomes OUT_DIR/<stem>.<format> (clashing names get -2, -3, ...).
 
 OUT_DIR/manifest.json records the hashes of each clip's input, options and outputs: a second run
 skips clips whose outputs exist and match (--force redoes them). OUT_DIR/summary.csv and
-summary.json hold one row per clip. One bad clip never stops the others.
+summary.json hold one row per clip. One bad clip never stops the others. --physics-output also
+writes each clip's simulated motion (the physics rollout of `retarget validate`) as
+OUT_DIR/<name>.physics.npz, listed and resumed like the other outputs.
 
 A worker process that dies (out of memory, a crash) costs only its clip, which is retried once.
 One batch at a time writes into OUT_DIR (a lock file; a second batch stops with exit code 2).
@@ -55,6 +57,12 @@ def register(subparsers) -> None:
                              "(needs pip install retarget[distributed]; paths must be visible to the workers)")
     add_reader_options(parser)
     add_run_options(parser)
+    parser.add_argument("--physics-output", action="store_true",
+                        help="also write each clip's simulated motion (the physics rollout, as `retarget validate "
+                             "--physics-output`) as OUT_DIR/<name>.physics.npz; its verdict goes in the summary")
+    parser.add_argument("--assist", action="store_true",
+                        help="let the rollout help the root with a penalised residual wrench and report the help "
+                             "needed (rollout.assist)")
     parser.add_argument("--json", action="store_true", help="print the summary as one JSON object instead of a table")
     parser.set_defaults(handler=run)
 
@@ -62,7 +70,8 @@ def register(subparsers) -> None:
 def run(args) -> int:
     options = BatchOptions(out_dir=args.out_dir, formats=args.format, run=run_options_from_args(args),
                            validate=args.validate, mcap_encoding=args.mcap_encoding, mcap_source=args.mcap_source,
-                           workers=args.workers, force=args.force, scheduler=args.scheduler)
+                           workers=args.workers, force=args.force, scheduler=args.scheduler,
+                           physics_output=args.physics_output, assist=args.assist)
     report = run_batch(args.inputs, options, progress=make_progress(sys.stderr))
     if args.json:
         print(json.dumps(to_json(report.records, report.elapsed_s)))

@@ -54,5 +54,14 @@ def test_help_lists_the_batch_options(capsys):
     with pytest.raises(SystemExit):
         main(["batch", "--help"])
     text = capsys.readouterr().out
-    for option in ("--workers", "--force", "--scheduler", "--format", "--validate", "--target", "--json"):
+    for option in ("--workers", "--force", "--scheduler", "--format", "--validate", "--target", "--json",
+                   "--physics-output", "--assist"):
         assert option in text
+
+
+def test_physics_output_option_writes_the_simulated_motion(tmp_path, capsys):
+    copy("cmu_rest_1frame.bvh", tmp_path / "rest.bvh")
+    out = tmp_path / "out"
+    assert main(["batch", str(tmp_path / "rest.bvh"), "-o", str(out), "--workers", "0", "--physics-output"]) == 0
+    assert (out / "rest.npz").is_file() and (out / "rest.physics.npz").is_file()
+    capsys.readouterr()

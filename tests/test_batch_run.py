@@ -224,3 +224,32 @@ def test_output_that_cannot_be_moved_into_place_is_an_error_and_unlisted(tmp_pat
     assert records["bio"]["status"] == "ok"
     assert sorted(json.loads((out / "manifest.json").read_text())["clips"]) == ["bio"]
     assert not list(out.glob(".retarget-partial*"))
+
+
+def test_physics_output_beside_each_result_resumable(tmp_path, calls):
+    from batch_clips import CMU_SAMPLE, cut_bvh
+
+    lib = tmp_path / "lib"
+    cut_bvh(CMU_SAMPLE, lib / "walk.bvh", 60)  # 0.5 s of the bundled sample
+    options = BatchOptions(out_dir=tmp_path / "out", workers=0, physics_output=True)
+    report = run_batch([lib], options)
+    record = by_clip(report)["walk"]
+    out = tmp_path / "out"
+    assert record["status"] == "ok" and set(record["outputs"]) == {"walk.npz", "walk.physics.npz"}
+    result, sim = load_npz(out / "walk.npz"), load_npz(out / "walk.physics.npz")
+    assert record["validation"] in ("pass", "fail")  # the rollout's verdict, reported not enforced
+    assert sim.info["physics"]["input_frames"] == result.num_frames >= sim.num_frames
+    # the rollout starts from the result's first frame, and body poses are the simulated qpos's
+    assert np.array_equal(sim.qpos[0], result.qpos[0])
+    assert np.allclose(sim.body_pos[:, 1], sim.qpos[:, :3], atol=1e-12)  # the root body is the free joint
+    manifest = json.loads((out / "manifest.json").read_text())["clips"]["walk"]["outputs"]
+    assert set(manifest) == {"walk.npz", "walk.physics.npz"}
+
+    calls.clear()
+    assert by_clip(run_batch([lib], options))["walk"]["status"] == "skipped" and calls == []
+    (out / "walk.physics.npz").unlink()  # a missing physics output redoes its clip
+    run_batch([lib], options)
+    assert calls == ["walk.bvh"] and (out / "walk.physics.npz").is_file()
+    calls.clear()
+    run_batch([lib], replace(options, physics_output=False))  # other settings: redone
+    assert calls == ["walk.bvh"]

@@ -38,8 +38,11 @@ class ClipJob:
     """Everything a worker needs for one clip (picklable, no open resources).
 
     name: the clip's output name (see `discover.Clip`); source: clip file; outputs: final
-    output files (absolute, extension = format); out_dir: the batch's output folder (output
-    paths in the record are relative to it); staging: a private folder for the temporary files.
+    output files (absolute, extension = format; with physics_output the last one is the
+    simulated motion, `<name>.physics.npz`); out_dir: the batch's output folder (output paths in
+    the record are relative to it); staging: a private folder for the temporary files.
+    physics_output: also write the physics rollout's simulated motion (`retarget validate
+    --physics-output`); assist: the rollout may help the root (`--assist`).
     """
 
     name: str
@@ -51,6 +54,11 @@ class ClipJob:
     validate: bool = False
     mcap_encoding: str = "protobuf"
     mcap_source: bool = False
+    physics_output: bool = False
+    assist: bool = False
+
+
+PHYSICS_SUFFIX = "physics.npz"
 
 
 def staged_paths(job: ClipJob) -> list[Path]:
@@ -89,11 +97,18 @@ def summary_fields(summary: dict) -> dict:
     return out
 
 
-def _validate(result, target: str | None) -> tuple[dict, dict]:
-    """(verdict dict, per-frame metrics) as `retarget run --validate` computes them."""
-    from ..validation import per_frame_metrics, to_json, validate_result
+def _validate(result, target: str | None, assist: bool = False, physics_path: Path | None = None) -> tuple[dict, dict]:
+    """(verdict dict, per-frame metrics) as `retarget run --validate` computes them; with
+    `physics_path`, the rollout's simulated motion is saved there (a result NPZ)."""
+    from ..validation import ValidationConfig, per_frame_metrics, to_json, validate_result
 
-    report, _ = validate_result(result, target)
+    report, facts = validate_result(result, target, ValidationConfig().with_assist(assist))
+    if physics_path is not None:
+        from ..mjcf import load_model
+        from ..result import save_npz
+        from ..validation.physics_output import physics_result
+
+        save_npz(physics_path, physics_result(result, report, load_model(facts["target_model"])))
     return to_json(report, per_frame=False), per_frame_metrics(report)
 
 
@@ -123,14 +138,18 @@ def process_clip(job: ClipJob) -> dict:
         run = retarget_clip(job.source, job.options, target=target)
         record.update(summary_fields(run.summary))
         per_frame = None
-        if job.validate:
-            verdict, per_frame = _validate(run.result, job.options.target)
-            record["validation"] = verdict["verdict"]
-            record["validation_failed"] = list(verdict.get("failed", []))
         staged = staged_paths(job)
         Path(job.staging).mkdir(parents=True, exist_ok=True)
+        if job.physics_output or job.assist:
+            verdict, per_frame = _validate(run.result, job.options.target, assist=job.assist,
+                                           physics_path=staged[-1] if job.physics_output else None)
+        elif job.validate:
+            verdict, per_frame = _validate(run.result, job.options.target)
+        if job.validate or job.physics_output or job.assist:
+            record["validation"] = verdict["verdict"]
+            record["validation_failed"] = list(verdict.get("failed", []))
         mcap = {"encoding": job.mcap_encoding, "include_source": job.mcap_source, "validation": per_frame}
-        write_outputs(run.result, run.tree, staged, mcap_options=mcap)
+        write_outputs(run.result, run.tree, staged[:len(staged) - int(job.physics_output)], mcap_options=mcap)
         out_dir = Path(job.out_dir)
         record["outputs"] = {Path(final).relative_to(out_dir).as_posix(): file_sha256(tmp)
                              for tmp, final in zip(staged, job.outputs)}

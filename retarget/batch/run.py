@@ -22,7 +22,7 @@ from ..errors import RetargetError
 from ..pipeline import RunOptions
 from ..resources import skeleton_path
 from .discover import Clip, discover_clips
-from .job import ClipJob, Status, discard, error_message, publish
+from .job import PHYSICS_SUFFIX, ClipJob, Status, discard, error_message, publish
 from .lock import OutputLock
 from .manifest import Manifest, file_sha256, settings_digest
 from .progress import NullProgress, ProgressSink
@@ -59,7 +59,10 @@ class BatchOptions:
     every clip (as `retarget run`). validate: validate each result (`retarget run --validate`).
     workers: local worker processes (None: os.cpu_count(); 0: in this process, one after the
     other). force: redo clips that are up to date. scheduler: Dask scheduler address
-    ("tcp://host:8786"); then `workers` is unused.
+    ("tcp://host:8786"); then `workers` is unused. physics_output: also write each clip's
+    simulated motion (the physics rollout's, as `retarget validate --physics-output`) beside its
+    result, as OUT_DIR/<name>.physics.npz; assist: the rollout may help the root (its verdict
+    and physics output then say how much help the clip needed).
     """
 
     out_dir: Path
@@ -71,6 +74,8 @@ class BatchOptions:
     workers: int | None = None
     force: bool = False
     scheduler: str | None = None
+    physics_output: bool = False
+    assist: bool = False
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "out_dir", Path(self.out_dir))
@@ -111,6 +116,7 @@ def batch_settings(options: BatchOptions) -> dict:
         raise RetargetError(f"{target}: target model not found")
     return {"tool": f"retarget {__version__}", "run": options.run.describe(), "formats": list(options.formats),
             "validate": options.validate, "mcap_encoding": options.mcap_encoding, "mcap_source": options.mcap_source,
+            "physics_output": options.physics_output, "assist": options.assist,
             "target_sha256": file_sha256(target), "map_sha256": _optional_sha256(options.run.map_path)}
 
 
@@ -168,10 +174,12 @@ def _run_locked(clips: list[Clip], options: BatchOptions, out_dir: Path, staging
         if previous is not None:
             records[clip.name] = _skipped(previous, clip)
             continue
+        formats = options.formats + ((PHYSICS_SUFFIX,) if options.physics_output else ())
         job = ClipJob(name=clip.name, source=str(clip.source),
-                      outputs=tuple(str(clip.output(out_dir, fmt)) for fmt in options.formats),
+                      outputs=tuple(str(clip.output(out_dir, fmt)) for fmt in formats),
                       out_dir=str(out_dir), staging=str(staging / f"{index:06d}"), options=options.run,
-                      validate=options.validate, mcap_encoding=options.mcap_encoding, mcap_source=options.mcap_source)
+                      validate=options.validate, mcap_encoding=options.mcap_encoding, mcap_source=options.mcap_source,
+                      physics_output=options.physics_output, assist=options.assist)
         pending.append((job, input_sha256, clip.source.stat().st_size))
     # Longest clips first: the pool then ends with short ones and its workers finish together.
     pending.sort(key=lambda item: -item[2])
