@@ -1,6 +1,7 @@
 """The stepping check's whole-body tracker on real clips: share tracked, help needed, speed.
 
     OPENBLAS_NUM_THREADS=1 .venv/bin/python bench/bench_tracker.py [--result /tmp/x.npz] [--clips DIR]
+    OPENBLAS_NUM_THREADS=1 .venv/bin/python bench/bench_tracker.py --log CLIP.bvh [--log-s 1.5]
 
 --result: the bundled sample retargeted onto the bundled humanoid (`retarget run -o /tmp/x.npz`;
 made here when the file is missing). --clips: the walking clips of ../shared/mocap/bvh/ (those
@@ -13,9 +14,20 @@ rollout): the dynamic check's root residual (median / p95, m g) and share of fra
 limit, and how often a foot the result does not mark planted still touches the floor (its lowest
 point within 5 mm of it) and how fast that point then slides (median, m/s): the floor's
 friction holds a touching foot, so a swing foot dragged along the floor catches in the
-simulation whatever the tracker does. Then the per-step cost (MuJoCo step, QP build, QP solve) against a bare
-`mj_step` loop of the same model, and the speed against real time. Run on one core: the env
-variable keeps OpenBLAS to one thread (set here before numpy loads when it is not set).
+simulation whatever the tracker does. Two more figures of the reference tell whether it can be
+tracked at all: the 95th percentile of its centre of mass's horizontal acceleration (the same
+0.15 s Savitzky-Golay derivative the tracker follows) against the most the floor's friction can
+give, mu g = 7.8 m/s^2, with the pelvis's vertical acceleration in the source clip and in the
+result (jitter the retargeting adds); and the median root residual torque over the frames with
+one foot on the floor (a body following its joints on one foot tips at about that share of
+g / h: 0.1 m g h tips it by 0.5 * 0.1 g / h * t^2 = 0.08 rad in a 0.4 s stance). Then the
+per-step cost (MuJoCo step, QP build, QP solve) against a bare `mj_step` loop of the same
+model, and the speed against real time. Run on one core: the env variable keeps OpenBLAS to one
+thread (set here before numpy loads when it is not set).
+
+--log CLIP (a file name of --clips, or "sample") prints, for the first --log-s seconds, every
+25th control step: QP status, the floor contacts (stance or leaving, per body), root height and
+tilt error, the worst joint errors and the saturated actuators.
 """
 
 from __future__ import annotations
@@ -36,8 +48,12 @@ from retarget.pipeline import RunOptions, retarget_clip  # noqa: E402
 from retarget.resources import sample_path  # noqa: E402
 from retarget.result import load_npz, save_npz  # noqa: E402
 from retarget.validation import ValidationConfig, validate_result  # noqa: E402
+from retarget.validation.dynamic import smooth_derivatives  # noqa: E402
 from retarget.validation.kinematic import kinematic_pass  # noqa: E402
 from retarget.validation.prepared import prepare  # noqa: E402
+from retarget.validation.rollout import _interp  # noqa: E402
+from retarget.validation.targets import ReferenceTasks  # noqa: E402
+from retarget.validation.tracker import WholeBodyTracker  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
 WALKS = ("bandai_walk_6ch.bvh", "lafan_names_metres_momask_template.bvh", "smpl_smpl2bvh_names_momask.bvh",
@@ -50,13 +66,56 @@ def _frames(runs, limit=3) -> str:
 
 
 SKIM_M = 0.005  # a swing foot's lowest point this close to the floor touches it
+FRICTION = 0.8  # [dynamic] friction of validation.toml
+
+
+def _model():
+    model = mujoco.MjModel.from_xml_path(str(REPO / "skeletons" / "humanoid.xml"))
+    return model, prepare(model)
+
+
+def _source_pelvis(result) -> int:
+    """The source joint that is the lowest common ancestor of the two feet's joints."""
+    names = list(result.source_names)
+    feet = result.info.get("source_foot_joints") or {}
+    chains = []
+    for side in ("left", "right"):
+        j = names.index(feet[side][0]) if feet.get(side) and feet[side][0] in names else -1
+        chain = []
+        while j >= 0:
+            chain.append(j)
+            j = int(result.source_parents[j])
+        chains.append(chain)
+    common = [j for j in chains[0] if j in chains[1]]
+    return common[0] if common else 0
+
+
+def reference_feasibility(result, report) -> dict:
+    """CoM horizontal acceleration p95 [m/s^2]; pelvis vertical acceleration p95 in the source
+    and in the result [m/s^2]; median residual torque over one-foot frames [m g h]."""
+    model, prep = _model()
+    kp = kinematic_pass(prep, result.qpos)
+    mass = model.body_mass.copy()
+    xipos = kp.xpos + np.einsum("fbij,bj->fbi", kp.xmat, model.body_ipos)
+    com = np.einsum("fbi,b->fi", xipos, mass) / mass.sum()
+    _, acc = smooth_derivatives(np.diff(com, axis=0), result.fps, 0.15, 3)
+    dt2 = result.fps ** 2
+    out = {"com_acc_p95": float(np.percentile(np.linalg.norm(acc[:, :2], axis=1), 95)),
+           "pelvis_acc_result_p95": float(np.percentile(np.abs(np.diff(result.qpos[:, 2], 2)) * dt2, 95))}
+    if result.source_pos is not None:
+        z = result.source_pos[:, _source_pelvis(result), 2]
+        out["pelvis_acc_source_p95"] = float(np.percentile(np.abs(np.diff(z, 2)) * dt2, 95))
+    touching = np.stack([kp.points[:, prep.point_side == side, 2].min(axis=1) < SKIM_M for side in (0, 1)], axis=1)
+    one = touching.sum(axis=1) == 1
+    torque = report.dynamic.residual_torque
+    out["single_stance_torque_median"] = float(np.median(torque[one])) if one.any() else 0.0
+    return out
 
 
 def swing_drag(result) -> tuple[float, float]:
     """Share of non-planted foot-frames whose lowest point is within SKIM_M of the floor, and the
     median horizontal speed [m/s] of that (material) point to the next frame."""
-    model = mujoco.MjModel.from_xml_path(str(REPO / "skeletons" / "humanoid.xml"))
-    prep = prepare(model)
+    model, prep = _model()
     points = kinematic_pass(prep, result.qpos).points  # (F, P, 3) world [m]
     f = points.shape[0]
     touching, speeds, swing_frames = 0, [], 0
@@ -78,7 +137,8 @@ def track(name: str, result) -> dict:
     report, _ = validate_result(result, None, ValidationConfig())
     row = {"clip": name, "frames": result.num_frames, "duration_s": (result.num_frames - 1) / result.fps,
            "free": report.rollout.summary, "verdict": report.verdict, "failed": report.failed,
-           "dynamic": report.dynamic.summary, "drag": swing_drag(result)}
+           "dynamic": report.dynamic.summary, "drag": swing_drag(result),
+           "feasibility": reference_feasibility(result, report)}
     if report.rollout.summary["tracked_fraction"] < 0.95:
         assisted, _ = validate_result(result, None, ValidationConfig().with_assist())
         row["assisted"] = assisted.rollout.summary
@@ -95,12 +155,57 @@ def bare_step_us(model_path: str, steps: int = 5000) -> float:
     return (time.perf_counter() - start) / steps * 1e6
 
 
+def log_steps(result, seconds: float, every: int = 25) -> None:
+    """Per-step diagnosis of the unassisted rollout (see the module doc)."""
+    from retarget.validation import RolloutSettings
+
+    model, prep = _model()
+    kp = kinematic_pass(prep, result.qpos)
+    qvel, qacc = smooth_derivatives(kp.dq, result.fps, 0.15, 3)
+    low = np.stack([kp.points[:, prep.point_side == side, 2].min(axis=1) for side in (0, 1)], axis=1)
+    tasks = ReferenceTasks.build(kp.xpos, kp.xmat, low, prep.feet, result.fps, 0.15, 3)
+    tracker = WholeBodyTracker(prep, RolloutSettings(), FRICTION, 4)
+    sim = tracker.model
+    data = mujoco.MjData(sim)
+    data.qpos[:], data.qvel[:] = result.qpos[0], qvel[0]
+    q_ref, err, up = np.empty(sim.nq), np.empty(sim.nv), np.empty(9)
+    root = prep.root_body
+    for n in range(int(seconds / sim.opt.timestep)):
+        mujoco.mj_step1(sim, data)
+        i, w = _interp(result.qpos, kp.dq, sim, n * sim.opt.timestep * result.fps, q_ref)
+        j = min(i + 1, result.num_frames - 1)
+        step = tracker.control(data, q_ref, qvel[i] * (1 - w) + qvel[j] * w, qacc[i] * (1 - w) + qacc[j] * w,
+                               None, tasks.at(i, w))
+        if n % every == 0:
+            mujoco.mj_differentiatePos(sim, err, 1.0, data.qpos, q_ref)
+            mujoco.mju_quat2Mat(up, data.xquat[root])
+            tilt_sim = np.degrees(np.arccos(np.clip(up[8], -1, 1)))
+            mujoco.mju_quat2Mat(up, q_ref[3:7])
+            tilt_ref = np.degrees(np.arccos(np.clip(up[8], -1, 1)))
+            bodies = prep.body_names
+            touching = sorted({bodies[b] for b in tracker.model.geom_bodyid[data.contact.geom[:data.ncon]].ravel() if b})
+            joints = np.argsort(-np.abs(err[6:]))[:3] + 6
+            sat = [prep.dof_names[k] for k in tracker.act
+                   if step.tau[k] >= prep.torque_hi[k] - 1e-6 or step.tau[k] <= prep.torque_lo[k] + 1e-6]
+            print(f"t {n * sim.opt.timestep:5.2f} s frame {i:4d} qp {'ok' if step.solved else 'FAILED'} "
+                  f"touching {touching} contacts in the QP {len(step.contact_pos)} "
+                  f"root dz {data.xpos[root, 2] - q_ref[2]:+.3f} m tilt {tilt_sim:4.1f}/{tilt_ref:4.1f} deg "
+                  f"worst {[(prep.dof_names[k], round(float(err[k]), 2)) for k in joints]} saturated {sat}")
+        mujoco.mj_step2(sim, data)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--result", type=Path, default=Path("/tmp/x.npz"))
     parser.add_argument("--clips", type=Path, default=REPO.parent / "shared" / "mocap" / "bvh")
     parser.add_argument("--no-walks", action="store_true", help="only the bundled sample")
+    parser.add_argument("--log", help="per-step diagnosis of this clip (a file of --clips, or 'sample')")
+    parser.add_argument("--log-s", type=float, default=1.5, help="seconds to log")
     args = parser.parse_args()
+    if args.log:
+        clip = sample_path() if args.log == "sample" else args.clips / args.log
+        log_steps(retarget_clip(clip, RunOptions()).result, args.log_s)
+        return
 
     if not args.result.is_file():
         print(f"making {args.result} (retarget run of the bundled sample)...")
@@ -121,17 +226,20 @@ def main() -> None:
             rows.append(track(name, result))
 
     print("\n| clip | frames | s | tracked, no help | fall (frame, check) | joint err rad | root err m "
-          "| with help: tracked | help median / peak m g | frames needing > 0.05 m g | wall s | x real time |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+          "| peak torque ratio | with help: tracked | help median / peak m g | frames needing > 0.05 m g "
+          "| us/step (MuJoCo + QP build + solve) | x real time |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         f = r["free"]
         fall = f"{f['fall_frame']}, {f['fall_check']}" if f["fell"] else "none"
         a = r.get("assisted")
         helped = (f"{a['tracked_fraction']:.1%} | {a['assist_force_median']:.3f} / {a['assist_force_peak']:.2f} | "
                   f"{_frames(a['assist_frames'])}") if a else "- | - | -"
+        cost = (f"{f['us_per_step']:.0f} ({f['us_per_step_mujoco']:.0f} + {f['us_per_step_qp_build']:.0f} + "
+                f"{f['us_per_step_qp_solve']:.0f})")
         print(f"| {r['clip']} | {r['frames']} | {r['duration_s']:.1f} | {f['tracked_fraction']:.1%} | {fall} "
-              f"| {f['joint_error_mean_rad']:.3f} | {f['root_error_mean_m']:.3f} | {helped} "
-              f"| {f['wall_s']:.1f} | {f['real_time_factor']:.2f} |")
+              f"| {f['joint_error_mean_rad']:.3f} | {f['root_error_mean_m']:.3f} | {f['peak_torque_ratio']:.2f} "
+              f"| {helped} | {cost} | {f['real_time_factor']:.2f} |")
     print("\nwhat the reference asks (dynamic check; swing feet on the floor):")
     print("| clip | root residual median / p95 m g | frames over a torque limit | worst joint (x limit) "
           f"| swing foot-frames within {SKIM_M * 1e3:g} mm of the floor | their sliding speed median m/s |")
@@ -142,6 +250,16 @@ def main() -> None:
         print(f"| {r['clip']} | {d['residual_force_median']:.3f} / {d['residual_force_p95']:.2f} "
               f"| {d['torque_over_fraction']:.1%} | {d['worst_joint']} ({d['worst_joint_ratio']:.1f}) "
               f"| {share:.0%} | {speed:.2f} |")
+    print(f"\ncan it be tracked (centre of mass acceleration against mu g = {FRICTION * 9.81:.1f} m/s^2; pelvis "
+          "jitter; imbalance on one foot):")
+    print("| clip | CoM horizontal acc p95 m/s^2 | pelvis vertical acc p95 source -> result m/s^2 "
+          "| one-foot frames: median root residual torque m g h |")
+    print("|---|---|---|---|")
+    for r in rows:
+        q = r["feasibility"]
+        src = f"{q['pelvis_acc_source_p95']:.1f}" if "pelvis_acc_source_p95" in q else "-"
+        print(f"| {r['clip']} | {q['com_acc_p95']:.1f} | {src} -> {q['pelvis_acc_result_p95']:.1f} "
+              f"| {q['single_stance_torque_median']:.3f} |")
     for name, why in skipped:
         print(f"skipped {name}: {why}")
 
