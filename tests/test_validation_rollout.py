@@ -170,3 +170,49 @@ def test_the_rollout_reports_its_progress_up_to_the_last_frame():
     rollout = [(done, total) for label, done, total in seen if label == "validating: physics rollout"]
     assert rollout[0] == (0, frames) and rollout[-1] == (frames, frames)
     assert (256, frames) in rollout and (512, frames) in rollout
+
+
+def _held(result, frame: int, frames: int) -> np.ndarray:
+    """The result's pose at `frame` held for `frames` frames (a feasible reference when that pose
+    stands balanced: its support fit needs no root residual)."""
+    return np.tile(result.qpos[frame], (frames, 1))
+
+
+def test_a_retargeted_standing_pose_of_the_bundled_sample_is_held(tmp_path):
+    from batch_clips import CMU_SAMPLE, cut_bvh
+
+    from retarget.pipeline import RunOptions, retarget_clip
+
+    result = retarget_clip(cut_bvh(CMU_SAMPLE, tmp_path / "stand.bvh", 30), RunOptions()).result
+    model = load("humanoid")
+    qpos = _held(result, 0, 120)  # the actor stands on both feet at the start: 2 s of it
+    report = validate(model, qpos, FPS, None, CONFIG)
+    assert report.dynamic.summary["residual_force_p95"] < 0.01  # of m g: balanced on its feet
+    roll = report.rollout.summary
+    assert not roll["fell"] and roll["tracked_fraction"] == 1.0
+    assert roll["joint_error_mean_rad"] < 0.02  # about 1 degree
+    assert roll["root_error_max_m"] < 0.02  # m
+
+
+def _walk_circle(shared_dir):
+    from retarget.pipeline import RunOptions, retarget_clip
+
+    return retarget_clip(shared_dir / "mocap" / "bvh" / "root_above_pelvis_walkcircle_sst.bvh", RunOptions()).result
+
+
+def test_a_real_walk_standing_at_its_start_is_held(shared_dir):
+    result = _walk_circle(shared_dir)
+    report = validate(load("humanoid"), _held(result, 0, 240), 120.0, None, CONFIG)
+    roll = report.rollout.summary
+    assert not roll["fell"] and roll["tracked_fraction"] == 1.0
+    assert roll["joint_error_mean_rad"] < 0.02 and roll["root_error_max_m"] < 0.02  # rad, m
+
+
+@pytest.mark.xfail(strict=True, reason="the retargeted walk is not balanced on one foot (median root residual "
+                   "torque 0.07 m g h over its one-foot frames, bench/bench_tracker.py): the body following its "
+                   "joints tips forward in the first single stance (frames 18-72) and falls at frame 127 "
+                   "(head height); the tracker has no stepping strategy to catch it")
+def test_a_real_walk_is_tracked_without_assistance(shared_dir):
+    result = _walk_circle(shared_dir)
+    report = validate(load("humanoid"), result.qpos, result.fps, np.asarray(result.contacts, bool), CONFIG)
+    assert report.rollout.summary["tracked_fraction"] >= CONFIG.rollout.min_tracked_fraction
