@@ -60,9 +60,9 @@ WALKS = ("bandai_walk_6ch.bvh", "lafan_names_metres_momask_template.bvh", "smpl_
          "root_above_pelvis_walkcircle_sst.bvh", "xsens_100style_deg0to360_camdm.bvh")
 
 
-def _frames(runs, limit=3) -> str:
-    shown = ", ".join(f"{a}-{b}" if b > a else f"{a}" for a, b in runs[:limit])
-    return shown + (f" +{len(runs) - limit} runs" if len(runs) > limit else "")
+def _worst(rows) -> str:
+    """The runs of frames with the most help, with their peak force [m g]."""
+    return ", ".join(f"{a}-{b} ({force:.1f})" if b > a else f"{a} ({force:.1f})" for a, b, force, _ in rows[:3])
 
 
 SKIM_M = 0.005  # a swing foot's lowest point this close to the floor touches it
@@ -226,7 +226,7 @@ def main() -> None:
             rows.append(track(name, result))
 
     print("\n| clip | frames | s | tracked, no help | fall (frame, check) | joint err rad | root err m "
-          "| peak torque ratio | with help: tracked | help median / peak m g | frames needing > 0.05 m g "
+          "| peak torque ratio | with help: tracked | help median / peak m g | most help at frames (peak m g) "
           "| us/step (MuJoCo + QP build + solve) | x real time |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
@@ -234,7 +234,7 @@ def main() -> None:
         fall = f"{f['fall_frame']}, {f['fall_check']}" if f["fell"] else "none"
         a = r.get("assisted")
         helped = (f"{a['tracked_fraction']:.1%} | {a['assist_force_median']:.3f} / {a['assist_force_peak']:.2f} | "
-                  f"{_frames(a['assist_frames'])}") if a else "- | - | -"
+                  f"{_worst(a['assist_worst'])}") if a else "- | - | -"
         cost = (f"{f['us_per_step']:.0f} ({f['us_per_step_mujoco']:.0f} + {f['us_per_step_qp_build']:.0f} + "
                 f"{f['us_per_step_qp_solve']:.0f})")
         print(f"| {r['clip']} | {r['frames']} | {r['duration_s']:.1f} | {f['tracked_fraction']:.1%} | {fall} "

@@ -216,3 +216,21 @@ def test_a_real_walk_is_tracked_without_assistance(shared_dir):
     result = _walk_circle(shared_dir)
     report = validate(load("humanoid"), result.qpos, result.fps, np.asarray(result.contacts, bool), CONFIG)
     assert report.rollout.summary["tracked_fraction"] >= CONFIG.rollout.min_tracked_fraction
+
+
+def test_assisted_rollout_names_the_frames_and_the_help_a_body_held_in_the_air_needs():
+    model = load("humanoid")
+    qpos = standing(model, 180)
+    jump = 60
+    qpos[jump:, 2] += 0.20  # 20 cm up in one frame, then held in the air with nothing below
+    report = validate(model, qpos, FPS, planted(180), CONFIG.with_assist())
+    roll = report.rollout
+    s = roll.summary
+    # help from the jump to the end, the largest there; holding the still body up with no
+    # contact takes exactly its weight, 1 m g (the torque about the root stays small)
+    assert s["assist_frames"][0][0] == jump and s["assist_frames"][-1][1] == 179
+    first, last, force, _ = s["assist_worst"][0]
+    assert first == jump and last == 179 and force > 1.0
+    assert np.median(roll.assist_force[90:]) == pytest.approx(1.0, abs=0.02)  # m g
+    reason = next(c.reason for c in report.checks if c.name == "assistance")
+    assert f"most help at {jump}-179" in reason

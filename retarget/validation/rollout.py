@@ -236,6 +236,14 @@ def _runs(mask: np.ndarray) -> list[list[int]]:
     return [[int(a), int(b) - 1] for a, b in zip(edges[::2], edges[1::2])]
 
 
+def _worst_runs(runs: list[list[int]], force: np.ndarray, torque: np.ndarray, keep: int = 4) -> list[list]:
+    """The `keep` runs of frames with the most help: [first, last, peak force [m g], peak
+    torque [m g h]], largest peak (force or torque) first."""
+    rows = [[a, b, float(force[a:b + 1].max()), float(torque[a:b + 1].max())] for a, b in runs]
+    rows.sort(key=lambda r: -max(r[2], r[3]))
+    return rows[:keep]
+
+
 def _report(prep, kp, qpos, sim_q, rec, sim_contacts, fall_frame, fall_check, f, fps, steps, wall,
             step_s, timer, tracker, settings, peaks) -> RolloutReport:
     s = sim_q.shape[0]
@@ -283,6 +291,7 @@ def _report(prep, kp, qpos, sim_q, rec, sim_contacts, fall_frame, fall_check, f,
         "assist_torque_median": pick(assist_t, np.median),
         "assist_torque_peak": peaks["assist_torque_peak_all"],
         "assist_frames": _runs(needed),
+        "assist_worst": _worst_runs(_runs(needed), assist_f, assist_t),
         "peak_torque_ratio": peaks["ratio_peak"],
         "saturated_fraction": peaks["saturated_steps"] / control_steps,
         "qp_failures": int(tracker.failures),

@@ -120,8 +120,10 @@ def rollout_checks(roll: RolloutReport | None, config: ValidationConfig) -> list
             ("median torque", rs["assist_torque_median"], r.max_assist_torque_median, " m g h"),
             ("peak torque", rs["assist_torque_peak"], r.max_assist_torque_peak, " m g h")])
         if rs["assist_frames"]:
+            worst = ", ".join(f"{a}-{b} ({force:.2g} m g, {torque:.2g} m g h)" if b > a else
+                              f"{a} ({force:.2g} m g, {torque:.2g} m g h)" for a, b, force, torque in rs["assist_worst"])
             check = Check(check.name, check.passed, f"{check.reason}; over {r.assist_report_fraction:g} "
-                                                    f"at frames {_frames(rs['assist_frames'])}")
+                                                    f"at frames {_frames(rs['assist_frames'])}; most help at {worst}")
         out.append(check)
     else:
         out.append(Check("assistance", True, "off (rollout.assist = false): the root gets no help", skipped=True))
