@@ -29,6 +29,7 @@ from .. import progress
 from .config import RolloutSettings
 from .kinematic import PROGRESS_EVERY, KinematicPass
 from .prepared import PreparedModel
+from .targets import ReferenceTasks
 from .tracker import WholeBodyTracker
 
 
@@ -106,10 +107,14 @@ def _interp(qpos: np.ndarray, dq: np.ndarray, model: mujoco.MjModel, s: float, o
 
 def run_rollout(prep: PreparedModel, kp: KinematicPass, qpos: np.ndarray, qvel: np.ndarray,
                 qacc: np.ndarray, fps: float, settings: RolloutSettings,
-                friction: float = 0.8, cone_edges: int = 4) -> RolloutReport:
-    """Track `qpos` (F, nq) at `fps`, velocities / accelerations (F, nv)."""
+                friction: float = 0.8, cone_edges: int = 4, smoothing_window_s: float = 0.15,
+                smoothing_polyorder: int = 3) -> RolloutReport:
+    """Track `qpos` (F, nq) at `fps`, velocities / accelerations (F, nv); the feet's targets
+    are differentiated with the same smoothing as those (window [s], polynomial order)."""
     tracker = WholeBodyTracker(prep, settings, friction, cone_edges)
     model = tracker.model
+    foot_low = np.stack([kp.points[:, prep.point_side == side, 2].min(axis=1) for side in (0, 1)], axis=1)
+    tasks = ReferenceTasks.build(kp.xpos, kp.xmat, foot_low, prep.feet, fps, smoothing_window_s, smoothing_polyorder)
     data = mujoco.MjData(model)
     f = qpos.shape[0]
     dt = model.opt.timestep
@@ -183,7 +188,7 @@ def run_rollout(prep: PreparedModel, kp: KinematicPass, qpos: np.ndarray, qvel: 
             j = min(i + 1, f - 1)
             v_ref = qvel[i] * (1 - w) + qvel[j] * w
             a_ref = qacc[i] * (1 - w) + qacc[j] * w
-            step_out = tracker.control(data, q_ref, v_ref, a_ref, timer)
+            step_out = tracker.control(data, q_ref, v_ref, a_ref, timer, tasks.at(i, w))
             ratio = tracker.torque_ratio(step_out.tau)
             ratio_peak = max(ratio_peak, ratio)
             af = float(np.linalg.norm(step_out.root_wrench[:3]) / weight)
@@ -230,6 +235,14 @@ def _runs(mask: np.ndarray) -> list[list[int]]:
     """[first, last] frame of each run of True."""
     edges = np.flatnonzero(np.diff(np.concatenate([[0], mask.astype(int), [0]])))
     return [[int(a), int(b) - 1] for a, b in zip(edges[::2], edges[1::2])]
+
+
+def _worst_runs(runs: list[list[int]], force: np.ndarray, torque: np.ndarray, keep: int = 4) -> list[list]:
+    """The `keep` runs of frames with the most help: [first, last, peak force [m g], peak
+    torque [m g h]], largest peak (force or torque) first."""
+    rows = [[a, b, float(force[a:b + 1].max()), float(torque[a:b + 1].max())] for a, b in runs]
+    rows.sort(key=lambda r: -max(r[2], r[3]))
+    return rows[:keep]
 
 
 def _report(prep, kp, qpos, sim_q, rec, sim_contacts, fall_frame, fall_check, f, fps, steps, wall,
@@ -279,6 +292,7 @@ def _report(prep, kp, qpos, sim_q, rec, sim_contacts, fall_frame, fall_check, f,
         "assist_torque_median": pick(assist_t, np.median),
         "assist_torque_peak": peaks["assist_torque_peak_all"],
         "assist_frames": _runs(needed),
+        "assist_worst": _worst_runs(_runs(needed), assist_f, assist_t),
         "peak_torque_ratio": peaks["ratio_peak"],
         "saturated_fraction": peaks["saturated_steps"] / control_steps,
         "qp_failures": int(tracker.failures),
