@@ -70,7 +70,7 @@ def test_place_base_moves_the_tree_so_the_base_keeps_its_pose_and_qpos_reproduce
     want_mat = Rotation.random(random_state=5).as_matrix()
     xpos, xmat, janchor, jaxis, jframe, scratch = _state(tree)
     forward(*_fk_args(m), q, xpos, xmat, janchor, jaxis, jframe, scratch)
-    place_base(m.free_jnt, m.free_body, m.free_sub, m.b_jntadr, m.b_jntnum, m.j_qadr, base, want_pos, want_mat,
+    place_base(m.free_jnt, m.free_body, m.free_sub, m.b_jntadr, m.b_jntnum, m.j_type, m.j_qadr, base, want_pos, want_mat,
                q, xpos, xmat, janchor, jaxis, jframe, scratch)
     np.testing.assert_allclose(xpos[base], want_pos, atol=1e-12)
     np.testing.assert_allclose(xmat[base], want_mat, atol=1e-12)

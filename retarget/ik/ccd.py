@@ -346,10 +346,11 @@ def run_level(level, order, n, mode, infl, moves, side, mdof, mdof_len,
                     for r in range(3):
                         janchor[k, r] = (px, py, pz)[r] + rot[r, 0] * dx + rot[r, 1] * dy + rot[r, 2] * dz + shift[r]
                         jaxis[k, r] = rot[r, 0] * x0 + rot[r, 1] * x1 + rot[r, 2] * x2
-                    for c in range(3):
-                        x0, x1, x2 = jframe[k, 0, c], jframe[k, 1, c], jframe[k, 2, c]
-                        for r in range(3):
-                            jframe[k, r, c] = rot[r, 0] * x0 + rot[r, 1] * x1 + rot[r, 2] * x2
+                    if j_type[k] == _BALL:  # only ball joints use their pre-joint frame
+                        for c in range(3):
+                            x0, x1, x2 = jframe[k, 0, c], jframe[k, 1, c], jframe[k, 2, c]
+                            for r in range(3):
+                                jframe[k, r, c] = rot[r, 0] * x0 + rot[r, 1] * x1 + rot[r, 2] * x2
         count += 1
         # ---- early exit when the level is within tolerance (Listing 1, line 17); `reached`
         # written out, as a call costs reference counting in this loop.

@@ -16,8 +16,8 @@ import numpy as np
 from numba import njit
 
 from ..mjcf import BALL, FREE, HINGE, SLIDE
-from .rotmath import (axis_angle_matrix, matmul3, matmul3_nt, matrix_to_quat, quat_angle, quat_to_matrix,
-                      rotate_mat, rotate_vec)
+from .rotmath import (axis_angle_matrix_xyz, matmul3, matrix_angle, matrix_to_quat, matrix_to_quat_at,
+                      quat_to_matrix_at)
 
 _FREE, _BALL, _SLIDE, _HINGE = FREE, BALL, SLIDE, HINGE
 
@@ -59,7 +59,7 @@ def forward_upto(b_parent, b_pos, b_mat, b_jntadr, b_jntnum, j_type, j_qadr, j_p
             a = j_qadr[j]
             if t == _FREE:
                 px, py, pz = qpos[a], qpos[a + 1], qpos[a + 2]
-                quat_to_matrix(qpos[a + 3:a + 7], mat)
+                quat_to_matrix_at(qpos, a + 3, mat)
                 janchor[j, 0], janchor[j, 1], janchor[j, 2] = px, py, pz
                 for i in range(3):
                     jaxis[j, i] = 0.0
@@ -85,9 +85,9 @@ def forward_upto(b_parent, b_pos, b_mat, b_jntadr, b_jntnum, j_type, j_qadr, j_p
                 pz += jaxis[j, 2] * d
                 continue
             if t == _HINGE:
-                axis_angle_matrix(j_axis[j], qpos[a] - j_q0[j], rloc)
+                axis_angle_matrix_xyz(j_axis[j, 0], j_axis[j, 1], j_axis[j, 2], qpos[a] - j_q0[j], rloc)
             else:
-                quat_to_matrix(qpos[a:a + 4], rloc)
+                quat_to_matrix_at(qpos, a, rloc)
             matmul3(mat, rloc, tmp)
             for i in range(3):
                 for k in range(3):
@@ -102,37 +102,54 @@ def forward_upto(b_parent, b_pos, b_mat, b_jntadr, b_jntnum, j_type, j_qadr, j_p
 
 
 @njit(cache=True)
-def place_base(free_jnt, free_body, free_sub, b_jntadr, b_jntnum, j_qadr, base, base_pos, base_mat, qpos,
+def place_base(free_jnt, free_body, free_sub, b_jntadr, b_jntnum, j_type, j_qadr, base, base_pos, base_mat, qpos,
                xpos, xmat, janchor, jaxis, jframe, scratch):
     """Move the free-joint subtree rigidly so body `base` has world pose (base_pos, base_mat).
 
     Updates qpos's free joint accordingly. No-op for a fixed-base model (base is the world).
+    Scalar indexing only (a row view costs an atomic incref/decref pair, and this runs on every
+    forward-kinematics pass); only ball and free joints carry a pre-joint frame.
     """
     if free_jnt < 0:
         return
     rc = scratch[0]
-    matmul3_nt(base_mat, xmat[base], rc)
-    pc = np.empty(3)
     for i in range(3):
-        pc[i] = base_pos[i] - (rc[i, 0] * xpos[base, 0] + rc[i, 1] * xpos[base, 1] + rc[i, 2] * xpos[base, 2])
+        for k in range(3):
+            rc[i, k] = base_mat[i, 0] * xmat[base, k, 0] + base_mat[i, 1] * xmat[base, k, 1] + \
+                base_mat[i, 2] * xmat[base, k, 2]
+    bx, by, bz = xpos[base, 0], xpos[base, 1], xpos[base, 2]
+    pc0 = base_pos[0] - (rc[0, 0] * bx + rc[0, 1] * by + rc[0, 2] * bz)
+    pc1 = base_pos[1] - (rc[1, 0] * bx + rc[1, 1] * by + rc[1, 2] * bz)
+    pc2 = base_pos[2] - (rc[2, 0] * bx + rc[2, 1] * by + rc[2, 2] * bz)
     for idx in range(free_sub.shape[0]):
         b = free_sub[idx]
-        rotate_vec(rc, xpos[b])
-        for i in range(3):
-            xpos[b, i] += pc[i]
-        rotate_mat(rc, xmat[b])
+        x, y, z = xpos[b, 0], xpos[b, 1], xpos[b, 2]
+        xpos[b, 0] = (rc[0, 0] * x + rc[0, 1] * y + rc[0, 2] * z) + pc0
+        xpos[b, 1] = (rc[1, 0] * x + rc[1, 1] * y + rc[1, 2] * z) + pc1
+        xpos[b, 2] = (rc[2, 0] * x + rc[2, 1] * y + rc[2, 2] * z) + pc2
+        for k in range(3):
+            x, y, z = xmat[b, 0, k], xmat[b, 1, k], xmat[b, 2, k]
+            for i in range(3):
+                xmat[b, i, k] = rc[i, 0] * x + rc[i, 1] * y + rc[i, 2] * z
         start = b_jntadr[b]
         for j in range(start, start + b_jntnum[b]):
-            rotate_vec(rc, janchor[j])
+            x, y, z = janchor[j, 0], janchor[j, 1], janchor[j, 2]
+            janchor[j, 0] = (rc[0, 0] * x + rc[0, 1] * y + rc[0, 2] * z) + pc0
+            janchor[j, 1] = (rc[1, 0] * x + rc[1, 1] * y + rc[1, 2] * z) + pc1
+            janchor[j, 2] = (rc[2, 0] * x + rc[2, 1] * y + rc[2, 2] * z) + pc2
+            x, y, z = jaxis[j, 0], jaxis[j, 1], jaxis[j, 2]
             for i in range(3):
-                janchor[j, i] += pc[i]
-            rotate_vec(rc, jaxis[j])
-            rotate_mat(rc, jframe[j])
+                jaxis[j, i] = rc[i, 0] * x + rc[i, 1] * y + rc[i, 2] * z
+            if j_type[j] == _BALL or j_type[j] == _FREE:
+                for k in range(3):
+                    x, y, z = jframe[j, 0, k], jframe[j, 1, k], jframe[j, 2, k]
+                    for i in range(3):
+                        jframe[j, i, k] = rc[i, 0] * x + rc[i, 1] * y + rc[i, 2] * z
     fb = free_body
     a = j_qadr[free_jnt]
     for i in range(3):
         qpos[a + i] = xpos[fb, i]
-    matrix_to_quat(xmat[fb], qpos[a + 3:a + 7])
+    matrix_to_quat_at(xmat, fb, qpos, a + 3)
 
 
 @njit(cache=True)
@@ -140,9 +157,9 @@ def effector_state(e_body, e_point, xpos, xmat, pe, re):
     """World effector points pe (E, 3) and frames re (E, 3, 3)."""
     for e in range(e_body.shape[0]):
         b = e_body[e]
-        pt = e_point[e]
+        p0, p1, p2 = e_point[e, 0], e_point[e, 1], e_point[e, 2]
         for i in range(3):
-            pe[e, i] = xpos[b, i] + xmat[b, i, 0] * pt[0] + xmat[b, i, 1] * pt[1] + xmat[b, i, 2] * pt[2]
+            pe[e, i] = xpos[b, i] + xmat[b, i, 0] * p0 + xmat[b, i, 1] * p1 + xmat[b, i, 2] * p2
             for k in range(3):
                 re[e, i, k] = xmat[b, i, k]
 
@@ -151,7 +168,6 @@ def effector_state(e_body, e_point, xpos, xmat, pe, re):
 def effector_errors(pe, re, pt, rt, act, has_quat, err, oerr, scratch):
     """Position error err (E,) [m] and orientation error oerr (E,) [rad]; 0 when inactive."""
     rel = scratch[0]
-    q = np.empty(4)
     for e in range(pe.shape[0]):
         if not act[e]:
             err[e] = 0.0
@@ -162,9 +178,10 @@ def effector_errors(pe, re, pt, rt, act, has_quat, err, oerr, scratch):
         dz = pe[e, 2] - pt[e, 2]
         err[e] = math.sqrt(dx * dx + dy * dy + dz * dz)
         if has_quat:
-            matmul3_nt(rt[e], re[e], rel)
-            matrix_to_quat(rel, q)
-            oerr[e] = quat_angle(q)
+            for i in range(3):
+                for k in range(3):
+                    rel[i, k] = rt[e, i, 0] * re[e, k, 0] + rt[e, i, 1] * re[e, k, 1] + rt[e, i, 2] * re[e, k, 2]
+            oerr[e] = matrix_angle(rel)
         else:
             oerr[e] = 0.0
 
@@ -184,7 +201,7 @@ def refresh(m, st, base, bpos, bmat, pt, rt, act, has_quat):
     else:
         forward(m.b_parent, m.b_pos, m.b_mat, m.b_jntadr, m.b_jntnum, m.j_type, m.j_qadr, m.j_pos, m.j_axis,
                 m.j_q0, st.q, st.xpos, st.xmat, st.janchor, st.jaxis, st.jframe, st.fk_scratch)
-        place_base(m.free_jnt, m.free_body, m.free_sub, m.b_jntadr, m.b_jntnum, m.j_qadr, base, bpos, bmat,
+        place_base(m.free_jnt, m.free_body, m.free_sub, m.b_jntadr, m.b_jntnum, m.j_type, m.j_qadr, base, bpos, bmat,
                    st.q, st.xpos, st.xmat, st.janchor, st.jaxis, st.jframe, st.fk_scratch)
     effector_state(m.e_body, m.e_point, st.xpos, st.xmat, st.pe, st.re)
     effector_errors(st.pe, st.re, pt, rt, act, has_quat, st.err, st.oerr, st.fk_scratch)

@@ -274,6 +274,17 @@ def polish(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard)
                 for i in range(3):
                     rows_e[k], rows_kind[k] = e, 1
                     k += 1
+    # Row blocks (an effector's 3 position or 3 orientation rows) and, per block, the columns
+    # that move it: J is zero elsewhere, so the normal equations sum over these pairs only.
+    nblk = nr // 3
+    blk_n = np.zeros(nblk, dtype=np.int64)
+    blk_cols = np.empty((nblk, nc), dtype=np.int64)
+    for b in range(nblk):
+        e = rows_e[3 * b]
+        for col in range(nc):
+            if moves_s[col_j[col], e]:
+                blk_cols[b, blk_n[b]] = col
+                blk_n[b] += 1
     jac = np.zeros((nr, nc))
     r = np.empty(nr)
     r_try = np.empty(nr)
@@ -356,19 +367,30 @@ def polish(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard)
                             s += jac[row, col] * y[row]
                     dx[col] = s
             # Normal equations with frozen columns removed; one active-set round on the bounds.
+            # Summed block by block, rows in order: the same sums as over every row (the rows
+            # left out contribute exact zeros).
+            if not dual:
+                for i in range(nc):
+                    g[i] = 0.0
+                    for c2 in range(i, nc):
+                        a[i, c2] = 0.0
+                for b in range(nblk):
+                    n = blk_n[b]
+                    for row in range(3 * b, 3 * b + 3):
+                        rr = r[row]
+                        for ii in range(n):
+                            i = blk_cols[b, ii]
+                            if frozen[i]:
+                                continue
+                            ji = jac[row, i]
+                            g[i] += ji * rr
+                            for kk in range(ii, n):
+                                c2 = blk_cols[b, kk]
+                                if not frozen[c2]:
+                                    a[i, c2] += ji * jac[row, c2]
             for i in range(nc if not dual else 0):
-                s = 0.0
-                if not frozen[i]:
-                    for row in range(nr):
-                        s += jac[row, i] * r[row]
-                g[i] = s
-                for c2 in range(i, nc):
-                    s = 0.0
-                    if not frozen[i] and not frozen[c2]:
-                        for row in range(nr):
-                            s += jac[row, i] * jac[row, c2]
-                    a[i, c2] = s
-                    a[c2, i] = s
+                for c2 in range(i + 1, nc):
+                    a[c2, i] = a[i, c2]
                 # With priority levels, Marquardt's scaling (damping relative to each column's
                 # curvature), so that the per-level weights do not leave the lower levels frozen
                 # by a damping sized for the top one.

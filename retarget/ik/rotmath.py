@@ -36,6 +36,24 @@ def axis_angle_matrix(axis: np.ndarray, angle: float, out: np.ndarray) -> None:
 
 
 @njit(cache=True)
+def axis_angle_matrix_xyz(x: float, y: float, z: float, angle: float, out: np.ndarray) -> None:
+    """`axis_angle_matrix` with the axis as three scalars (no row view: that costs reference
+    counting in the forward-kinematics loop)."""
+    c = math.cos(angle)
+    s = math.sin(angle)
+    t = 1.0 - c
+    out[0, 0] = t * x * x + c
+    out[0, 1] = t * x * y - s * z
+    out[0, 2] = t * x * z + s * y
+    out[1, 0] = t * x * y + s * z
+    out[1, 1] = t * y * y + c
+    out[1, 2] = t * y * z - s * x
+    out[2, 0] = t * x * z - s * y
+    out[2, 1] = t * y * z + s * x
+    out[2, 2] = t * z * z + c
+
+
+@njit(cache=True)
 def matmul3(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
     """out = a @ b for 3x3 matrices (out must not alias a or b)."""
     for i in range(3):
@@ -96,6 +114,69 @@ def quat_to_matrix(q: np.ndarray, out: np.ndarray) -> None:
     out[2, 0] = s * (x * z - w * y)
     out[2, 1] = s * (y * z + w * x)
     out[2, 2] = 1.0 - s * (x * x + y * y)
+
+
+@njit(cache=True)
+def quat_to_matrix_at(qs: np.ndarray, a: int, out: np.ndarray) -> None:
+    """`quat_to_matrix` of the quaternion qs[a:a + 4] (no slice view)."""
+    w, x, y, z = qs[a], qs[a + 1], qs[a + 2], qs[a + 3]
+    n = w * w + x * x + y * y + z * z
+    if n < TINY:
+        for i in range(3):
+            for k in range(3):
+                out[i, k] = 1.0 if i == k else 0.0
+        return
+    s = 2.0 / n
+    out[0, 0] = 1.0 - s * (y * y + z * z)
+    out[0, 1] = s * (x * y - w * z)
+    out[0, 2] = s * (x * z + w * y)
+    out[1, 0] = s * (x * y + w * z)
+    out[1, 1] = 1.0 - s * (x * x + z * z)
+    out[1, 2] = s * (y * z - w * x)
+    out[2, 0] = s * (x * z - w * y)
+    out[2, 1] = s * (y * z + w * x)
+    out[2, 2] = 1.0 - s * (x * x + y * y)
+
+
+@njit(cache=True, inline="always")
+def _shepperd(m00, m01, m02, m10, m11, m12, m20, m21, m22):
+    """Unnormalised (w, x, y, z) of a rotation matrix (Shepperd's method), as `matrix_to_quat`."""
+    tr = m00 + m11 + m22
+    if tr > 0.0:
+        s = 2.0 * math.sqrt(tr + 1.0)
+        return 0.25 * s, (m21 - m12) / s, (m02 - m20) / s, (m10 - m01) / s
+    if m00 > m11 and m00 > m22:
+        s = 2.0 * math.sqrt(max(1.0 + m00 - m11 - m22, TINY))
+        return (m21 - m12) / s, 0.25 * s, (m01 + m10) / s, (m02 + m20) / s
+    if m11 > m22:
+        s = 2.0 * math.sqrt(max(1.0 + m11 - m00 - m22, TINY))
+        return (m02 - m20) / s, (m01 + m10) / s, 0.25 * s, (m12 + m21) / s
+    s = 2.0 * math.sqrt(max(1.0 + m22 - m00 - m11, TINY))
+    return (m10 - m01) / s, (m02 + m20) / s, (m12 + m21) / s, 0.25 * s
+
+
+@njit(cache=True)
+def matrix_to_quat_at(mats: np.ndarray, b: int, out: np.ndarray, o: int) -> None:
+    """`matrix_to_quat` of mats[b] (3, 3) into out[o:o + 4] (no views)."""
+    w, x, y, z = _shepperd(mats[b, 0, 0], mats[b, 0, 1], mats[b, 0, 2], mats[b, 1, 0], mats[b, 1, 1],
+                           mats[b, 1, 2], mats[b, 2, 0], mats[b, 2, 1], mats[b, 2, 2])
+    n = math.sqrt(w * w + x * x + y * y + z * z)
+    sign = 1.0 if w >= 0.0 else -1.0
+    out[o] = sign * w / n
+    out[o + 1] = sign * x / n
+    out[o + 2] = sign * y / n
+    out[o + 3] = sign * z / n
+
+
+@njit(cache=True)
+def matrix_angle(m: np.ndarray) -> float:
+    """Rotation angle [rad] of matrix m: `quat_angle` of `matrix_to_quat`, with no quaternion array."""
+    w, x, y, z = _shepperd(m[0, 0], m[0, 1], m[0, 2], m[1, 0], m[1, 1], m[1, 2], m[2, 0], m[2, 1], m[2, 2])
+    n = math.sqrt(w * w + x * x + y * y + z * z)
+    sign = 1.0 if w >= 0.0 else -1.0
+    qx, qy, qz = sign * x / n, sign * y / n, sign * z / n
+    v = math.sqrt(qx * qx + qy * qy + qz * qz)
+    return 2.0 * math.atan2(v, abs(sign * w / n))
 
 
 @njit(cache=True)
