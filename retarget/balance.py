@@ -35,17 +35,24 @@ def support_margins(plan: SupportPlan, outlines: list[np.ndarray], com_xy: np.nd
     frames = com_xy.shape[0]
     margin = np.full(frames, np.nan)
     rotations = quat_to_matrix(np.nan_to_num(plan.planted_quat, nan=0.0) + np.array([1e-12, 0, 0, 0]))
+    # A plant keeps its pose for many frames: each distinct support (planted feet and their
+    # poses) gets its hull once.
+    hulls: dict[bytes, np.ndarray | None] = {}
     for f in range(frames):
-        points = [plan.planted_pos[f, k, :2] + (outlines[k] @ rotations[f, k].T)[:, :2]
-                  for k in range(2) if np.isfinite(plan.planted_pos[f, k, 0])]
-        if not points:
-            continue
-        try:
-            hull = ConvexHull(np.concatenate(points))
-        except QhullError:  # degenerate footprint (a line): no area to stand on
-            continue
-        normals, offsets = hull.equations[:, :2], hull.equations[:, 2]
-        margin[f] = -float(np.max(normals @ com_xy[f] + offsets))
+        key = plan.planted_pos[f].tobytes() + rotations[f].tobytes()
+        if key not in hulls:
+            points = [plan.planted_pos[f, k, :2] + (outlines[k] @ rotations[f, k].T)[:, :2]
+                      for k in range(2) if np.isfinite(plan.planted_pos[f, k, 0])]
+            equations = None
+            if points:
+                try:
+                    equations = ConvexHull(np.concatenate(points)).equations
+                except QhullError:  # degenerate footprint (a line): no area to stand on
+                    pass
+            hulls[key] = equations
+        equations = hulls[key]
+        if equations is not None:
+            margin[f] = -float(np.max(equations[:, :2] @ com_xy[f] + equations[:, 2]))
     return margin
 
 

@@ -211,9 +211,21 @@ def run_level(level, order, n, mode, infl, moves, side, mdof, mdof_len,
                     axis_angle_matrix(u, phi, rot)
                     ok = True
                     if guard:
+                        # `rotation_keeps_higher_levels` written out: an inlined call increfs its
+                        # eight array arguments on every update.
                         for _ in range(GUARD_TRIES):
-                            ok = rotation_keeps_higher_levels(level, j, rot, px, py, pz, act, e_level, moves, pe,
-                                                              pt, e_tol, err)
+                            ok = True
+                            for h in range(ne):
+                                if not act[h] or e_level[h] >= level or not moves[j, h]:
+                                    continue
+                                dx, dy, dz = pe[h, 0] - px, pe[h, 1] - py, pe[h, 2] - pz
+                                nx = px + rot[0, 0] * dx + rot[0, 1] * dy + rot[0, 2] * dz - pt[h, 0]
+                                ny = py + rot[1, 0] * dx + rot[1, 1] * dy + rot[1, 2] * dz - pt[h, 1]
+                                nz = pz + rot[2, 0] * dx + rot[2, 1] * dy + rot[2, 2] * dz - pt[h, 2]
+                                allowed = max(e_tol[h], err[h]) + 1e-12
+                                if nx * nx + ny * ny + nz * nz > allowed * allowed:
+                                    ok = False
+                                    break
                             if ok:
                                 break
                             phi *= 0.5

@@ -23,7 +23,6 @@ import numpy as np
 from numba import njit
 
 from ..mjcf import BALL, HINGE, SLIDE
-from .ccd import reached
 from .fk import refresh
 from .limits import clamp, clamp_ball
 from .rotmath import matmul3_nt, matrix_to_rotvec, quat_mul, quat_normalize, rotvec_to_quat
@@ -166,22 +165,24 @@ def fill_jacobian(j_type, side, moves, e_level, e_weight, e_ow, jaxis, jframe, j
 
 
 @njit(cache=True)
-def level_costs(m, st, act, has_quat, otol, cost, satisfied, slack=SATISFIED_SLACK):
+def level_costs(e_level, e_weight, e_ow, e_tol, err, oerr, act, has_quat, otol, cost, satisfied,
+                slack=SATISFIED_SLACK):
     """Per priority level: weighted squared error of its active effectors, and whether all of
-    them are within `slack` times their tolerance."""
-    for level in range(m.nlevels):
+    them are within `slack` times their tolerance. Plain arrays, not the model and state
+    tuples: a call increfs every array of a tuple argument."""
+    for level in range(cost.shape[0]):
         cost[level] = 0.0
         satisfied[level] = True
-    for e in range(m.e_body.shape[0]):
+    for e in range(e_level.shape[0]):
         if not act[e]:
             continue
-        level = m.e_level[e]
-        c = m.e_weight[e] * st.err[e] * st.err[e]
-        if st.err[e] > slack * m.e_tol[e]:
+        level = e_level[e]
+        c = e_weight[e] * err[e] * err[e]
+        if err[e] > slack * e_tol[e]:
             satisfied[level] = False
-        if has_quat and m.e_ow[e] > 0.0:
-            c += m.e_weight[e] * m.e_ow[e] * st.oerr[e] * st.oerr[e]
-            if st.oerr[e] > slack * otol:
+        if has_quat and e_ow[e] > 0.0:
+            c += e_weight[e] * e_ow[e] * oerr[e] * oerr[e]
+            if oerr[e] > slack * otol:
                 satisfied[level] = False
         cost[level] += c
 
@@ -310,9 +311,9 @@ def polish(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard)
     lc_new = np.zeros(m.nlevels)
     lsat_new = np.zeros(m.nlevels, dtype=np.bool_)
     lsat_old = np.zeros(m.nlevels, dtype=np.bool_)
-    level_costs(m, st, act, has_quat, otol, lc_old, lsat_old)
+    level_costs(e_level, e_weight, e_ow, e_tol, err, oerr, act, has_quat, otol, lc_old, lsat_old)
     settled = np.zeros(m.nlevels, dtype=np.bool_)
-    level_costs(m, st, act, has_quat, otol, lc_new, settled, SETTLED_FRACTION)
+    level_costs(e_level, e_weight, e_ow, e_tol, err, oerr, act, has_quat, otol, lc_new, settled, SETTLED_FRACTION)
     focus = first_unsatisfied(settled)
     lower = LEVEL_WEIGHT
     cost = _residual(m, st, pt, rt, act, has_quat, guard, rows_e, rows_kind, r, focus, lower)
@@ -450,7 +451,7 @@ def polish(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard)
         refresh(m, st, base, bpos, bmat, pt, rt, act, has_quat)
         new_cost = _residual(m, st, pt, rt, act, has_quat, guard, rows_e, rows_kind, r_try, focus, lower)
         if guard:
-            level_costs(m, st, act, has_quat, otol, lc_new, lsat_new)
+            level_costs(e_level, e_weight, e_ow, e_tol, err, oerr, act, has_quat, otol, lc_new, lsat_new)
             ok = lexicographic_better(lc_old, lc_new, lsat_old, lsat_new, focus, new_cost < cost)
         else:
             ok = new_cost < cost
@@ -469,17 +470,21 @@ def polish(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard)
             if guard:
                 lc_old[:] = lc_new
                 lsat_old[:] = lsat_new
-                level_costs(m, st, act, has_quat, otol, lc_new, settled, SETTLED_FRACTION)
+                level_costs(e_level, e_weight, e_ow, e_tol, err, oerr, act, has_quat, otol, lc_new, settled,
+                            SETTLED_FRACTION)
                 next_focus = first_unsatisfied(settled)
                 if next_focus != focus:
                     focus = next_focus
                     level_steps = 0
                     lam = opt.polish_damping
                     cost = _residual(m, st, pt, rt, act, has_quat, guard, rows_e, rows_kind, r, focus, lower)
+            # Every active effector within tolerance (`reached`, written out: a call increfs its
+            # array arguments).
             done = True
             for e in range(ne):
-                if not reached(e, act, err, oerr, e_tol, e_ow, has_quat, otol):
+                if act[e] and (err[e] > e_tol[e] or (has_quat and e_ow[e] > 0.0 and oerr[e] > otol)):
                     done = False
+                    break
             if done:
                 break
         else:
