@@ -14,8 +14,12 @@ import importlib
 import os
 import sys
 
-from retarget import __version__
-from retarget.errors import RetargetError
+# The commands draw nothing: without this, importing mujoco looks for an OpenGL library (GLFW)
+# for its renderer, about 50 ms of every start. A value the user set is kept.
+os.environ.setdefault("MUJOCO_GL", "disable")
+
+from retarget import __version__  # noqa: E402
+from retarget.errors import RetargetError  # noqa: E402
 
 SUBCOMMANDS = ["inspect", "map", "run", "cleanup", "validate", "batch"]
 
