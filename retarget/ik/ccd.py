@@ -37,13 +37,13 @@ BOUNCE_NONE, BOUNCE_BOUNCE, BOUNCE_SMART = 0, 1, 2
 GUARD_TRIES = 4
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def gain_factor(bias, feedback_m, lo, hi, err):
     """Bias factor with error feedback, clamped (paper 8): 1 + (bias - 1) min(1, err / feedback)."""
     return clamp(1.0 + (bias - 1.0) * min(1.0, err / feedback_m), lo, hi)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def orientation_error(re, rt, e, rel, q4):
     """Angle [rad] between effector frame re[e] and target rt[e]."""
     for i in range(3):
@@ -103,7 +103,7 @@ def rotation_keeps_higher_levels(level, j, rot, px, py, pz, act, e_level, moves,
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def reached(e, act, err, oerr, e_tol, e_ow, has_quat, otol):
     """Effector e is inactive or within its position (and, if weighted, orientation) tolerance.
 

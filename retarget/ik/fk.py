@@ -22,18 +22,15 @@ from .rotmath import (axis_angle_matrix_xyz, matmul3, matrix_angle, matrix_to_qu
 _FREE, _BALL, _SLIDE, _HINGE = FREE, BALL, SLIDE, HINGE
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def forward(b_parent, b_pos, b_mat, b_jntadr, b_jntnum, j_type, j_qadr, j_pos, j_axis, j_q0,
             qpos, xpos, xmat, janchor, jaxis, jframe, scratch):
-    """World poses for qpos (model arrays as in `ModelArrays`). scratch: (3, 3, 3) work matrices.
-
-    Plain arrays, not the namedtuple: numba increfs every member of a tuple argument.
-    """
+    """World poses for qpos (model arrays as in `ModelArrays`). scratch: (3, 3, 3) work matrices."""
     forward_upto(b_parent, b_pos, b_mat, b_jntadr, b_jntnum, j_type, j_qadr, j_pos, j_axis, j_q0, qpos, xpos, xmat,
                  janchor, jaxis, jframe, scratch, b_parent.shape[0])
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def forward_upto(b_parent, b_pos, b_mat, b_jntadr, b_jntnum, j_type, j_qadr, j_pos, j_axis, j_q0,
                  qpos, xpos, xmat, janchor, jaxis, jframe, scratch, nb):
     """`forward` for bodies 0..nb-1 only (parents precede children; the rest are left as they were)."""
@@ -101,7 +98,7 @@ def forward_upto(b_parent, b_pos, b_mat, b_jntadr, b_jntnum, j_type, j_qadr, j_p
                 xmat[b, i, k] = mat[i, k]
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def place_base(free_jnt, free_body, free_sub, b_jntadr, b_jntnum, j_type, j_qadr, base, base_pos, base_mat, qpos,
                xpos, xmat, janchor, jaxis, jframe, scratch):
     """Move the free-joint subtree rigidly so body `base` has world pose (base_pos, base_mat).
@@ -152,7 +149,7 @@ def place_base(free_jnt, free_body, free_sub, b_jntadr, b_jntnum, j_type, j_qadr
     matrix_to_quat_at(xmat, fb, qpos, a + 3)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def effector_state(e_body, e_point, xpos, xmat, pe, re):
     """World effector points pe (E, 3) and frames re (E, 3, 3)."""
     for e in range(e_body.shape[0]):
@@ -164,7 +161,7 @@ def effector_state(e_body, e_point, xpos, xmat, pe, re):
                 re[e, i, k] = xmat[b, i, k]
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def effector_errors(pe, re, pt, rt, act, has_quat, err, oerr, scratch):
     """Position error err (E,) [m] and orientation error oerr (E,) [rad]; 0 when inactive."""
     rel = scratch[0]
@@ -186,9 +183,10 @@ def effector_errors(pe, re, pt, rt, act, has_quat, err, oerr, scratch):
             oerr[e] = 0.0
 
 
-@njit(cache=True, inline="always")  # inlined: a call would incref every array of m and st
+@njit(cache=True, _nrt=False)
 def refresh(m, st, base, bpos, bmat, pt, rt, act, has_quat):
-    """Forward kinematics from st.q, base placement, effector state and errors."""
+    """Forward kinematics from st.q, base placement, effector state and errors (compiled without
+    reference counting, see `kernel`: the model and state tuples cost nothing to pass)."""
     if base == m.free_body and m.free_jnt >= 0:
         # The base is the free joint's own body: writing its pose into the free joint places it
         # (the rigid move of `place_base` would be the identity after forward kinematics).

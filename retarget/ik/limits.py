@@ -25,7 +25,7 @@ from .rotmath import TINY, quat_angle, quat_mul, quat_mul_conj
 TWO_PI = 2.0 * math.pi
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def wrap_angle(angle: float) -> float:
     """Angle [rad] wrapped into (-pi, pi]."""
     a = angle - TWO_PI * math.floor((angle + math.pi) / TWO_PI)
@@ -34,7 +34,7 @@ def wrap_angle(angle: float) -> float:
     return a
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def best_hinge_step(phi_star: float, lo_step: float, hi_step: float) -> float:
     """Admissible hinge step [rad] in [lo_step, hi_step] closest around the circle to phi_star.
 
@@ -58,7 +58,7 @@ def best_hinge_step(phi_star: float, lo_step: float, hi_step: float) -> float:
     return hi_step
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def clamp(x: float, lo: float, hi: float) -> float:
     if x < lo:
         return lo
@@ -67,7 +67,7 @@ def clamp(x: float, lo: float, hi: float) -> float:
     return x
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def swing_twist(q: np.ndarray, twist_axis: np.ndarray, swing: np.ndarray, twist: np.ndarray) -> None:
     """Decompose unit q = swing * twist with twist about the unit `twist_axis` (Appendix A).
 
@@ -86,7 +86,7 @@ def swing_twist(q: np.ndarray, twist_axis: np.ndarray, swing: np.ndarray, twist:
     quat_mul_conj(q, twist, swing)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def cap_angle(q: np.ndarray, max_angle: float) -> None:
     """Shrink unit q in place (same axis) so that its rotation angle is at most max_angle [rad]."""
     if q[0] < 0.0:

@@ -50,9 +50,14 @@ HELD_SLACK_M2 = 1e-8
 STUCK_DAMPING = 10.0
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def cholesky_solve(a, b, x):
-    """Solve a x = b for symmetric positive definite a (n, n), overwriting a with its factor."""
+    """Solve a x = b for symmetric positive definite a (n, n), overwriting a with its factor.
+
+    The entries below each pivot are computed four rows at a time: each row's dot product keeps
+    its own order (the same sums as one row at a time), and the four independent chains run
+    side by side instead of waiting on one another.
+    """
     n = a.shape[0]
     for k in range(n):
         s = a[k, k]
@@ -60,12 +65,28 @@ def cholesky_solve(a, b, x):
             s -= a[k, i] * a[k, i]
         if s <= 1e-300:
             s = 1e-300
-        a[k, k] = math.sqrt(s)
-        for r in range(k + 1, n):
+        d = math.sqrt(s)
+        a[k, k] = d
+        r = k + 1
+        while r + 3 < n:
+            s0, s1, s2, s3 = a[r, k], a[r + 1, k], a[r + 2, k], a[r + 3, k]
+            for i in range(k):
+                aki = a[k, i]
+                s0 -= a[r, i] * aki
+                s1 -= a[r + 1, i] * aki
+                s2 -= a[r + 2, i] * aki
+                s3 -= a[r + 3, i] * aki
+            a[r, k] = s0 / d
+            a[r + 1, k] = s1 / d
+            a[r + 2, k] = s2 / d
+            a[r + 3, k] = s3 / d
+            r += 4
+        while r < n:
             s = a[r, k]
             for i in range(k):
                 s -= a[r, i] * a[k, i]
-            a[r, k] = s / a[k, k]
+            a[r, k] = s / d
+            r += 1
     for r in range(n):
         s = b[r]
         for i in range(r):
@@ -78,7 +99,7 @@ def cholesky_solve(a, b, x):
         x[r] = s / a[r, r]
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def row_scale(level, focus, guard, lower):
     """Squared row weight: with ordered priorities, levels above the focus are held
     (HOLD_WEIGHT), the focus is served (1), the levels below it come along, each `lower` times
@@ -90,10 +111,8 @@ def row_scale(level, focus, guard, lower):
     return lower ** (level - focus)
 
 
-@njit(cache=True, inline="always")  # inlined: a call would incref every array of m and st
-def _residual(m, st, pt, rt, act, has_quat, guard, rows_e, rows_kind, r, focus, lower):
-    rv = np.empty(3)
-    rel = np.empty((3, 3))
+@njit(cache=True, _nrt=False)
+def _residual(m, st, pt, rt, act, has_quat, guard, rows_e, rows_kind, r, focus, lower, rv, rel):
     cost = 0.0
     for row in range(0, rows_e.shape[0], 3):
         e = rows_e[row]
@@ -113,7 +132,7 @@ def _residual(m, st, pt, rt, act, has_quat, guard, rows_e, rows_kind, r, focus, 
     return cost
 
 
-@njit(cache=True, inline="always")  # inlined: a call would incref every array argument
+@njit(cache=True, _nrt=False)
 def fill_jacobian(j_type, side, moves, e_level, e_weight, e_ow, jaxis, jframe, janchor, pe,
                   col_j, col_c, nc, rows_e, rows_kind, nr, focus, guard, lower, jac):
     """jac (nr, nc): the weighted effector motion per unit joint coordinate, d(row) / d(col).
@@ -164,12 +183,11 @@ def fill_jacobian(j_type, side, moves, e_level, e_weight, e_ow, jaxis, jframe, j
                 jac[row + 2, col] = w * ax2
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def level_costs(e_level, e_weight, e_ow, e_tol, err, oerr, act, has_quat, otol, cost, satisfied,
                 slack=SATISFIED_SLACK):
     """Per priority level: weighted squared error of its active effectors, and whether all of
-    them are within `slack` times their tolerance. Plain arrays, not the model and state
-    tuples: a call increfs every array of a tuple argument."""
+    them are within `slack` times their tolerance."""
     for level in range(cost.shape[0]):
         cost[level] = 0.0
         satisfied[level] = True
@@ -187,7 +205,7 @@ def level_costs(e_level, e_weight, e_ow, e_tol, err, oerr, act, has_quat, otol, 
         cost[level] += c
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def first_unsatisfied(satisfied):
     """Index of the most important level not within tolerance (the number of levels if none)."""
     for level in range(satisfied.shape[0]):
@@ -196,7 +214,7 @@ def first_unsatisfied(satisfied):
     return satisfied.shape[0]
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def lexicographic_better(old, new, satisfied_old, satisfied_new, focus, fallback):
     """Ordered priorities (paper 9.1) as a lexicographic comparison of level costs.
 
@@ -303,6 +321,7 @@ def polish(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard)
     q_old = st.q.copy()
     err_old = st.err.copy()
     rv = np.empty(3)
+    rel = np.empty((3, 3))
     dq = np.empty(4)
     qn = np.empty(4)
     qc = np.empty(4)
@@ -316,7 +335,7 @@ def polish(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard)
     level_costs(e_level, e_weight, e_ow, e_tol, err, oerr, act, has_quat, otol, lc_new, settled, SETTLED_FRACTION)
     focus = first_unsatisfied(settled)
     lower = LEVEL_WEIGHT
-    cost = _residual(m, st, pt, rt, act, has_quat, guard, rows_e, rows_kind, r, focus, lower)
+    cost = _residual(m, st, pt, rt, act, has_quat, guard, rows_e, rows_kind, r, focus, lower, rv, rel)
     steps = 0
     # Without priorities a rejected step leaves q, J and r as they were: the next attempt only
     # raises the damping (no kinematics refresh, no new Jacobian); `stale` marks st as holding
@@ -449,7 +468,7 @@ def polish(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard)
                     q[qa] = clamp(q[qa] + dx[col], j_lo[j], j_hi[j])
                 col += 1
         refresh(m, st, base, bpos, bmat, pt, rt, act, has_quat)
-        new_cost = _residual(m, st, pt, rt, act, has_quat, guard, rows_e, rows_kind, r_try, focus, lower)
+        new_cost = _residual(m, st, pt, rt, act, has_quat, guard, rows_e, rows_kind, r_try, focus, lower, rv, rel)
         if guard:
             level_costs(e_level, e_weight, e_ow, e_tol, err, oerr, act, has_quat, otol, lc_new, lsat_new)
             ok = lexicographic_better(lc_old, lc_new, lsat_old, lsat_new, focus, new_cost < cost)
@@ -477,7 +496,7 @@ def polish(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard)
                     focus = next_focus
                     level_steps = 0
                     lam = opt.polish_damping
-                    cost = _residual(m, st, pt, rt, act, has_quat, guard, rows_e, rows_kind, r, focus, lower)
+                    cost = _residual(m, st, pt, rt, act, has_quat, guard, rows_e, rows_kind, r, focus, lower, rv, rel)
             # Every active effector within tolerance (`reached`, written out: a call increfs its
             # array arguments).
             done = True
@@ -498,14 +517,14 @@ def polish(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard)
                 for i in range(q_old.shape[0]):
                     q[i] = q_old[i]
                 refresh(m, st, base, bpos, bmat, pt, rt, act, has_quat)
-                cost = _residual(m, st, pt, rt, act, has_quat, guard, rows_e, rows_kind, r, focus, lower)
+                cost = _residual(m, st, pt, rt, act, has_quat, guard, rows_e, rows_kind, r, focus, lower, rv, rel)
             else:
                 stale = True
         if guard and level_steps >= opt.polish_iterations and focus < m.nlevels:
             focus += 1  # this level's budget is spent: hold it where it is
             level_steps = 0
             lam = opt.polish_damping
-            cost = _residual(m, st, pt, rt, act, has_quat, guard, rows_e, rows_kind, r, focus, lower)
+            cost = _residual(m, st, pt, rt, act, has_quat, guard, rows_e, rows_kind, r, focus, lower, rv, rel)
         elif not improved and lam > 1e6:
             break
     if stale:
