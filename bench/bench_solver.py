@@ -186,11 +186,13 @@ def main(argv: list[str] | None = None) -> int:
     outside = int(np.sum((hinge_q < lo - 1e-9) | (hinge_q > hi + 1e-9)))
 
     nm = min(args.mink_frames, args.frames)
-    mink_fps, mink_err, mink_iters = run_mink(args.model, q_true[:nm], targets[:nm], args.mink_iters, q_start)
-
-    rows = [stats(f"CCD (numba, {args.frames} frames)", ccd_fps, result.error_m),
-            stats(f"CCD same {nm} frames as mink", ccd_fps, result.error_m[:nm]),
-            stats(f"mink daqp ({nm} frames, <= {args.mink_iters} it)", mink_fps, mink_err)]
+    rows = [stats(f"CCD (numba, {args.frames} frames)", ccd_fps, result.error_m)]
+    if nm > 0:  # --mink-frames 0: the CCD figures only (mink is in the `bench` extra)
+        mink_fps, mink_err, mink_iters = run_mink(args.model, q_true[:nm], targets[:nm], args.mink_iters, q_start)
+        rows += [stats(f"CCD same {nm} frames as mink", ccd_fps, result.error_m[:nm]),
+                 stats(f"mink daqp ({nm} frames, <= {args.mink_iters} it)", mink_fps, mink_err)]
+    else:
+        mink_fps, mink_iters = float("nan"), np.zeros(1)
     print(f"humanoid {args.model.name}: nq={tree.nq}, {len(EFFECTOR_SITES)} effectors, {args.frames} frames "
           f"at {args.fps:g} fps, core {core}, NUMBA_NUM_THREADS=1")
     print(f"import {import_s:.2f} s; first CCD call (compile or cache load) {first_call_s:.2f} s; "
@@ -204,7 +206,8 @@ def main(argv: list[str] | None = None) -> int:
     for r in rows:
         print(f"{r['method']:<40} {r['fps']:>10.0f} {r['median']:>10.3f} {r['p95']:>9.3f} {r['max']:>9.2f} "
               f"{r['under']:>7.3f}")
-    print(f"CCD / mink frames/s: {ccd_fps / mink_fps:.0f}x")
+    if nm > 0:
+        print(f"CCD / mink frames/s: {ccd_fps / mink_fps:.0f}x")
     return 0
 
 
