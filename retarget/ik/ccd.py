@@ -16,7 +16,8 @@ is halved until no higher-priority effector ends farther than max(its tolerance,
 error) from its target, and dropped if that fails. Only the effectors (and, when needed, the
 joint axes) that the joint moves are rotated; no forward kinematics runs inside a pass.
 
-Performance note: numba increfs every array of a tuple passed to a function, so the hot loop
+Performance note: `sweep`, `run_level` and `ball_step` allocate nothing (their scratch is the
+state's) and are compiled without numba's reference counting (see `kernel`); the hot loop
 takes plain arrays, indexes scalars and keeps the hinge update inline.
 """
 
@@ -24,11 +25,10 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 from numba import njit
 
 from ..mjcf import BALL, HINGE, SLIDE
-from .limits import best_hinge_step, clamp, clamp_ball
+from .limits import best_hinge_step, clamp, clamp_ball_into
 from .rotmath import (TINY, axis_angle_matrix, corrective_rotation, matmul3, matmul3_nt, matrix_to_quat, quat_mul_conj,
                       quat_angle, quat_mul, quat_normalize, quat_to_matrix, rotvec_to_quat)
 
@@ -53,31 +53,32 @@ def orientation_error(re, rt, e, rel, q4):
     return quat_angle(q4)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def ball_step(j, side, omega, q, j_qadr, j_limited, j_twist_axis, j_swing_max, j_twist_max, j_total_max,
-              jframe, rot, qn):
+              jframe, rot, qn, vec, mat):
     """Ball joint: world rotation vector omega of the moved set -> clamped local quaternion qn and the
-    world rotation rot that the moved set actually undergoes; returns its angle [rad]."""
+    world rotation rot that the moved set actually undergoes; returns its angle [rad].
+    vec (>= 12, 4), mat (>= 4, 3, 3): scratch (rows 7-11 and 2-3 are used here)."""
     qa = j_qadr[j]
-    qcur = np.empty(4)
+    qcur = vec[7]
     for i in range(4):
         qcur[i] = q[qa + i]
     quat_normalize(qcur)
     frame = jframe[j]
-    rv = np.empty(3)
+    rv = vec[8]
     for i in range(3):
         # The joint's pre-frame sees the world rotation as frame^T omega; root side inverts it.
         rv[i] = side * (frame[0, i] * omega[0] + frame[1, i] * omega[1] + frame[2, i] * omega[2])
-    dq = np.empty(4)
+    dq = vec[9]
     rotvec_to_quat(rv, dq)
     quat_mul(dq, qcur, qn)
     quat_normalize(qn)
     if j_limited[j]:
-        clamp_ball(qn, j_twist_axis[j], j_swing_max[j], j_twist_max[j], j_total_max[j])
+        clamp_ball_into(qn, j_twist_axis[j], j_swing_max[j], j_twist_max[j], j_total_max[j], vec[10], vec[11])
     quat_mul_conj(qn, qcur, dq)
-    d = np.empty((3, 3))
+    d = mat[2]
     quat_to_matrix(dq, d)
-    tmp = np.empty((3, 3))
+    tmp = mat[3]
     if side > 0:
         matmul3(frame, d, tmp)  # child side turns by frame D frame^T
     else:
@@ -119,12 +120,12 @@ def reached(e, act, err, oerr, e_tol, e_ow, has_quat, otol):
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def run_level(level, order, n, mode, infl, moves, side, mdof, mdof_len,
               e_level, e_weight, e_ow, e_tol,
               j_type, j_qadr, j_lo, j_hi, j_comfort, j_limited, j_twist_axis, j_swing_max, j_twist_max, j_total_max,
               q, pe, re, err, oerr, janchor, jaxis, jframe,
-              pt, rt, act, has_quat, opt, guard, update_axes):
+              pt, rt, act, has_quat, opt, guard, update_axes, vec, mat):
     """One pass over the `n` joints `order` of priority `level` (tables already sliced per base).
 
     Bounce modes: NONE visits 0..n-1; BOUNCE visits prefixes of growing length (0; 0,1; 0,1,2;
@@ -136,15 +137,19 @@ def run_level(level, order, n, mode, infl, moves, side, mdof, mdof_len,
         return
     ne = e_level.shape[0]
     otol = opt.orientation_tolerance_rad
-    rot = np.empty((3, 3))
-    rel = np.empty((3, 3))
-    q4 = np.empty(4)
-    qn = np.empty(4)
-    omega = np.empty(3)
-    rv = np.empty(3)
-    u = np.empty(3)
-    v = np.empty(3)
-    shift = np.zeros(3)
+    # Scratch from the state (`kernel.State`): no allocation, so no reference counting here.
+    rot = mat[0]
+    rel = mat[1]
+    q4 = vec[0]
+    qn = vec[1]
+    omega = vec[2]
+    rv = vec[3]
+    u = vec[4]
+    v = vec[5]
+    shift = vec[6]
+    shift[0] = 0.0
+    shift[1] = 0.0
+    shift[2] = 0.0
     budget = 4 * n * n + 4
     i = 0
     prefix = 0
@@ -315,7 +320,7 @@ def run_level(level, order, n, mode, infl, moves, side, mdof, mdof_len,
                     angle = 0.0
                     for attempt in range(GUARD_TRIES + 1):
                         angle = ball_step(j, s, omega, q, j_qadr, j_limited, j_twist_axis, j_swing_max,
-                                          j_twist_max, j_total_max, jframe, rot, qn)
+                                          j_twist_max, j_total_max, jframe, rot, qn, vec, mat)
                         ok = not guard or rotation_keeps_higher_levels(level, j, rot, px, py, pz, act, e_level,
                                                                        moves, pe, pt, e_tol, err)
                         if ok:
@@ -394,7 +399,7 @@ def run_level(level, order, n, mode, infl, moves, side, mdof, mdof_len,
                 return
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def sweep(m, pl, slot, st, pt, rt, act, has_quat, opt, guard, update_axes, explore):
     """Every priority level once (unpacks the tuples once for the hot loop).
 
@@ -423,5 +428,5 @@ def sweep(m, pl, slot, st, pt, rt, act, has_quat, opt, guard, update_axes, explo
                       m.j_type, m.j_qadr, m.j_lo, m.j_hi, m.j_comfort, m.j_limited, m.j_twist_axis, m.j_swing_max,
                       m.j_twist_max, m.j_total_max,
                       st.q, st.pe, st.re, st.err, st.oerr, st.janchor, st.jaxis, st.jframe,
-                      pt, rt, act, has_quat, opt, guarded, update_axes)
+                      pt, rt, act, has_quat, opt, guarded, update_axes, st.ccd_vec, st.ccd_mat)
 

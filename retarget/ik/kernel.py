@@ -39,9 +39,11 @@ STEP_MARGIN = 0.98
 #: rotations; janchor (J, 3) world joint anchors [m]; jaxis (J, 3) world joint axes; jframe
 #: (J, 3, 3) world joint frames (ball joints); pe (E, 3) effector points [m]; re (E, 3, 3)
 #: effector frames; err (E,) position errors [m]; oerr (E,) orientation errors [rad];
-#: fk_scratch (3, 3, 3) temporaries of the forward-kinematics pass.
+#: fk_scratch (3, 3, 3) temporaries of the forward-kinematics pass; ccd_vec (12, 4) and ccd_mat
+#: (4, 3, 3) temporaries of the CCD joint updates (`ccd.run_level`, `ccd.ball_step`).
 State = namedtuple("State", [
-    "q", "xpos", "xmat", "janchor", "jaxis", "jframe", "pe", "re", "err", "oerr", "fk_scratch",
+    "q", "xpos", "xmat", "janchor", "jaxis", "jframe", "pe", "re", "err", "oerr", "fk_scratch", "ccd_vec",
+    "ccd_mat",
 ])
 
 Opts = namedtuple("Opts", [
@@ -55,7 +57,8 @@ def make_state(nq: int, nb: int, nj: int, ne: int) -> State:
     return State(
         q=np.zeros(nq), xpos=np.zeros((nb, 3)), xmat=np.zeros((nb, 3, 3)), janchor=np.zeros((nj, 3)),
         jaxis=np.zeros((nj, 3)), jframe=np.zeros((nj, 3, 3)), pe=np.zeros((ne, 3)), re=np.zeros((ne, 3, 3)),
-        err=np.zeros(ne), oerr=np.zeros(ne), fk_scratch=np.zeros((3, 3, 3)),
+        err=np.zeros(ne), oerr=np.zeros(ne), fk_scratch=np.zeros((3, 3, 3)), ccd_vec=np.zeros((12, 4)),
+        ccd_mat=np.zeros((4, 3, 3)),
     )
 
 
