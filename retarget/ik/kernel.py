@@ -7,6 +7,12 @@ effector is within tolerance or the sweep cap. Frames still out of tolerance get
 and, when a joint of an unsatisfied chain sits on a limit, up to `restarts` further attempts from
 randomly perturbed poses (paper 7) seeded per frame, keeping the best. `limit_steps` solves
 frames of a finished clip again with every joint bounded near the previous frame's value.
+
+Reference counting: numba increfs and decrefs (atomically) every array argument of a call and
+every view it makes. The kernels that allocate nothing -- forward kinematics (`fk`), the polish's
+linear algebra and level bookkeeping, the tolerance checks, the rotation primitives (`rotmath`,
+`limits`) -- are therefore compiled without numba's runtime (`_nrt=False`): measured with perf,
+those pairs were 22% of the solver's time. Such a kernel may not allocate or call one that does.
 """
 
 from __future__ import annotations
@@ -33,9 +39,11 @@ STEP_MARGIN = 0.98
 #: rotations; janchor (J, 3) world joint anchors [m]; jaxis (J, 3) world joint axes; jframe
 #: (J, 3, 3) world joint frames (ball joints); pe (E, 3) effector points [m]; re (E, 3, 3)
 #: effector frames; err (E,) position errors [m]; oerr (E,) orientation errors [rad];
-#: fk_scratch (3, 3, 3) temporaries of the forward-kinematics pass.
+#: fk_scratch (3, 3, 3) temporaries of the forward-kinematics pass; ccd_vec (12, 4) and ccd_mat
+#: (4, 3, 3) temporaries of the CCD joint updates (`ccd.run_level`, `ccd.ball_step`).
 State = namedtuple("State", [
-    "q", "xpos", "xmat", "janchor", "jaxis", "jframe", "pe", "re", "err", "oerr", "fk_scratch",
+    "q", "xpos", "xmat", "janchor", "jaxis", "jframe", "pe", "re", "err", "oerr", "fk_scratch", "ccd_vec",
+    "ccd_mat",
 ])
 
 Opts = namedtuple("Opts", [
@@ -49,7 +57,8 @@ def make_state(nq: int, nb: int, nj: int, ne: int) -> State:
     return State(
         q=np.zeros(nq), xpos=np.zeros((nb, 3)), xmat=np.zeros((nb, 3, 3)), janchor=np.zeros((nj, 3)),
         jaxis=np.zeros((nj, 3)), jframe=np.zeros((nj, 3, 3)), pe=np.zeros((ne, 3)), re=np.zeros((ne, 3, 3)),
-        err=np.zeros(ne), oerr=np.zeros(ne), fk_scratch=np.zeros((3, 3, 3)),
+        err=np.zeros(ne), oerr=np.zeros(ne), fk_scratch=np.zeros((3, 3, 3)), ccd_vec=np.zeros((12, 4)),
+        ccd_mat=np.zeros((4, 3, 3)),
     )
 
 
@@ -131,7 +140,7 @@ def two_bone(m, pl, slot, st, pt, act):
     return moved
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def all_done(m, st, act, has_quat, otol):
     """Every active effector is within tolerance (`reached`)."""
     err, oerr, e_tol, e_ow = st.err, st.oerr, m.e_tol, m.e_ow
@@ -141,7 +150,7 @@ def all_done(m, st, act, has_quat, otol):
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def frame_cost(m, st, act, has_quat, otol, guard):
     """Weighted squared excess over tolerance (0 for a solved frame); restarts keep the least."""
     cost = 0.0

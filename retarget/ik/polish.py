@@ -23,7 +23,6 @@ import numpy as np
 from numba import njit
 
 from ..mjcf import BALL, HINGE, SLIDE
-from .ccd import reached
 from .fk import refresh
 from .limits import clamp, clamp_ball
 from .rotmath import matmul3_nt, matrix_to_rotvec, quat_mul, quat_normalize, rotvec_to_quat
@@ -51,9 +50,14 @@ HELD_SLACK_M2 = 1e-8
 STUCK_DAMPING = 10.0
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def cholesky_solve(a, b, x):
-    """Solve a x = b for symmetric positive definite a (n, n), overwriting a with its factor."""
+    """Solve a x = b for symmetric positive definite a (n, n), overwriting a with its factor.
+
+    The entries below each pivot are computed four rows at a time: each row's dot product keeps
+    its own order (the same sums as one row at a time), and the four independent chains run
+    side by side instead of waiting on one another.
+    """
     n = a.shape[0]
     for k in range(n):
         s = a[k, k]
@@ -61,12 +65,28 @@ def cholesky_solve(a, b, x):
             s -= a[k, i] * a[k, i]
         if s <= 1e-300:
             s = 1e-300
-        a[k, k] = math.sqrt(s)
-        for r in range(k + 1, n):
+        d = math.sqrt(s)
+        a[k, k] = d
+        r = k + 1
+        while r + 3 < n:
+            s0, s1, s2, s3 = a[r, k], a[r + 1, k], a[r + 2, k], a[r + 3, k]
+            for i in range(k):
+                aki = a[k, i]
+                s0 -= a[r, i] * aki
+                s1 -= a[r + 1, i] * aki
+                s2 -= a[r + 2, i] * aki
+                s3 -= a[r + 3, i] * aki
+            a[r, k] = s0 / d
+            a[r + 1, k] = s1 / d
+            a[r + 2, k] = s2 / d
+            a[r + 3, k] = s3 / d
+            r += 4
+        while r < n:
             s = a[r, k]
             for i in range(k):
                 s -= a[r, i] * a[k, i]
-            a[r, k] = s / a[k, k]
+            a[r, k] = s / d
+            r += 1
     for r in range(n):
         s = b[r]
         for i in range(r):
@@ -79,7 +99,7 @@ def cholesky_solve(a, b, x):
         x[r] = s / a[r, r]
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def row_scale(level, focus, guard, lower):
     """Squared row weight: with ordered priorities, levels above the focus are held
     (HOLD_WEIGHT), the focus is served (1), the levels below it come along, each `lower` times
@@ -91,10 +111,8 @@ def row_scale(level, focus, guard, lower):
     return lower ** (level - focus)
 
 
-@njit(cache=True, inline="always")  # inlined: a call would incref every array of m and st
-def _residual(m, st, pt, rt, act, has_quat, guard, rows_e, rows_kind, r, focus, lower):
-    rv = np.empty(3)
-    rel = np.empty((3, 3))
+@njit(cache=True, _nrt=False)
+def _residual(m, st, pt, rt, act, has_quat, guard, rows_e, rows_kind, r, focus, lower, rv, rel):
     cost = 0.0
     for row in range(0, rows_e.shape[0], 3):
         e = rows_e[row]
@@ -114,7 +132,7 @@ def _residual(m, st, pt, rt, act, has_quat, guard, rows_e, rows_kind, r, focus, 
     return cost
 
 
-@njit(cache=True, inline="always")  # inlined: a call would incref every array argument
+@njit(cache=True, _nrt=False)
 def fill_jacobian(j_type, side, moves, e_level, e_weight, e_ow, jaxis, jframe, janchor, pe,
                   col_j, col_c, nc, rows_e, rows_kind, nr, focus, guard, lower, jac):
     """jac (nr, nc): the weighted effector motion per unit joint coordinate, d(row) / d(col).
@@ -165,28 +183,29 @@ def fill_jacobian(j_type, side, moves, e_level, e_weight, e_ow, jaxis, jframe, j
                 jac[row + 2, col] = w * ax2
 
 
-@njit(cache=True)
-def level_costs(m, st, act, has_quat, otol, cost, satisfied, slack=SATISFIED_SLACK):
+@njit(cache=True, _nrt=False)
+def level_costs(e_level, e_weight, e_ow, e_tol, err, oerr, act, has_quat, otol, cost, satisfied,
+                slack=SATISFIED_SLACK):
     """Per priority level: weighted squared error of its active effectors, and whether all of
     them are within `slack` times their tolerance."""
-    for level in range(m.nlevels):
+    for level in range(cost.shape[0]):
         cost[level] = 0.0
         satisfied[level] = True
-    for e in range(m.e_body.shape[0]):
+    for e in range(e_level.shape[0]):
         if not act[e]:
             continue
-        level = m.e_level[e]
-        c = m.e_weight[e] * st.err[e] * st.err[e]
-        if st.err[e] > slack * m.e_tol[e]:
+        level = e_level[e]
+        c = e_weight[e] * err[e] * err[e]
+        if err[e] > slack * e_tol[e]:
             satisfied[level] = False
-        if has_quat and m.e_ow[e] > 0.0:
-            c += m.e_weight[e] * m.e_ow[e] * st.oerr[e] * st.oerr[e]
-            if st.oerr[e] > slack * otol:
+        if has_quat and e_ow[e] > 0.0:
+            c += e_weight[e] * e_ow[e] * oerr[e] * oerr[e]
+            if oerr[e] > slack * otol:
                 satisfied[level] = False
         cost[level] += c
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def first_unsatisfied(satisfied):
     """Index of the most important level not within tolerance (the number of levels if none)."""
     for level in range(satisfied.shape[0]):
@@ -195,7 +214,7 @@ def first_unsatisfied(satisfied):
     return satisfied.shape[0]
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def lexicographic_better(old, new, satisfied_old, satisfied_new, focus, fallback):
     """Ordered priorities (paper 9.1) as a lexicographic comparison of level costs.
 
@@ -274,6 +293,17 @@ def polish(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard)
                 for i in range(3):
                     rows_e[k], rows_kind[k] = e, 1
                     k += 1
+    # Row blocks (an effector's 3 position or 3 orientation rows) and, per block, the columns
+    # that move it: J is zero elsewhere, so the normal equations sum over these pairs only.
+    nblk = nr // 3
+    blk_n = np.zeros(nblk, dtype=np.int64)
+    blk_cols = np.empty((nblk, nc), dtype=np.int64)
+    for b in range(nblk):
+        e = rows_e[3 * b]
+        for col in range(nc):
+            if moves_s[col_j[col], e]:
+                blk_cols[b, blk_n[b]] = col
+                blk_n[b] += 1
     jac = np.zeros((nr, nc))
     r = np.empty(nr)
     r_try = np.empty(nr)
@@ -291,6 +321,7 @@ def polish(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard)
     q_old = st.q.copy()
     err_old = st.err.copy()
     rv = np.empty(3)
+    rel = np.empty((3, 3))
     dq = np.empty(4)
     qn = np.empty(4)
     qc = np.empty(4)
@@ -299,12 +330,12 @@ def polish(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard)
     lc_new = np.zeros(m.nlevels)
     lsat_new = np.zeros(m.nlevels, dtype=np.bool_)
     lsat_old = np.zeros(m.nlevels, dtype=np.bool_)
-    level_costs(m, st, act, has_quat, otol, lc_old, lsat_old)
+    level_costs(e_level, e_weight, e_ow, e_tol, err, oerr, act, has_quat, otol, lc_old, lsat_old)
     settled = np.zeros(m.nlevels, dtype=np.bool_)
-    level_costs(m, st, act, has_quat, otol, lc_new, settled, SETTLED_FRACTION)
+    level_costs(e_level, e_weight, e_ow, e_tol, err, oerr, act, has_quat, otol, lc_new, settled, SETTLED_FRACTION)
     focus = first_unsatisfied(settled)
     lower = LEVEL_WEIGHT
-    cost = _residual(m, st, pt, rt, act, has_quat, guard, rows_e, rows_kind, r, focus, lower)
+    cost = _residual(m, st, pt, rt, act, has_quat, guard, rows_e, rows_kind, r, focus, lower, rv, rel)
     steps = 0
     # Without priorities a rejected step leaves q, J and r as they were: the next attempt only
     # raises the damping (no kinematics refresh, no new Jacobian); `stale` marks st as holding
@@ -356,19 +387,30 @@ def polish(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard)
                             s += jac[row, col] * y[row]
                     dx[col] = s
             # Normal equations with frozen columns removed; one active-set round on the bounds.
+            # Summed block by block, rows in order: the same sums as over every row (the rows
+            # left out contribute exact zeros).
+            if not dual:
+                for i in range(nc):
+                    g[i] = 0.0
+                    for c2 in range(i, nc):
+                        a[i, c2] = 0.0
+                for b in range(nblk):
+                    n = blk_n[b]
+                    for row in range(3 * b, 3 * b + 3):
+                        rr = r[row]
+                        for ii in range(n):
+                            i = blk_cols[b, ii]
+                            if frozen[i]:
+                                continue
+                            ji = jac[row, i]
+                            g[i] += ji * rr
+                            for kk in range(ii, n):
+                                c2 = blk_cols[b, kk]
+                                if not frozen[c2]:
+                                    a[i, c2] += ji * jac[row, c2]
             for i in range(nc if not dual else 0):
-                s = 0.0
-                if not frozen[i]:
-                    for row in range(nr):
-                        s += jac[row, i] * r[row]
-                g[i] = s
-                for c2 in range(i, nc):
-                    s = 0.0
-                    if not frozen[i] and not frozen[c2]:
-                        for row in range(nr):
-                            s += jac[row, i] * jac[row, c2]
-                    a[i, c2] = s
-                    a[c2, i] = s
+                for c2 in range(i + 1, nc):
+                    a[c2, i] = a[i, c2]
                 # With priority levels, Marquardt's scaling (damping relative to each column's
                 # curvature), so that the per-level weights do not leave the lower levels frozen
                 # by a damping sized for the top one.
@@ -426,9 +468,9 @@ def polish(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard)
                     q[qa] = clamp(q[qa] + dx[col], j_lo[j], j_hi[j])
                 col += 1
         refresh(m, st, base, bpos, bmat, pt, rt, act, has_quat)
-        new_cost = _residual(m, st, pt, rt, act, has_quat, guard, rows_e, rows_kind, r_try, focus, lower)
+        new_cost = _residual(m, st, pt, rt, act, has_quat, guard, rows_e, rows_kind, r_try, focus, lower, rv, rel)
         if guard:
-            level_costs(m, st, act, has_quat, otol, lc_new, lsat_new)
+            level_costs(e_level, e_weight, e_ow, e_tol, err, oerr, act, has_quat, otol, lc_new, lsat_new)
             ok = lexicographic_better(lc_old, lc_new, lsat_old, lsat_new, focus, new_cost < cost)
         else:
             ok = new_cost < cost
@@ -447,17 +489,21 @@ def polish(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard)
             if guard:
                 lc_old[:] = lc_new
                 lsat_old[:] = lsat_new
-                level_costs(m, st, act, has_quat, otol, lc_new, settled, SETTLED_FRACTION)
+                level_costs(e_level, e_weight, e_ow, e_tol, err, oerr, act, has_quat, otol, lc_new, settled,
+                            SETTLED_FRACTION)
                 next_focus = first_unsatisfied(settled)
                 if next_focus != focus:
                     focus = next_focus
                     level_steps = 0
                     lam = opt.polish_damping
-                    cost = _residual(m, st, pt, rt, act, has_quat, guard, rows_e, rows_kind, r, focus, lower)
+                    cost = _residual(m, st, pt, rt, act, has_quat, guard, rows_e, rows_kind, r, focus, lower, rv, rel)
+            # Every active effector within tolerance (`reached`, written out: a call increfs its
+            # array arguments).
             done = True
             for e in range(ne):
-                if not reached(e, act, err, oerr, e_tol, e_ow, has_quat, otol):
+                if act[e] and (err[e] > e_tol[e] or (has_quat and e_ow[e] > 0.0 and oerr[e] > otol)):
                     done = False
+                    break
             if done:
                 break
         else:
@@ -471,14 +517,14 @@ def polish(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard)
                 for i in range(q_old.shape[0]):
                     q[i] = q_old[i]
                 refresh(m, st, base, bpos, bmat, pt, rt, act, has_quat)
-                cost = _residual(m, st, pt, rt, act, has_quat, guard, rows_e, rows_kind, r, focus, lower)
+                cost = _residual(m, st, pt, rt, act, has_quat, guard, rows_e, rows_kind, r, focus, lower, rv, rel)
             else:
                 stale = True
         if guard and level_steps >= opt.polish_iterations and focus < m.nlevels:
             focus += 1  # this level's budget is spent: hold it where it is
             level_steps = 0
             lam = opt.polish_damping
-            cost = _residual(m, st, pt, rt, act, has_quat, guard, rows_e, rows_kind, r, focus, lower)
+            cost = _residual(m, st, pt, rt, act, has_quat, guard, rows_e, rows_kind, r, focus, lower, rv, rel)
         elif not improved and lam > 1e6:
             break
     if stale:
