@@ -28,22 +28,35 @@ import math
 from numba import njit
 
 from ..mjcf import BALL, HINGE, SLIDE
+from .jit import no_refcount
 from .limits import best_hinge_step, clamp, clamp_ball_into
-from .rotmath import (TINY, axis_angle_matrix, corrective_rotation, matmul3, matmul3_nt, matrix_to_quat, quat_mul_conj,
-                      quat_angle, quat_mul, quat_normalize, quat_to_matrix, rotvec_to_quat)
+from .rotmath import (
+    TINY,
+    axis_angle_matrix,
+    corrective_rotation,
+    matmul3,
+    matmul3_nt,
+    matrix_to_quat,
+    quat_angle,
+    quat_mul,
+    quat_mul_conj,
+    quat_normalize,
+    quat_to_matrix,
+    rotvec_to_quat,
+)
 
 _BALL, _HINGE, _SLIDE = BALL, HINGE, SLIDE
 BOUNCE_NONE, BOUNCE_BOUNCE, BOUNCE_SMART = 0, 1, 2
 GUARD_TRIES = 4
 
 
-@njit(cache=True, _nrt=False)
+@no_refcount
 def gain_factor(bias, feedback_m, lo, hi, err):
     """Bias factor with error feedback, clamped (paper 8): 1 + (bias - 1) min(1, err / feedback)."""
     return clamp(1.0 + (bias - 1.0) * min(1.0, err / feedback_m), lo, hi)
 
 
-@njit(cache=True, _nrt=False)
+@no_refcount
 def orientation_error(re, rt, e, rel, q4):
     """Angle [rad] between effector frame re[e] and target rt[e]."""
     for i in range(3):
@@ -53,7 +66,7 @@ def orientation_error(re, rt, e, rel, q4):
     return quat_angle(q4)
 
 
-@njit(cache=True, _nrt=False)
+@no_refcount
 def ball_step(j, side, omega, q, j_qadr, j_limited, j_twist_axis, j_swing_max, j_twist_max, j_total_max,
               jframe, rot, qn, vec, mat):
     """Ball joint: world rotation vector omega of the moved set -> clamped local quaternion qn and the
@@ -104,7 +117,7 @@ def rotation_keeps_higher_levels(level, j, rot, px, py, pz, act, e_level, moves,
     return True
 
 
-@njit(cache=True, _nrt=False)
+@no_refcount
 def reached(e, act, err, oerr, e_tol, e_ow, has_quat, otol):
     """Effector e is inactive or within its position (and, if weighted, orientation) tolerance.
 
@@ -120,7 +133,7 @@ def reached(e, act, err, oerr, e_tol, e_ow, has_quat, otol):
     return True
 
 
-@njit(cache=True, _nrt=False)
+@no_refcount
 def run_level(level, order, n, mode, infl, moves, side, mdof, mdof_len,
               e_level, e_weight, e_ow, e_tol,
               j_type, j_qadr, j_lo, j_hi, j_comfort, j_limited, j_twist_axis, j_swing_max, j_twist_max, j_total_max,
@@ -399,7 +412,7 @@ def run_level(level, order, n, mode, infl, moves, side, mdof, mdof_len,
                 return
 
 
-@njit(cache=True, _nrt=False)
+@no_refcount
 def sweep(m, pl, slot, st, pt, rt, act, has_quat, opt, guard, update_axes, explore):
     """Every priority level once (unpacks the tuples once for the hot loop).
 

@@ -16,13 +16,13 @@ import numpy as np
 from numba import njit
 
 from ..mjcf import BALL, FREE, HINGE, SLIDE
-from .rotmath import (axis_angle_matrix_xyz, matmul3, matrix_angle, matrix_to_quat, matrix_to_quat_at,
-                      quat_to_matrix_at)
+from .jit import no_refcount
+from .rotmath import axis_angle_matrix_xyz, matmul3, matrix_angle, matrix_to_quat, matrix_to_quat_at, quat_to_matrix_at
 
 _FREE, _BALL, _SLIDE, _HINGE = FREE, BALL, SLIDE, HINGE
 
 
-@njit(cache=True, _nrt=False)
+@no_refcount
 def forward(b_parent, b_pos, b_mat, b_jntadr, b_jntnum, j_type, j_qadr, j_pos, j_axis, j_q0,
             qpos, xpos, xmat, janchor, jaxis, jframe, scratch):
     """World poses for qpos (model arrays as in `ModelArrays`). scratch: (3, 3, 3) work matrices."""
@@ -30,7 +30,7 @@ def forward(b_parent, b_pos, b_mat, b_jntadr, b_jntnum, j_type, j_qadr, j_pos, j
                  janchor, jaxis, jframe, scratch, b_parent.shape[0])
 
 
-@njit(cache=True, _nrt=False)
+@no_refcount
 def forward_upto(b_parent, b_pos, b_mat, b_jntadr, b_jntnum, j_type, j_qadr, j_pos, j_axis, j_q0,
                  qpos, xpos, xmat, janchor, jaxis, jframe, scratch, nb):
     """`forward` for bodies 0..nb-1 only (parents precede children; the rest are left as they were)."""
@@ -98,7 +98,7 @@ def forward_upto(b_parent, b_pos, b_mat, b_jntadr, b_jntnum, j_type, j_qadr, j_p
                 xmat[b, i, k] = mat[i, k]
 
 
-@njit(cache=True, _nrt=False)
+@no_refcount
 def place_base(free_jnt, free_body, free_sub, b_jntadr, b_jntnum, j_type, j_qadr, base, base_pos, base_mat, qpos,
                xpos, xmat, janchor, jaxis, jframe, scratch):
     """Move the free-joint subtree rigidly so body `base` has world pose (base_pos, base_mat).
@@ -149,7 +149,7 @@ def place_base(free_jnt, free_body, free_sub, b_jntadr, b_jntnum, j_type, j_qadr
     matrix_to_quat_at(xmat, fb, qpos, a + 3)
 
 
-@njit(cache=True, _nrt=False)
+@no_refcount
 def effector_state(e_body, e_point, xpos, xmat, pe, re):
     """World effector points pe (E, 3) and frames re (E, 3, 3)."""
     for e in range(e_body.shape[0]):
@@ -161,7 +161,7 @@ def effector_state(e_body, e_point, xpos, xmat, pe, re):
                 re[e, i, k] = xmat[b, i, k]
 
 
-@njit(cache=True, _nrt=False)
+@no_refcount
 def effector_errors(pe, re, pt, rt, act, has_quat, err, oerr, scratch):
     """Position error err (E,) [m] and orientation error oerr (E,) [rad]; 0 when inactive."""
     rel = scratch[0]
@@ -183,7 +183,7 @@ def effector_errors(pe, re, pt, rt, act, has_quat, err, oerr, scratch):
             oerr[e] = 0.0
 
 
-@njit(cache=True, _nrt=False)
+@no_refcount
 def refresh(m, st, base, bpos, bmat, pt, rt, act, has_quat):
     """Forward kinematics from st.q, base placement, effector state and errors (compiled without
     reference counting, see `kernel`: the model and state tuples cost nothing to pass)."""

@@ -25,8 +25,9 @@ from numba import njit
 
 from ..mjcf import BALL, HINGE, SLIDE
 from .ccd import reached, sweep
-from .limits import best_hinge_step, clamp, clamp_ball
 from .fk import refresh
+from .jit import no_refcount
+from .limits import best_hinge_step, clamp, clamp_ball
 from .polish import LEVEL_WEIGHT, polish
 from .rotmath import quat_angle, quat_mul, quat_normalize, rotvec_to_quat
 
@@ -140,7 +141,7 @@ def two_bone(m, pl, slot, st, pt, act):
     return moved
 
 
-@njit(cache=True, _nrt=False)
+@no_refcount
 def all_done(m, st, act, has_quat, otol):
     """Every active effector is within tolerance (`reached`)."""
     err, oerr, e_tol, e_ow = st.err, st.oerr, m.e_tol, m.e_ow
@@ -150,7 +151,7 @@ def all_done(m, st, act, has_quat, otol):
     return True
 
 
-@njit(cache=True, _nrt=False)
+@no_refcount
 def frame_cost(m, st, act, has_quat, otol, guard):
     """Weighted squared excess over tolerance (0 for a solved frame); restarts keep the least."""
     cost = 0.0

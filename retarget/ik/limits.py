@@ -20,12 +20,13 @@ import math
 import numpy as np
 from numba import njit
 
+from .jit import no_refcount
 from .rotmath import TINY, quat_angle, quat_mul, quat_mul_conj
 
 TWO_PI = 2.0 * math.pi
 
 
-@njit(cache=True, _nrt=False)
+@no_refcount
 def wrap_angle(angle: float) -> float:
     """Angle [rad] wrapped into (-pi, pi]."""
     a = angle - TWO_PI * math.floor((angle + math.pi) / TWO_PI)
@@ -34,7 +35,7 @@ def wrap_angle(angle: float) -> float:
     return a
 
 
-@njit(cache=True, _nrt=False)
+@no_refcount
 def best_hinge_step(phi_star: float, lo_step: float, hi_step: float) -> float:
     """Admissible hinge step [rad] in [lo_step, hi_step] closest around the circle to phi_star.
 
@@ -58,7 +59,7 @@ def best_hinge_step(phi_star: float, lo_step: float, hi_step: float) -> float:
     return hi_step
 
 
-@njit(cache=True, _nrt=False)
+@no_refcount
 def clamp(x: float, lo: float, hi: float) -> float:
     if x < lo:
         return lo
@@ -67,7 +68,7 @@ def clamp(x: float, lo: float, hi: float) -> float:
     return x
 
 
-@njit(cache=True, _nrt=False)
+@no_refcount
 def swing_twist(q: np.ndarray, twist_axis: np.ndarray, swing: np.ndarray, twist: np.ndarray) -> None:
     """Decompose unit q = swing * twist with twist about the unit `twist_axis` (Appendix A).
 
@@ -86,7 +87,7 @@ def swing_twist(q: np.ndarray, twist_axis: np.ndarray, swing: np.ndarray, twist:
     quat_mul_conj(q, twist, swing)
 
 
-@njit(cache=True, _nrt=False)
+@no_refcount
 def cap_angle(q: np.ndarray, max_angle: float) -> None:
     """Shrink unit q in place (same axis) so that its rotation angle is at most max_angle [rad]."""
     if q[0] < 0.0:
@@ -113,7 +114,7 @@ def clamp_ball(q: np.ndarray, twist_axis: np.ndarray, swing_max: float, twist_ma
     clamp_ball_into(q, twist_axis, swing_max, twist_max, total_max, np.empty(4), np.empty(4))
 
 
-@njit(cache=True, _nrt=False)
+@no_refcount
 def clamp_ball_into(q: np.ndarray, twist_axis: np.ndarray, swing_max: float, twist_max: float,
                     total_max: float, swing: np.ndarray, twist: np.ndarray) -> None:
     """`clamp_ball` with its scratch (swing, twist (4,)) from the caller."""

@@ -9,12 +9,13 @@ from __future__ import annotations
 import math
 from collections import namedtuple
 from collections.abc import Sequence
+from typing import cast
 
 import numpy as np
 
+from ..conventions import quat_to_matrix
 from ..errors import UnknownNameError, ValidationError
 from ..mjcf import BALL, FREE, HINGE, SLIDE, KinematicTree
-from ..conventions import quat_to_matrix
 from .fk import forward
 from .problem import Effector, Order, PriorityMode, SolverOptions
 from .reroot import base_tables, dof_path
@@ -115,7 +116,8 @@ def model_arrays(tree: KinematicTree, effectors: Sequence[Effector], options: So
             raise UnknownNameError(f"{what} joint", name, valid)
         return tree.joint_names.index(name)
 
-    for name, (wlo, whi) in options.reach_windows:
+    # after SolverOptions.__post_init__ these mappings are sorted (name, value) pairs
+    for name, (wlo, whi) in cast(tuple[tuple[str, tuple[float, float]], ...], options.reach_windows):
         j = joint_index(name, (HINGE, SLIDE), "reach-window (hinge/slide)")
         lo[j] = max(lo[j], wlo)
         hi[j] = min(hi[j], whi)
@@ -123,9 +125,9 @@ def model_arrays(tree: KinematicTree, effectors: Sequence[Effector], options: So
             raise ValidationError(f"reach_windows[{name!r}]", f"overlapping the joint range {tree.jnt_range[j]}",
                                   repr((wlo, whi)))
     comfort = np.zeros(nj)
-    for name, dist in options.comfort_regions:
+    for name, dist in cast(tuple[tuple[str, float], ...], options.comfort_regions):
         comfort[joint_index(name, (HINGE, SLIDE, BALL), "comfort-region")] = dist
-    for name, limit in options.ball_twist_limits:
+    for name, limit in cast(tuple[tuple[str, float], ...], options.ball_twist_limits):
         twist_max[joint_index(name, (BALL,), "ball")] = min(limit, math.pi)
 
     priorities = sorted({int(e.priority) for e in effectors})

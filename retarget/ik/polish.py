@@ -24,6 +24,7 @@ from numba import njit
 
 from ..mjcf import BALL, HINGE, SLIDE
 from .fk import refresh
+from .jit import no_refcount
 from .limits import clamp, clamp_ball
 from .rotmath import matmul3_nt, matrix_to_rotvec, quat_mul, quat_normalize, rotvec_to_quat
 
@@ -50,7 +51,7 @@ HELD_SLACK_M2 = 1e-8
 STUCK_DAMPING = 10.0
 
 
-@njit(cache=True, _nrt=False)
+@no_refcount
 def cholesky_solve(a, b, x):
     """Solve a x = b for symmetric positive definite a (n, n), overwriting a with its factor.
 
@@ -99,7 +100,7 @@ def cholesky_solve(a, b, x):
         x[r] = s / a[r, r]
 
 
-@njit(cache=True, _nrt=False)
+@no_refcount
 def row_scale(level, focus, guard, lower):
     """Squared row weight: with ordered priorities, levels above the focus are held
     (HOLD_WEIGHT), the focus is served (1), the levels below it come along, each `lower` times
@@ -111,7 +112,7 @@ def row_scale(level, focus, guard, lower):
     return lower ** (level - focus)
 
 
-@njit(cache=True, _nrt=False)
+@no_refcount
 def _residual(m, st, pt, rt, act, has_quat, guard, rows_e, rows_kind, r, focus, lower, rv, rel):
     cost = 0.0
     for row in range(0, rows_e.shape[0], 3):
@@ -132,7 +133,7 @@ def _residual(m, st, pt, rt, act, has_quat, guard, rows_e, rows_kind, r, focus, 
     return cost
 
 
-@njit(cache=True, _nrt=False)
+@no_refcount
 def fill_jacobian(j_type, side, moves, e_level, e_weight, e_ow, jaxis, jframe, janchor, pe,
                   col_j, col_c, nc, rows_e, rows_kind, nr, focus, guard, lower, jac):
     """jac (nr, nc): the weighted effector motion per unit joint coordinate, d(row) / d(col).
@@ -183,7 +184,7 @@ def fill_jacobian(j_type, side, moves, e_level, e_weight, e_ow, jaxis, jframe, j
                 jac[row + 2, col] = w * ax2
 
 
-@njit(cache=True, _nrt=False)
+@no_refcount
 def level_costs(e_level, e_weight, e_ow, e_tol, err, oerr, act, has_quat, otol, cost, satisfied,
                 slack=SATISFIED_SLACK):
     """Per priority level: weighted squared error of its active effectors, and whether all of
@@ -205,7 +206,7 @@ def level_costs(e_level, e_weight, e_ow, e_tol, err, oerr, act, has_quat, otol, 
         cost[level] += c
 
 
-@njit(cache=True, _nrt=False)
+@no_refcount
 def first_unsatisfied(satisfied):
     """Index of the most important level not within tolerance (the number of levels if none)."""
     for level in range(satisfied.shape[0]):
@@ -214,7 +215,7 @@ def first_unsatisfied(satisfied):
     return satisfied.shape[0]
 
 
-@njit(cache=True, _nrt=False)
+@no_refcount
 def lexicographic_better(old, new, satisfied_old, satisfied_new, focus, fallback):
     """Ordered priorities (paper 9.1) as a lexicographic comparison of level costs.
 

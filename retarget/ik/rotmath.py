@@ -13,11 +13,13 @@ import math
 import numpy as np
 from numba import njit
 
+from .jit import no_refcount
+
 #: Lengths / sines below this count as zero (vectors are in metres or unit vectors).
 TINY = 1e-12
 
 
-@njit(cache=True, _nrt=False)
+@no_refcount
 def axis_angle_matrix(axis: np.ndarray, angle: float, out: np.ndarray) -> None:
     """Rotation by `angle` [rad] about the unit `axis` (3,) into out (3, 3) (Rodrigues)."""
     c = math.cos(angle)
@@ -35,7 +37,7 @@ def axis_angle_matrix(axis: np.ndarray, angle: float, out: np.ndarray) -> None:
     out[2, 2] = t * z * z + c
 
 
-@njit(cache=True, _nrt=False)
+@no_refcount
 def axis_angle_matrix_xyz(x: float, y: float, z: float, angle: float, out: np.ndarray) -> None:
     """`axis_angle_matrix` with the axis as three scalars (no row view: that costs reference
     counting in the forward-kinematics loop)."""
@@ -53,7 +55,7 @@ def axis_angle_matrix_xyz(x: float, y: float, z: float, angle: float, out: np.nd
     out[2, 2] = t * z * z + c
 
 
-@njit(cache=True, _nrt=False)
+@no_refcount
 def matmul3(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
     """out = a @ b for 3x3 matrices (out must not alias a or b)."""
     for i in range(3):
@@ -61,7 +63,7 @@ def matmul3(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
             out[i, k] = a[i, 0] * b[0, k] + a[i, 1] * b[1, k] + a[i, 2] * b[2, k]
 
 
-@njit(cache=True, _nrt=False)
+@no_refcount
 def matmul3_tn(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
     """out = a.T @ b for 3x3 matrices."""
     for i in range(3):
@@ -69,7 +71,7 @@ def matmul3_tn(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
             out[i, k] = a[0, i] * b[0, k] + a[1, i] * b[1, k] + a[2, i] * b[2, k]
 
 
-@njit(cache=True, _nrt=False)
+@no_refcount
 def matmul3_nt(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
     """out = a @ b.T for 3x3 matrices."""
     for i in range(3):
@@ -77,7 +79,7 @@ def matmul3_nt(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
             out[i, k] = a[i, 0] * b[k, 0] + a[i, 1] * b[k, 1] + a[i, 2] * b[k, 2]
 
 
-@njit(cache=True, _nrt=False)
+@no_refcount
 def rotate_vec(rot: np.ndarray, vec: np.ndarray) -> None:
     """vec <- rot @ vec, in place."""
     x, y, z = vec[0], vec[1], vec[2]
@@ -85,7 +87,7 @@ def rotate_vec(rot: np.ndarray, vec: np.ndarray) -> None:
         vec[i] = rot[i, 0] * x + rot[i, 1] * y + rot[i, 2] * z
 
 
-@njit(cache=True, _nrt=False)
+@no_refcount
 def rotate_mat(rot: np.ndarray, mat: np.ndarray) -> None:
     """mat <- rot @ mat, in place."""
     for k in range(3):
@@ -94,7 +96,7 @@ def rotate_mat(rot: np.ndarray, mat: np.ndarray) -> None:
             mat[i, k] = rot[i, 0] * x + rot[i, 1] * y + rot[i, 2] * z
 
 
-@njit(cache=True, _nrt=False)
+@no_refcount
 def quat_to_matrix(q: np.ndarray, out: np.ndarray) -> None:
     """Matrix of quaternion q (4,), normalised on the fly; identity for a zero quaternion."""
     n = q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]
@@ -116,7 +118,7 @@ def quat_to_matrix(q: np.ndarray, out: np.ndarray) -> None:
     out[2, 2] = 1.0 - s * (x * x + y * y)
 
 
-@njit(cache=True, _nrt=False)
+@no_refcount
 def quat_to_matrix_at(qs: np.ndarray, a: int, out: np.ndarray) -> None:
     """`quat_to_matrix` of the quaternion qs[a:a + 4] (no slice view)."""
     w, x, y, z = qs[a], qs[a + 1], qs[a + 2], qs[a + 3]
@@ -155,7 +157,7 @@ def _shepperd(m00, m01, m02, m10, m11, m12, m20, m21, m22):
     return (m10 - m01) / s, (m02 + m20) / s, (m12 + m21) / s, 0.25 * s
 
 
-@njit(cache=True, _nrt=False)
+@no_refcount
 def matrix_to_quat_at(mats: np.ndarray, b: int, out: np.ndarray, o: int) -> None:
     """`matrix_to_quat` of mats[b] (3, 3) into out[o:o + 4] (no views)."""
     w, x, y, z = _shepperd(mats[b, 0, 0], mats[b, 0, 1], mats[b, 0, 2], mats[b, 1, 0], mats[b, 1, 1],
@@ -168,7 +170,7 @@ def matrix_to_quat_at(mats: np.ndarray, b: int, out: np.ndarray, o: int) -> None
     out[o + 3] = sign * z / n
 
 
-@njit(cache=True, _nrt=False)
+@no_refcount
 def matrix_angle(m: np.ndarray) -> float:
     """Rotation angle [rad] of matrix m: `quat_angle` of `matrix_to_quat`, with no quaternion array."""
     w, x, y, z = _shepperd(m[0, 0], m[0, 1], m[0, 2], m[1, 0], m[1, 1], m[1, 2], m[2, 0], m[2, 1], m[2, 2])
@@ -179,7 +181,7 @@ def matrix_angle(m: np.ndarray) -> float:
     return 2.0 * math.atan2(v, abs(sign * w / n))
 
 
-@njit(cache=True, _nrt=False)
+@no_refcount
 def matrix_to_quat(m: np.ndarray, out: np.ndarray) -> None:
     """Unit quaternion (w >= 0) of rotation matrix m (Shepperd's method, no sqrt of negatives)."""
     tr = m[0, 0] + m[1, 1] + m[2, 2]
@@ -215,7 +217,7 @@ def matrix_to_quat(m: np.ndarray, out: np.ndarray) -> None:
     out[3] = sign * z / n
 
 
-@njit(cache=True, _nrt=False)
+@no_refcount
 def quat_mul(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
     """Hamilton product out = a * b (out must not alias a or b)."""
     out[0] = a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3]
@@ -224,7 +226,7 @@ def quat_mul(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
     out[3] = a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0]
 
 
-@njit(cache=True, _nrt=False)
+@no_refcount
 def quat_mul_conj(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
     """out = a * conj(b), i.e. a * b^-1 for unit quaternions (w, x, y, z)."""
     w0, x0, y0, z0 = a[0], a[1], a[2], a[3]
@@ -235,7 +237,7 @@ def quat_mul_conj(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
     out[3] = w0 * z1 + x0 * y1 - y0 * x1 + z0 * w1
 
 
-@njit(cache=True, _nrt=False)
+@no_refcount
 def quat_normalize(q: np.ndarray) -> None:
     """Normalise q in place; a zero quaternion becomes the identity."""
     n = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
@@ -246,7 +248,7 @@ def quat_normalize(q: np.ndarray) -> None:
         q[i] /= n
 
 
-@njit(cache=True, _nrt=False)
+@no_refcount
 def rotvec_to_quat(rotvec: np.ndarray, out: np.ndarray) -> None:
     """Unit quaternion of a rotation vector [rad]."""
     angle = math.sqrt(rotvec[0] ** 2 + rotvec[1] ** 2 + rotvec[2] ** 2)
@@ -261,14 +263,14 @@ def rotvec_to_quat(rotvec: np.ndarray, out: np.ndarray) -> None:
         out[i + 1] = s * rotvec[i]
 
 
-@njit(cache=True, _nrt=False)
+@no_refcount
 def quat_angle(q: np.ndarray) -> float:
     """Rotation angle [rad] in [0, pi] of a (not necessarily unit) quaternion."""
     v = math.sqrt(q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
     return 2.0 * math.atan2(v, abs(q[0]))
 
 
-@njit(cache=True, _nrt=False)
+@no_refcount
 def matrix_to_rotvec(m: np.ndarray, out: np.ndarray) -> None:
     """Rotation vector [rad] (angle in [0, pi]) of rotation matrix m."""
     w, x, y, z = _shepperd(m[0, 0], m[0, 1], m[0, 2], m[1, 0], m[1, 1], m[1, 2], m[2, 0], m[2, 1], m[2, 2])
@@ -283,7 +285,7 @@ def matrix_to_rotvec(m: np.ndarray, out: np.ndarray) -> None:
     out[0], out[1], out[2] = q1 / v * angle, q2 / v * angle, q3 / v * angle
 
 
-@njit(cache=True, _nrt=False)
+@no_refcount
 def corrective_rotation(u: np.ndarray, v: np.ndarray, out: np.ndarray) -> bool:
     """Rotation vector turning direction u onto direction v (paper Eq. 1), robustly.
 

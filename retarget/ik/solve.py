@@ -79,7 +79,7 @@ def solve(tree: KinematicTree, effectors: Sequence[Effector], target_pos, target
                 qinit = qinit.copy()
                 qinit[0] = qout[a - 1]
             solve_frames(*head, *(x[a:b] for x in per_frame), *tail, qinit, p.state, qout[a:b], err[a:b],
-                         oerr[a:b], iters[a:b], succ[a:b])
+                         oerr[a:b], iters[a:b], succ[a:b])  # type: ignore[call-arg]  # numba Dispatcher stub
     else:
         solve_frames(*p.kernel_args, p.qinit, p.state, qout, err, oerr, iters, succ)
     return _checked(qout, err, oerr, iters, succ)

@@ -46,10 +46,10 @@ class TaskTargets:
         data = data or mujoco.MjData(model)
         data.qpos[:] = qpos
         mujoco.mj_kinematics(model, data)
-        feet = list(feet)
+        foot_ids = list(feet)
         zero = np.zeros((2, 3))
         return TaskTargets(
-            foot_pos=data.xpos[feet].copy(), foot_vel=zero, foot_acc=zero, foot_quat=data.xquat[feet].copy(),
+            foot_pos=data.xpos[foot_ids].copy(), foot_vel=zero, foot_acc=zero, foot_quat=data.xquat[foot_ids].copy(),
             foot_angvel=zero, foot_angacc=zero, foot_low=np.asarray(foot_low, float),
             body_pos=data.xpos.copy(), body_mat=data.xmat.reshape(-1, 3, 3).copy())
 
@@ -76,9 +76,9 @@ class ReferenceTasks:
               fps: float, window_s: float, polyorder: int) -> "ReferenceTasks":
         """xpos (F, B, 3) [m] and xmat (F, B, 3, 3): body poses; foot_low (F, 2) [m]."""
         f = xpos.shape[0]
-        feet = list(feet)
-        foot_pos = xpos[:, feet]
-        rot = Rotation.from_matrix(xmat[:, feet].reshape(-1, 3, 3))  # frame-major, 2 per frame
+        foot_ids = list(feet)
+        foot_pos = xpos[:, foot_ids]
+        rot = Rotation.from_matrix(xmat[:, foot_ids].reshape(-1, 3, 3))  # frame-major, 2 per frame
         if f > 1:
             world_turn = (rot[2:] * rot[:-2].inv()).as_rotvec().reshape(f - 1, 6)  # R_{i+1} R_i^T
             local_turn = (rot[:-2].inv() * rot[2:]).as_rotvec().reshape(f - 1, 2, 3)  # R_i^T R_{i+1}
