@@ -51,7 +51,7 @@ def main(filters: list[str]) -> None:
         for target in TARGETS:
             started = time.perf_counter()
             try:
-                summary = retarget_clip(clip, RunOptions(target=str(REPO / "skeletons" / target))).summary
+                summary = retarget_clip(clip, RunOptions(target=str(REPO / "skeletons" / target))).summary.to_dict()
             except RetargetError as exc:
                 print(f"| {clip.stem} | {Path(target).stem} | - | {str(exc).splitlines()[0][:70]} |" + " |" * 11)
                 break

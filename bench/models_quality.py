@@ -110,7 +110,7 @@ def run_one(clip_path: Path, model_path: Path, frames: int, rollout: bool, flat_
 
     result = replace(result, info=info)
     qpos = result.qpos
-    errors = out.summary["effector_error"]
+    errors = out.summary.to_dict()["effector_error"]
     feet = [tree.body(target_map.roles["left_ankle"]), tree.body(target_map.roles["right_ankle"])]
     row = {"status": "ok", "frames": result.num_frames, "seconds": seconds,
            "nan": bool(np.isnan(qpos).any()),

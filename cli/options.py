@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 
 from retarget.ik import Bounce, Order, PriorityMode, SolverOptions
-from retarget.pipeline import PRIORITY_GROUPS, RunOptions
+from retarget.options import PRIORITY_GROUPS, RunOptions
 from retarget.mjcf import UP_AXES
 from retarget.resources import skeleton_path
 

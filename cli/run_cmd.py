@@ -6,8 +6,8 @@ import json
 import sys
 from pathlib import Path
 
-from retarget.export import check_output_paths, write_outputs
-from retarget.pipeline import retarget_clip
+from retarget.deliver import ValidateOptions, WriteOptions, run_validate_write
+from retarget.export import check_output_paths
 from retarget.progress import progress_reporting
 from retarget.resources import sample_path
 from retarget.summary import format_summary
@@ -39,58 +39,30 @@ def default_output(clip: Path, target: Path) -> Path:
     return Path(f"{clip.stem}_{target.stem}.npz")
 
 
-def validation_payload(result, target, map_path=None, assist: bool = False, physics_output: Path | None = None):
-    """(verdict dict, per-frame metrics) of `retarget validate` on a fresh result, with the run's
-    map; a validation that cannot run gives the verdict "error" and its reason (the finished
-    result is still written). With `physics_output`, the rollout's simulated motion is written
-    there too."""
-    from retarget.errors import RetargetError
-    from retarget.validation import ValidationConfig, per_frame_metrics, to_json, validate_result
-
-    try:
-        report, facts = validate_result(result, target, ValidationConfig().with_assist(assist), map_path=map_path)
-    except RetargetError as exc:
-        return {"verdict": "error", "error": str(exc)}, None
-    if physics_output is not None:
-        from .validate_cmd import write_physics_output
-
-        write_physics_output(physics_output, result, report, facts["target_model"])
-    payload = to_json(report, per_frame=False)
-    return payload, per_frame_metrics(report)
-
-
 def run(args) -> int:
-    options = run_options_from_args(args)
     inputs = [args.clip, args.target] + ([args.map] if args.map else [])
     physics_path = physics_output_path(args.physics_output)
     outputs = check_output_paths((args.output or [default_output(Path(args.clip), Path(args.target))])
                                  + ([physics_path] if physics_path is not None else []), inputs)
     if physics_path is not None:
         outputs = outputs[:-1]  # checked with the others; written by the rollout
-    validating = args.validate or physics_path is not None or args.assist
-    with progress_reporting(sys.stderr, args.json, "retarget run"):
-        # Compiled once the inputs are known good, outside the summary's "solved in" figure.
-        run_out = retarget_clip(args.clip, options, before_solve=lambda: warm_up_solver(sys.stderr))
-    summary = dict(run_out.summary)
-    per_frame = None
-    if validating:
-        with progress_reporting(sys.stderr, args.json, "retarget run"):
-            verdict, per_frame = validation_payload(run_out.result, args.target, args.map, args.assist, physics_path)
-        summary["validation"] = verdict
-    mcap = {"encoding": args.mcap_encoding, "include_source": args.mcap_source, "validation": per_frame}
-    written = write_outputs(run_out.result, run_out.tree, outputs, mcap_options=mcap, fps=args.fps)
-    summary["outputs"] = [str(p) for p in written]
-    if physics_path is not None:
-        summary["physics_output"] = str(physics_path)
+    checks = ValidateOptions(validate=args.validate, assist=args.assist, physics_output=physics_path)
+    writing = WriteOptions(mcap_encoding=args.mcap_encoding, mcap_source=args.mcap_source, fps=args.fps)
+    # The solver is compiled once the inputs are known good, outside the summary's "solved in" figure.
+    done = run_validate_write(args.clip, run_options_from_args(args), outputs, checks, writing,
+                              before_solve=lambda: warm_up_solver(sys.stderr),
+                              progress=lambda: progress_reporting(sys.stderr, args.json, "retarget run"))
     if args.json:
-        print(json.dumps(summary))
+        print(json.dumps(done.to_dict()))
     else:
-        print(format_summary(summary, [str(p) for p in written]))
-        if validating:
-            print(f"validation: {summary['validation']['verdict']}"
-                  + (f" ({', '.join(summary['validation'].get('failed', []))})"
-                     if summary["validation"].get("failed") else "")
-                  + (f" ({summary['validation']['error']})" if "error" in summary["validation"] else ""))
-    if args.validate and summary["validation"]["verdict"] != "pass":
-        return 1
-    return 0
+        print(format_summary(done.summary, [str(p) for p in done.written]))
+        if done.validation is not None:
+            print(f"validation: {format_verdict(done.validation)}")
+    return 1 if args.validate and done.verdict != "pass" else 0
+
+
+def format_verdict(validation: dict) -> str:
+    """The verdict, the failed checks or the reason it could not run."""
+    failed = validation.get("failed")
+    return (validation["verdict"] + (f" ({', '.join(failed)})" if failed else "")
+            + (f" ({validation['error']})" if "error" in validation else ""))

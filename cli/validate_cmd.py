@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 from retarget.atomic import atomic_write_text, check_distinct, check_writable
+from retarget.deliver import write_physics_output
 from retarget.errors import RetargetError
 from retarget.progress import progress_reporting
 from retarget.validation import load_config, load_result_file, to_json, validate_result
@@ -93,12 +94,3 @@ def run(args) -> int:
             print(f"  {mark:4}  {check.name:18} {check.reason}")
         print(f"verdict: {report.verdict}")
     return 0 if report.passed else 1
-
-
-def write_physics_output(path: Path, result, report, model_path: str) -> None:
-    """Save the rollout's simulated motion as a result NPZ (atomically)."""
-    from retarget.mjcf import load_model
-    from retarget.result import save_npz
-    from retarget.validation.physics_output import physics_result
-
-    save_npz(path, physics_result(result, report, load_model(model_path)))

@@ -4,19 +4,16 @@ The support polygon of a frame is the convex hull of the planted feet's footprin
 of their geoms' bounding boxes, projected on the floor). The margin is the signed distance of
 the centre of mass's ground projection to the polygon's edge: positive inside [m]. With the
 balance goal on, stance frames whose margin falls below BALANCE_MARGIN_M get their pelvis goal
-shifted horizontally toward the polygon and are solved again.
+shifted horizontally toward the polygon and are solved again (`stages.balance`).
 """
 
 from __future__ import annotations
 
 import numpy as np
-from scipy.ndimage import gaussian_filter1d
 from scipy.spatial import ConvexHull, QhullError
 
-from .coherence import HUNG_FROM_TRUNK, replace_frames
 from .conventions import quat_to_matrix
-from .ik import SolverOptions, solve
-from .mjcf import KinematicTree, forward_kinematics
+from .mjcf import KinematicTree
 from .planting import SupportPlan
 
 #: Wanted distance of the centre of mass inside the support polygon's edge [m].
@@ -62,46 +59,3 @@ def balance_shift(plan: SupportPlan, outlines: list[np.ndarray], com_xy: np.ndar
         if length > 1e-9:
             shift[f] = toward / length * min(length, BALANCE_MARGIN_M - margin[f])
     return shift
-
-
-#: Time scale [s] over which balance shifts of the pelvis goal are smoothed.
-BALANCE_SMOOTHING_S = 0.1
-
-
-def keep_balance(tree: KinematicTree, effectors, target_pos: np.ndarray, target_quat: np.ndarray,
-                 active: np.ndarray, base_body: np.ndarray, qpos_init: np.ndarray, hints: SolverOptions, solved,
-                 plan, outlines: list[np.ndarray], fps: float, rounds: int = 2):
-    """The balance goal: shift the pelvis goal of stance frames whose centre of mass leaves the
-    support polygon (see `retarget.balance`) and solve them again. Returns the result and the
-    goals it was solved for."""
-    names = [e.name for e in effectors]
-    pelvis = names.index("pelvis")
-    goals = target_pos.copy()
-    for _ in range(rounds):
-        xpos, xquat = forward_kinematics(tree, solved.qpos)
-        com = centre_of_mass(tree, xpos, xquat)[:, :2]
-        shift = balance_shift(plan, outlines, com, support_margins(plan, outlines, com))
-        # Smoothed over time: a shift that switches on in one frame would make the body jump.
-        shift = gaussian_filter1d(shift, BALANCE_SMOOTHING_S * fps, axis=0, mode="nearest")
-        frames = np.flatnonzero((np.abs(shift).max(axis=1) > 1e-4) & active[:, pelvis])
-        if frames.size == 0:
-            break
-        # Head and hands hang from the trunk: they move with the pelvis goal, or they would
-        # pull the trunk (and through it the support leg) back.
-        for k in [pelvis] + [names.index(n) for n in HUNG_FROM_TRUNK if n in names]:
-            goals[frames, k, :2] += shift[frames]
-        again = solve(tree, effectors, goals[frames], target_quat[frames], active[frames], base_body[frames],
-                      qpos_init[frames], hints)
-        solved = replace_frames(solved, frames, again)
-    return solved, goals
-
-
-def balance_summary(margin: np.ndarray, goal: bool) -> dict:
-    """Share of stance frames whose centre of mass is over the support polygon, and the worst margin."""
-    stance = np.isfinite(margin)
-    return {
-        "goal": goal,
-        "stance_frames": int(stance.sum()),
-        "com_inside_fraction": round(float(np.mean(margin[stance] >= 0.0)), 4) if stance.any() else 1.0,
-        "min_margin_mm": round(float(margin[stance].min()) * 1e3, 1) if stance.any() else 0.0,
-    }

@@ -61,7 +61,7 @@ def cleanup_motion(clip: BvhClip, map_path: str | None = None, options: RunOptio
         mask = run.result.contacts[:, k]
         skate[side] = {"skate_before_cm_s": round(foot_skate(before[:, ankles[k]], mask, motion.fps) * 100, 4),
                        "skate_after_cm_s": round(foot_skate(after[:, ankles[k]], mask, motion.fps) * 100, 4)}
-    summary = {**run.summary, "cleanup": skate}
+    summary = {**run.summary.to_dict(), "cleanup": skate}
     return CleanupOutput(clip=clip, motion=cleaned, summary=summary)
 
 

@@ -1,48 +1,14 @@
-"""Temporal coherence of a run: a leading reference frame, isolated bad frames, pelvis conflicts,
-and joint steps limited frame to frame."""
+"""Temporal coherence of a clip: a leading reference frame, the source's own joint steps, and how
+far each joint may step from frame to frame (the passes that repair a solved clip are in
+`retarget.stages.coherence`)."""
 
 from __future__ import annotations
 
 import numpy as np
 
 from .effectors import is_in_subtree
-from .ik import Effector, SolverOptions, solve, solve_step_limited
 from .mjcf import KinematicTree, scalar_joint_columns
-from .planting import place_bases
 from .skeleton import Motion
-
-
-#: A frame whose worst error exceeds both this [m] and OUTLIER_RATIO times its neighbours' is
-#: solved again from the previous frame's solution (a poor start from the transfer).
-OUTLIER_ERROR_M = 0.005
-OUTLIER_RATIO = 2.0
-
-
-def resolve_outliers(tree: KinematicTree, effectors: list[Effector], target_pos: np.ndarray, target_quat: np.ndarray,
-                     active: np.ndarray, base_body: np.ndarray, base_pos: np.ndarray, base_quat: np.ndarray,
-                     options: SolverOptions, solved, rounds: int = 2):
-    """Re-solve isolated bad frames from their predecessor's solution; keep what is better.
-
-    Every frame starts from its own rotation transfer, which is coherent but now and then lands
-    the CCD in a poor minimum for one frame; its neighbour's solution is a start close to the
-    answer. Returns an IKResult-like tuple with the improved frames replaced.
-    """
-    qpos, error = solved.qpos.copy(), solved.error_m.copy()
-    oerr, iters, success = solved.orientation_error_rad.copy(), solved.iterations.copy(), solved.success.copy()
-    for _ in range(rounds):
-        worst = error.max(axis=1)
-        around = np.maximum(np.r_[worst[1:2], worst[:-1]], np.r_[worst[1:], worst[-2:-1]])
-        bad = np.flatnonzero((worst > OUTLIER_ERROR_M) & (worst > OUTLIER_RATIO * around))
-        bad = bad[bad > 0]
-        if bad.size == 0:
-            break
-        start = place_bases(tree, qpos[bad - 1], base_body[bad], base_pos[bad], base_quat[bad], np.arange(bad.size))
-        again = solve(tree, effectors, target_pos[bad], target_quat[bad], active[bad], base_body[bad], start, options)
-        better = again.error_m.max(axis=1) < worst[bad]
-        keep = bad[better]
-        qpos[keep], error[keep] = again.qpos[better], again.error_m[better]
-        oerr[keep], iters[keep], success[keep] = again.orientation_error_rad[better], iters[keep] + again.iterations[better], again.success[better]
-    return type(solved)(qpos, error, oerr, iters, success)
 
 
 #: Per-frame joint-step limit (paper 10: clamp large angular displacements between updates):
@@ -101,25 +67,6 @@ def joint_step_allowance(source: np.ndarray, fps: float, upper: np.ndarray) -> n
     return np.maximum(source, capped)
 
 
-def limit_joint_steps(tree: KinematicTree, effectors: list[Effector], target_pos: np.ndarray, target_quat: np.ndarray,
-                      active: np.ndarray, base_body: np.ndarray, qpos_init: np.ndarray, options: SolverOptions,
-                      solved, source: np.ndarray, fps: float, foot_bodies: list[int]):
-    """Spread joint jumps over frames (`solve_step_limited` with `joint_step_allowance`);
-    source: (F-1, C) `source_steps`.
-
-    A jump is CCD changing branch between two frames (a base switch, a goal leaving or entering
-    reach, a redundant arm turning the other way); re-solving with every joint bounded near the
-    previous frame lets the priorities decide what gives way for those frames.
-    """
-    _, joints = scalar_joint_columns(tree)
-    legs = leg_bodies(tree, foot_bodies)
-    upper = np.array([int(tree.jnt_body[j]) not in legs for j in joints], dtype=bool)
-    allowed = joint_step_allowance(source, fps, upper)
-    limited, _ = solve_step_limited(tree, effectors, target_pos, target_quat, active, base_body, qpos_init, solved,
-                                    allowed, options)
-    return limited
-
-
 #: Frame 0 is a reference pose, not motion, when some joint turns by more than this between
 #: frames 0 and 1 while no later step of the clip comes near it.
 REFERENCE_JUMP_RAD = 1.0
@@ -138,53 +85,3 @@ def without_first_frame(motion: Motion) -> Motion:
     trans = None if motion.local_translations is None else motion.local_translations[1:]
     return Motion(skeleton=motion.skeleton, fps=motion.fps, root_translation=motion.root_translation[1:],
                   local_rotations=motion.local_rotations[1:], local_translations=trans)
-
-
-#: Where the pelvis misses its goal by more than this [m] (the planted feet forbid it), the
-#: pelvis goals around it are replaced by the smoothed path it did reach, and re-solved, so the
-#: legs do not jump when the conflict ends (a base switch, a take-off).
-PELVIS_CONFLICT_M = 0.01
-#: Effectors whose goals move with an eased or shifted pelvis goal.
-HUNG_FROM_TRUNK = ("head", "left_hand", "right_hand")
-CONFLICT_WINDOW_S = 0.15
-CONFLICT_SMOOTHING_S = 0.04
-
-
-def ease_pelvis_conflicts(tree: KinematicTree, effectors: list[Effector], target_pos: np.ndarray,
-                          target_quat: np.ndarray, active: np.ndarray, base_body: np.ndarray, qpos_init: np.ndarray,
-                          options: SolverOptions, solved, fps: float):
-    """Re-solve the frames around pelvis conflicts with eased pelvis goals (see above)."""
-    from scipy.ndimage import binary_dilation, gaussian_filter1d
-
-    from .mjcf import forward_kinematics as tree_fk
-
-    names = [e.name for e in effectors]
-    if "pelvis" not in names:
-        return solved, target_pos
-    k = names.index("pelvis")
-    conflict = active[:, k] & (solved.error_m[:, k] > PELVIS_CONFLICT_M)
-    if not conflict.any():
-        return solved, target_pos
-    window = binary_dilation(conflict, iterations=max(1, int(round(CONFLICT_WINDOW_S * fps))))
-    reached, _ = tree_fk(tree, solved.qpos)
-    path = gaussian_filter1d(reached[:, tree.body(effectors[k].body)], CONFLICT_SMOOTHING_S * fps, axis=0, mode="nearest")
-    eased = target_pos.copy()
-    eased[window, k] = path[window]
-    # Head and hands hang from the trunk: they move with the eased pelvis goal, or their goals
-    # (now at the head top and the palms, far from the trunk's joints) pull the trunk back to
-    # where the planted feet forbid it and the body jumps at the base switch.
-    for name in HUNG_FROM_TRUNK:
-        if name in names:
-            eased[window, names.index(name)] += path[window] - target_pos[window, k]
-    frames = np.flatnonzero(window)
-    again = solve(tree, effectors, eased[frames], target_quat[frames], active[frames], base_body[frames],
-                  qpos_init[frames], options)
-    return replace_frames(solved, frames, again), eased
-
-
-def replace_frames(solved, frames: np.ndarray, again):
-    """`solved` (an IKResult) with the given frames taken from `again`, solved for those frames."""
-    fields = [np.array(a) for a in solved]
-    for field, new in zip(fields, again):
-        field[frames] = new
-    return type(solved)(*fields)

@@ -22,7 +22,7 @@ from .rolepairs import rest_offsets, rest_positions, target_rest
 from .skeleton import Motion
 
 if TYPE_CHECKING:
-    from .pipeline import RunOptions
+    from .options import RunOptions
 
 
 def role_joint(motion: Motion, source_map: SourceMap, role: str) -> int:

@@ -11,7 +11,7 @@ import pytest
 
 from batch_clips import DATA, broken_bvh, copy, npz_qpos, small_library
 from retarget.batch import BatchOptions, run_batch
-from retarget.batch import job as job_module
+from retarget import deliver as deliver_module
 from retarget.errors import RetargetError
 from retarget.pipeline import RunOptions
 from retarget.result import load_npz
@@ -21,13 +21,13 @@ from retarget.result import load_npz
 def calls(monkeypatch) -> list[str]:
     """Counts pipeline calls (clips actually retargeted) in this process."""
     seen: list[str] = []
-    real = job_module.retarget_clip
+    real = deliver_module.retarget_clip
 
     def counting(path, options, **kw):
         seen.append(Path(path).name)
         return real(path, options, **kw)
 
-    monkeypatch.setattr(job_module, "retarget_clip", counting)
+    monkeypatch.setattr(deliver_module, "retarget_clip", counting)
     return seen
 
 
@@ -123,11 +123,11 @@ def test_real_validation_sets_verdict_and_status(tmp_path):
 
 def test_validation_exit_codes_two_wins_over_one(tmp_path, monkeypatch):
     # Verdicts fixed here: the real ones follow the solver, which is still being tuned.
-    def verdict_by_clip(result, target):
+    def verdict_by_clip(result, options, checks):
         failing = Path(result.source_path).name == "bio.bvh"
-        return ({"verdict": "fail" if failing else "pass", "failed": ["rollout"] if failing else []}, None)
+        return ({"verdict": "fail" if failing else "pass", "failed": ["rollout"] if failing else []}, None, None)
 
-    monkeypatch.setattr(job_module, "_validate", verdict_by_clip)
+    monkeypatch.setattr(deliver_module, "validate_run", verdict_by_clip)
     lib = tmp_path / "lib"
     copy("cmu_rest_1frame.bvh", lib / "rest.bvh")
     copy("biovision_2frames.bvh", lib / "bio.bvh")
@@ -150,14 +150,14 @@ def test_unexpected_exception_is_reported_and_the_batch_goes_on(tmp_path, monkey
     lib = tmp_path / "lib"
     copy("cmu_rest_1frame.bvh", lib / "rest.bvh")
     copy("biovision_2frames.bvh", lib / "bio.bvh")
-    real = job_module.retarget_clip
+    real = deliver_module.retarget_clip
 
     def flaky(path, options, **kw):
         if Path(path).name == "bio.bvh":
             raise ZeroDivisionError("division by zero\nsecond line")
         return real(path, options, **kw)
 
-    monkeypatch.setattr(job_module, "retarget_clip", flaky)
+    monkeypatch.setattr(deliver_module, "retarget_clip", flaky)
     report = run_batch([lib], BatchOptions(out_dir=tmp_path / "out", workers=0))
     records = by_clip(report)
     assert records["bio"] == {**records["bio"], "status": "error",

@@ -8,7 +8,7 @@ import pytest
 
 from batch_clips import copy
 from retarget.batch import BatchOptions, LineProgress, run_batch
-from retarget.batch import job as job_module
+from retarget import deliver as deliver_module
 from retarget.batch import warmup
 from retarget.ik import kernels_cached
 
@@ -17,14 +17,14 @@ from retarget.ik import kernels_cached
 def events(monkeypatch) -> list[str]:
     """Order of compiling and clips run (in this process, workers=0)."""
     seen: list[str] = []
-    real = job_module.retarget_clip
+    real = deliver_module.retarget_clip
     monkeypatch.setattr(warmup, "compile_solver", lambda: seen.append("compile"))
 
     def counting(path, options, **kw):
         seen.append("clip")
         return real(path, options, **kw)
 
-    monkeypatch.setattr(job_module, "retarget_clip", counting)
+    monkeypatch.setattr(deliver_module, "retarget_clip", counting)
     return seen
 
 

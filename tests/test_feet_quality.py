@@ -125,9 +125,9 @@ def _params():
             yield pytest.param(clip, target, id=f"{Path(clip).stem}-{Path(target).stem}", marks=marks)
 
 
-def misses(geometry: dict) -> list[str]:
+def misses(geometry) -> list[str]:
     """The tolerances a run summary's "foot_geometry" misses, with the worst frames."""
-    r, hover = geometry["result"], geometry["hover_over_1cm"]
+    r, hover = geometry.result, geometry.hover_over_1cm
     out = []
     for key, limit in (("skid_mean_cm_s", SKID_MEAN_CM_S), ("drag_share", DRAG_SHARE),
                        ("contact_skid_p95_cm", CONTACT_SKID_P95_CM), ("penetration_max_mm", PENETRATION_MM)):
@@ -147,7 +147,7 @@ def test_feet_do_not_skid_on_shared_clips(shared_dir, clip, target):
     if not path.is_file():
         pytest.skip(f"{path} not present")
     run = retarget_clip(path, RunOptions(target=str(skeleton_path(target))))
-    geometry = run.summary["foot_geometry"]
+    geometry = run.summary.foot_geometry
     assert not misses(geometry), misses(geometry)
 
 
@@ -196,7 +196,7 @@ def test_landings_at_2_m_s_do_not_skid():
     tree = compile_mjcf(target)
     run = retarget_motion(motion, source_map, tree, load_target_map(tree, None), load_model(target),
                           RunOptions(drop_reference_frame=False))
-    geometry = run.summary["foot_geometry"]
-    source = geometry["source"]
+    geometry = run.summary.foot_geometry
+    source = geometry.source
     assert source["contact_skid_p95_cm"] > 5.0  # the source's feet do skid on landing
     assert not misses(geometry), misses(geometry)

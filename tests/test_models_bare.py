@@ -55,7 +55,7 @@ def test_every_mapped_clip_onto_the_model(name, shared_dir):
 def test_which_ankles_can_hold_a_sole_flat(name, level):
     # From the model files: H1's ankle is one pitch hinge; humanoid_CMU's lfoot turns about its
     # z and x axes (a yaw and a pitch); G1 and OP3 chain a pitch link and a roll link.
-    from retarget.pipeline import ankle_can_level
+    from retarget.stages.contacts import ankle_can_level
 
     path = require(name)
     model, _ = prepare_target(path)
@@ -70,6 +70,6 @@ def test_h1_holds_the_cmu_rest_pose(shared_dir):
     from retarget.pipeline import retarget_clip
 
     run = retarget_clip(shared_dir / "mocap" / "bvh" / "cmu_rest_1frame.bvh", RunOptions(target=str(require("h1"))))
-    assert run.summary["flat_feet"] is False
-    assert run.summary["effector_error"]["pelvis"]["max_mm"] < 1.0
-    assert run.summary["effector_error"]["head"]["max_mm"] < 1.0
+    assert run.summary.flat_feet is False
+    assert run.summary.effector_error["pelvis"].max_mm < 1.0
+    assert run.summary.effector_error["head"].max_mm < 1.0

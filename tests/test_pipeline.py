@@ -29,17 +29,17 @@ def mixamo_on_humanoid(repo_dir):
 
 
 def check_planted_feet(run, skate_cm_s=0.5, height_mm=5.0):
-    for side, foot in run.summary["feet"].items():
-        assert foot["contact_phases"] >= 2, side
-        assert foot["skate_result_cm_s"] <= skate_cm_s, (side, foot)
-        assert foot["skate_source_cm_s"] > 5 * skate_cm_s, (side, foot)  # the source did slide
-        assert foot["contact_height_error_max_mm"] <= height_mm, (side, foot)
+    for side, foot in run.summary.feet.items():
+        assert foot.contact_phases >= 2, side
+        assert foot.skate_result_cm_s <= skate_cm_s, (side, foot)
+        assert foot.skate_source_cm_s > 5 * skate_cm_s, (side, foot)  # the source did slide
+        assert foot.contact_height_error_max_mm <= height_mm, (side, foot)
 
 
 def check_head_and_hands(run, median_mm=20.0):
-    errors = run.summary["effector_error"]
+    errors = run.summary.effector_error
     for name in ("head", "left_hand", "right_hand"):
-        assert errors[name]["median_mm"] <= median_mm, (name, errors[name])
+        assert errors[name].median_mm <= median_mm, (name, errors[name])
 
 
 def check_sane(run):
@@ -50,9 +50,9 @@ def check_sane(run):
     limited = run.tree.jnt_limited[joints]
     q = result.qpos[:, cols]
     assert np.all(~limited | ((q >= lo - 1e-9) & (q <= hi + 1e-9)))
-    assert run.summary["joint_limit_violations"] == 0
+    assert run.summary.joint_limit_violations == 0
     # No frame-to-frame jump over 0.3 rad that the source's own motion (its transfer) lacks.
-    assert run.summary["joint_jumps"] == 0
+    assert run.summary.joint_jumps == 0
 
 
 def test_cmu_jumps_onto_the_bundled_humanoid(cmu_on_humanoid):
@@ -60,11 +60,11 @@ def test_cmu_jumps_onto_the_bundled_humanoid(cmu_on_humanoid):
     check_planted_feet(run)
     check_sane(run)
     check_head_and_hands(run)
-    assert run.summary["effector_error"]["pelvis"]["median_mm"] <= 20.0
-    assert run.summary["dropped_reference_frame"] is True  # CMU's added T-pose at frame 0
+    assert run.summary.effector_error["pelvis"].median_mm <= 20.0
+    assert run.summary.dropped_reference_frame is True  # CMU's added T-pose at frame 0
     assert run.result.num_frames == 2751
     # The transfer of the source itself is smooth once the T-pose frame is gone.
-    assert run.summary["max_joint_step_transfer_rad"] < 0.3
+    assert run.summary.max_joint_step_transfer_rad < 0.3
 
 
 def test_cmu_onto_the_third_party_mujoco_humanoid(cmu_on_mujoco_humanoid):
@@ -80,7 +80,7 @@ def test_mixamo_onto_the_bundled_humanoid(mixamo_on_humanoid):
     check_planted_feet(run)
     check_sane(run)
     check_head_and_hands(run)
-    assert run.summary["dropped_reference_frame"] is False
+    assert run.summary.dropped_reference_frame is False
     assert run.result.joint_map == "mixamo"
 
 
@@ -90,7 +90,7 @@ def test_mixamo_onto_the_third_party_mujoco_humanoid(repo_dir):
     check_sane(run)
     check_head_and_hands(run)
     # Its ankles stand 3 cm above the floor, Mixamo's 8: the clip is lowered to match.
-    assert run.summary["effector_error"]["pelvis"]["median_mm"] <= 20.0
+    assert run.summary.effector_error["pelvis"].median_mm <= 20.0
 
 
 @pytest.mark.parametrize("target", ["humanoid.xml", pytest.param("mujoco_humanoid.xml", marks=pytest.mark.xfail(
@@ -101,9 +101,9 @@ def test_bandai_walk_onto_both_targets(shared_dir, target):
     run = retarget_clip(shared_dir / "mocap/bvh/bandai_walk_6ch.bvh", RunOptions(target=str(skeleton_path(target))))
     check_sane(run)
     check_head_and_hands(run)
-    for side, foot in run.summary["feet"].items():
-        assert foot["contact_phases"] >= 4 and foot["skate_result_cm_s"] <= 0.5, (side, foot)
-        assert foot["contact_height_error_max_mm"] <= 5.0, (side, foot)
+    for side, foot in run.summary.feet.items():
+        assert foot.contact_phases >= 4 and foot.skate_result_cm_s <= 0.5, (side, foot)
+        assert foot.contact_height_error_max_mm <= 5.0, (side, foot)
 
 
 def test_result_arrays_describe_the_target(cmu_on_humanoid):
@@ -139,11 +139,11 @@ def cmu_balanced():
 
 
 def test_balance_goal_keeps_the_centre_of_mass_over_the_feet(cmu_on_humanoid, cmu_balanced):
-    without = cmu_on_humanoid.summary["balance"]
-    balanced = cmu_balanced.summary["balance"]
-    assert without["goal"] is False and balanced["goal"] is True
-    assert balanced["com_inside_fraction"] >= without["com_inside_fraction"] + 0.05
-    assert balanced["min_margin_mm"] > without["min_margin_mm"]
+    without = cmu_on_humanoid.summary.balance
+    balanced = cmu_balanced.summary.balance
+    assert without.goal is False and balanced.goal is True
+    assert balanced.com_inside_fraction >= without.com_inside_fraction + 0.05
+    assert balanced.min_margin_mm > without.min_margin_mm
     margin = cmu_balanced.result.com_margin
     assert margin.shape == (cmu_balanced.result.num_frames,)
     np.testing.assert_array_equal(np.isnan(margin), cmu_balanced.result.support == 0)  # NaN in flight only

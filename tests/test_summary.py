@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from retarget.batch.summary import FOOT_GEOMETRY_COLUMNS, columns, foot_geometry_fields
-from retarget.summary import foot_geometry_summary, format_foot_geometry
+from retarget.summary import HingeJumps, foot_geometry_summary, format_foot_geometry
 from retarget.validation.foot_geometry import measure_feet, measure_source_feet
 from validation_cases import FPS, FRAMES, load, standing
 
@@ -23,9 +23,9 @@ def geometry():
 
 
 def test_summary_holds_both_sides_and_the_hover(geometry):
-    assert geometry["result"]["skid_mean_cm_s"] == pytest.approx(30.0, rel=1e-6)
-    assert geometry["source"]["skid_mean_cm_s"] == 0.0
-    assert geometry["hover_over_1cm"]["frames"] == 0
+    assert geometry.result["skid_mean_cm_s"] == pytest.approx(30.0, rel=1e-6)
+    assert geometry.source["skid_mean_cm_s"] == 0.0
+    assert geometry.hover_over_1cm["frames"] == 0
 
 
 def test_text_shows_the_result_beside_the_source(geometry):
@@ -35,11 +35,10 @@ def test_text_shows_the_result_beside_the_source(geometry):
 
 
 def test_batch_columns_carry_the_figures(geometry):
-    fields = foot_geometry_fields({"foot_geometry": geometry, "hinge_jumps": {"count": 3, "source_still": 1}})
+    fields = foot_geometry_fields(geometry, HingeJumps(count=3, source_still=1, max_rad=0.5))
     assert set(fields) == set(FOOT_GEOMETRY_COLUMNS)
     assert fields["feet_skid_mean_cm_s"] == pytest.approx(30.0, rel=1e-6)
     assert fields["source_feet_skid_mean_cm_s"] == 0.0
     assert (fields["hinge_jumps"], fields["hinge_jumps_source_still"]) == (3, 1)
     header = columns([{"clip": "a", **fields}])
     assert header.index("feet_skid_mean_cm_s") < header.index("solved_fraction")
-    assert foot_geometry_fields({}) == {}

@@ -37,7 +37,7 @@ def test_the_free_joint_model_retargets(tmp_path):
     from retarget.resources import sample_path
 
     run = retarget_clip(sample_path(), RunOptions(target=str(without_free_joint(tmp_path))))
-    assert run.summary["target"]["free_joint_added"] is True
+    assert run.summary.target.free_joint_added is True
     assert np.all(np.isfinite(run.result.qpos)) and run.result.qpos.shape[1] == 40
     from retarget.summary import format_summary
 

@@ -54,7 +54,7 @@ def test_time_spent_before_the_solve_is_not_in_the_solved_figure(clip):
     started = time.perf_counter()
     out = retarget_clip(clip, before_solve=lambda: time.sleep(pause_s))
     total = time.perf_counter() - started
-    assert out.summary["time_s"] <= total - pause_s + 1e-3  # rounded to ms in the summary
+    assert out.summary.time_s <= total - pause_s + 1e-3  # rounded to ms in the summary
 
 
 def test_the_cli_warms_up_once_the_inputs_are_read_and_not_for_a_bad_clip(monkeypatch, tmp_path, capsys, clip):

@@ -1,4 +1,5 @@
-"""One clip of a batch: retarget it, write its outputs, return a small JSON-ready record.
+"""One clip of a batch: retarget, validate and write it (`deliver.run_validate_write`, as
+`retarget run` does), return a small JSON-ready record.
 
 `process_clip` is the work function sent to local worker processes and to Dask workers alike;
 it never raises for a bad clip (the record says "error" and why), so one bad clip never stops
@@ -17,9 +18,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..errors import RetargetError
-from ..export import write_outputs
-from ..pipeline import RunOptions, retarget_clip
+from ..deliver import ValidateOptions, WriteOptions, run_validate_write
+from ..options import RunOptions
 from ..resources import skeleton_path
+from ..summary import RunSummary
 from .targets import target_for
 from .manifest import file_sha256
 
@@ -73,28 +75,20 @@ def error_message(exc: BaseException) -> str:
     return one_line(f"{type(exc).__name__}: {exc}")
 
 
-def summary_fields(summary: dict) -> dict:
+def summary_fields(summary: RunSummary) -> dict:
     """Flat record fields from a run summary: skate per foot, effector error median / p95."""
-    out = {"frames": summary["frames"], "fps": round(float(summary["fps"]), 6)}
-    for foot, values in summary.get("feet", {}).items():
-        out[f"skate_{foot}_source_cm_s"] = values["skate_source_cm_s"]
-        out[f"skate_{foot}_result_cm_s"] = values["skate_result_cm_s"]
-    for effector, values in summary.get("effector_error", {}).items():
-        out[f"error_{effector}_median_mm"] = values["median_mm"]
-        out[f"error_{effector}_p95_mm"] = values["p95_mm"]
-    out["solved_fraction"] = summary.get("solved_fraction")
+    out = {"frames": summary.frames, "fps": round(float(summary.fps), 6)}
+    for foot, values in summary.feet.items():
+        out[f"skate_{foot}_source_cm_s"] = values.skate_source_cm_s
+        out[f"skate_{foot}_result_cm_s"] = values.skate_result_cm_s
+    for effector, values in summary.effector_error.items():
+        out[f"error_{effector}_median_mm"] = values.median_mm
+        out[f"error_{effector}_p95_mm"] = values.p95_mm
+    out["solved_fraction"] = summary.solved_fraction
     from .summary import foot_geometry_fields  # summary imports this module's Status
 
-    out.update(foot_geometry_fields(summary))
+    out.update(foot_geometry_fields(summary.foot_geometry, summary.hinge_jumps))
     return out
-
-
-def _validate(result, target: str | None) -> tuple[dict, dict]:
-    """(verdict dict, per-frame metrics) as `retarget run --validate` computes them."""
-    from ..validation import per_frame_metrics, to_json, validate_result
-
-    report, _ = validate_result(result, target)
-    return to_json(report, per_frame=False), per_frame_metrics(report)
 
 
 def publish(job: ClipJob) -> None:
@@ -120,17 +114,17 @@ def process_clip(job: ClipJob) -> dict:
     record: dict = {"clip": job.name, "source": job.source, "status": Status.ERROR, "message": ""}
     try:
         target = target_for(job.options.target or skeleton_path(), job.options.target_up, job.options.map_path)
-        run = retarget_clip(job.source, job.options, target=target)
-        record.update(summary_fields(run.summary))
-        per_frame = None
-        if job.validate:
-            verdict, per_frame = _validate(run.result, job.options.target)
-            record["validation"] = verdict["verdict"]
-            record["validation_failed"] = list(verdict.get("failed", []))
         staged = staged_paths(job)
         Path(job.staging).mkdir(parents=True, exist_ok=True)
-        mcap = {"encoding": job.mcap_encoding, "include_source": job.mcap_source, "validation": per_frame}
-        write_outputs(run.result, run.tree, staged, mcap_options=mcap)
+        done = run_validate_write(job.source, job.options, staged, ValidateOptions(validate=job.validate),
+                                  WriteOptions(mcap_encoding=job.mcap_encoding, mcap_source=job.mcap_source),
+                                  target=target)
+        record.update(summary_fields(done.summary))
+        if done.validation_error is not None:  # a clip whose check cannot run is an error of the batch
+            raise done.validation_error
+        if job.validate:
+            record["validation"] = done.verdict
+            record["validation_failed"] = list(done.validation.get("failed", []))
         out_dir = Path(job.out_dir)
         record["outputs"] = {Path(final).relative_to(out_dir).as_posix(): file_sha256(tmp)
                              for tmp, final in zip(staged, job.outputs)}

@@ -12,6 +12,7 @@ from pathlib import Path
 from .. import __version__
 from .job import Status
 from ..atomic import atomic_write_text
+from ..summary import FootGeometry, HingeJumps
 
 LEADING_COLUMNS = ("clip", "status", "previous_status", "frames", "fps", "time_s", "frames_per_s",
                    "skate_left_source_cm_s", "skate_left_result_cm_s",
@@ -30,17 +31,13 @@ TRAILING_COLUMNS = ("solved_fraction", "validation", "validation_failed", "messa
 EXIT_OK, EXIT_FAILED_VALIDATION, EXIT_UNREADABLE = 0, 1, 2
 
 
-def foot_geometry_fields(summary: dict) -> dict:
-    """The FOOT_GEOMETRY_COLUMNS of a run summary (empty when it has no geometry figures)."""
-    geometry = summary.get("foot_geometry")
-    if not geometry:
-        return {}
-    out = {f"feet_{k}": geometry["result"][k] for k in FOOT_GEOMETRY_FIGURES}
-    out.update({f"source_feet_{k}": geometry["source"][k] for k in FOOT_GEOMETRY_FIGURES})
-    out["feet_hover_over_1cm_share"] = geometry["hover_over_1cm"]["share"]
-    jumps = summary.get("hinge_jumps") or {}
-    out["hinge_jumps"] = jumps.get("count")
-    out["hinge_jumps_source_still"] = jumps.get("source_still")
+def foot_geometry_fields(geometry: FootGeometry, jumps: HingeJumps) -> dict:
+    """The FOOT_GEOMETRY_COLUMNS of a run summary's foot geometry and hinge jumps."""
+    out = {f"feet_{k}": geometry.result[k] for k in FOOT_GEOMETRY_FIGURES}
+    out.update({f"source_feet_{k}": geometry.source[k] for k in FOOT_GEOMETRY_FIGURES})
+    out["feet_hover_over_1cm_share"] = geometry.hover_over_1cm["share"]
+    out["hinge_jumps"] = jumps.count
+    out["hinge_jumps_source_still"] = jumps.source_still
     return out
 
 

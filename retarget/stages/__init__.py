@@ -1,0 +1,13 @@
+"""The stages of a run, one module per step of the data flow; `pipeline.STAGES` orders them.
+
+source: reference frame, scaling, rotation transfer. contacts: the target's feet, contacts,
+support plan. goals: the clip's `IKProblem`. solve: the first CCD solve. coherence: passes that
+repair a solved clip. balance: the balance goal. report: the result and its summary.
+"""
+
+from . import balance, coherence, contacts, goals, report, solve, source
+from .report import RunOutput
+from .state import Contacts, RunContext, RunState, SourcePose, Stage, TargetFeet
+
+__all__ = ["Contacts", "RunContext", "RunOutput", "RunState", "SourcePose", "Stage", "TargetFeet", "balance",
+           "coherence", "contacts", "goals", "report", "solve", "source"]

@@ -1,0 +1,47 @@
+"""The balance goal (`options.balance`; paper: "keeping balance"): stance frames whose centre of
+mass leaves the support polygon get their pelvis goal shifted toward it and are solved again
+(`retarget.balance` measures the margin)."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+from scipy.ndimage import gaussian_filter1d
+
+from ..balance import balance_shift, centre_of_mass, support_margins
+from ..mjcf import forward_kinematics
+from .coherence import HUNG_FROM_TRUNK, replace_frames
+from .state import RunContext, RunState
+
+#: Time scale [s] over which balance shifts of the pelvis goal are smoothed.
+BALANCE_SMOOTHING_S = 0.1
+BALANCE_ROUNDS = 2
+
+
+def keep_balance(run: RunContext, state: RunState) -> RunState:
+    """With the balance goal on, shift the pelvis goal (and the goals hung from the trunk) of
+    stance frames whose centre of mass leaves the support polygon and solve them again; the
+    shifted goals are kept by the later passes (`RunState.goals`)."""
+    if not run.options.balance:
+        return state
+    problem, solved, plan, outlines = state.current_problem(), state.solved, state.plan, list(state.feet.outlines)
+    names = problem.effector_names
+    pelvis = names.index("pelvis")
+    goals = problem.target_pos.copy()
+    for _ in range(BALANCE_ROUNDS):
+        xpos, xquat = forward_kinematics(run.tree, solved.qpos)
+        com = centre_of_mass(run.tree, xpos, xquat)[:, :2]
+        shift = balance_shift(plan, outlines, com, support_margins(plan, outlines, com))
+        # Smoothed over time: a shift that switches on in one frame would make the body jump.
+        shift = gaussian_filter1d(shift, BALANCE_SMOOTHING_S * state.fps, axis=0, mode="nearest")
+        frames = np.flatnonzero((np.abs(shift).max(axis=1) > 1e-4) & problem.active[:, pelvis])
+        if frames.size == 0:
+            break
+        # Head and hands hang from the trunk: they move with the pelvis goal, or they would
+        # pull the trunk (and through it the support leg) back.
+        for k in [pelvis] + [names.index(n) for n in HUNG_FROM_TRUNK if n in names]:
+            goals[frames, k, :2] += shift[frames]
+        again = problem.with_goals(goals).frames(frames).solve()
+        solved = replace_frames(solved, frames, again)
+    return replace(state, solved=solved, goals=goals)

@@ -1,0 +1,120 @@
+"""Temporal coherence of a solved clip: frames around pelvis conflicts solved again with eased
+goals, isolated bad frames solved again from their neighbour, joint jumps spread over frames.
+
+Each pass solves sub-problems (`IKProblem.frames`) of the run's problem, with the goals the
+later passes keep (`RunState.current_problem`), and takes what it solved into the result.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+from scipy.ndimage import binary_dilation, gaussian_filter1d
+
+from ..coherence import joint_step_allowance, leg_bodies
+from ..ik import IKResult
+from ..mjcf import forward_kinematics as tree_fk, scalar_joint_columns
+from ..planting import place_bases
+from .state import RunContext, RunState
+
+#: Where the pelvis misses its goal by more than this [m] (the planted feet forbid it), the
+#: pelvis goals around it are replaced by the smoothed path it did reach, and re-solved, so the
+#: legs do not jump when the conflict ends (a base switch, a take-off).
+PELVIS_CONFLICT_M = 0.01
+#: Effectors whose goals move with an eased or shifted pelvis goal.
+HUNG_FROM_TRUNK = ("head", "left_hand", "right_hand")
+CONFLICT_WINDOW_S = 0.15
+CONFLICT_SMOOTHING_S = 0.04
+
+#: A frame whose worst error exceeds both this [m] and OUTLIER_RATIO times its neighbours' is
+#: solved again from the previous frame's solution (a poor start from the transfer).
+OUTLIER_ERROR_M = 0.005
+OUTLIER_RATIO = 2.0
+OUTLIER_ROUNDS = 2
+
+
+def replace_frames(solved: IKResult, frames: np.ndarray, again: IKResult) -> IKResult:
+    """`solved` with the given frames taken from `again`, solved for those frames."""
+    fields = {}
+    for name in IKResult._fields:
+        values = np.array(getattr(solved, name))
+        values[frames] = getattr(again, name)
+        fields[name] = values
+    return solved._replace(**fields)
+
+
+def ease_pelvis_conflicts(run: RunContext, state: RunState) -> RunState:
+    """Re-solve the frames around pelvis conflicts with eased pelvis goals (see above); the eased
+    goals are used for those frames only."""
+    problem, solved = state.current_problem(), state.solved
+    names = problem.effector_names
+    if "pelvis" not in names:
+        return state
+    k = names.index("pelvis")
+    conflict = problem.active[:, k] & (solved.error_m[:, k] > PELVIS_CONFLICT_M)
+    if not conflict.any():
+        return state
+    fps = state.fps
+    window = binary_dilation(conflict, iterations=max(1, int(round(CONFLICT_WINDOW_S * fps))))
+    reached, _ = tree_fk(problem.tree, solved.qpos)
+    pelvis_body = problem.tree.body(problem.effectors[k].body)
+    path = gaussian_filter1d(reached[:, pelvis_body], CONFLICT_SMOOTHING_S * fps, axis=0, mode="nearest")
+    eased = problem.target_pos.copy()
+    eased[window, k] = path[window]
+    # Head and hands hang from the trunk: they move with the eased pelvis goal, or their goals
+    # (now at the head top and the palms, far from the trunk's joints) pull the trunk back to
+    # where the planted feet forbid it and the body jumps at the base switch.
+    for name in HUNG_FROM_TRUNK:
+        if name in names:
+            eased[window, names.index(name)] += path[window] - problem.target_pos[window, k]
+    frames = np.flatnonzero(window)
+    again = problem.with_goals(eased).frames(frames).solve()
+    return replace(state, solved=replace_frames(solved, frames, again))
+
+
+def resolve_outliers(run: RunContext, state: RunState) -> RunState:
+    """Re-solve isolated bad frames from their predecessor's solution; keep what is better.
+
+    Every frame starts from its own rotation transfer, which is coherent but now and then lands
+    the CCD in a poor minimum for one frame; its neighbour's solution is a start close to the
+    answer.
+    """
+    problem, solved = state.current_problem(), state.solved
+    qpos, error = solved.qpos.copy(), solved.error_m.copy()
+    oerr, iters, success = solved.orientation_error_rad.copy(), solved.iterations.copy(), solved.success.copy()
+    for _ in range(OUTLIER_ROUNDS):
+        worst = error.max(axis=1)
+        around = np.maximum(np.r_[worst[1:2], worst[:-1]], np.r_[worst[1:], worst[-2:-1]])
+        bad = np.flatnonzero((worst > OUTLIER_ERROR_M) & (worst > OUTLIER_RATIO * around))
+        bad = bad[bad > 0]
+        if bad.size == 0:
+            break
+        sub = problem.frames(bad)
+        start = place_bases(problem.tree, qpos[bad - 1], sub.base_body, sub.base_pos, sub.base_quat,
+                            np.arange(bad.size))
+        again = replace(sub, qpos_init=start).solve()
+        better = again.error_m.max(axis=1) < worst[bad]
+        keep = bad[better]
+        qpos[keep], error[keep] = again.qpos[better], again.error_m[better]
+        oerr[keep], success[keep] = again.orientation_error_rad[better], again.success[better]
+        iters[keep] = iters[keep] + again.iterations[better]
+    return replace(state, solved=solved._replace(qpos=qpos, error_m=error, orientation_error_rad=oerr,
+                                                 iterations=iters, success=success))
+
+
+def limit_joint_steps(run: RunContext, state: RunState) -> RunState:
+    """Spread joint jumps over frames (`IKProblem.solve_step_limited` with `joint_step_allowance`
+    of the source's own steps).
+
+    A jump is CCD changing branch between two frames (a base switch, a goal leaving or entering
+    reach, a redundant arm turning the other way); re-solving with every joint bounded near the
+    previous frame lets the priorities decide what gives way for those frames.
+    """
+    problem, tree = state.current_problem(), run.tree
+    _, joints = scalar_joint_columns(tree)
+    legs = leg_bodies(tree, list(state.feet.bodies))
+    upper = np.array([int(tree.jnt_body[j]) not in legs for j in joints], dtype=bool)
+    allowed = joint_step_allowance(state.source.steps, state.fps, upper)
+    limited, _ = problem.solve_step_limited(state.solved, allowed)
+    return replace(state, solved=limited)
