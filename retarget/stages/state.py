@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING
 import mujoco
 import numpy as np
 
+from ..errors import RetargetError
 from ..ik import IKProblem, IKResult
 from ..jointmap import SourceMap, TargetMap
 from ..mjcf import KinematicTree
@@ -106,7 +107,9 @@ class Contacts:
 class RunState:
     """What the stages have made so far (see the module docstring).
 
-    motion: the clip as given (without its leading reference frame once that is dropped).
+    motion: the clip as given (without its leading reference frame once that is dropped); None
+        in a state made by hand for the solve passes alone (those that need the frame rate
+        take it from `scaled`).
     dropped_reference_frame: the leading frame was a reference pose and was dropped.
     scaled: the clip scaled to the target (`scale_source`).
     source: the scaled source's joints and the transferred target pose.
@@ -117,7 +120,7 @@ class RunState:
     solved: the latest solution of the problem.
     """
 
-    motion: Motion
+    motion: Motion | None = None
     dropped_reference_frame: bool = False
     scaled: ScaledSource | None = None
     source: SourcePose | None = None
@@ -131,7 +134,10 @@ class RunState:
     @property
     def fps(self) -> float:
         """Frame rate of the clip [1/s]."""
-        return float((self.scaled.motion if self.scaled is not None else self.motion).fps)
+        motion = self.scaled.motion if self.scaled is not None else self.motion
+        if motion is None:
+            raise RetargetError("a run state without a clip has no frame rate: give it `motion` or `scaled`")
+        return float(motion.fps)
 
     def current_problem(self) -> IKProblem:
         """The problem with the goals the later passes keep (`goals`, when a pass shifted them)."""

@@ -1,0 +1,132 @@
+"""The run as stages: the order of `pipeline.STAGES`, what each stage fills in, a stage alone on a
+hand-made problem, and `IKProblem.frames`."""
+
+from __future__ import annotations
+
+from dataclasses import fields, replace
+
+import numpy as np
+import pytest
+
+from ik_models import chain_tip, chain_tree
+from retarget.errors import SolverInputError
+from retarget.ik import IKProblem, IKResult, SolverOptions
+from retarget.io import load_clip
+from retarget.jointmap import resolve_source_map
+from retarget.pipeline import STAGES, load_target, retarget_motion, run_stages
+from retarget.resources import skeleton_path
+from retarget.stages import RunContext, RunState, balance, coherence, report
+
+#: Every frame solved on its own (no warm start, no random restarts), to full accuracy.
+ALONE = SolverOptions(max_sweeps=60, warm_start=False, restarts=0, polish_iterations=20)
+
+
+def chain_problem(goals_xy: np.ndarray) -> IKProblem:
+    """A fixed-base planar 2-link chain (links 0.5 m, hinges about z) whose tip goes to each
+    (x, y) of goals_xy (F, 2) [m]."""
+    tree = chain_tree(2)
+    frames = goals_xy.shape[0]
+    target_pos = np.zeros((frames, 1, 3))
+    target_pos[:, 0, :2] = goals_xy
+    return IKProblem(tree=tree, effectors=(chain_tip(2),), target_pos=target_pos,
+                     target_quat=np.tile([1.0, 0.0, 0.0, 0.0], (frames, 1, 1)), active=np.ones((frames, 1), bool),
+                     base_body=np.zeros(frames, np.int64), base_pos=np.zeros((frames, 3)),
+                     base_quat=np.tile([1.0, 0.0, 0.0, 0.0], (frames, 1)),
+                     qpos_init=np.tile(tree.qpos0, (frames, 1)), options=ALONE)
+
+
+def goals_on_arc(frames: int) -> np.ndarray:
+    """(F, 2) tip goals 0.8 m from the base (inside the 1 m reach), turning 0.1 rad a frame."""
+    angle = 0.3 + 0.1 * np.arange(frames)
+    return 0.8 * np.stack([np.cos(angle), np.sin(angle)], axis=1)
+
+
+def test_frames_is_the_sub_problem_of_those_frames():
+    problem = chain_problem(goals_on_arc(6))
+    whole = problem.solve()
+    for idx in (np.array([4, 1, 2]), np.arange(6) % 2 == 0, slice(2, 5)):
+        sub = problem.frames(idx)
+        assert sub.num_frames == np.arange(6)[idx].size
+        np.testing.assert_array_equal(sub.target_pos, problem.target_pos[idx])
+        # Frames are solved independently here, so the sub-problem's solution is the same numbers.
+        np.testing.assert_array_equal(sub.solve().qpos, whole.qpos[idx])
+    assert np.all(whole.error_m < 1e-3)  # every goal is reachable: within the effector's 1 mm
+
+
+def test_a_problem_with_inconsistent_shapes_names_the_array():
+    problem = chain_problem(goals_on_arc(3))
+    with pytest.raises(SolverInputError, match=r"active.*\(3, 1\)"):
+        replace(problem, active=np.ones((2, 1), bool))
+
+
+def test_resolve_outliers_alone_repairs_a_bad_frame_and_leaves_the_others():
+    problem = chain_problem(goals_on_arc(3))
+    good = problem.frames([0, 2]).solve()
+    # Frame 1 as a poor CCD minimum would leave it: the chain folded back (elbow at 160 deg).
+    folded = np.array([0.0, np.radians(160.0)])
+    tip = np.array([0.5 + 0.5 * np.cos(folded[1]), 0.5 * np.sin(folded[1])])
+    miss = float(np.linalg.norm(tip - problem.target_pos[1, 0, :2]))  # 0.72 m
+    solved = IKResult(qpos=np.stack([good.qpos[0], folded, good.qpos[1]]),
+                      error_m=np.array([good.error_m[0], [miss], good.error_m[1]]),
+                      orientation_error_rad=np.zeros((3, 1)), iterations=np.zeros(3, np.int64),
+                      success=np.array([True, False, True]))
+    state = coherence.resolve_outliers(None, RunState(problem=problem, solved=solved))
+    tip = state.solved
+    assert tip.error_m[1, 0] < 1e-3 and tip.success[1]  # within the effector's 1 mm tolerance
+    np.testing.assert_array_equal(tip.qpos[[0, 2]], solved.qpos[[0, 2]])  # good frames untouched
+    assert tip.iterations[1] > 0
+
+
+@pytest.fixture(scope="module")
+def staged(repo_dir):
+    """The small Mixamo clip through every stage one at a time, and each state."""
+    clip = load_clip(repo_dir / "tests/data/mixamo_free_lf.bvh")
+    target = load_target(skeleton_path())
+    run = RunContext(source_map=resolve_source_map(clip.motion), tree=target.tree, target_map=target.target_map,
+                     model=target.model, source_path=str(clip.path))
+    states = [RunState(motion=clip.motion)]
+    for stage in STAGES:
+        states.append(stage(run, states[-1]))
+    return run, states
+
+
+def changed(before: RunState, after: RunState) -> set[str]:
+    return {f.name for f in fields(RunState) if getattr(before, f.name) is not getattr(after, f.name)}
+
+
+def test_each_stage_fills_in_its_part_in_the_order_of_the_data_flow(staged):
+    _, states = staged
+    names = [stage.__name__ for stage in STAGES]
+    assert names == ["drop_reference_frame", "scale_to_target", "transfer_pose", "find_target_feet",
+                     "detect_contacts", "plan_support", "set_goals", "solve_clip", "ease_pelvis_conflicts",
+                     "resolve_outliers", "keep_balance", "limit_joint_steps"]
+    filled = {name: changed(a, b) for name, a, b in zip(names, states, states[1:])}
+    # Mixamo's clip has no reference pose at frame 0 and the balance goal is off by default.
+    assert filled["drop_reference_frame"] == set() and filled["keep_balance"] == set()
+    assert filled["scale_to_target"] == {"scaled"} and filled["transfer_pose"] == {"source"}
+    assert filled["find_target_feet"] == {"feet"}
+    assert filled["detect_contacts"] == {"source", "contacts"}  # flat feet raise the source to the soles
+    assert filled["plan_support"] == {"plan"} and filled["set_goals"] == {"problem"}
+    assert filled["solve_clip"] == {"solved"} and filled["limit_joint_steps"] == {"solved"}
+    assert states[-1].goals is None  # only the balance goal shifts goals
+
+
+def test_the_stages_are_the_run_and_one_can_be_left_out(staged):
+    run, states = staged
+    out = retarget_motion(states[0].motion, run.source_map, run.tree, run.target_map, run.model,
+                          source_path=run.source_path)
+    np.testing.assert_array_equal(out.result.qpos, states[-1].solved.qpos)
+    # Without the balance goal, leaving its stage out changes nothing.
+    without = run_stages(run, states[0], tuple(s for s in STAGES if s is not balance.keep_balance))
+    np.testing.assert_array_equal(without.solved.qpos, states[-1].solved.qpos)
+    summary = report.report(run, without, 0.0).summary
+    assert summary.frames == out.summary.frames == states[0].motion.num_frames
+    assert summary.to_dict()["effector_error"] == out.summary.to_dict()["effector_error"]
+    # The typed summary's document keeps the keys (and their order) of `retarget run --json`.
+    assert list(out.summary.to_dict()) == [
+        "frames", "fps", "duration_s", "time_s", "frames_per_s", "feet", "support_frames", "effector_error",
+        "solved_fraction", "joint_limit_violations", "joint_limit_worst_excess", "max_joint_step_rad",
+        "max_joint_step_transfer_rad", "joint_jumps", "foot_geometry", "hinge_jumps", "dropped_reference_frame",
+        "flat_feet", "balance"]
+    assert list(out.summary.to_dict()["feet"]["left"]) == [
+        "contact_phases", "contact_fraction", "skate_source_cm_s", "skate_result_cm_s", "contact_height_error_max_mm"]
