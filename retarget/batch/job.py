@@ -22,17 +22,9 @@ from ..deliver import ValidateOptions, WriteOptions, run_validate_write
 from ..options import RunOptions
 from ..resources import skeleton_path
 from ..summary import RunSummary
-from .targets import target_for
 from .manifest import file_sha256
-
-
-class Status:
-    """Values of a record's "status"."""
-
-    OK = "ok"
-    FAILED_VALIDATION = "failed_validation"
-    ERROR = "error"
-    SKIPPED = "skipped"
+from .summary import Status, foot_geometry_fields
+from .targets import target_for
 
 
 @dataclass(frozen=True)
@@ -85,8 +77,6 @@ def summary_fields(summary: RunSummary) -> dict:
         out[f"error_{effector}_median_mm"] = values.median_mm
         out[f"error_{effector}_p95_mm"] = values.p95_mm
     out["solved_fraction"] = summary.solved_fraction
-    from .summary import foot_geometry_fields  # summary imports this module's Status
-
     out.update(foot_geometry_fields(summary.foot_geometry, summary.hinge_jumps))
     return out
 

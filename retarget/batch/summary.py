@@ -10,9 +10,18 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from .. import __version__
-from .job import Status
 from ..atomic import atomic_write_text
 from ..summary import FootGeometry, HingeJumps
+
+
+class Status:
+    """Values of a record's "status"."""
+
+    OK = "ok"
+    FAILED_VALIDATION = "failed_validation"
+    ERROR = "error"
+    SKIPPED = "skipped"
+
 
 LEADING_COLUMNS = ("clip", "status", "previous_status", "frames", "fps", "time_s", "frames_per_s",
                    "skate_left_source_cm_s", "skate_left_result_cm_s",
