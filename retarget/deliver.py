@@ -108,7 +108,7 @@ def validate_run(result, options: RunOptions, checks: ValidateOptions) -> tuple[
 
 def run_validate_write(clip: str | Path | None, options: RunOptions, outputs: Sequence[str | Path],
                        checks: ValidateOptions = ValidateOptions(), writing: WriteOptions = WriteOptions(), *,
-                       target: LoadedTarget | None = None, before_solve: Callable[[], None] | None = None,
+                       target: LoadedTarget | None = None, before_solve: Callable[[], object] | None = None,
                        progress: Callable[[], AbstractContextManager] = nullcontext) -> Delivery:
     """Retarget `clip` (`retarget_clip`), validate it (`checks`), write `outputs` (`writing`).
 

@@ -88,7 +88,7 @@ def load_target(target: str | Path, up: str | None = None, map_path: str | Path 
 
 
 def retarget_clip(path: str | Path | None = None, options: RunOptions = RunOptions(),
-                  before_solve: Callable[[], None] | None = None,
+                  before_solve: Callable[[], object] | None = None,
                   target: LoadedTarget | None = None) -> RunOutput:
     """Read a clip (default: the bundled sample) and retarget it onto `options.target`.
 

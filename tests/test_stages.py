@@ -9,13 +9,13 @@ import numpy as np
 import pytest
 
 from ik_models import chain_tip, chain_tree
-from retarget.errors import SolverInputError
+from retarget.errors import SolverInputError, ValidationError
 from retarget.ik import IKProblem, IKResult, SolverOptions
 from retarget.io import load_clip
 from retarget.jointmap import resolve_source_map
 from retarget.pipeline import STAGES, load_target, retarget_motion, run_stages
 from retarget.resources import skeleton_path
-from retarget.stages import RunContext, RunState, balance, coherence, report
+from retarget.stages import RunContext, RunState, balance, coherence, report, source
 
 #: Every frame solved on its own (no warm start, no random restarts), to full accuracy.
 ALONE = SolverOptions(max_sweeps=60, warm_start=False, restarts=0, polish_iterations=20)
@@ -75,6 +75,13 @@ def test_resolve_outliers_alone_repairs_a_bad_frame_and_leaves_the_others():
     assert tip.error_m[1, 0] < 1e-3 and tip.success[1]  # within the effector's 1 mm tolerance
     np.testing.assert_array_equal(tip.qpos[[0, 2]], solved.qpos[[0, 2]])  # good frames untouched
     assert tip.iterations[1] > 0
+
+
+def test_a_stage_run_before_what_it_needs_names_the_missing_field():
+    with pytest.raises(ValidationError, match="run state 'problem'"):
+        coherence.resolve_outliers(None, RunState())
+    with pytest.raises(ValidationError, match="run state 'scaled'"):
+        source.transfer_pose(None, RunState())
 
 
 @pytest.fixture(scope="module")

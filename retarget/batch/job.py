@@ -70,12 +70,12 @@ def error_message(exc: BaseException) -> str:
 def summary_fields(summary: RunSummary) -> dict:
     """Flat record fields from a run summary: skate per foot, effector error median / p95."""
     out = {"frames": summary.frames, "fps": round(float(summary.fps), 6)}
-    for foot, values in summary.feet.items():
-        out[f"skate_{foot}_source_cm_s"] = values.skate_source_cm_s
-        out[f"skate_{foot}_result_cm_s"] = values.skate_result_cm_s
-    for effector, values in summary.effector_error.items():
-        out[f"error_{effector}_median_mm"] = values.median_mm
-        out[f"error_{effector}_p95_mm"] = values.p95_mm
+    for foot, skate in summary.feet.items():
+        out[f"skate_{foot}_source_cm_s"] = skate.skate_source_cm_s
+        out[f"skate_{foot}_result_cm_s"] = skate.skate_result_cm_s
+    for effector, error in summary.effector_error.items():
+        out[f"error_{effector}_median_mm"] = error.median_mm
+        out[f"error_{effector}_p95_mm"] = error.p95_mm
     out["solved_fraction"] = summary.solved_fraction
     out.update(foot_geometry_fields(summary.foot_geometry, summary.hinge_jumps))
     return out
@@ -112,7 +112,7 @@ def process_clip(job: ClipJob) -> dict:
         record.update(summary_fields(done.summary))
         if done.validation_error is not None:  # a clip whose check cannot run is an error of the batch
             raise done.validation_error
-        if job.validate:
+        if done.validation is not None:
             record["validation"] = done.verdict
             record["validation_failed"] = list(done.validation.get("failed", []))
         out_dir = Path(job.out_dir)

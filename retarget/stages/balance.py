@@ -12,7 +12,7 @@ from scipy.ndimage import gaussian_filter1d
 from ..balance import balance_shift, centre_of_mass, support_margins
 from ..mjcf import forward_kinematics
 from .coherence import HUNG_FROM_TRUNK, replace_frames
-from .state import RunContext, RunState
+from .state import RunContext, RunState, ready
 
 #: Time scale [s] over which balance shifts of the pelvis goal are smoothed.
 BALANCE_SMOOTHING_S = 0.1
@@ -25,7 +25,8 @@ def keep_balance(run: RunContext, state: RunState) -> RunState:
     shifted goals are kept by the later passes (`RunState.goals`)."""
     if not run.options.balance:
         return state
-    problem, solved, plan, outlines = state.current_problem(), state.solved, state.plan, list(state.feet.outlines)
+    problem, solved, plan = state.current_problem(), ready(state.solved, "solved"), ready(state.plan, "plan")
+    outlines = list(ready(state.feet, "feet").outlines)
     names = problem.effector_names
     pelvis = names.index("pelvis")
     goals = problem.target_pos.copy()

@@ -16,7 +16,7 @@ from ..coherence import joint_step_allowance, leg_bodies
 from ..ik import IKResult
 from ..mjcf import forward_kinematics as tree_fk, scalar_joint_columns
 from ..planting import place_bases
-from .state import RunContext, RunState
+from .state import RunContext, RunState, ready
 
 #: Where the pelvis misses its goal by more than this [m] (the planted feet forbid it), the
 #: pelvis goals around it are replaced by the smoothed path it did reach, and re-solved, so the
@@ -47,7 +47,7 @@ def replace_frames(solved: IKResult, frames: np.ndarray, again: IKResult) -> IKR
 def ease_pelvis_conflicts(run: RunContext, state: RunState) -> RunState:
     """Re-solve the frames around pelvis conflicts with eased pelvis goals (see above); the eased
     goals are used for those frames only."""
-    problem, solved = state.current_problem(), state.solved
+    problem, solved = state.current_problem(), ready(state.solved, "solved")
     names = problem.effector_names
     if "pelvis" not in names:
         return state
@@ -80,7 +80,7 @@ def resolve_outliers(run: RunContext, state: RunState) -> RunState:
     the CCD in a poor minimum for one frame; its neighbour's solution is a start close to the
     answer.
     """
-    problem, solved = state.current_problem(), state.solved
+    problem, solved = state.current_problem(), ready(state.solved, "solved")
     qpos, error = solved.qpos.copy(), solved.error_m.copy()
     oerr, iters, success = solved.orientation_error_rad.copy(), solved.iterations.copy(), solved.success.copy()
     for _ in range(OUTLIER_ROUNDS):
@@ -113,8 +113,8 @@ def limit_joint_steps(run: RunContext, state: RunState) -> RunState:
     """
     problem, tree = state.current_problem(), run.tree
     _, joints = scalar_joint_columns(tree)
-    legs = leg_bodies(tree, list(state.feet.bodies))
+    legs = leg_bodies(tree, list(ready(state.feet, "feet").bodies))
     upper = np.array([int(tree.jnt_body[j]) not in legs for j in joints], dtype=bool)
-    allowed = joint_step_allowance(state.source.steps, state.fps, upper)
-    limited, _ = problem.solve_step_limited(state.solved, allowed)
+    allowed = joint_step_allowance(ready(state.source, "source").steps, state.fps, upper)
+    limited, _ = problem.solve_step_limited(ready(state.solved, "solved"), allowed)
     return replace(state, solved=limited)

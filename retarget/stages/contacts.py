@@ -19,7 +19,7 @@ from ..mjcf import BALL, HINGE, KinematicTree, forward_kinematics as tree_fk
 from ..scaling import stance_height_offset
 from ..validation.foot_geometry import TOUCH_M, measure_source_feet
 from .source import FOOT_ROLES
-from .state import Contacts, RunContext, RunState, TargetFeet
+from .state import Contacts, RunContext, RunState, TargetFeet, ready
 
 #: |sin| of the angle two horizontal hinge directions must make to count as pitch and roll.
 LEVEL_AXES_SIN = 0.5
@@ -73,7 +73,8 @@ def _raised(tree: KinematicTree, qpos: np.ndarray, dz: float) -> np.ndarray:
 def detect_contacts(run: RunContext, state: RunState) -> RunState:
     """Foot contacts of the scaled source (none without `options.reroot`); with flat feet the
     source and the transfer are raised so that planted ankles stand at the target's rest height."""
-    options, src, pose, feet = run.options, state.scaled.motion, state.source, state.feet
+    options, src = run.options, ready(state.scaled, "scaled").motion
+    pose, feet = ready(state.source, "source"), ready(state.feet, "feet")
     ankles, toes, foot_bodies = list(pose.ankles), list(pose.toes), list(feet.bodies)
     src_pos, body_pos, body_quat, qpos = pose.positions, pose.body_pos, pose.body_quat, pose.qpos
     detected = detect_feet_contacts(src_pos[:, ankles], src_pos[:, toes], src.fps, ground_height=0.0,
@@ -108,7 +109,7 @@ def detect_contacts(run: RunContext, state: RunState) -> RunState:
 def plan_support(run: RunContext, state: RunState) -> RunState:
     """The support plan (`planting.plan_support`): planted feet flat at their rest height with
     flat feet, else at their transferred pose."""
-    pose, feet, found = state.source, state.feet, state.contacts
+    pose, feet, found = ready(state.source, "source"), ready(state.feet, "feet"), ready(state.contacts, "contacts")
     foot_bodies = list(feet.bodies)
     gap = int(round(planting.REPLANT_GAP_S * state.fps))
     if found.flat_feet:

@@ -18,7 +18,7 @@ from ..jointmap import TargetMap
 from ..mjcf import KinematicTree
 from ..options import RunOptions
 from ..planting import place_bases
-from .state import RunContext, RunState
+from .state import RunContext, RunState, ready
 
 #: Off its plants a swing foot's lowest point stays at least this high [m]: above the 5 mm
 #: within which the foot measure counts it touching, below the 1 cm a foot may hover while the
@@ -46,10 +46,11 @@ def set_goals(run: RunContext, state: RunState) -> RunState:
     reach, the base of every frame (a planted foot at its planted pose, else the pelvis at its
     transferred pose) and the transfer with its base placed as every frame's start."""
     options, tree, target_map = run.options, run.tree, run.target_map
-    src, pose, feet, plan = state.scaled.motion, state.source, state.feet, state.plan
+    src, pose = ready(state.scaled, "scaled").motion, ready(state.source, "source")
+    feet, plan = ready(state.feet, "feet"), ready(state.plan, "plan")
     foot_bodies, frames = list(feet.bodies), src.num_frames
     # A swing foot keeps at least the source's clearance above its floor, and never brushes it.
-    swing_clearance = (np.maximum(state.contacts.source_feet.clearance_m, SWING_CLEARANCE_M)
+    swing_clearance = (np.maximum(ready(state.contacts, "contacts").source_feet.clearance_m, SWING_CLEARANCE_M)
                        if options.flat_feet else None)
     toe_points = [toe_point(feet.soles[k], feet.rest_quat[k]) for k in range(2)] if options.flat_feet else None
     effectors = build_effectors(tree, target_map, options)

@@ -20,7 +20,7 @@ from ..result import RetargetResult
 from ..skeleton import Motion
 from ..summary import BalanceSummary, FootGeometry, HingeJumps, RunSummary, foot_geometry_summary, summarise
 from ..validation.foot_geometry import hinge_jumps, measure_feet, measure_source_feet
-from .state import RunContext, RunState
+from .state import RunContext, RunState, ready
 
 
 @dataclass(frozen=True, eq=False)
@@ -57,14 +57,17 @@ def report(run: RunContext, state: RunState, started: float) -> RunOutput:
     """The `RunOutput` of the solved state; `started` is the run's `time.perf_counter()` start
     (the summary's time covers the stages up to the final errors)."""
     tree, options, source_map, target_map = run.tree, run.options, run.source_map, run.target_map
-    src, pose, feet, plan, problem = state.scaled.motion, state.source, state.feet, state.plan, state.problem
+    scaled, pose, feet = ready(state.scaled, "scaled"), ready(state.source, "source"), ready(state.feet, "feet")
+    plan, problem, solved = ready(state.plan, "plan"), ready(state.problem, "problem"), ready(state.solved, "solved")
+    src = scaled.motion
     ankles, toes, foot_bodies = list(pose.ankles), list(pose.toes), list(feet.bodies)
-    qpos = state.solved.qpos
+    qpos = solved.qpos
     xpos, xquat = tree_fk(tree, qpos)
     # Errors of the final pose at every effector's point, against the goals as set (not shifted).
-    points = effector_points_world(tree, problem.effectors, xpos, xquat)
+    effectors = list(problem.effectors)
+    points = effector_points_world(tree, effectors, xpos, xquat)
     error_m = np.linalg.norm(points - problem.target_pos, axis=-1) * problem.active
-    names, errors, targets = reported_effectors(problem.effectors, error_m, problem.target_pos, problem.active)
+    names, errors, targets = reported_effectors(effectors, error_m, problem.target_pos, problem.active)
     elapsed = time.perf_counter() - started
 
     src_pos = pose.positions
@@ -77,16 +80,16 @@ def report(run: RunContext, state: RunState, started: float) -> RunOutput:
         source_parents=src.skeleton.parents, source_pos=src_pos,
         info={"tool": f"retarget {__version__}", "source": run.source_path, "target_model": tree.model_path,
               "joint_map": source_map.name, "target_map": target_map.name, "options": options.describe(),
-              "leg_ratio": state.scaled.leg_ratio, "foot_bodies": [tree.body_names[b] for b in foot_bodies],
+              "leg_ratio": scaled.leg_ratio, "foot_bodies": [tree.body_names[b] for b in foot_bodies],
               "source_foot_joints": {side: [src.skeleton.names[ankles[k]], src.skeleton.names[toes[k]]]
                                      for k, side in enumerate(("left", "right"))}},
     )
-    flat_feet = state.contacts.flat_feet
+    flat_feet = ready(state.contacts, "contacts").flat_feet
     foot_geometry, jumps = geometry_figures(run.model, result, src_pos[:, ankles], src_pos[:, toes],
                                             mapped_joint_turns(src, source_map))
     com = centre_of_mass(tree, xpos, xquat)
     margin = support_margins(plan, list(feet.outlines), com[:, :2])
-    summary = summarise(result, tree, plan, src_pos[:, ankles], state.solved, pose.qpos, elapsed, foot_bodies,
+    summary = summarise(result, tree, plan, src_pos[:, ankles], solved, pose.qpos, elapsed, foot_bodies,
                         feet.rest_heights if flat_feet else None, pose.steps, foot_geometry=foot_geometry,
                         hinge_jumps=jumps, dropped_reference_frame=state.dropped_reference_frame,
                         flat_feet=flat_feet, balance=BalanceSummary.of(margin, options.balance))

@@ -13,7 +13,7 @@ from ..mjcf import forward_kinematics as tree_fk
 from ..scaling import scale_source
 from ..skeleton import Motion
 from ..transfer import align_rest_poses, transfer_rotations
-from .state import RunContext, RunState, SourcePose
+from .state import RunContext, RunState, SourcePose, ready
 
 FOOT_ROLES = ("left_ankle", "right_ankle")
 TOE_ROLES = ("left_toe", "right_toe")
@@ -22,14 +22,15 @@ TOE_ROLES = ("left_toe", "right_toe")
 def drop_reference_frame(run: RunContext, state: RunState) -> RunState:
     """Without a leading frame that is a reference pose (a T-pose that many CMU conversions put
     at frame 0) rather than motion (`options.drop_reference_frame`)."""
-    if not (run.options.drop_reference_frame and leading_reference_frame(state.motion)):
+    motion = ready(state.motion, "motion")
+    if not (run.options.drop_reference_frame and leading_reference_frame(motion)):
         return state
-    return replace(state, motion=without_first_frame(state.motion), dropped_reference_frame=True)
+    return replace(state, motion=without_first_frame(motion), dropped_reference_frame=True)
 
 
 def scale_to_target(run: RunContext, state: RunState) -> RunState:
     """The clip scaled to the target's limb lengths, its ground at z = 0 (`scale_source`)."""
-    return replace(state, scaled=scale_source(state.motion, run.source_map, run.tree, run.target_map))
+    return replace(state, scaled=scale_source(ready(state.motion, "motion"), run.source_map, run.tree, run.target_map))
 
 
 def toe_joint(motion: Motion, source_map: SourceMap, foot_role: str, toe_role: str) -> int:
@@ -44,7 +45,7 @@ def toe_joint(motion: Motion, source_map: SourceMap, foot_role: str, toe_role: s
 def transfer_pose(run: RunContext, state: RunState) -> RunState:
     """The scaled source's joints and the target posed by rest-pose alignment and rotation
     transfer (or `run.initial_qpos`)."""
-    src = state.scaled.motion
+    src = ready(state.scaled, "scaled").motion
     positions, _ = forward_kinematics(src)
     if run.initial_qpos is None:
         alignment = align_rest_poses(src.skeleton, run.source_map, run.tree, run.target_map)

@@ -10,12 +10,12 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, TypeVar
 
 import mujoco
 import numpy as np
 
-from ..errors import RetargetError
+from ..errors import ValidationError
 from ..ik import IKProblem, IKResult
 from ..jointmap import SourceMap, TargetMap
 from ..mjcf import KinematicTree
@@ -62,8 +62,8 @@ class SourcePose:
     """
 
     positions: np.ndarray
-    ankles: tuple[int, int]
-    toes: tuple[int, int]
+    ankles: tuple[int, ...]
+    toes: tuple[int, ...]
     qpos: np.ndarray
     body_pos: np.ndarray
     body_quat: np.ndarray
@@ -81,7 +81,7 @@ class TargetFeet:
     can_level: both ankles can tilt the sole about two horizontal axes (`ankle_can_level`).
     """
 
-    bodies: tuple[int, int]
+    bodies: tuple[int, ...]
     rest_quat: np.ndarray
     outlines: tuple[np.ndarray, ...]
     soles: tuple[FootSole, ...]
@@ -108,8 +108,7 @@ class RunState:
     """What the stages have made so far (see the module docstring).
 
     motion: the clip as given (without its leading reference frame once that is dropped); None
-        in a state made by hand for the solve passes alone (those that need the frame rate
-        take it from `scaled`).
+        in a state made by hand for a solve pass alone.
     dropped_reference_frame: the leading frame was a reference pose and was dropped.
     scaled: the clip scaled to the target (`scale_source`).
     source: the scaled source's joints and the transferred target pose.
@@ -135,13 +134,23 @@ class RunState:
     def fps(self) -> float:
         """Frame rate of the clip [1/s]."""
         motion = self.scaled.motion if self.scaled is not None else self.motion
-        if motion is None:
-            raise RetargetError("a run state without a clip has no frame rate: give it `motion` or `scaled`")
-        return float(motion.fps)
+        return float(ready(motion, "motion").fps)
 
     def current_problem(self) -> IKProblem:
         """The problem with the goals the later passes keep (`goals`, when a pass shifted them)."""
-        return self.problem if self.goals is None else self.problem.with_goals(self.goals)
+        problem = ready(self.problem, "problem")
+        return problem if self.goals is None else problem.with_goals(self.goals)
+
+
+T = TypeVar("T")
+
+
+def ready(value: T | None, field: str) -> T:
+    """`value`, a field of the run state, once the stage that makes it has run; a stage run
+    before it (out of `pipeline.STAGES` order, or alone on a state lacking it) is told which."""
+    if value is None:
+        raise ValidationError(f"run state {field!r}", "made by an earlier stage (see pipeline.STAGES)", "None")
+    return value
 
 
 Stage = Callable[[RunContext, RunState], RunState]
