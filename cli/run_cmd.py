@@ -11,7 +11,8 @@ from retarget.export import check_output_paths
 from retarget.progress import progress_reporting
 from retarget.resources import sample_path
 from retarget.summary import format_summary
-from retarget.warmup import warm_up_solver
+from retarget.validation.verdict import Verdict
+from retarget.warmup import warm_up_on_stderr
 
 from .main import add_command
 from .options import (add_physics_options, add_reader_options, add_run_options, physics_output_path,
@@ -50,7 +51,7 @@ def run(args) -> int:
     writing = WriteOptions(mcap_encoding=args.mcap_encoding, mcap_source=args.mcap_source, fps=args.fps)
     # The solver is compiled once the inputs are known good, outside the summary's "solved in" figure.
     done = run_validate_write(args.clip, run_options_from_args(args), outputs, checks, writing,
-                              before_solve=lambda: warm_up_solver(sys.stderr),
+                              before_solve=warm_up_on_stderr,
                               progress=lambda: progress_reporting(sys.stderr, args.json, "retarget run"))
     if args.json:
         print(json.dumps(done.to_dict()))
@@ -58,7 +59,7 @@ def run(args) -> int:
         print(format_summary(done.summary, [str(p) for p in done.written]))
         if done.validation is not None:
             print(f"validation: {format_verdict(done.validation)}")
-    return 1 if args.validate and done.verdict != "pass" else 0
+    return 1 if args.validate and done.verdict != Verdict.PASS else 0
 
 
 def format_verdict(validation: dict) -> str:

@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from .effectors import is_in_subtree
 from .mjcf import KinematicTree, scalar_joint_columns
 from .skeleton import Motion
 
@@ -26,12 +25,8 @@ def leg_bodies(tree: KinematicTree, foot_bodies: list[int]) -> set[int]:
     carry the planted feet."""
     legs: set[int] = set()
     for foot in foot_bodies:
-        b = foot
-        while b > 0:
-            legs.add(b)
-            b = int(tree.body_parent[b])
-    legs |= {b for b in range(1, tree.num_bodies) if any(is_in_subtree(tree, f, b) for f in foot_bodies)}
-    return legs
+        legs |= {int(b) for b in tree.chain_to_world(foot)} | {int(b) for b in tree.subtree(foot)}
+    return legs - {0}
 
 
 #: Euler-type hinge angles may turn faster than the joint's rotation does; a transfer step up to

@@ -94,13 +94,13 @@ def write_physics_output(path: Path, result, report, model_path: str) -> None:
 def validate_run(result, options: RunOptions, checks: ValidateOptions) -> tuple[dict, dict | None, RetargetError | None]:
     """(verdict document, per-frame metrics, error) of `retarget validate` on a fresh result, on
     the run's target with the run's map; an error that stops the check becomes the verdict "error"."""
-    from .validation import ValidationConfig, per_frame_metrics, to_json, validate_result
+    from .validation import ValidationConfig, Verdict, per_frame_metrics, to_json, validate_result
 
     try:
         report, facts = validate_result(result, options.target, ValidationConfig().with_assist(checks.assist),
                                         map_path=options.map_path)
     except RetargetError as exc:
-        return {"verdict": "error", "error": str(exc)}, None, exc
+        return {"verdict": Verdict.ERROR.value, "error": str(exc)}, None, exc
     if checks.physics_output is not None:
         write_physics_output(checks.physics_output, result, report, facts["target_model"])
     return to_json(report, per_frame=False), per_frame_metrics(report), None

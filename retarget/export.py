@@ -32,14 +32,8 @@ def moving_bodies(tree: KinematicTree) -> list[int]:
     jointed = [b for b in range(1, tree.num_bodies) if tree.body_jntnum[b] > 0]
     if not jointed:
         raise RetargetError("the target model has no joints: nothing to export")
-    root = jointed[0]
-    while tree.body_parent[root] > 0:
-        root = int(tree.body_parent[root])
-    keep = [root]
-    for b in range(root + 1, tree.num_bodies):
-        if tree.body_parent[b] in keep:
-            keep.append(b)
-    return keep
+    root = tree.chain_to_world(jointed[0])[-2]  # the world's child it hangs from
+    return [int(b) for b in tree.subtree(root)]
 
 
 def result_to_motion(result: RetargetResult, tree: KinematicTree) -> Motion:
@@ -53,7 +47,7 @@ def result_to_motion(result: RetargetResult, tree: KinematicTree) -> Motion:
     parents = [-1] + [index[int(tree.body_parent[b])] for b in bodies[1:]]
     skeleton = Skeleton(
         names=tuple(tree.body_names[b] for b in bodies),
-        parents=parents,
+        parents=np.array(parents, dtype=np.int64),
         offsets=np.array([np.zeros(3)] + [tree.body_pos[b] for b in bodies[1:]]),
     )
     world = Rotation.from_quat(result.body_quat[:, bodies].reshape(-1, 4), scalar_first=True)

@@ -15,13 +15,45 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from .conventions import quat_multiply
+from .conventions import quat_angle, quat_multiply
 from .errors import ModelError, UnknownNameError
 from .resources import skeleton_path
 
 FREE, BALL, SLIDE, HINGE = (int(mujoco.mjtJoint.mjJNT_FREE), int(mujoco.mjtJoint.mjJNT_BALL),
                             int(mujoco.mjtJoint.mjJNT_SLIDE), int(mujoco.mjtJoint.mjJNT_HINGE))
 JOINT_TYPE_NAMES = {FREE: "free", BALL: "ball", SLIDE: "slide", HINGE: "hinge"}
+
+
+# Tree walks over a parent array whose walks end at body 0, the world: `KinematicTree.body_parent`
+# (the world's parent -1) or an `MjModel.body_parentid` (the world its own parent); MuJoCo orders
+# bodies topologically (a parent before its children). `KinematicTree` has them as methods; these
+# serve code that holds only an `MjModel`.
+
+def chain_to_world(parent: np.ndarray, body: int) -> list[int]:
+    """[body, parent(body), ..., 0]: the body itself, every body above it and the world.
+    (Its ancestors alone: `KinematicTree.ancestors`.)"""
+    out = [int(body)]
+    while out[-1] > 0:
+        out.append(int(parent[out[-1]]))
+    return out
+
+
+def subtree_bodies(parent: np.ndarray, body: int) -> np.ndarray:
+    """Ids of `body` and all its descendants, ascending."""
+    inside = np.zeros(len(parent), bool)
+    inside[body] = True
+    for b in range(int(body) + 1, len(parent)):
+        inside[b] = inside[parent[b]]
+    return np.flatnonzero(inside)
+
+
+def body_depths(parent: np.ndarray) -> np.ndarray:
+    """(B,) int how many bodies lie between each body and the world, itself included: 0 for the
+    world, 1 for its children."""
+    depth = np.zeros(len(parent), dtype=int)
+    for b in range(1, len(parent)):
+        depth[b] = depth[parent[b]] + 1
+    return depth
 
 
 def _ro(a, dtype=float) -> np.ndarray:
@@ -104,6 +136,47 @@ class KinematicTree:
             return self.site_names.index(name)
         except ValueError:
             raise UnknownNameError("site", name, self.site_names) from None
+
+    # Tree walks (body 0 is the world; see `chain_to_world` for the arrays' conventions).
+
+    def children(self, body: int) -> list[int]:
+        """The bodies whose parent is `body`, ascending."""
+        return [int(c) for c in np.flatnonzero(self.body_parent == body)]
+
+    def ancestors(self, body: int) -> list[int]:
+        """The bodies above `body`, nearest first, ending with the world 0 (`body` excluded;
+        [] for the world)."""
+        return chain_to_world(self.body_parent, body)[1:]
+
+    def chain_to_world(self, body: int) -> list[int]:
+        """[body, parent(body), ..., 0]: `body` itself, then its ancestors."""
+        return chain_to_world(self.body_parent, body)
+
+    def is_ancestor(self, ancestor: int, body: int) -> bool:
+        """Whether `ancestor` is `body` or lies above it (the world lies above every body)."""
+        return int(ancestor) in chain_to_world(self.body_parent, body)
+
+    def subtree(self, body: int) -> np.ndarray:
+        """Ids of `body` and all its descendants, ascending."""
+        return subtree_bodies(self.body_parent, body)
+
+    def subtree_mask(self) -> np.ndarray:
+        """(B, B) bool: [c, b] is True when body c lies in the subtree of body b (c == b included)."""
+        mask = np.zeros((self.num_bodies, self.num_bodies), dtype=bool)
+        for c in range(self.num_bodies):
+            mask[c, chain_to_world(self.body_parent, c)] = True
+        return mask
+
+    def depths(self) -> np.ndarray:
+        """(B,) int bodies between each body and the world (see `body_depths`)."""
+        return body_depths(self.body_parent)
+
+    def compiled_model(self) -> mujoco.MjModel:
+        """The compiled `MjModel`; raises `ModelError` for a tree built without one."""
+        if self.model is None:
+            raise ModelError("this kinematic tree has no compiled MuJoCo model (build it with "
+                             "KinematicTree.from_model)")
+        return self.model
 
     def root_free_joint(self) -> int | None:
         """Index of the free joint of the first moving body, or None for a fixed-base model."""
@@ -245,13 +318,7 @@ def _root_body(spec: mujoco.MjSpec, model: mujoco.MjModel, path: Path):
 
 
 def _subtree_has_joints(model: mujoco.MjModel, root: int) -> bool:
-    for b in range(root, model.nbody):
-        up = b
-        while up > 0 and up != root:
-            up = int(model.body_parentid[up])
-        if up == root and model.body_jntnum[b] > 0:
-            return True
-    return False
+    return bool(np.any(model.body_jntnum[subtree_bodies(model.body_parentid, root)] > 0))
 
 
 #: Two feet stand apart by at least this share of the body's height (a hip width is ~10 %;
@@ -314,16 +381,10 @@ def _geom_corners(model: mujoco.MjModel, data: mujoco.MjData) -> tuple[np.ndarra
 
 
 def _two_branches(model: mujoco.MjModel, bodies: np.ndarray) -> bool:
-    def chain(b):
-        out = set()
-        while b > 0:
-            out.add(int(b))
-            b = int(model.body_parentid[b])
-        return out
-
+    """Whether two of `bodies` lie on different branches (neither above the other)."""
     for i, a in enumerate(bodies):
         for b in bodies[i + 1:]:
-            if a not in chain(b) and b not in chain(a):
+            if a not in chain_to_world(model.body_parentid, b) and b not in chain_to_world(model.body_parentid, a):
                 return True
     return False
 
@@ -377,7 +438,7 @@ def prepare_target(path: str | Path, up: str | None = None, floor: bool = False)
         free_added = True
         model = _compile(spec, path)
     detected = up is None
-    if detected:
+    if up is None:
         up = detect_up_axis(model) or "+Z"
     rotated = up != "+Z"
     if rotated:
@@ -433,9 +494,7 @@ def forward_kinematics(tree: KinematicTree, qpos: np.ndarray) -> tuple[np.ndarra
     qpos = np.atleast_2d(np.asarray(qpos, dtype=float))
     if qpos.shape[-1] != tree.nq:
         raise ModelError(f"qpos has {qpos.shape[-1]} entries per frame, the model has nq={tree.nq}")
-    if tree.model is None:
-        raise ModelError("this kinematic tree has no compiled MuJoCo model (build it with KinematicTree.from_model)")
-    model = tree.model
+    model = tree.compiled_model()
     data = mujoco.MjData(model)
     frames = qpos.shape[0]
     xpos = np.empty((frames, model.nbody, 3))
@@ -471,7 +530,5 @@ def joint_limit_excess(model, qpos: np.ndarray) -> np.ndarray:
         if jtype in (HINGE, SLIDE):
             excess[:, j] = np.maximum(lo - qpos[:, adr], qpos[:, adr] - hi)
         elif jtype == BALL:
-            quat = qpos[:, adr:adr + 4]
-            w = np.abs(quat[:, 0]) / np.maximum(np.linalg.norm(quat, axis=1), 1e-12)
-            excess[:, j] = 2.0 * np.arccos(np.clip(w, 0.0, 1.0)) - hi
+            excess[:, j] = quat_angle(qpos[:, adr:adr + 4]) - hi
     return np.maximum(excess, 0.0)

@@ -18,11 +18,12 @@ import zlib
 from dataclasses import dataclass, field
 from enum import IntEnum
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from .atomic import atomic_write
-from .errors import ParseError, ValidationError
+from .errors import InvariantError, ParseError
 
 
 class Support(IntEnum):
@@ -31,7 +32,9 @@ class Support(IntEnum):
     PELVIS = 0  # flight: no foot planted
     LEFT = 1
     RIGHT = 2
-    BOTH = 3  # double support: the foot planted first is the base, the other is held by the top-priority effector
+    # Double support: the foot planted first is the base (left on a tie, see planting.plan_support),
+    # the other is held by the top-priority effector.
+    BOTH = 3
 
 
 def _ro(a, dtype=None) -> np.ndarray:
@@ -83,14 +86,14 @@ class RetargetResult:
 
     def __post_init__(self) -> None:
         if not (np.isfinite(self.fps) and self.fps > 0):
-            raise ValidationError("RetargetResult.fps", "a positive frame rate", repr(self.fps))
+            raise InvariantError("RetargetResult.fps", "a positive frame rate", repr(self.fps))
         qpos = _ro(self.qpos, float)
         if qpos.ndim != 2 or qpos.shape[0] < 1:
-            raise ValidationError("RetargetResult.qpos", "shape (F>=1, nq)", f"shape {qpos.shape}")
+            raise InvariantError("RetargetResult.qpos", "shape (F>=1, nq)", f"shape {qpos.shape}")
         f = qpos.shape[0]
         b = len(self.body_names)
         e = len(self.effector_names)
-        expected = {
+        expected: dict[str, tuple[np.ndarray | None, tuple[int, ...], Any]] = {
             "body_parents": (self.body_parents, (b,), np.int64),
             "body_pos": (self.body_pos, (f, b, 3), float),
             "body_quat": (self.body_quat, (f, b, 4), float),
@@ -108,12 +111,12 @@ class RetargetResult:
         for name, (value, shape, dtype) in expected.items():
             arr = _ro(value, dtype)
             if arr.shape != shape:
-                raise ValidationError(f"RetargetResult.{name}", f"shape {shape}", f"shape {arr.shape}")
+                raise InvariantError(f"RetargetResult.{name}", f"shape {shape}", f"shape {arr.shape}")
             object.__setattr__(self, name, arr)
         for name in ("qpos", "body_pos", "body_quat"):
             arr = qpos if name == "qpos" else getattr(self, name)
             if not np.all(np.isfinite(arr)):
-                raise ValidationError(f"RetargetResult.{name}", "finite values", "NaN or infinite entries")
+                raise InvariantError(f"RetargetResult.{name}", "finite values", "NaN or infinite entries")
         object.__setattr__(self, "qpos", qpos)
         for name in ("joint_names", "body_names", "effector_names", "source_names"):
             object.__setattr__(self, name, tuple(str(x) for x in getattr(self, name)))
@@ -125,7 +128,7 @@ class RetargetResult:
 
 def save_npz(path: str | Path, result: RetargetResult) -> None:
     """Write `result` as NPZ, atomically (temporary file, then rename)."""
-    arrays = dict(
+    arrays: dict[str, Any] = dict(
         fps=np.float64(result.fps),
         qpos=result.qpos,
         joint_names=np.array(result.joint_names, dtype=str),
@@ -281,6 +284,6 @@ def load_npz(path: str | Path) -> RetargetResult:
             com_margin=get("com_margin"),
             info=info,
         )
-    except ValidationError as exc:  # shapes that do not agree across keys
+    except InvariantError as exc:  # shapes that do not agree across keys
         key = exc.what.rsplit(".", 1)[-1]
         raise ParseError(path, f"key {key!r}: expected {exc.expected}, got {exc.actual}") from None

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from ik_models import chain_tip, chain_tree
-from retarget.errors import SolverInputError, ValidationError
+from retarget.errors import InvariantError, SolverInputError
 from retarget.ik import IKProblem, IKResult, SolverOptions
 from retarget.io import load_clip
 from retarget.jointmap import resolve_source_map
@@ -78,9 +78,9 @@ def test_resolve_outliers_alone_repairs_a_bad_frame_and_leaves_the_others():
 
 
 def test_a_stage_run_before_what_it_needs_names_the_missing_field():
-    with pytest.raises(ValidationError, match="run state 'problem'"):
+    with pytest.raises(InvariantError, match="run state 'problem'"):
         coherence.resolve_outliers(None, RunState())
-    with pytest.raises(ValidationError, match="run state 'scaled'"):
+    with pytest.raises(InvariantError, match="run state 'scaled'"):
         source.transfer_pose(None, RunState())
 
 

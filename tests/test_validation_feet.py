@@ -2,21 +2,38 @@
 
 from __future__ import annotations
 
+import shutil
+
 import mujoco
 import pytest
 from validation_cases import MODELS, load
 
-from retarget.errors import ModelError, UnknownNameError
-from retarget.validation.feet import find_feet, name_side, roles_from_sidecar
+from retarget.errors import JointMapError, ModelError, UnknownNameError
+from retarget.validation.feet import find_feet, foot_by_name, roles_from_sidecar
+from retarget.validation.inputs import target_roles
 
 
-@pytest.mark.parametrize("name, side", [
-    ("foot_left", "left"), ("LeftFoot", "left"), ("l_ankle", "left"), ("mixamorig:LeftToeBase", "left"),
-    ("lfoot", "left"), ("RightFoot", "right"), ("right_ankle", "right"), ("R_Toe", "right"),
-    ("rfoot", "right"), ("pelvis", None), ("Spine1", None),
+@pytest.mark.parametrize("names, left, right", [
+    (("pelvis", "left_foot", "right_foot"), 1, 2),
+    (("pelvis", "foot_left", "foot_right"), 1, 2),
+    (("Hips", "LeftFoot", "RightFoot"), 1, 2),
+    (("Hips", "Foot_L", "Foot_R", "Toes_L"), 1, 2),
+    (("Hips", "l_ankle", "r_ankle"), 1, 2),
+    (("Hips", "mixamorig:LeftToeBase", "R_Toe"), 1, 2),
+    (("root", "lfoot", "rfoot"), 1, 2),  # a side letter glued to the part (CMU ASF)
+    (("Hips", "LeftLeg", "Spine", "pelvis", "Spine1"), None, None),  # no foot part named
+    (("Hips", "foot", "toe"), None, None),  # no side
 ])
-def test_name_side(name, side):
-    assert name_side(name) == side
+def test_foot_by_name(names, left, right):
+    assert foot_by_name(names, "left") == left
+    assert foot_by_name(names, "right") == right
+
+
+def test_foot_by_name_takes_the_foot_nearest_the_root():
+    # toe_l hangs below foot_l but comes first in the list
+    names, depths = ("hips", "toe_l", "foot_l", "foot_r"), (0, 2, 1, 1)
+    assert foot_by_name(names, "left") == 1
+    assert foot_by_name(names, "left", depths) == 2
 
 
 def _names(model, ids):
@@ -59,3 +76,31 @@ def test_no_feet_is_a_model_error():
         '<mujoco><worldbody><body name="a"><freejoint/><geom size=".1"/></body></worldbody></mujoco>')
     with pytest.raises(ModelError, match="no feet"):
         find_feet(model)
+
+
+BROKEN_SIDECARS = {
+    "not TOML": "[roles\nleft_ankle = 'left_foot'\n",
+    "roles not a table": "roles = 'left_foot'\n",
+    "unknown role": "[roles]\nleft_heel_bone = 'left_foot'\n",
+}
+
+
+@pytest.mark.parametrize("text", BROKEN_SIDECARS.values(), ids=BROKEN_SIDECARS.keys())
+def test_broken_sidecar_is_an_error_naming_it(tmp_path, text):
+    model_path = tmp_path / "humanoid.xml"
+    shutil.copy(MODELS["humanoid"], model_path)
+    (tmp_path / "humanoid.toml").write_text(text, encoding="utf-8")
+    with pytest.raises(JointMapError, match="humanoid.toml"):
+        roles_from_sidecar(model_path)
+    # The roles validation uses: the broken file is reported, not replaced by feet from geometry.
+    with pytest.raises(JointMapError, match="humanoid.toml"):
+        target_roles(load("humanoid"), model_path)
+
+
+def test_model_without_sidecar_has_no_sidecar_roles(tmp_path):
+    model_path = tmp_path / "humanoid.xml"
+    shutil.copy(MODELS["humanoid"], model_path)
+    assert roles_from_sidecar(model_path) == {}
+    # the model's own roles (inferred, amended by the bundled sidecar of the same stem)
+    roles = target_roles(load("humanoid"), model_path)
+    assert (roles["left_ankle"], roles["right_ankle"]) == ("left_foot", "right_foot")

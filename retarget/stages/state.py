@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, TypeVar
 import mujoco
 import numpy as np
 
-from ..errors import ValidationError
+from ..errors import InvariantError
 from ..ik import IKProblem, IKResult
 from ..jointmap import SourceMap, TargetMap
 from ..mjcf import KinematicTree
@@ -149,7 +149,7 @@ def ready(value: T | None, field: str) -> T:
     """`value`, a field of the run state, once the stage that makes it has run; a stage run
     before it (out of `pipeline.STAGES` order, or alone on a state lacking it) is told which."""
     if value is None:
-        raise ValidationError(f"run state {field!r}", "made by an earlier stage (see pipeline.STAGES)", "None")
+        raise InvariantError(f"run state {field!r}", "made by an earlier stage (see pipeline.STAGES)", "None")
     return value
 
 
