@@ -8,13 +8,17 @@ its Y-up locomotion walker without free joint (V2020), Unitree G1 (with and with
 Apptronik Apollo, Berkeley Humanoid and Robotis OP3. Each clip is cut to its first `--frames`
 frames (whole clips take minutes each on robots with many links).
 
-Per run, measured on the output itself (the model posed by the result's qpos):
-- skid [cm/s]: median horizontal speed of each foot's lowest geom point over the frames where
-  that point is within 1 cm of the floor (a foot that stands still skids 0), worse foot;
-- pen [mm]: deepest point of any foot geom below the floor (z = 0) over the clip;
-- float [%]: frames where neither foot's lowest point is within 1 cm of the floor;
-- head / hand [mm]: median distance of the head and hand points from their targets (the scaled
-  source's joints re-anchored on the model), hands the worse of two;
+Per run, measured on the output itself (the model posed by the result's qpos; the foot figures are
+`retarget.validation.foot_geometry`'s, the ones of the run summary and of issue 13):
+- touch [%]: touching foot-frames (a foot collision geom within 5 mm of the floor);
+- skid [cm/s]: mean skid speed over the touching foot-frames (and its p95);
+- pen [mm]: deepest point of any foot geom below the floor over the clip;
+- tilt [deg]: sole tilt against the floor while planted flat, median and p95;
+- float [%]: frames where neither foot is within 1 cm of the floor (penetrating counts as down);
+- hover [%]: share of the source's touching foot-frames where the result's foot is over 1 cm up;
+- pelvis / head / hand [mm]: median distance of the pelvis, head and hand points from their
+  targets (the scaled source's joints re-anchored on the model), hands the worse of two; the
+  pelvis only where a foot is the base (in flight it is the base itself);
 - limits: joint values outside their range (count of frame x joint); nan: whether any qpos is NaN;
 - validate: `retarget validate`'s verdict (kinematic and dynamic checks; the physics rollout only
   with --rollout) and the failed checks.
@@ -29,7 +33,6 @@ import time
 import traceback
 from pathlib import Path
 
-import mujoco
 import numpy as np
 
 REPO = Path(__file__).resolve().parents[1]
@@ -43,9 +46,10 @@ from retarget.jointmap import load_target_map, resolve_source_map  # noqa: E402
 from retarget.mjcf import KinematicTree, joint_limit_excess, prepare_target  # noqa: E402
 from retarget.pipeline import RunOptions, retarget_motion  # noqa: E402
 from retarget.skeleton import Motion  # noqa: E402
+from retarget.validation.foot_geometry import measure_feet  # noqa: E402
 
 SHARED_BVH = REPO.parent / "shared" / "mocap" / "bvh"
-CONTACT_M = 0.01
+FLOAT_M = 0.01
 
 
 def cut(motion: Motion, frames: int) -> Motion:
@@ -54,39 +58,6 @@ def cut(motion: Motion, frames: int) -> Motion:
     lt = None if motion.local_translations is None else motion.local_translations[:frames]
     return Motion(skeleton=motion.skeleton, fps=motion.fps, root_translation=motion.root_translation[:frames],
                   local_rotations=motion.local_rotations[:frames], local_translations=lt)
-
-
-def foot_figures(model: mujoco.MjModel, qpos: np.ndarray, fps: float, feet: list[int]) -> dict:
-    """Skid, penetration and floating measured from the posed geoms (see the module docstring)."""
-    data = mujoco.MjData(model)
-    subtree = [[b for b in range(model.nbody) if _below(model, b, foot)] for foot in feet]
-    geoms = [np.flatnonzero(np.isin(model.geom_bodyid, s)) for s in subtree]
-    signs = np.array(np.meshgrid([-1, 1], [-1, 1], [-1, 1])).reshape(3, -1).T
-    corners = []  # per frame, per foot: (K, 3) world corners, the same material points every frame
-    for q in qpos:
-        data.qpos[:] = q
-        mujoco.mj_kinematics(model, data)
-        corners.append([np.concatenate([data.geom_xpos[g] + (model.geom_aabb[g, :3] + model.geom_aabb[g, 3:] * signs)
-                                        @ data.geom_xmat[g].reshape(3, 3).T for g in gs]) for gs in geoms])
-    lowest_z = np.array([[c[:, 2].min() for c in frame] for frame in corners])
-    down = np.abs(lowest_z) <= CONTACT_M
-    skid = []
-    for k in range(2):
-        # The speed of the foot point touching the floor, followed rigidly from frame to frame.
-        speed = [np.linalg.norm((corners[f + 1][k] - corners[f][k])[np.argmin(corners[f][k][:, 2]), :2]) * fps
-                 for f in range(len(qpos) - 1) if down[f, k] and down[f + 1, k]]
-        skid.append(float(np.median(speed)) * 100 if speed else 0.0)
-    lowest = lowest_z
-    return {"skid_cm_s": max(skid), "pen_mm": max(0.0, -float(lowest.min()) * 1e3),
-            "float_pct": float(np.mean(~down.any(axis=1)) * 100)}
-
-
-def _below(model, body, root) -> bool:
-    while body > 0:
-        if body == root:
-            return True
-        body = int(model.body_parentid[body])
-    return False
 
 
 def run_one(clip_path: Path, model_path: Path, frames: int, rollout: bool, flat_feet: bool = True) -> dict:
@@ -111,13 +82,21 @@ def run_one(clip_path: Path, model_path: Path, frames: int, rollout: bool, flat_
     result = replace(result, info=info)
     qpos = result.qpos
     errors = out.summary["effector_error"]
-    feet = [tree.body(target_map.roles["left_ankle"]), tree.body(target_map.roles["right_ankle"])]
+    geometry = out.summary["foot_geometry"]
+    feet = geometry["result"]
+    clearance = measure_feet(model, qpos, result.fps, feet=tuple(
+        tree.body(name) for name in result.info["foot_bodies"])).clearance_m
     row = {"status": "ok", "frames": result.num_frames, "seconds": seconds,
            "nan": bool(np.isnan(qpos).any()),
            "limits": int(np.sum(joint_limit_excess(tree, qpos) > 1e-6)),
+           "pelvis_mm": errors.get("pelvis", {}).get("median_mm"),
            "head_mm": errors.get("head", {}).get("median_mm"),
            "hand_mm": max((errors[h]["median_mm"] for h in ("left_hand", "right_hand") if h in errors), default=None),
-           **foot_figures(model, qpos, result.fps, feet)}
+           "touch_pct": feet["touching_share"] * 100, "skid_cm_s": feet["skid_mean_cm_s"],
+           "skid_p95_cm_s": feet["skid_p95_cm_s"], "pen_mm": feet["penetration_max_mm"],
+           "tilt_deg": feet["tilt_median_deg"], "tilt_p95_deg": feet["tilt_p95_deg"],
+           "float_pct": float(np.mean(~(clearance <= FLOAT_M).any(axis=1)) * 100),
+           "hover_pct": geometry["hover_over_1cm"]["share"] * 100, "flat_feet": out.summary["flat_feet"]}
     from retarget.validation import load_config, validate_result
 
     config = load_config(None)
@@ -145,8 +124,8 @@ def main() -> None:
     clips = list({c.name: c for c in reversed(clips) if c.exists()}.values())[::-1]
     if args.clips:
         clips = [c for c in clips if any(part in c.name for part in args.clips.split(","))]
-    header = ("model", "clip", "frames", "s", "skid cm/s", "pen mm", "float %", "head mm", "hand mm", "limits", "nan",
-              "validate")
+    header = ("model", "clip", "frames", "s", "touch %", "skid cm/s", "skid p95", "pen mm", "tilt deg", "tilt p95",
+              "float %", "hover %", "pelvis mm", "head mm", "hand mm", "limits", "nan", "validate")
     if args.markdown:
         print("| " + " | ".join(header) + " |")
         print("|" + "---|" * len(header))
@@ -162,12 +141,14 @@ def main() -> None:
                 row = {"status": f"ERROR {type(exc).__name__}: {exc}"}
                 traceback.print_exc(file=sys.stderr)
             if row["status"] != "ok":
-                cells = (name, clip.stem, "", "", "", "", "", "", "", "", "", row["status"])
+                cells = (name, clip.stem, *[""] * (len(header) - 3), row["status"])
             else:
                 fmt = lambda v: "-" if v is None else f"{v:.1f}"  # noqa: E731
-                cells = (name, clip.stem, str(row["frames"]), f"{row['seconds']:.0f}", f"{row['skid_cm_s']:.2f}",
-                         f"{row['pen_mm']:.1f}", f"{row['float_pct']:.0f}", fmt(row["head_mm"]), fmt(row["hand_mm"]),
-                         str(row["limits"]), "NaN" if row["nan"] else "ok", row["validate"])
+                cells = (name, clip.stem, str(row["frames"]), f"{row['seconds']:.0f}", fmt(row["touch_pct"]),
+                         f"{row['skid_cm_s']:.2f}", f"{row['skid_p95_cm_s']:.1f}", fmt(row["pen_mm"]),
+                         fmt(row["tilt_deg"]), fmt(row["tilt_p95_deg"]), fmt(row["float_pct"]), fmt(row["hover_pct"]),
+                         fmt(row["pelvis_mm"]), fmt(row["head_mm"]), fmt(row["hand_mm"]), str(row["limits"]),
+                         "NaN" if row["nan"] else "ok", row["validate"])
             print(("| " + " | ".join(cells) + " |") if args.markdown else "  ".join(cells), flush=True)
 
 

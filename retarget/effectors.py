@@ -29,6 +29,22 @@ def role_joint(motion: Motion, source_map: SourceMap, role: str) -> int:
     return motion.skeleton.index(source_map.roles[role])
 
 
+def sole_body(tree: KinematicTree, target_map: TargetMap, role: str) -> int:
+    """The body a foot stands on: the deepest link of the ankle role's joint chain (Apollo's
+    `l_ankle_ie_link` -> `l_foot_link`, G1's ankle pitch -> roll link: the chain's first link is
+    the role, its last carries the sole), else the role's body. Planting, the foot effectors
+    and the foot measure all use it, so no ankle joint is left below a held foot."""
+    body = tree.body(target_map.roles[role])
+    deepest = body
+    for name in target_map.joints.get(role, ()):
+        if name not in tree.joint_names:
+            continue
+        owner = int(tree.jnt_body[tree.joint(name)])
+        if is_in_subtree(tree, deepest, owner):
+            deepest = owner
+    return deepest
+
+
 def foot_outlines(model: mujoco.MjModel, tree: KinematicTree, bodies: list[int]) -> list[np.ndarray]:
     """Per body, the corners (K, 3) of its subtree's geom bounding boxes in the body frame [m]."""
     data = mujoco.MjData(model)
@@ -59,7 +75,8 @@ class FootSole:
 def foot_soles(model: mujoco.MjModel, tree: KinematicTree, bodies: list[int]) -> list[FootSole]:
     """Per foot body, the spheres of its subtree's collision geoms (`foot_geometry`'s choice of
     geoms) at the rest pose, in the body frame: a sphere's centre, a capsule's two end centres
-    (with their radius), a box's corners, other geoms' bounding-box corners."""
+    (with their radius), a box's corners, a mesh's convex hull vertices, other geoms'
+    bounding-box corners."""
     from .validation.foot_geometry import foot_collision_geoms
 
     data = mujoco.MjData(model)
@@ -76,6 +93,8 @@ def foot_soles(model: mujoco.MjModel, tree: KinematicTree, bodies: list[int]) ->
                 local, radius = np.array([[0.0, 0.0, -size[1]], [0.0, 0.0, size[1]]]), size[0]
             elif gtype == mujoco.mjtGeom.mjGEOM_BOX:
                 local, radius = signs * size, 0.0
+            elif gtype == mujoco.mjtGeom.mjGEOM_MESH and model.geom_dataid[g] >= 0:
+                local, radius = mesh_hull_points(model, int(model.geom_dataid[g])), 0.0
             else:
                 local, radius = model.geom_aabb[g, :3] + model.geom_aabb[g, 3:] * signs, 0.0
             world = data.geom_xpos[g] + local @ data.geom_xmat[g].reshape(3, 3).T
@@ -83,6 +102,19 @@ def foot_soles(model: mujoco.MjModel, tree: KinematicTree, bodies: list[int]) ->
             radii.append(np.full(len(local), radius))
         out.append(FootSole(np.concatenate(points), np.concatenate(radii)))
     return out
+
+
+def mesh_hull_points(model: mujoco.MjModel, mesh: int) -> np.ndarray:
+    """(K, 3) vertices of a mesh's convex hull in its geom's frame [m]: the shape MuJoCo collides
+    and measures (`mj_geomDistance`); a mesh's bounding box can reach centimetres below it."""
+    from scipy.spatial import ConvexHull, QhullError
+
+    start, count = int(model.mesh_vertadr[mesh]), int(model.mesh_vertnum[mesh])
+    vertices = np.asarray(model.mesh_vert[start:start + count], float)
+    try:
+        return vertices[ConvexHull(vertices).vertices]
+    except (QhullError, ValueError):  # flat or degenerate: every vertex
+        return vertices
 
 
 def toe_point(sole: FootSole, rest_quat: np.ndarray) -> np.ndarray:
@@ -181,7 +213,8 @@ def joints_between(tree: KinematicTree, body: int, top: int) -> int:
 
 
 def build_effectors(tree: KinematicTree, target_map: TargetMap, options: RunOptions) -> list[Effector]:
-    """Feet, pelvis, head and hands at their role bodies' origins, prioritised per options.
+    """Feet (at their sole bodies, `sole_body`), pelvis, head and hands at their role bodies'
+    origins, prioritised per options.
 
     Link limits (paper 6) keep each limb's goal on its own limb: a swing foot moves only its
     leg (hip to ankle), a hand only its arm (shoulder to wrist), so that a swing foot never
@@ -192,20 +225,22 @@ def build_effectors(tree: KinematicTree, target_map: TargetMap, options: RunOpti
     rank = {group: i for i, group in enumerate(options.priorities)}
     roles = target_map.roles
     body = {role: tree.body(name) for role, name in roles.items()}
+    soles = {side: sole_body(tree, target_map, f"{side}_ankle") for side in ("left", "right")}
+    body.update({f"{side}_sole": b for side, b in soles.items()})
 
     def limb(end: str, top: str) -> int | None:
         return max(1, joints_between(tree, body[end], body[top])) if top in body else None
 
     planted = [
-        Effector(f"{side}_foot_planted", roles[f"{side}_ankle"], priority=rank["support_foot"],
+        Effector(f"{side}_foot_planted", tree.body_names[soles[side]], priority=rank["support_foot"],
                  orientation_weight=PLANTED_ORIENTATION_WEIGHT, tolerance_m=PLANTED_TOLERANCE_M)
         for side in ("left", "right")
     ]
     effectors = [
-        Effector("left_foot", roles["left_ankle"], priority=rank["swing_foot"],
-                 orientation_weight=options.foot_orientation_weight, link_limit=limb("left_ankle", "left_hip")),
-        Effector("right_foot", roles["right_ankle"], priority=rank["swing_foot"],
-                 orientation_weight=options.foot_orientation_weight, link_limit=limb("right_ankle", "right_hip")),
+        Effector("left_foot", tree.body_names[soles["left"]], priority=rank["swing_foot"],
+                 orientation_weight=options.foot_orientation_weight, link_limit=limb("left_sole", "left_hip")),
+        Effector("right_foot", tree.body_names[soles["right"]], priority=rank["swing_foot"],
+                 orientation_weight=options.foot_orientation_weight, link_limit=limb("right_sole", "right_hip")),
         Effector("pelvis", roles["pelvis"], priority=rank["pelvis"],
                  orientation_weight=options.pelvis_orientation_weight),
     ]

@@ -30,13 +30,14 @@ from .coherence import (ease_pelvis_conflicts, largest_joint_turns, leading_refe
                         resolve_outliers, source_steps, without_first_frame)
 from .effectors import (LIMBS, REACH_MARGIN, build_effectors, clamp_reach, effector_points_world, effector_targets,
                         foot_outlines, foot_soles, limb_reach, toe_point, reported_effectors, role_joint,
-                        sole_clearance, sole_heights)
+                        sole_body, sole_clearance, sole_heights)
 from .ik import SolverOptions, solve
 from .io import load_clip
 from .jointmap import SourceMap, TargetMap, load_target_map, resolve_source_map
 from .kinematics import forward_kinematics
 from .mjcf import BALL, HINGE, KinematicTree, TargetPrep, forward_kinematics as tree_fk, prepare_tree
-from .planting import REPLANT_GAP_S, place_bases, plan_support
+from .planting import (REPLANT_GAP_S, place_bases, plan_support, reachable_plan, seat_planted_feet,
+                       steady_toes)
 from .resources import sample_path, skeleton_path
 from .result import RetargetResult
 from .scaling import scale_source, stance_height_offset
@@ -226,14 +227,16 @@ def retarget_motion(motion: Motion, source_map: SourceMap, tree: KinematicTree, 
     frames = src.num_frames
     contacts = feet.contacts if options.reroot else np.zeros((frames, 2), bool)
 
-    foot_bodies = [tree.body(target_map.roles[r]) for r in FOOT_ROLES]
+    foot_bodies = [sole_body(tree, target_map, r) for r in FOOT_ROLES]
     _, rest_quat = tree_fk(tree, tree.qpos0[None])
     outlines = foot_outlines(model, tree, foot_bodies)
     soles = foot_soles(model, tree, foot_bodies)  # the exact lowest points, for heights
     rest_heights = sole_heights(soles, rest_quat[0, foot_bodies])
-    # A sole rests flat only on an ankle that can both pitch and roll; the support foot is the
-    # solve's base, so a flat pose the ankle cannot make would swing the whole body about it.
-    flat_feet = options.flat_feet and all(ankle_can_level(tree, body) for body in foot_bodies)
+    # A sole rests flat where the ankle can both pitch and roll; elsewhere it is planted as flat
+    # as the leg reaches (`planting.reachable_plan`): the support foot is the solve's base, and a
+    # flat pose the leg cannot make would swing the whole body about it.
+    level = all(ankle_can_level(tree, tree.body(target_map.roles[r])) for r in FOOT_ROLES)
+    flat_feet = options.flat_feet
     if flat_feet:
         dz = stance_height_offset(contacts, src_pos[:, ankles, 2], rest_heights)
         src_pos, body_pos = src_pos + [0.0, 0.0, dz], body_pos + [0.0, 0.0, dz]
@@ -258,12 +261,16 @@ def retarget_motion(motion: Motion, source_map: SourceMap, tree: KinematicTree, 
                             rest_quat[0, foot_bodies], replant_gap_frames=gap)
     else:
         plan = plan_support(contacts, body_pos[:, foot_bodies], body_quat[:, foot_bodies], replant_gap_frames=gap)
+    pelvis_body = tree.body(target_map.roles["pelvis"])
+    hips = [tree.body(target_map.roles[r]) for r in ("left_hip", "right_hip")]
+    if flat_feet and not level:
+        plan = reachable_plan(tree, qpos_transfer, pelvis_body, foot_bodies, hips, plan, soles,
+                              solver_hints(tree, target_map, options))
     contacts = plan.contacts
 
     # A swing foot keeps at least the source's clearance above its floor, and never brushes it.
     swing_clearance = np.maximum(source_feet.clearance_m, SWING_CLEARANCE_M) if options.flat_feet else None
     effectors = build_effectors(tree, target_map, options)
-    pelvis_body = tree.body(target_map.roles["pelvis"])
     target_pos, target_quat, active = effector_targets(effectors, src, src_pos, body_pos, body_quat, plan,
                                                        source_map, tree, target_map, ankles, foot_bodies,
                                                        max(1, int(round(options.blend_s * src.fps))), soles,
@@ -276,7 +283,13 @@ def retarget_motion(motion: Motion, source_map: SourceMap, tree: KinematicTree, 
         on = plan.base_foot == k
         base_body[on] = foot_bodies[k]
         base_pos[on], base_quat[on] = plan.planted_pos[on, k], plan.planted_quat[on, k]
-    qpos_init = place_bases(tree, qpos_transfer, base_body, base_pos, base_quat, np.arange(frames))
+    if flat_feet and not level:  # the legs bent toward their reachable plants (`planting.seat_planted_feet`)
+        qpos_seated = seat_planted_feet(tree, qpos_transfer, pelvis_body, foot_bodies, hips, plan,
+                                        solver_hints(tree, target_map, options))
+    else:
+        qpos_seated = qpos_transfer
+    qpos_seated = steady_toes(tree, qpos_seated, foot_bodies, plan) if flat_feet else qpos_seated
+    qpos_init = place_bases(tree, qpos_seated, base_body, base_pos, base_quat, np.arange(frames))
 
     hints = solver_hints(tree, target_map, options)
     names = [e.name for e in effectors]
@@ -324,13 +337,14 @@ def retarget_motion(motion: Motion, source_map: SourceMap, tree: KinematicTree, 
                                      for k, side in enumerate(("left", "right"))}},
     )
     summary = summarise(result, tree, plan, src_pos[:, ankles], solved, qpos_transfer, elapsed,
-                        foot_bodies, rest_heights if flat_feet else None, steps)
+                        foot_bodies, rest_heights if flat_feet and level else None, steps)
     summary.update(geometry_figures(model, result, src_pos[:, ankles], src_pos[:, toes],
                                     mapped_joint_turns(src, source_map)))
     com = centre_of_mass(tree, xpos, xquat)
     margin = support_margins(plan, outlines, com[:, :2])
     summary["dropped_reference_frame"] = dropped
-    summary["flat_feet"] = flat_feet
+    summary["flat_feet"] = flat_feet and level
+    summary["planted_soles"] = ("flat" if level else "as flat as the leg reaches") if flat_feet else "phase mean"
     summary["balance"] = balance_summary(margin, options.balance)
     result = replace(result, com_margin=margin, info={**result.info, "summary": summary})
     return RunOutput(result=result, summary=summary, tree=tree, source_motion=src)

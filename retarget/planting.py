@@ -223,3 +223,98 @@ def place_bases(tree: KinematicTree, qpos: np.ndarray, base_body: np.ndarray, ba
     qpos[frames, adr:adr + 3] = base_pos[frames] + turn.apply(root_pos - xpos[idx, base_body[frames]])
     qpos[frames, adr + 3:adr + 7] = (turn * r_root).as_quat(canonical=True, scalar_first=True)
     return qpos
+
+
+#: While seating planted feet (`seat_planted_feet`), 1 rad of foot tilt weighs like 1 m of
+#: position error: the leg turns the foot as far toward its planted orientation as it can.
+SEAT_ORIENTATION_WEIGHT = 1.0
+SEAT_TOLERANCE_M = 0.002
+
+
+def seat_planted_feet(tree: KinematicTree, qpos: np.ndarray, pelvis: int, foot_bodies: list[int],
+                      leg_tops: list[int], plan: SupportPlan, options, position_first: bool = True) -> np.ndarray:
+    """qpos (F, nq) whose legs reach toward each planted foot's pose with the pelvis where it is.
+
+    A planted foot becomes the solve's fixed base (`place_bases`), so the whole body is placed
+    relative to it: when the transferred leg leaves the foot turned away from its planted pose
+    (a flat sole the source's ankle did not have), placing the base would turn the body by that
+    much about the foot, and the solve would start with the pelvis far off. Bending the leg
+    first (the pelvis the base, each planted foot a goal that only its leg moves) makes the
+    foot's pose relative to the pelvis the one it will have; what the leg cannot reach (an ankle
+    without roll) is left for the solve. leg_tops: per foot, the body whose joints are the top
+    of its leg (the hip); pelvis: the body held where qpos puts it; options: the run's `SolverOptions`.
+    """
+    from .ik import Effector, solve
+    from .effectors import joints_between
+
+    planted = np.isfinite(plan.planted_pos[:, :, 0])
+    if not planted.any():
+        return qpos
+    limits = [max(1, joints_between(tree, body, top)) for body, top in zip(foot_bodies, leg_tops)]
+    names = [tree.body_names[body] for body in foot_bodies]
+    if position_first:
+        effectors = [Effector(f"seat_{k}", names[k], link_limit=limits[k], tolerance_m=SEAT_TOLERANCE_M)
+                     for k in range(2)]
+        effectors += [Effector(f"seat_level_{k}", names[k], orientation_weight=SEAT_ORIENTATION_WEIGHT, priority=1,
+                               link_limit=limits[k]) for k in range(2)]
+    else:
+        effectors = [Effector(f"seat_level_{k}", names[k], orientation_weight=SEAT_ORIENTATION_WEIGHT,
+                              link_limit=limits[k]) for k in range(2)]
+    pos = np.where(planted[..., None], plan.planted_pos, 0.0)
+    quat = np.where(planted[..., None], plan.planted_quat, [1.0, 0.0, 0.0, 0.0])
+    frames = np.flatnonzero(planted.any(axis=1))
+    if position_first:
+        pos, quat, planted = (np.concatenate([a, a], axis=1) for a in (pos, quat, planted))
+    seated = solve(tree, effectors, pos[frames], quat[frames], planted[frames], np.full(frames.size, pelvis),
+                   qpos[frames], options)
+    out = qpos.copy()
+    out[frames] = seated.qpos
+    return out
+
+
+def reachable_plan(tree: KinematicTree, qpos: np.ndarray, pelvis: int, foot_bodies: list[int], leg_tops: list[int],
+                   plan: SupportPlan, soles: list, options) -> SupportPlan:
+    """`plan` with each planted pose moved to the flattest one its leg reaches (see below).
+
+    For an ankle that cannot both pitch and roll (`pipeline.ankle_can_level`: H1's pitch-only
+    ankle, dm_control's humanoid_CMU) a flat sole at the source's foot position may not be a
+    pose the leg can make with the pelvis where the source has it: H1's legs hang 40 cm apart,
+    and a person's feet at 28 cm leave its feet rolled by the hip. Holding that unreachable flat
+    foot as the solve's base would turn the whole body about it. Instead the legs are seated
+    toward the flat planted poses (`seat_planted_feet`, where a tilt weighs
+    SEAT_ORIENTATION_WEIGHT against the foot's position) and each phase plants the mean of the
+    poses reached: as flat as the leg allows, the foot's lowest point (soles: `FootSole` per
+    foot) on the floor z = 0.
+    """
+    from .effectors import sole_clearance
+
+    seated = seat_planted_feet(tree, qpos, pelvis, foot_bodies, leg_tops, plan, options, position_first=False)
+    xpos, xquat = tree_fk(tree, seated)
+    planted_pos, planted_quat = plan.planted_pos.copy(), plan.planted_quat.copy()
+    for foot in range(2):
+        body = foot_bodies[foot]
+        for start, end in plan.phases[foot]:
+            pose = Rotation.from_quat(xquat[start:end, body], scalar_first=True).mean()
+            quat = pose.as_quat(scalar_first=True)
+            xy = xpos[start:end, body, :2].mean(axis=0)
+            lowest = sole_clearance(np.zeros((1, 3)), quat[None], soles[foot])[0]
+            planted_pos[start:end, foot] = [xy[0], xy[1], -lowest]
+            planted_quat[start:end, foot] = quat
+    return SupportPlan(plan.support, plan.base_foot, planted_pos, planted_quat, plan.phases, plan.contacts)
+
+
+def steady_toes(tree: KinematicTree, qpos: np.ndarray, foot_bodies: list[int], plan: SupportPlan) -> np.ndarray:
+    """qpos (F, nq) whose joints below each foot body (toes: humanoid_CMU's `ltoes`) keep their
+    phase mean while the foot is planted: no effector moves them, so they would follow the
+    source's toe from frame to frame and slide the toe over the floor under a planted foot."""
+    from .effectors import is_in_subtree
+    from .mjcf import HINGE, SLIDE
+
+    out = qpos.copy()
+    for foot, body in enumerate(foot_bodies):
+        columns = [int(tree.jnt_qposadr[j]) for j in range(len(tree.joint_names))
+                   if tree.jnt_type[j] in (HINGE, SLIDE) and int(tree.jnt_body[j]) != body
+                   and is_in_subtree(tree, body, int(tree.jnt_body[j]))]
+        for start, end in plan.phases[foot]:
+            out[start:end, columns] = qpos[start:end, columns].mean(axis=0)
+    return out

@@ -66,10 +66,16 @@ def test_which_ankles_can_hold_a_sole_flat(name, level):
 
 def test_h1_holds_the_cmu_rest_pose(shared_dir):
     # With the sole forced flat on H1's pitch-only ankles the body swung about the support foot:
-    # pelvis 685 mm off its target on this one-frame clip.
+    # pelvis 685 mm off its target on this one-frame clip. Its legs hang 40.6 cm apart (hip
+    # pitch links 11.5 cm outside the hip yaw links), the actor's feet stand about 28 cm apart:
+    # a flat sole needs the foot under the hip, so the feet move out and the body gives way by
+    # a few centimetres instead of swinging (`planting.reachable_plan`).
     from retarget.pipeline import retarget_clip
 
     run = retarget_clip(shared_dir / "mocap" / "bvh" / "cmu_rest_1frame.bvh", RunOptions(target=str(require("h1"))))
     assert run.summary["flat_feet"] is False
-    assert run.summary["effector_error"]["pelvis"]["max_mm"] < 1.0
-    assert run.summary["effector_error"]["head"]["max_mm"] < 1.0
+    assert run.summary["planted_soles"] == "as flat as the leg reaches"
+    assert run.summary["effector_error"]["pelvis"]["max_mm"] < 30.0
+    feet = run.summary["foot_geometry"]["result"]
+    assert feet["penetration_max_mm"] <= 5.0
+    assert feet["touching_share"] == 1.0
