@@ -51,3 +51,57 @@ def test_reported_effectors_merge_swing_and_planted_columns():
     assert names == ["left_foot", "right_foot", "pelvis"]
     np.testing.assert_allclose(merged, [[0.1, 0.2, 0.3], [0.4, 0.2, 0.3]])
     np.testing.assert_allclose(merged_targets[1, 0], targets[1, 3])
+
+
+OCTAHEDRON_FOOT = """
+<mujoco>
+  <asset><mesh name="sole" vertex="0.05 0 0  -0.05 0 0  0 0.05 0  0 -0.05 0  0 0 0.05  0 0 -0.05"/></asset>
+  <worldbody>
+    <body name="foot" pos="0 0 0.3">
+      <freejoint/>
+      <geom type="mesh" mesh="sole" euler="45 35 0"/>
+    </body>
+  </worldbody>
+</mujoco>
+"""
+
+
+def test_a_mesh_sole_stands_on_its_lowest_vertex_not_its_bounding_box(tmp_path):
+    # An octahedron turned about two axes: the corners of its bounding box reach well below its
+    # lowest vertex (Apollo's foot meshes stood 38 mm above the floor that way).
+    import mujoco
+
+    from retarget.effectors import foot_soles, sole_heights
+
+    path = tmp_path / "foot.xml"
+    path.write_text(OCTAHEDRON_FOOT)
+    tree = compile_mjcf(path)
+    model = tree.model
+    data = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, data)
+    start, count = model.mesh_vertadr[0], model.mesh_vertnum[0]
+    world = data.geom_xpos[0] + model.mesh_vert[start:start + count] @ data.geom_xmat[0].reshape(3, 3).T
+    lowest_below_body = data.xpos[1, 2] - world[:, 2].min()
+    corners = model.geom_aabb[0, :3] + model.geom_aabb[0, 3:] * np.array(np.meshgrid([-1, 1], [-1, 1], [-1, 1])).reshape(3, -1).T
+    aabb_below_body = data.xpos[1, 2] - (data.geom_xpos[0] + corners @ data.geom_xmat[0].reshape(3, 3).T)[:, 2].min()
+    assert aabb_below_body - lowest_below_body > 0.01  # the box is a poor sole here
+    soles = foot_soles(model, tree, [1])
+    assert abs(sole_heights(soles, data.xquat[[1]])[0] - lowest_below_body) < 1e-9
+
+
+def test_the_foot_is_the_body_that_carries_the_sole():
+    from robot_models import robot_path
+
+    from retarget.effectors import sole_body
+
+    tree = compile_mjcf(skeleton_path())
+    target_map = load_target_map(tree, None, tree.model)
+    assert sole_body(tree, target_map, "left_ankle") == tree.body(target_map.roles["left_ankle"])
+    # Apollo's ankle chain: l_ankle_ie_link (roll) -> l_foot_link (pitch, with the sole box).
+    path = robot_path("apollo")
+    if path is None:
+        return
+    tree = compile_mjcf(path)
+    target_map = load_target_map(tree, None, tree.model)
+    assert target_map.roles["left_ankle"] == "l_ankle_ie_link"
+    assert tree.body_names[sole_body(tree, target_map, "left_ankle")] == "l_foot_link"

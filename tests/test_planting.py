@@ -81,3 +81,47 @@ def test_swing_targets_arrive_exactly_at_the_planted_pose_without_a_jump():
     offset = np.linalg.norm(plan.planted_pos[25, 0] - pos[24, 0])
     assert steps[14:25].max() <= free_steps.max() + offset / 2 + 1e-9
     assert np.all(np.isfinite(target_quat)) and np.allclose(np.linalg.norm(target_quat, axis=1), 1.0)
+
+
+TOE_FOOT = """
+<mujoco>
+  <worldbody>
+    <body name="shin" pos="0 0 0.5">
+      <freejoint/>
+      <geom type="capsule" size="0.03" fromto="0 0 0 0 0 -0.4"/>
+      <body name="foot" pos="0 0 -0.4">
+        <joint name="ankle" axis="0 1 0"/>
+        <geom type="box" size="0.1 0.05 0.02"/>
+        <body name="toe" pos="0.1 0 0">
+          <joint name="toe" axis="0 1 0" range="-1 1"/>
+          <geom type="box" size="0.03 0.05 0.02"/>
+        </body>
+      </body>
+    </body>
+  </worldbody>
+</mujoco>
+"""
+
+
+def test_toes_hold_still_while_their_foot_is_planted(tmp_path):
+    from retarget.mjcf import compile_mjcf
+    from retarget.planting import steady_toes
+
+    path = tmp_path / "foot.xml"
+    path.write_text(TOE_FOOT)
+    tree = compile_mjcf(path)
+    rng = np.random.default_rng(3)
+    qpos = np.tile(tree.qpos0, (FRAMES, 1))
+    toe, ankle = (int(tree.jnt_qposadr[tree.joint(n)]) for n in ("toe", "ankle"))
+    qpos[:, toe] = 0.2 * rng.standard_normal(FRAMES)  # the source's toe flapping
+    qpos[:, ankle] = 0.1 * rng.standard_normal(FRAMES)
+    pos, quat = sliding_feet()
+    contacts = walk_contacts()
+    contacts[:, 1] = False  # one model foot stands for both: only the left one plants
+    plan = plan_support(contacts, pos, quat)
+    foot = tree.body("foot")
+    out = steady_toes(tree, qpos, [foot, foot], plan)
+    for start, end in plan.phases[0]:
+        assert np.allclose(out[start:end, toe], qpos[start:end, toe].mean(), atol=1e-12)
+    assert np.array_equal(out[:, ankle], qpos[:, ankle])  # the foot's own joint is the solve's
+    assert np.array_equal(out[15:25, toe], qpos[15:25, toe])  # the left foot's swing
