@@ -158,7 +158,9 @@ class RunSummary:
     frame-to-frame hinge/slide step of the result [rad or m], and of the rotation transfer;
     joint_jumps: steps over JUMP_RAD the source does not make. foot_geometry, hinge_jumps: the
     result's geometry (`validation.foot_geometry`). dropped_reference_frame: a leading reference
-    pose was dropped; flat_feet: planted feet rested sole-flat; balance: the centre of mass
+    pose was dropped; flat_feet: planted feet rested sole-flat; planted_soles: how planted soles
+    were posed ("flat", "as flat as the leg reaches" where an ankle cannot level, or "phase
+    mean" of the transferred foot without flat feet); balance: the centre of mass
     against the support polygon. target: what loading did to the target model (None: not known).
     """
 
@@ -180,6 +182,7 @@ class RunSummary:
     hinge_jumps: HingeJumps
     dropped_reference_frame: bool
     flat_feet: bool
+    planted_soles: str
     balance: BalanceSummary
     target: TargetPrep | None = None
 
@@ -207,7 +210,7 @@ def _plain(value):
 def summarise(result: RetargetResult, tree: KinematicTree, plan, source_feet: np.ndarray, solved,
               qpos_transfer: np.ndarray, elapsed_s: float, foot_bodies: list[int],
               rest_heights: np.ndarray | None, source_steps: np.ndarray, *, foot_geometry: FootGeometry,
-              hinge_jumps: HingeJumps, dropped_reference_frame: bool, flat_feet: bool,
+              hinge_jumps: HingeJumps, dropped_reference_frame: bool, flat_feet: bool, planted_soles: str,
               balance: BalanceSummary) -> RunSummary:
     """The `RunSummary` of a run; source_feet: (F, 2, 3) the scaled source's ankles, world [m];
     source_steps (F-1, C): see `joint_jumps`."""
@@ -251,6 +254,7 @@ def summarise(result: RetargetResult, tree: KinematicTree, plan, source_feet: np
         hinge_jumps=hinge_jumps,
         dropped_reference_frame=dropped_reference_frame,
         flat_feet=flat_feet,
+        planted_soles=planted_soles,
         balance=balance,
     )
 

@@ -134,6 +134,6 @@ def test_the_stages_are_the_run_and_one_can_be_left_out(staged):
         "frames", "fps", "duration_s", "time_s", "frames_per_s", "feet", "support_frames", "effector_error",
         "solved_fraction", "joint_limit_violations", "joint_limit_worst_excess", "max_joint_step_rad",
         "max_joint_step_transfer_rad", "joint_jumps", "foot_geometry", "hinge_jumps", "dropped_reference_frame",
-        "flat_feet", "balance"]
+        "flat_feet", "planted_soles", "balance"]
     assert list(out.summary.to_dict()["feet"]["left"]) == [
         "contact_phases", "contact_fraction", "skate_source_cm_s", "skate_result_cm_s", "contact_height_error_max_mm"]

@@ -14,10 +14,11 @@ import numpy as np
 from .. import planting
 from ..contacts import clean_phases, detect_feet_contacts, grow_phases, point_speed
 from ..conventions import quat_to_matrix
-from ..effectors import foot_outlines, foot_soles, sole_clearance, sole_heights
+from ..effectors import foot_outlines, foot_soles, sole_body, sole_clearance, sole_heights
 from ..mjcf import BALL, HINGE, KinematicTree, forward_kinematics as tree_fk
 from ..scaling import stance_height_offset
 from ..validation.foot_geometry import TOUCH_M, measure_source_feet
+from .goals import leg_tops, solver_hints
 from .source import FOOT_ROLES
 from .state import Contacts, RunContext, RunState, TargetFeet, ready
 
@@ -51,13 +52,13 @@ def ankle_can_level(tree: KinematicTree, foot: int) -> bool:
 def find_target_feet(run: RunContext, state: RunState) -> RunState:
     """The target's foot bodies, their rest orientation, outlines and soles (`TargetFeet`)."""
     tree = run.tree
-    bodies = tuple(tree.body(run.target_map.roles[r]) for r in FOOT_ROLES)
+    bodies = tuple(sole_body(tree, run.target_map, r) for r in FOOT_ROLES)
     _, rest_quat = tree_fk(tree, tree.qpos0[None])
     soles = tuple(foot_soles(run.model, tree, list(bodies)))  # the exact lowest points, for heights
     feet = TargetFeet(bodies=bodies, rest_quat=rest_quat[0, list(bodies)],
                       outlines=tuple(foot_outlines(run.model, tree, list(bodies))), soles=soles,
                       rest_heights=sole_heights(list(soles), rest_quat[0, list(bodies)]),
-                      can_level=all(ankle_can_level(tree, body) for body in bodies))
+                      can_level=all(ankle_can_level(tree, tree.body(run.target_map.roles[r])) for r in FOOT_ROLES))
     return replace(state, feet=feet)
 
 
@@ -80,9 +81,7 @@ def detect_contacts(run: RunContext, state: RunState) -> RunState:
     detected = detect_feet_contacts(src_pos[:, ankles], src_pos[:, toes], src.fps, ground_height=0.0,
                                     options=options.contact)
     contacts = detected.contacts if options.reroot else np.zeros((src.num_frames, 2), bool)
-    # A sole rests flat only on an ankle that can both pitch and roll; the support foot is the
-    # solve's base, so a flat pose the ankle cannot make would swing the whole body about it.
-    flat_feet = options.flat_feet and feet.can_level
+    flat_feet = options.flat_feet
     if flat_feet:
         dz = stance_height_offset(contacts, src_pos[:, ankles, 2], feet.rest_heights)
         src_pos, body_pos = src_pos + [0.0, 0.0, dz], body_pos + [0.0, 0.0, dz]
@@ -108,9 +107,14 @@ def detect_contacts(run: RunContext, state: RunState) -> RunState:
 
 def plan_support(run: RunContext, state: RunState) -> RunState:
     """The support plan (`planting.plan_support`): planted feet flat at their rest height with
-    flat feet, else at their transferred pose."""
+    flat feet, else at their transferred pose.
+
+    A sole rests flat where the ankle can both pitch and roll; elsewhere it is planted as flat
+    as the leg reaches (`planting.reachable_plan`): the support foot is the solve's base, and a
+    flat pose the leg cannot make would swing the whole body about it.
+    """
     pose, feet, found = ready(state.source, "source"), ready(state.feet, "feet"), ready(state.contacts, "contacts")
-    foot_bodies = list(feet.bodies)
+    tree, foot_bodies = run.tree, list(feet.bodies)
     gap = int(round(planting.REPLANT_GAP_S * state.fps))
     if found.flat_feet:
         plan = planting.plan_support(found.contacts, pose.positions[:, list(pose.ankles)],
@@ -119,4 +123,8 @@ def plan_support(run: RunContext, state: RunState) -> RunState:
     else:
         plan = planting.plan_support(found.contacts, pose.body_pos[:, foot_bodies], pose.body_quat[:, foot_bodies],
                                      replant_gap_frames=gap)
+    if found.flat_feet and not feet.can_level:
+        plan = planting.reachable_plan(tree, pose.qpos, tree.body(run.target_map.roles["pelvis"]), foot_bodies,
+                                       leg_tops(tree, run.target_map), plan, list(feet.soles),
+                                       solver_hints(tree, run.target_map, run.options))
     return replace(state, plan=plan)

@@ -17,7 +17,7 @@ from ..ik import IKProblem, SolverOptions
 from ..jointmap import TargetMap
 from ..mjcf import KinematicTree
 from ..options import RunOptions
-from ..planting import place_bases
+from ..planting import place_bases, seat_planted_feet, steady_toes
 from .state import RunContext, RunState, ready
 
 #: Off its plants a swing foot's lowest point stays at least this high [m]: above the 5 mm
@@ -41,10 +41,17 @@ def solver_hints(tree: KinematicTree, target_map: TargetMap, options: RunOptions
     return replace(options.solver, reach_windows=windows, comfort_regions=comfort)
 
 
+def leg_tops(tree: KinematicTree, target_map: TargetMap) -> list[int]:
+    """The hip bodies (left, right): the tops of the legs."""
+    return [tree.body(target_map.roles[r]) for r in ("left_hip", "right_hip")]
+
+
 def set_goals(run: RunContext, state: RunState) -> RunState:
     """The clip's `IKProblem`: effector goals (`effector_targets`), limb goals pulled within
     reach, the base of every frame (a planted foot at its planted pose, else the pelvis at its
-    transferred pose) and the transfer with its base placed as every frame's start."""
+    transferred pose) and the transfer with its base placed as every frame's start (with flat
+    feet, the legs first seated toward plants an ankle cannot level, and toes held still under
+    planted feet: `planting.seat_planted_feet`, `planting.steady_toes`)."""
     options, tree, target_map = run.options, run.tree, run.target_map
     src, pose = ready(state.scaled, "scaled").motion, ready(state.source, "source")
     feet, plan = ready(state.feet, "feet"), ready(state.plan, "plan")
@@ -66,9 +73,14 @@ def set_goals(run: RunContext, state: RunState) -> RunState:
         on = plan.base_foot == k
         base_body[on] = foot_bodies[k]
         base_pos[on], base_quat[on] = plan.planted_pos[on, k], plan.planted_quat[on, k]
-    qpos_init = place_bases(tree, pose.qpos, base_body, base_pos, base_quat, np.arange(frames))
-
     hints = solver_hints(tree, target_map, options)
+    seated = pose.qpos
+    if ready(state.contacts, "contacts").flat_feet:
+        if not feet.can_level:  # the legs bent toward their reachable plants (`planting.seat_planted_feet`)
+            seated = seat_planted_feet(tree, seated, pelvis_body, foot_bodies, leg_tops(tree, target_map), plan, hints)
+        seated = steady_toes(tree, seated, foot_bodies, plan)
+    qpos_init = place_bases(tree, seated, base_body, base_pos, base_quat, np.arange(frames))
+
     names = [e.name for e in effectors]
     windows = dict(hints.reach_windows)
     for name, roles in LIMBS:

@@ -89,9 +89,12 @@ def report(run: RunContext, state: RunState, started: float) -> RunOutput:
                                             mapped_joint_turns(src, source_map))
     com = centre_of_mass(tree, xpos, xquat)
     margin = support_margins(plan, list(feet.outlines), com[:, :2])
+    level = flat_feet and feet.can_level
+    planted_soles = ("flat" if feet.can_level else "as flat as the leg reaches") if flat_feet else "phase mean"
     summary = summarise(result, tree, plan, src_pos[:, ankles], solved, pose.qpos, elapsed, foot_bodies,
-                        feet.rest_heights if flat_feet else None, pose.steps, foot_geometry=foot_geometry,
+                        feet.rest_heights if level else None, pose.steps, foot_geometry=foot_geometry,
                         hinge_jumps=jumps, dropped_reference_frame=state.dropped_reference_frame,
-                        flat_feet=flat_feet, balance=BalanceSummary.of(margin, options.balance))
+                        flat_feet=level, planted_soles=planted_soles,
+                        balance=BalanceSummary.of(margin, options.balance))
     result = replace(result, com_margin=margin, info={**result.info, "summary": summary.to_dict()})
     return RunOutput(result=result, summary=summary, tree=tree, source_motion=src)

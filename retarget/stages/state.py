@@ -74,11 +74,13 @@ class SourcePose:
 class TargetFeet:
     """The target's feet.
 
-    bodies: (left, right) foot body indices; rest_quat: (2, 4) their world (w, x, y, z) in the
+    bodies: (left, right) the bodies the feet stand on (`effectors.sole_body`: the last link of
+    each ankle chain); rest_quat: (2, 4) their world (w, x, y, z) in the
     rest pose; outlines: per foot the corners (K, 3) of its geoms' bounding boxes in the body
     frame [m] (footprints of the support polygon); soles: per foot its `FootSole` (the exact
     lowest points); rest_heights: (2,) height of each foot body above its sole, flat [m];
-    can_level: both ankles can tilt the sole about two horizontal axes (`ankle_can_level`).
+    can_level: both ankles can tilt the sole about two horizontal axes (`ankle_can_level`);
+    where they cannot, planted soles are as flat as the legs reach (`planting.reachable_plan`).
     """
 
     bodies: tuple[int, ...]
@@ -94,7 +96,8 @@ class Contacts:
     """The feet's contacts with the floor.
 
     contacts: (F, 2) bool, left / right foot planted (before the support plan splits drifting
-    phases); flat_feet: planted feet rest sole-flat (asked for, and both ankles can level);
+    phases); flat_feet: planted soles rest flat on the floor, or as flat as the legs reach
+    (`options.flat_feet`; else each phase keeps its mean transferred foot pose);
     source_feet: the scaled source's feet measured on their joints (`measure_source_feet`).
     """
 
