@@ -34,8 +34,11 @@ def solver_hints(tree: KinematicTree, target_map: TargetMap, options: RunOptions
     (paper 11: the joint rests while its effectors are within that distance).
     """
     joints = dict(target_map.solver.get("joints", {})) if target_map.solver else {}
-    windows = {name: tuple(float(v) for v in np.radians(spec["reach_deg"]))
-               for name, spec in joints.items() if "reach_deg" in spec and options.reach_windows}
+    windows: dict[str, tuple[float, float]] = {}
+    for name, spec in joints.items():
+        if "reach_deg" in spec and options.reach_windows:
+            lo, hi = (float(v) for v in np.radians(spec["reach_deg"]))
+            windows[name] = (lo, hi)
     comfort = {name: float(spec["comfort_m"])
                for name, spec in joints.items() if "comfort_m" in spec and options.comfort_regions}
     return replace(options.solver, reach_windows=windows, comfort_regions=comfort)
