@@ -51,20 +51,20 @@ def main(filters: list[str]) -> None:
         for target in TARGETS:
             started = time.perf_counter()
             try:
-                summary = retarget_clip(clip, RunOptions(target=str(REPO / "skeletons" / target))).summary.to_dict()
+                summary = retarget_clip(clip, RunOptions(target=str(REPO / "skeletons" / target))).summary
             except RetargetError as exc:
                 print(f"| {clip.stem} | {Path(target).stem} | - | {str(exc).splitlines()[0][:70]} |" + " |" * 11)
                 break
-            g = summary["foot_geometry"]
-            r, s, hover = g["result"], g["source"], g["hover_over_1cm"]
-            jumps = summary["hinge_jumps"]
+            g = summary.foot_geometry
+            r, s, hover = g.result, g.source, g.hover_over_1cm
+            jumps = summary.hinge_jumps
             cells = [pair(r, s, "touching_share", ".1%"), pair(r, s, "skid_mean_cm_s", ".2f"),
                      pair(r, s, "skid_p95_cm_s", ".2f"), pair(r, s, "drag_share", ".2%"),
                      pair(r, s, "contact_skid_median_cm", ".2f"), pair(r, s, "contact_skid_p95_cm", ".2f"),
                      pair(r, s, "penetration_max_mm", ".1f"), pair(r, s, "tilt_p95_deg", ".1f"),
-                     f"{hover['share']:.1%}", f"{jumps['count']} ({jumps['source_still']})",
+                     f"{hover['share']:.1%}", f"{jumps.count} ({jumps.source_still})",
                      "; ".join(misses(r, hover)) or "-"]
-            print(f"| {clip.stem} | {Path(target).stem} | {summary['frames']} | " + " | ".join(cells) + " |",
+            print(f"| {clip.stem} | {Path(target).stem} | {summary.frames} | " + " | ".join(cells) + " |",
                   flush=True)
             print(f"<!-- {clip.stem} {target}: {time.perf_counter() - started:.1f} s; worst "
                   f"{r['worst_frames'][:3]} -->", flush=True)

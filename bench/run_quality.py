@@ -27,13 +27,13 @@ def main() -> None:
                 print(f"{target:<20} {clip.name:<24} skipped (not found)")
                 continue
             started = time.perf_counter()
-            s = retarget_clip(clip, RunOptions(target=str(REPO / "skeletons" / target))).summary.to_dict()
-            feet = "  ".join(f"{side[0]} {f['skate_source_cm_s']:.2f}->{f['skate_result_cm_s']:.3f} cm/s "
-                             f"{f['contact_height_error_max_mm']:.1f} mm" for side, f in s["feet"].items())
-            errors = " ".join(f"{name} {e['median_mm']:.2f}" for name, e in s["effector_error"].items())
+            s = retarget_clip(clip, RunOptions(target=str(REPO / "skeletons" / target))).summary
+            feet = "  ".join(f"{side[0]} {f.skate_source_cm_s:.2f}->{f.skate_result_cm_s:.3f} cm/s "
+                             f"{f.contact_height_error_max_mm:.1f} mm" for side, f in s.feet.items())
+            errors = " ".join(f"{name} {e.median_mm:.2f}" for name, e in s.effector_error.items())
             print(f"{target:<20} {clip.name:<24} {time.perf_counter() - started:5.1f} s  {feet}  median mm: {errors}  "
-                  f"limit violations {s['joint_limit_violations']}  jumps {s['joint_jumps']}  largest step "
-                  f"{s['max_joint_step_rad']:.2f} ({s['max_joint_step_transfer_rad']:.2f}) rad")
+                  f"limit violations {s.joint_limit_violations}  jumps {s.joint_jumps}  largest step "
+                  f"{s.max_joint_step_rad:.2f} ({s.max_joint_step_transfer_rad:.2f}) rad")
 
 
 if __name__ == "__main__":
