@@ -116,6 +116,10 @@ def test_each_stage_fills_in_its_part_in_the_order_of_the_data_flow(staged):
     assert filled["plan_support"] == {"plan"} and filled["set_goals"] == {"problem"}
     assert filled["solve_clip"] == {"solved"} and filled["limit_joint_steps"] == {"solved"}
     assert states[-1].goals is None  # only the balance goal shifts goals
+    problem = states[-1].problem
+    rank = dict(zip(problem.effector_names, problem.priorities))
+    # The default order: support foot (the planted effectors) > swing foot > pelvis > head > hands.
+    assert rank["left_foot_planted"] < rank["left_foot"] < rank["pelvis"] < rank["head"] < rank["left_hand"]
 
 
 def test_the_stages_are_the_run_and_one_can_be_left_out(staged):

@@ -69,6 +69,11 @@ class IKProblem:
     def effector_names(self) -> tuple[str, ...]:
         return tuple(e.name for e in self.effectors)
 
+    @property
+    def priorities(self) -> tuple[int, ...]:
+        """(E,) each effector's priority (0 first; `Effector.priority`)."""
+        return tuple(e.priority for e in self.effectors)
+
     def frames(self, idx: np.ndarray | Sequence[int] | slice) -> IKProblem:
         """The sub-problem of the frames `idx` (indices, a bool mask or a slice), in that order."""
         return replace(self, target_pos=self.target_pos[idx], target_quat=self.target_quat[idx],
