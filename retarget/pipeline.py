@@ -31,18 +31,18 @@ FOOT_ROLES = source.FOOT_ROLES
 
 #: The stages of a run, in order.
 STAGES: tuple[Stage, ...] = (
-    source.drop_reference_frame,     # a leading T-pose is a reference, not motion
-    source.scale_to_target,          # limb lengths of the source scaled to the target's
-    source.transfer_pose,            # rest-pose alignment and rotation transfer: every frame's start
-    contacts.find_target_feet,       # the target's foot bodies, soles and footprints
-    contacts.detect_contacts,        # foot contacts of the scaled source (flat feet: raised to the soles)
-    contacts.plan_support,           # the base of every frame, where planted feet stay
-    goals.set_goals,                 # effectors, goals and bases: the clip's IKProblem
-    solve.solve_clip,                # CCD of the whole clip
+    source.drop_reference_frame,      # a leading T-pose is a reference, not motion
+    source.scale_to_target,           # limb lengths of the source scaled to the target's
+    source.transfer_pose,             # rest-pose alignment and rotation transfer: every frame's start
+    contacts.find_target_feet,        # the target's foot bodies, soles and footprints
+    contacts.detect_contacts,         # foot contacts of the scaled source (flat feet: raised to the soles)
+    contacts.plan_support,            # the base of every frame, where planted feet stay
+    goals.set_goals,                  # effectors, goals and bases: the clip's IKProblem
+    solve.solve_clip,                 # CCD of the whole clip
     coherence.ease_pelvis_conflicts,  # frames where planted feet forbid the pelvis goal, eased
-    coherence.resolve_outliers,      # isolated bad frames, from their neighbour's solution
-    balance.keep_balance,            # (options.balance) the centre of mass over the support polygon
-    coherence.limit_joint_steps,     # joint jumps spread over frames
+    coherence.resolve_outliers,       # isolated bad frames, from their neighbour's solution
+    balance.keep_balance,             # (options.balance) the centre of mass over the support polygon
+    coherence.limit_joint_steps,      # joint jumps spread over frames
 )
 
 
