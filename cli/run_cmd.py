@@ -12,7 +12,7 @@ from retarget.progress import progress_reporting
 from retarget.resources import sample_path
 from retarget.summary import format_summary
 from retarget.validation.verdict import Verdict
-from retarget.warmup import warm_up_on_stderr
+from retarget.warmup import warm_up_solver
 
 from .main import add_command
 from .options import (add_physics_options, add_reader_options, add_run_options, physics_output_path,
@@ -22,6 +22,11 @@ DESCRIPTION = """\
 Retarget CLIP (BVH or MCAP; default: the bundled CMU sample) onto a MuJoCo model (default: the
 bundled humanoid). The output format follows each -o file's extension (.npz, .bvh, .mcap);
 -o may be repeated. Without -o the result goes to <clip>_<target>.npz in the current folder."""
+
+
+def _warm_up() -> None:
+    """The `before_solve` hook: compile the solver, saying so on stderr when it really compiles."""
+    warm_up_solver(sys.stderr)
 
 
 def register(subparsers) -> None:
@@ -51,7 +56,7 @@ def run(args) -> int:
     writing = WriteOptions(mcap_encoding=args.mcap_encoding, mcap_source=args.mcap_source, fps=args.fps)
     # The solver is compiled once the inputs are known good, outside the summary's "solved in" figure.
     done = run_validate_write(args.clip, run_options_from_args(args), outputs, checks, writing,
-                              before_solve=warm_up_on_stderr,
+                              before_solve=_warm_up,
                               progress=lambda: progress_reporting(sys.stderr, args.json, "retarget run"))
     if args.json:
         print(json.dumps(done.to_dict()))
