@@ -27,7 +27,7 @@ from .balance import balance_summary, centre_of_mass, keep_balance, support_marg
 from .contacts import ContactOptions, clean_phases, detect_feet_contacts, grow_phases, point_speed
 from .errors import RetargetError, UnknownNameError
 from .coherence import (ease_pelvis_conflicts, largest_joint_turns, leading_reference_frame, limit_joint_steps,
-                        resolve_outliers, source_steps, without_first_frame)
+                        replace_frames, resolve_outliers, source_steps, without_first_frame)
 from .effectors import (LIMBS, REACH_MARGIN, build_effectors, clamp_reach, effector_points_world, effector_targets,
                         foot_outlines, foot_soles, limb_reach, toe_point, reported_effectors, role_joint,
                         sole_body, sole_clearance, sole_heights)
@@ -36,8 +36,8 @@ from .io import load_clip
 from .jointmap import SourceMap, TargetMap, load_target_map, resolve_source_map
 from .kinematics import forward_kinematics
 from .mjcf import BALL, HINGE, KinematicTree, TargetPrep, forward_kinematics as tree_fk, prepare_tree
-from .planting import (REPLANT_GAP_S, place_bases, plan_support, reachable_plan, seat_planted_feet,
-                       steady_toes)
+from .planting import (REPLANT_GAP_S, ease_flight_bases, place_bases, plan_support, reachable_plan,
+                       seat_planted_feet, steady_toes)
 from .resources import sample_path, skeleton_path
 from .result import RetargetResult
 from .scaling import scale_source, stance_height_offset
@@ -305,6 +305,14 @@ def retarget_motion(motion: Motion, source_map: SourceMap, tree: KinematicTree, 
                 reach += float(np.linalg.norm(effectors[k].point))
             target_pos[:, k] = clamp_reach(target_pos[:, k], anchor, REACH_MARGIN * reach)
     solved = solve(tree, effectors, target_pos, target_quat, active, base_body, qpos_init, hints)
+    if options.flat_feet:  # no jump of the base at take-offs and landings (`planting.ease_flight_bases`)
+        base_pos, base_quat, eased = ease_flight_bases(tree, pelvis_body, base_body, base_pos, base_quat,
+                                                       body_pos[:, pelvis_body], body_quat[:, pelvis_body],
+                                                       solved.qpos, max(1, int(round(options.blend_s * src.fps))))
+        if eased.size:
+            qpos_init = place_bases(tree, qpos_init, base_body, base_pos, base_quat, eased)
+            solved = replace_frames(solved, eased, solve(tree, effectors, target_pos[eased], target_quat[eased],
+                                                         active[eased], base_body[eased], qpos_init[eased], hints))
     solved, _ = ease_pelvis_conflicts(tree, effectors, target_pos, target_quat, active, base_body, qpos_init,
                                       hints, solved, src.fps)
     solved = resolve_outliers(tree, effectors, target_pos, target_quat, active, base_body, base_pos, base_quat,

@@ -125,3 +125,32 @@ def test_toes_hold_still_while_their_foot_is_planted(tmp_path):
         assert np.allclose(out[start:end, toe], qpos[start:end, toe].mean(), atol=1e-12)
     assert np.array_equal(out[:, ankle], qpos[:, ankle])  # the foot's own joint is the solve's
     assert np.array_equal(out[15:25, toe], qpos[15:25, toe])  # the left foot's swing
+
+
+def test_after_a_take_off_the_pelvis_base_starts_where_the_stance_left_it():
+    from retarget.jointmap import load_target_map
+    from retarget.mjcf import compile_mjcf, forward_kinematics
+    from retarget.planting import ease_flight_bases
+    from retarget.resources import skeleton_path
+
+    tree = compile_mjcf(skeleton_path())
+    pelvis = tree.body(load_target_map(tree, None, tree.model).roles["pelvis"])
+    frames, window, foot = 30, 4, 5
+    qpos = np.tile(tree.qpos0, (frames, 1))
+    xpos, xquat = forward_kinematics(tree, qpos)
+    pelvis_pos, pelvis_quat = xpos[:, pelvis], xquat[:, pelvis]
+    base_body = np.full(frames, foot)
+    base_body[10:20] = pelvis  # flight from frame 10 to 19, stance around it
+    solved = qpos.copy()
+    adr = tree.jnt_qposadr[tree.root_free_joint()]
+    solved[:10, adr + 2] -= 0.02  # the stance solve left the pelvis 2 cm below its goal
+    solved[20:, adr + 2] += 0.03
+    base_pos, base_quat = pelvis_pos.copy(), pelvis_quat.copy()
+    pos, quat, changed = ease_flight_bases(tree, pelvis, base_body, base_pos, base_quat, pelvis_pos, pelvis_quat,
+                                           solved, window)
+    assert changed.tolist() == [10, 11, 12, 13]
+    drop = pos[:, 2] - pelvis_pos[:, 2]
+    assert abs(drop[10] + 0.02) < 1e-12  # the first flight frame keeps the whole offset
+    assert np.all(np.diff(drop[10:15]) > 0) and drop[14] == 0.0  # then fades out over the window
+    assert np.array_equal(pos[14:], base_pos[14:])  # landings are left alone (the foot eases onto its plant)
+    assert np.allclose(quat, base_quat)  # no turn to carry
