@@ -39,6 +39,7 @@ STAGES: tuple[Stage, ...] = (
     contacts.plan_support,            # the base of every frame, where planted feet stay
     goals.set_goals,                  # effectors, goals and bases: the clip's IKProblem
     solve.solve_clip,                 # CCD of the whole clip
+    coherence.ease_take_offs,         # (flat feet) the pelvis base eased into flight at take-offs
     coherence.ease_pelvis_conflicts,  # frames where planted feet forbid the pelvis goal, eased
     coherence.resolve_outliers,       # isolated bad frames, from their neighbour's solution
     balance.keep_balance,             # (options.balance) the centre of mass over the support polygon

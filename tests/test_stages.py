@@ -105,7 +105,7 @@ def test_each_stage_fills_in_its_part_in_the_order_of_the_data_flow(staged):
     _, states = staged
     names = [stage.__name__ for stage in STAGES]
     assert names == ["drop_reference_frame", "scale_to_target", "transfer_pose", "find_target_feet",
-                     "detect_contacts", "plan_support", "set_goals", "solve_clip", "ease_pelvis_conflicts",
+                     "detect_contacts", "plan_support", "set_goals", "solve_clip", "ease_take_offs", "ease_pelvis_conflicts",
                      "resolve_outliers", "keep_balance", "limit_joint_steps"]
     filled = {name: changed(a, b) for name, a, b in zip(names, states, states[1:])}
     # Mixamo's clip has no reference pose at frame 0 and the balance goal is off by default.

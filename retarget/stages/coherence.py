@@ -1,5 +1,6 @@
-"""Temporal coherence of a solved clip: frames around pelvis conflicts solved again with eased
-goals, isolated bad frames solved again from their neighbour, joint jumps spread over frames.
+"""Temporal coherence of a solved clip: the base eased at take-offs, frames around pelvis
+conflicts solved again with eased goals, isolated bad frames solved again from their
+neighbour, joint jumps spread over frames.
 
 Each pass solves sub-problems (`IKProblem.frames`) of the run's problem, with the goals the
 later passes keep (`RunState.current_problem`), and takes what it solved into the result.
@@ -12,10 +13,10 @@ from dataclasses import replace
 import numpy as np
 from scipy.ndimage import binary_dilation, gaussian_filter1d
 
+from .. import planting
 from ..coherence import joint_step_allowance, leg_bodies
 from ..ik import IKResult
 from ..mjcf import forward_kinematics as tree_fk, scalar_joint_columns
-from ..planting import place_bases
 from .state import RunContext, RunState, ready
 
 #: Where the pelvis misses its goal by more than this [m] (the planted feet forbid it), the
@@ -42,6 +43,27 @@ def replace_frames(solved: IKResult, frames: np.ndarray, again: IKResult) -> IKR
         values[frames] = getattr(again, name)
         fields[name] = values
     return solved._replace(**fields)
+
+
+def ease_take_offs(run: RunContext, state: RunState) -> RunState:
+    """With flat feet, the pelvis base of the first frames of flight eased from where the stance
+    solve left the pelvis (`planting.ease_flight_bases`), and those frames solved again: the base
+    does not jump at a take-off, so the step limit does not push the feet into the floor."""
+    if not run.options.flat_feet:
+        return state
+    tree, problem, solved = run.tree, ready(state.problem, "problem"), ready(state.solved, "solved")
+    pose = ready(state.source, "source")
+    pelvis = tree.body(run.target_map.roles["pelvis"])
+    blend_frames = max(1, int(round(run.options.blend_s * state.fps)))
+    base_pos, base_quat, eased = planting.ease_flight_bases(
+        tree, pelvis, problem.base_body, problem.base_pos, problem.base_quat, pose.body_pos[:, pelvis],
+        pose.body_quat[:, pelvis], solved.qpos, blend_frames)
+    if not eased.size:
+        return state
+    qpos_init = planting.place_bases(tree, problem.qpos_init, problem.base_body, base_pos, base_quat, eased)
+    state = replace(state, problem=replace(problem, base_pos=base_pos, base_quat=base_quat, qpos_init=qpos_init))
+    again = state.current_problem().frames(eased).solve()
+    return replace(state, solved=replace_frames(solved, eased, again))
 
 
 def ease_pelvis_conflicts(run: RunContext, state: RunState) -> RunState:
@@ -91,7 +113,7 @@ def resolve_outliers(run: RunContext, state: RunState) -> RunState:
         if bad.size == 0:
             break
         sub = problem.frames(bad)
-        start = place_bases(problem.tree, qpos[bad - 1], sub.base_body, sub.base_pos, sub.base_quat,
+        start = planting.place_bases(problem.tree, qpos[bad - 1], sub.base_body, sub.base_pos, sub.base_quat,
                             np.arange(bad.size))
         again = replace(sub, qpos_init=start).solve()
         better = again.error_m.max(axis=1) < worst[bad]
