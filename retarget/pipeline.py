@@ -79,7 +79,9 @@ class RunOptions:
     drop_reference_frame: drop a leading frame that is a reference pose (a T-pose that many
         CMU conversions put at frame 0) rather than motion; see `leading_reference_frame`.
     flat_feet: planted feet rest sole-flat on the floor (the target's rest pose defines
-        "flat"); False keeps each phase's mean foot pose (a skeleton cleaned on itself).
+        "flat"; an ankle that cannot both pitch and roll plants as flat as its leg reaches,
+        `planting.reachable_plan`); False keeps each phase's mean foot pose (a skeleton cleaned
+        on itself).
     solver: CCD options. Every frame starts from its rotation transfer rather than from the
         previous solution (no warm start): the source's style stays and nothing drifts; random
         restarts are off and joint updates are capped at 0.25 rad because both trade temporal
