@@ -309,8 +309,7 @@ def retarget_motion(motion: Motion, source_map: SourceMap, tree: KinematicTree, 
     solved = solve(tree, effectors, target_pos, target_quat, active, base_body, qpos_init, hints)
     if options.flat_feet:  # no jump of the base at take-offs and landings (`planting.ease_flight_bases`)
         base_pos, base_quat, eased = ease_flight_bases(tree, pelvis_body, base_body, base_pos, base_quat,
-                                                       body_pos[:, pelvis_body], body_quat[:, pelvis_body],
-                                                       solved.qpos, max(1, int(round(options.blend_s * src.fps))))
+                                                       body_pos[:, pelvis_body], solved.qpos, max(1, int(round(options.blend_s * src.fps))))
         if eased.size:
             qpos_init = place_bases(tree, qpos_init, base_body, base_pos, base_quat, eased)
             solved = replace_frames(solved, eased, solve(tree, effectors, target_pos[eased], target_quat[eased],

@@ -321,25 +321,26 @@ def steady_toes(tree: KinematicTree, qpos: np.ndarray, foot_bodies: list[int], p
 
 
 def ease_flight_bases(tree: KinematicTree, pelvis: int, base_body: np.ndarray, base_pos: np.ndarray,
-                      base_quat: np.ndarray, pelvis_pos: np.ndarray, pelvis_quat: np.ndarray,
-                      solved_qpos: np.ndarray, blend_frames: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                      base_quat: np.ndarray, pelvis_pos: np.ndarray, solved_qpos: np.ndarray,
+                      blend_frames: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Flight bases (F, 3), (F, 4) eased from where the stance solve left the pelvis, and the
     frames changed.
 
-    In flight the pelvis is the base, held at its transferred pose (pelvis_pos (F, 3) world [m],
-    pelvis_quat (F, 4)); in stance a planted foot is, and the pelvis ends where the legs put it
+    In flight the pelvis is the base, held at its transferred pose (its position pelvis_pos
+    (F, 3) world [m]); in stance a planted foot is, and the pelvis ends where the legs put it
     (off its goal when the feet do not let it reach). At a take-off the base would jump by that
     offset in one frame, and the legs, limited in how fast they may bend
     (`coherence.limit_joint_steps`), push the feet into the floor (a jump's first frames of
     flight). Over the `blend_frames` after a take-off the pelvis base keeps the last stance
-    frame's offset, fading out (smoothstep).
+    frame's position offset, fading out (smoothstep); its orientation stays the transferred one
+    (carrying the stance's turn too twisted the legs of a dance whose feet leave the floor).
     solved_qpos: (F, nq) a solve with these bases; base_body: (F,) body index per frame.
     """
     flight = np.asarray(base_body) == pelvis
     if flight.all() or not flight.any():
         return base_pos, base_quat, np.zeros(0, np.int64)
-    xpos, xquat = tree_fk(tree, solved_qpos)
-    pos, quat = base_pos.copy(), base_quat.copy()
+    xpos, _ = tree_fk(tree, solved_qpos)
+    pos = base_pos.copy()
     window = max(int(blend_frames), 1)
     changed: set[int] = set()
     for start, end in contact_phases(flight):
@@ -348,11 +349,7 @@ def ease_flight_bases(tree: KinematicTree, pelvis: int, base_body: np.ndarray, b
         edge, inside = start - 1, np.arange(start, min(end, start + window))
         if edge >= 0:
             shift = xpos[edge, pelvis] - pelvis_pos[edge]
-            turn = (Rotation.from_quat(xquat[edge, pelvis], scalar_first=True)
-                    * Rotation.from_quat(pelvis_quat[edge], scalar_first=True).inv()).as_rotvec()
             w = 1.0 - _smoothstep((np.abs(inside - edge) - 1) / window)
             pos[inside] += w[:, None] * shift
-            goal = Rotation.from_quat(quat[inside], scalar_first=True)
-            quat[inside] = (Rotation.from_rotvec(turn[None] * w[:, None]) * goal).as_quat(scalar_first=True)
             changed.update(int(f) for f in inside)
-    return pos, quat, np.array(sorted(changed), np.int64)
+    return pos, base_quat, np.array(sorted(changed), np.int64)

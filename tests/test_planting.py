@@ -146,11 +146,10 @@ def test_after_a_take_off_the_pelvis_base_starts_where_the_stance_left_it():
     solved[:10, adr + 2] -= 0.02  # the stance solve left the pelvis 2 cm below its goal
     solved[20:, adr + 2] += 0.03
     base_pos, base_quat = pelvis_pos.copy(), pelvis_quat.copy()
-    pos, quat, changed = ease_flight_bases(tree, pelvis, base_body, base_pos, base_quat, pelvis_pos, pelvis_quat,
-                                           solved, window)
+    pos, quat, changed = ease_flight_bases(tree, pelvis, base_body, base_pos, base_quat, pelvis_pos, solved, window)
     assert changed.tolist() == [10, 11, 12, 13]
     drop = pos[:, 2] - pelvis_pos[:, 2]
     assert abs(drop[10] + 0.02) < 1e-12  # the first flight frame keeps the whole offset
     assert np.all(np.diff(drop[10:15]) > 0) and drop[14] == 0.0  # then fades out over the window
     assert np.array_equal(pos[14:], base_pos[14:])  # landings are left alone (the foot eases onto its plant)
-    assert np.allclose(quat, base_quat)  # no turn to carry
+    assert np.array_equal(quat, base_quat)  # the orientation stays the transferred one
