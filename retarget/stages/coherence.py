@@ -46,9 +46,10 @@ def replace_frames(solved: IKResult, frames: np.ndarray, again: IKResult) -> IKR
 
 
 def ease_take_offs(run: RunContext, state: RunState) -> RunState:
-    """With flat feet, the pelvis base of the first frames of flight eased from where the stance
-    solve left the pelvis (`planting.ease_flight_bases`), and those frames solved again: the base
-    does not jump at a take-off, so the step limit does not push the feet into the floor."""
+    """With flat feet, the pelvis base of the first frames of flight eased from where the
+    stance solve left the pelvis position (`planting.ease_flight_bases`), and those frames
+    solved again: the base does not jump at a take-off, so the step limit does not push the
+    feet into the floor."""
     if not run.options.flat_feet:
         return state
     tree, problem, solved = run.tree, ready(state.problem, "problem"), ready(state.solved, "solved")
@@ -56,8 +57,8 @@ def ease_take_offs(run: RunContext, state: RunState) -> RunState:
     pelvis = tree.body(run.target_map.roles["pelvis"])
     blend_frames = max(1, int(round(run.options.blend_s * state.fps)))
     base_pos, base_quat, eased = planting.ease_flight_bases(
-        tree, pelvis, problem.base_body, problem.base_pos, problem.base_quat, pose.body_pos[:, pelvis],
-        pose.body_quat[:, pelvis], solved.qpos, blend_frames)
+        tree, pelvis, problem.base_body, problem.base_pos, problem.base_quat, pose.body_pos[:, pelvis], solved.qpos,
+        blend_frames)
     if not eased.size:
         return state
     qpos_init = planting.place_bases(tree, problem.qpos_init, problem.base_body, base_pos, base_quat, eased)
