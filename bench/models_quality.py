@@ -8,22 +8,24 @@ its Y-up locomotion walker without free joint (V2020), Unitree G1 (with and with
 Apptronik Apollo, Berkeley Humanoid and Robotis OP3. Each clip is cut to its first `--frames`
 frames (whole clips take minutes each on robots with many links).
 
-Per run, measured on the output itself (the model posed by the result's qpos) with the foot measure
-of `retarget.validation.foot_geometry` (the one the run summary and `validate` use: a foot touches
-while a collision geom is within 5 mm of the floor; skid = horizontal motion of its geom-fixed
-nearest point):
-- skid [cm/s]: mean over touching frames, both feet; drag [%]: touching frames sliding faster
-  than 20 cm/s; contact p95 [cm]: 95th percentile of the skid summed over one contact;
-- pen [mm]: deepest foot point below the floor; tilt p95 [deg]: sole tilt while planted flat;
-- touch [%]: share of foot-frames touching;
-- head / hand [mm]: median distance of the head and hand points from their targets (the scaled
-  source's joints re-anchored on the model), hands the worse of two;
+Per run, measured on the output itself (the model posed by the result's qpos; the foot figures are
+`retarget.validation.foot_geometry`'s, the ones of the run summary and of issue 13):
+- touch [%]: touching foot-frames (a foot collision geom within 5 mm of the floor);
+- skid [cm/s]: mean skid speed over the touching foot-frames (and its p95);
+- pen [mm]: deepest point of any foot geom below the floor over the clip;
+- tilt [deg]: sole tilt against the floor while planted flat, median and p95;
+- float [%]: frames where neither foot is within 1 cm of the floor (penetrating counts as down);
+- hover [%]: share of the source's touching foot-frames where the result's foot is over 1 cm up;
+- pelvis / head / hand [mm]: median distance of the pelvis, head and hand points from their
+  targets (the scaled source's joints re-anchored on the model), hands the worse of two; the
+  pelvis only where a foot is the base (in flight it is the base itself);
 - limits: joint values outside their range (count of frame x joint); nan: whether any qpos is NaN;
 - validate: `retarget validate`'s verdict (kinematic and dynamic checks; the physics rollout only
   with --rollout) and the failed checks.
---per-model prints one row per model instead: clips run, validate passes, NaN / limit runs, and
-the median over clips of each figure (worst clip in brackets for skid and pen).
 A clip whose roles cannot be inferred (not a humanoid) is listed as "no map".
+--per-model prints one row per model instead (the runs go to stderr): clips run, validate passes,
+runs with NaN or a joint outside its range, and per figure the median over clips (worst clip in
+brackets for skid and pen).
 """
 
 from __future__ import annotations
@@ -50,6 +52,7 @@ from retarget.skeleton import Motion  # noqa: E402
 from retarget.validation.foot_geometry import measure_feet  # noqa: E402
 
 SHARED_BVH = REPO.parent / "shared" / "mocap" / "bvh"
+FLOAT_M = 0.01
 
 
 def cut(motion: Motion, frames: int) -> Motion:
@@ -58,14 +61,6 @@ def cut(motion: Motion, frames: int) -> Motion:
     lt = None if motion.local_translations is None else motion.local_translations[:frames]
     return Motion(skeleton=motion.skeleton, fps=motion.fps, root_translation=motion.root_translation[:frames],
                   local_rotations=motion.local_rotations[:frames], local_translations=lt)
-
-
-def _feet(figures: dict) -> dict:
-    """The foot columns: the issue-13 measure of `validation.foot_geometry` on the output."""
-    return {"skid_cm_s": figures["skid_mean_cm_s"], "drag_pct": figures["drag_share"] * 100,
-            "contact_p95_cm": figures["contact_skid_p95_cm"], "pen_mm": figures["penetration_max_mm"],
-            "tilt_p95_deg": figures["tilt_p95_deg"] if figures["flat_frames"] else None,
-            "touch_pct": figures["touching_share"] * 100}
 
 
 def run_one(clip_path: Path, model_path: Path, frames: int, rollout: bool, flat_feet: bool = True) -> dict:
@@ -89,14 +84,23 @@ def run_one(clip_path: Path, model_path: Path, frames: int, rollout: bool, flat_
 
     result = replace(result, info=info)
     qpos = result.qpos
-    errors = out.summary["effector_error"]
-    feet = [tree.body(target_map.roles["left_ankle"]), tree.body(target_map.roles["right_ankle"])]
+    summary = out.summary.to_dict()
+    errors = summary["effector_error"]
+    geometry = summary["foot_geometry"]
+    feet = geometry["result"]
+    clearance = measure_feet(model, qpos, result.fps, feet=tuple(
+        tree.body(name) for name in result.info["foot_bodies"])).clearance_m
     row = {"status": "ok", "frames": result.num_frames, "seconds": seconds,
            "nan": bool(np.isnan(qpos).any()),
            "limits": int(np.sum(joint_limit_excess(tree, qpos) > 1e-6)),
+           "pelvis_mm": errors.get("pelvis", {}).get("median_mm"),
            "head_mm": errors.get("head", {}).get("median_mm"),
            "hand_mm": max((errors[h]["median_mm"] for h in ("left_hand", "right_hand") if h in errors), default=None),
-           **_feet(measure_feet(model, qpos, result.fps, feet=tuple(feet)).figures)}
+           "touch_pct": feet["touching_share"] * 100, "skid_cm_s": feet["skid_mean_cm_s"],
+           "skid_p95_cm_s": feet["skid_p95_cm_s"], "pen_mm": feet["penetration_max_mm"],
+           "tilt_deg": feet["tilt_median_deg"], "tilt_p95_deg": feet["tilt_p95_deg"],
+           "float_pct": float(np.mean(~(clearance <= FLOAT_M).any(axis=1)) * 100),
+           "hover_pct": geometry["hover_over_1cm"]["share"] * 100, "flat_feet": out.summary.flat_feet}
     from retarget.validation import load_config, validate_result
 
     config = load_config(None)
@@ -118,19 +122,17 @@ def main() -> None:
     parser.add_argument("--rollout", action="store_true", help="include the physics rollout in the verdict")
     parser.add_argument("--markdown", action="store_true", help="print a Markdown table")
     parser.add_argument("--no-flat-feet", action="store_true", help="as `run --no-flat-feet`")
-    parser.add_argument("--per-model", action="store_true", help="one row per model (runs go to stderr)")
+    parser.add_argument("--per-model", action="store_true", help="one row per model (the runs go to stderr)")
     args = parser.parse_args()
     names = [n for n in (args.models.split(",") if args.models else [*BUNDLED, *ROBOTS]) if n]
     clips = sorted(SHARED_BVH.glob("*.bvh")) + [REPO / "mocap_samples" / "cmu_01_01_walk.bvh"]
     clips = list({c.name: c for c in reversed(clips) if c.exists()}.values())[::-1]
     if args.clips:
         clips = [c for c in clips if any(part in c.name for part in args.clips.split(","))]
-    header = ("model", "clip", "frames", "s", "skid cm/s", "drag %", "contact p95 cm", "pen mm", "tilt p95 deg",
-              "touch %", "head mm", "hand mm", "limits", "nan", "validate")
-    model_header = ("model", "clips", "validate pass", "NaN / limit runs", "skid cm/s", "drag %", "contact p95 cm",
-                    "pen mm", "tilt p95 deg", "head mm", "hand mm")
+    header = ("model", "clip", "frames", "s", "touch %", "skid cm/s", "skid p95", "pen mm", "tilt deg", "tilt p95",
+              "float %", "hover %", "pelvis mm", "head mm", "hand mm", "limits", "nan", "validate")
     if args.markdown:
-        shown = model_header if args.per_model else header
+        shown = MODEL_HEADER if args.per_model else header
         print("| " + " | ".join(shown) + " |")
         print("|" + "---|" * len(shown))
     for name in names:
@@ -145,29 +147,31 @@ def main() -> None:
             except Exception as exc:  # a bench reports every failure and goes on
                 row = {"status": f"ERROR {type(exc).__name__}: {exc}"}
                 traceback.print_exc(file=sys.stderr)
-            rows.append(row)
             if row["status"] != "ok":
                 cells = (name, clip.stem, *[""] * (len(header) - 3), row["status"])
             else:
-                cells = (name, clip.stem, str(row["frames"]), f"{row['seconds']:.0f}", f"{row['skid_cm_s']:.2f}",
-                         f"{row['drag_pct']:.2f}", f"{row['contact_p95_cm']:.2f}", f"{row['pen_mm']:.1f}",
-                         _fmt(row["tilt_p95_deg"]), f"{row['touch_pct']:.0f}", _fmt(row["head_mm"]),
-                         _fmt(row["hand_mm"]), str(row["limits"]), "NaN" if row["nan"] else "ok", row["validate"])
+                fmt = lambda v: "-" if v is None else f"{v:.1f}"  # noqa: E731
+                cells = (name, clip.stem, str(row["frames"]), f"{row['seconds']:.0f}", fmt(row["touch_pct"]),
+                         f"{row['skid_cm_s']:.2f}", f"{row['skid_p95_cm_s']:.1f}", fmt(row["pen_mm"]),
+                         fmt(row["tilt_deg"]), fmt(row["tilt_p95_deg"]), fmt(row["float_pct"]), fmt(row["hover_pct"]),
+                         fmt(row["pelvis_mm"]), fmt(row["head_mm"]), fmt(row["hand_mm"]), str(row["limits"]),
+                         "NaN" if row["nan"] else "ok", row["validate"])
+            rows.append(row)
             if args.per_model:
                 print("  ".join(cells), file=sys.stderr, flush=True)
             else:
                 print(("| " + " | ".join(cells) + " |") if args.markdown else "  ".join(cells), flush=True)
         if args.per_model:
-            cells = _model_row(name, rows)
+            cells = model_row(name, rows)
             print(("| " + " | ".join(cells) + " |") if args.markdown else "  ".join(cells), flush=True)
 
 
-def _fmt(value) -> str:
-    return "-" if value is None else f"{value:.1f}"
+MODEL_HEADER = ("model", "clips", "validate pass", "NaN / limit runs", "touch %", "skid cm/s", "pen mm", "tilt p95 deg",
+                "hover %", "pelvis mm", "head mm", "hand mm")
 
 
-def _model_row(name: str, rows: list[dict]) -> tuple[str, ...]:
-    """One model's runs: counts, and per figure the median over clips (worst in brackets)."""
+def model_row(name: str, rows: list[dict]) -> tuple[str, ...]:
+    """One model's runs: counts, and per figure the median over clips (worst clip in brackets)."""
     ok = [r for r in rows if r["status"] == "ok"]
     passed = sum(r["validate"].startswith("pass") for r in ok)
     broken = sum(r["nan"] or r["limits"] > 0 for r in ok)
@@ -179,9 +183,9 @@ def _model_row(name: str, rows: list[dict]) -> tuple[str, ...]:
         text = f"{np.median(values):.1f}"
         return f"{text} ({max(values):.1f})" if worst else text
 
-    return (name, f"{len(ok)}/{len(rows)}", str(passed), str(broken), median("skid_cm_s", True), median("drag_pct"),
-            median("contact_p95_cm"), median("pen_mm", True), median("tilt_p95_deg"), median("head_mm"),
-            median("hand_mm"))
+    return (name, f"{len(ok)}/{len(rows)}", str(passed), str(broken), median("touch_pct"), median("skid_cm_s", True),
+            median("pen_mm", True), median("tilt_p95_deg"), median("hover_pct"), median("pelvis_mm"),
+            median("head_mm"), median("hand_mm"))
 
 
 if __name__ == "__main__":
