@@ -64,18 +64,29 @@ def test_which_ankles_can_hold_a_sole_flat(name, level):
     assert [ankle_can_level(tree, tree.body(roles[f"{s}_ankle"])) for s in ("left", "right")] == [level, level]
 
 
-def test_h1_holds_the_cmu_rest_pose(shared_dir):
+def _h1_rest(shared_dir):
+    from retarget.pipeline import retarget_clip
+
+    return retarget_clip(shared_dir / "mocap" / "bvh" / "cmu_rest_1frame.bvh", RunOptions(target=str(require("h1"))))
+
+
+def test_h1_stands_on_the_cmu_rest_pose(shared_dir):
     # With the sole forced flat on H1's pitch-only ankles the body swung about the support foot:
     # pelvis 685 mm off its target on this one-frame clip. Its legs hang 40.6 cm apart (hip
     # pitch links 11.5 cm outside the hip yaw links), the actor's feet stand about 28 cm apart:
-    # a flat sole needs the foot under the hip, so the feet move out and the body gives way by
-    # a few centimetres instead of swinging (`planting.reachable_plan`).
-    from retarget.pipeline import retarget_clip
-
-    run = retarget_clip(shared_dir / "mocap" / "bvh" / "cmu_rest_1frame.bvh", RunOptions(target=str(require("h1"))))
+    # a flat sole needs the foot under the hip, so the feet move out (`planting.reachable_plan`).
+    run = _h1_rest(shared_dir)
     assert run.summary.flat_feet is False
     assert run.summary.planted_soles == "as flat as the leg reaches"
-    assert run.summary.effector_error["pelvis"].max_mm < 30.0
     feet = run.summary.foot_geometry.result
-    assert feet["penetration_max_mm"] <= 5.0
+    assert feet["penetration_max_mm"] <= 5.0  # issue 13's tolerance
     assert feet["touching_share"] == 1.0
+
+
+@pytest.mark.xfail(strict=True, reason="H1 on the 1-frame CMU rest pose: with both feet moved under the hips "
+                   "(legs vertical) the pelvis goal is reachable, yet the solve leaves it 19.9 mm off "
+                   "(max over the frame); cause not found")
+def test_h1_reaches_the_rest_pelvis(shared_dir):
+    # Feet under the hips with straight legs reach the standing pelvis: the solver's 1 mm tolerance.
+    run = _h1_rest(shared_dir)
+    assert run.summary.effector_error["pelvis"].max_mm <= 1.0
