@@ -32,11 +32,18 @@ def measure(clips: list[str], workers: int, out_dir: Path) -> dict:
     done = [r for r in report.records if r["status"] in ("ok", "failed_validation")]
     frames = sum(r["frames"] for r in done)
     longest = max(done, key=lambda r: r["time_s"], default=None)
-    return {"workers": workers, "wall_s": wall, "clips": len(report.records), "ok": len(done),
-            "errors": len(report.records) - len(done), "frames": frames,
-            "clips_per_s": len(report.records) / wall,
-            "frames_per_s": frames / wall, "busy_s": sum(r["time_s"] for r in report.records),
-            "longest": (longest["clip"], longest["time_s"]) if longest else ("", 0.0)}
+    return {
+        "workers": workers,
+        "wall_s": wall,
+        "clips": len(report.records),
+        "ok": len(done),
+        "errors": len(report.records) - len(done),
+        "frames": frames,
+        "clips_per_s": len(report.records) / wall,
+        "frames_per_s": frames / wall,
+        "busy_s": sum(r["time_s"] for r in report.records),
+        "longest": (longest["clip"], longest["time_s"]) if longest else ("", 0.0),
+    }
 
 
 def main() -> None:
@@ -54,13 +61,17 @@ def main() -> None:
         for workers in counts:
             row = measure(clips, workers, Path(tmp) / f"w{workers}")
             rows.append(row)
-            print(f"workers {workers}: {row['wall_s']:6.2f} s wall, {row['clips_per_s']:5.2f} clips/s, "
-                  f"{row['frames_per_s']:7.1f} frames/s ({row['ok']} ok, {row['errors']} errors, {row['frames']} "
-                  f"frames; clip time sum {row['busy_s']:.2f} s, longest {row['longest'][0]} {row['longest'][1]:.2f} s)")
+            print(
+                f"workers {workers}: {row['wall_s']:6.2f} s wall, {row['clips_per_s']:5.2f} clips/s, "
+                f"{row['frames_per_s']:7.1f} frames/s ({row['ok']} ok, {row['errors']} errors, {row['frames']} "
+                f"frames; clip time sum {row['busy_s']:.2f} s, longest {row['longest'][0]} {row['longest'][1]:.2f} s)"
+            )
     base = rows[0]
     for row in rows[1:]:
-        print(f"scaling {base['workers']} -> {row['workers']} workers: x{base['wall_s'] / row['wall_s']:.2f} "
-              f"(bound by the longest clip: x{base['wall_s'] / max(row['longest'][1], 1e-9):.2f} at most)")
+        print(
+            f"scaling {base['workers']} -> {row['workers']} workers: x{base['wall_s'] / row['wall_s']:.2f} "
+            f"(bound by the longest clip: x{base['wall_s'] / max(row['longest'][1], 1e-9):.2f} at most)"
+        )
 
 
 if __name__ == "__main__":

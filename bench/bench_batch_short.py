@@ -121,7 +121,9 @@ def cut_pieces(out: Path, min_clips: int) -> list[str]:
                 if start + n > len(lines):
                     break
                 piece = out / f"{path.stem}_{len(pieces):04d}.bvh"
-                piece.write_text(head + f"Frames: {n}\nFrame Time: {dt:.8f}\n" + "\n".join(lines[start:start + n]) + "\n")
+                piece.write_text(
+                    head + f"Frames: {n}\nFrame Time: {dt:.8f}\n" + "\n".join(lines[start : start + n]) + "\n"
+                )
                 pieces.append(str(piece))
                 start += n
         if len(pieces) >= min_clips:
@@ -133,8 +135,9 @@ def checkout(ref: str) -> Path:
     """`git archive ref` unpacked in a folder of the temp dir named by its commit, with the CLI
     package under its installed name. The folder is kept, so that numba's cache (beside the
     sources) spares a second run of the same ref the half minute of compiling."""
-    sha = subprocess.run(["git", "-C", str(REPO), "rev-parse", ref], check=True, capture_output=True,
-                         text=True).stdout.strip()
+    sha = subprocess.run(
+        ["git", "-C", str(REPO), "rev-parse", ref], check=True, capture_output=True, text=True
+    ).stdout.strip()
     into = Path(tempfile.gettempdir()) / f"retarget-bench-{sha[:12]}"
     if (into / "retarget_cli").exists():
         return into
@@ -151,14 +154,32 @@ def env_for(root: Path) -> dict:
 
 def warm_up(root: Path, piece: str, out: Path) -> None:
     """One `retarget run` of a piece: numba compiles (or loads) the kernels before any timing."""
-    cmd = [sys.executable, "-c", "import sys; from retarget_cli.main import main; sys.exit(main())", "run", piece,
-           "-o", str(out)]
+    cmd = [
+        sys.executable,
+        "-c",
+        "import sys; from retarget_cli.main import main; sys.exit(main())",
+        "run",
+        piece,
+        "-o",
+        str(out),
+    ]
     subprocess.run(cmd, capture_output=True, env=env_for(root), cwd=root, check=True)
 
 
 def run_batch_cli(root: Path, pieces_dir: Path, out: Path, workers: int) -> dict:
-    cmd = [sys.executable, "-c", "import sys; from retarget_cli.main import main; sys.exit(main())", "batch",
-           str(pieces_dir), "-o", str(out), "--force", "--workers", str(workers), "--json"]
+    cmd = [
+        sys.executable,
+        "-c",
+        "import sys; from retarget_cli.main import main; sys.exit(main())",
+        "batch",
+        str(pieces_dir),
+        "-o",
+        str(out),
+        "--force",
+        "--workers",
+        str(workers),
+        "--json",
+    ]
     started = time.perf_counter()
     done = subprocess.run(cmd, capture_output=True, text=True, env=env_for(root), cwd=root)
     wall = time.perf_counter() - started
@@ -167,8 +188,14 @@ def run_batch_cli(root: Path, pieces_dir: Path, out: Path, workers: int) -> dict
     records = json.loads(done.stdout)["clips"]
     ok = [r for r in records if r.get("status") in ("ok", "failed_validation")]
     frames = sum(r.get("frames", 0) for r in ok)
-    return {"wall_s": wall, "clips": len(records), "ok": len(ok), "frames": frames,
-            "frames_per_s": frames / wall, "clips_per_s": len(records) / wall}
+    return {
+        "wall_s": wall,
+        "clips": len(records),
+        "ok": len(ok),
+        "frames": frames,
+        "frames_per_s": frames / wall,
+        "clips_per_s": len(records) / wall,
+    }
 
 
 def probe(root: Path, pieces: list[str], out: Path) -> dict:
@@ -178,8 +205,13 @@ def probe(root: Path, pieces: list[str], out: Path) -> dict:
         subprocess.run([sys.executable, "-c", "pass"], check=True)
         spawn.append(time.perf_counter() - t)
     out.mkdir(parents=True)
-    done = subprocess.run([sys.executable, "-c", PROBE, json.dumps(pieces), str(out)], capture_output=True, text=True,
-                          env=env_for(root), cwd=root)
+    done = subprocess.run(
+        [sys.executable, "-c", PROBE, json.dumps(pieces), str(out)],
+        capture_output=True,
+        text=True,
+        env=env_for(root),
+        cwd=root,
+    )
     if done.returncode != 0:
         raise SystemExit(f"probe failed: {done.stderr[-2000:]}")
     result = json.loads(done.stdout.strip().splitlines()[-1])
@@ -207,8 +239,10 @@ def main() -> None:
         pieces_dir.mkdir()
         pieces = cut_pieces(pieces_dir, args.min_clips)
         frames = sum(int(Path(p).read_text().split("Frames:")[1].split()[0]) for p in pieces)
-        print(f"{len(pieces)} pieces of {PIECE_S[0]:g}-{PIECE_S[1]:g} s ({frames} frames) from {SHARED_BVH}; "
-              f"{os.cpu_count()} cores")
+        print(
+            f"{len(pieces)} pieces of {PIECE_S[0]:g}-{PIECE_S[1]:g} s ({frames} frames) from {SHARED_BVH}; "
+            f"{os.cpu_count()} cores"
+        )
         roots = {"this": REPO}
         if args.baseline_ref:
             roots[args.baseline_ref] = checkout(args.baseline_ref)
@@ -218,25 +252,46 @@ def main() -> None:
         batch = {name: {} for name in names}
         for workers in (int(w) for w in args.workers.split(",")):
             for name in names:  # interleaved, so a drift of the machine hits both columns
-                batch[name][workers] = run_batch_cli(roots[name], pieces_dir, tmp / f"out-{len(batch[name])}-{workers}",
-                                                     workers)
+                batch[name][workers] = run_batch_cli(
+                    roots[name], pieces_dir, tmp / f"out-{len(batch[name])}-{workers}", workers
+                )
         probes = {name: probe(roots[name], pieces, tmp / f"probe-{i}") for i, name in enumerate(names)}
         header = f"{'':34s}" + "".join(f"{name:>14s}" for name in names)
         print(header)
         for workers in batch[names[0]]:
             for key, unit in (("frames_per_s", "frames/s"), ("clips_per_s", "clips/s"), ("wall_s", "wall s")):
-                print(f"batch {workers} worker(s) {unit:<16s}" + "".join(f"{batch[n][workers][key]:14.2f}" for n in names))
+                print(
+                    f"batch {workers} worker(s) {unit:<16s}" + "".join(f"{batch[n][workers][key]:14.2f}" for n in names)
+                )
         print("per-clip overhead (median ms per clip; one-offs per worker in brackets)")
-        rows = [("worker spawn (interpreter) [once]", lambda p: 1000 * p["spawn_s"]),
-                ("imports (retarget.batch.job) [once]", lambda p: 1000 * p["import_s"]),
-                ("numba cache load (first clip) [once]", lambda p: 1000 * p["first_extra_s"])]
+        rows = [
+            ("worker spawn (interpreter) [once]", lambda p: 1000 * p["spawn_s"]),
+            ("imports (retarget.batch.job) [once]", lambda p: 1000 * p["import_s"]),
+            ("numba cache load (first clip) [once]", lambda p: 1000 * p["first_extra_s"]),
+        ]
         for step in ("read", "compile", "maps", "solve", "write"):
             rows.append((f"{step}", lambda p, s=step: 1000 * median([r.get(s, 0.0) for r in p["rows"]])))
-        rows.append(("rest of process_clip", lambda p: 1000 * median(
-            [r["total"] - sum(r.get(s, 0.0) for s in ("read", "compile", "maps", "solve", "write")) for r in p["rows"]])))
+        rows.append(
+            (
+                "rest of process_clip",
+                lambda p: (
+                    1000
+                    * median(
+                        [
+                            r["total"] - sum(r.get(s, 0.0) for s in ("read", "compile", "maps", "solve", "write"))
+                            for r in p["rows"]
+                        ]
+                    )
+                ),
+            )
+        )
         rows.append(("whole clip", lambda p: 1000 * median([r["total"] for r in p["rows"]])))
-        rows.append(("in-process frames/s (sum)", lambda p: sum(r["frames"] for r in p["rows"])
-                     / sum(r["total"] for r in p["rows"])))
+        rows.append(
+            (
+                "in-process frames/s (sum)",
+                lambda p: sum(r["frames"] for r in p["rows"]) / sum(r["total"] for r in p["rows"]),
+            )
+        )
         for label, value in rows:
             print(f"{label:<34s}" + "".join(f"{value(probes[n]):14.1f}" for n in names))
 

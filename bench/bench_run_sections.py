@@ -63,8 +63,9 @@ print(json.dumps({"import": c1 - c0, "warm_up": c2 - c1, "frames": int(out.resul
 
 
 def probe(root: Path, clip: str, repeat: int) -> dict:
-    done = subprocess.run([sys.executable, "-c", PROBE, clip, str(repeat)], capture_output=True, text=True,
-                          env=env_for(root), cwd=root)
+    done = subprocess.run(
+        [sys.executable, "-c", PROBE, clip, str(repeat)], capture_output=True, text=True, env=env_for(root), cwd=root
+    )
     if done.returncode != 0:
         raise SystemExit(f"probe failed in {root}: {done.stderr[-2000:]}")
     return json.loads(done.stdout.strip().splitlines()[-1])
@@ -85,13 +86,18 @@ def main() -> None:
     frames = results[names[0]]["frames"]
     print(f"{args.clip or 'bundled sample'}: {frames} frames; CPU seconds, median of {args.repeat} runs")
     print(f"{'':34s}" + "".join(f"{n:>12s}" for n in names) + ("   ratio" if len(names) == 2 else ""))
-    labels = sorted({k for r in results.values() for run in r["runs"] for k in run if k != "total"},
-                    key=lambda k: -median([run.get(k, 0.0) for run in results[names[-1]]["runs"]]))
-    rows = [("imports (retarget.pipeline)", {n: results[n]["import"] for n in names}),
-            ("solver warm-up (cache load)", {n: results[n]["warm_up"] for n in names}),
-            ("retarget_clip (whole)", {n: median([run["total"] for run in results[n]["runs"]]) for n in names})]
-    rows += [(label, {n: median([run.get(label, 0.0) for run in results[n]["runs"]]) for n in names})
-             for label in labels]
+    labels = sorted(
+        {k for r in results.values() for run in r["runs"] for k in run if k != "total"},
+        key=lambda k: -median([run.get(k, 0.0) for run in results[names[-1]]["runs"]]),
+    )
+    rows = [
+        ("imports (retarget.pipeline)", {n: results[n]["import"] for n in names}),
+        ("solver warm-up (cache load)", {n: results[n]["warm_up"] for n in names}),
+        ("retarget_clip (whole)", {n: median([run["total"] for run in results[n]["runs"]]) for n in names}),
+    ]
+    rows += [
+        (label, {n: median([run.get(label, 0.0) for run in results[n]["runs"]]) for n in names}) for label in labels
+    ]
     for label, values in rows:
         line = f"{label:34s}" + "".join(f"{values[n]:12.3f}" for n in names)
         if len(names) == 2 and values[names[1]] > 0:

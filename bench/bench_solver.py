@@ -65,8 +65,9 @@ def trajectory(tree, frames: int, fps: float, seed: int) -> np.ndarray:
             q[:, adr + 2] = tree.qpos0[adr + 2] - 0.05 + 0.03 * np.sin(2 * np.pi * 0.3 * t)
             yaw = 0.8 * np.sin(2 * np.pi * 0.05 * t)
             tilt = 0.1 * np.sin(2 * np.pi * 0.2 * t)
-            q[:, adr + 3:adr + 7] = Rotation.from_euler("ZYX", np.stack([yaw, tilt, 0.5 * tilt], axis=1)).as_quat(
-                scalar_first=True)
+            q[:, adr + 3 : adr + 7] = Rotation.from_euler("ZYX", np.stack([yaw, tilt, 0.5 * tilt], axis=1)).as_quat(
+                scalar_first=True
+            )
     # Start at the neutral pose and blend into the motion over the first 1.5 s (smoothstep), so
     # that both solvers track from rest instead of jumping to an arbitrary first pose.
     ramp = np.clip(t / 1.5, 0.0, 1.0)
@@ -92,8 +93,14 @@ def neutral_pose(tree) -> np.ndarray:
 
 def stats(name: str, fps: float, err_m: np.ndarray) -> dict:
     mm = err_m * 1e3
-    return {"method": name, "fps": fps, "median": float(np.median(mm)), "p95": float(np.percentile(mm, 95)),
-            "max": float(mm.max()), "under": float(np.mean(np.all(err_m <= TOL_M * (1 + 1e-9), axis=1)))}
+    return {
+        "method": name,
+        "fps": fps,
+        "median": float(np.median(mm)),
+        "p95": float(np.percentile(mm, 95)),
+        "max": float(mm.max()),
+        "under": float(np.mean(np.all(err_m <= TOL_M * (1 + 1e-9), axis=1))),
+    }
 
 
 def run_mink(model_path: Path, q_true: np.ndarray, targets: np.ndarray, max_iters: int, q_start: np.ndarray):
@@ -147,12 +154,15 @@ def main(argv: list[str] | None = None) -> int:
 
     from retarget.ik import Effector, SolverOptions, solve
     from retarget.mjcf import compile_mjcf
+
     import_s = time.perf_counter() - t0
 
     tree = compile_mjcf(args.model)
     model = mujoco.MjModel.from_xml_path(str(args.model))
-    effectors = [Effector(s, tree.body_names[model.site_bodyid[model.site(s).id]], model.site_pos[model.site(s).id])
-                 for s in EFFECTOR_SITES]
+    effectors = [
+        Effector(s, tree.body_names[model.site_bodyid[model.site(s).id]], model.site_pos[model.site(s).id])
+        for s in EFFECTOR_SITES
+    ]
     q_true = trajectory(tree, args.frames, args.fps, args.seed)
     data = mujoco.MjData(model)
     targets = np.zeros((args.frames, len(EFFECTOR_SITES), 3))
@@ -189,23 +199,33 @@ def main(argv: list[str] | None = None) -> int:
     rows = [stats(f"CCD (numba, {args.frames} frames)", ccd_fps, result.error_m)]
     if nm > 0:  # --mink-frames 0: the CCD figures only (mink is in the `bench` extra)
         mink_fps, mink_err, mink_iters = run_mink(args.model, q_true[:nm], targets[:nm], args.mink_iters, q_start)
-        rows += [stats(f"CCD same {nm} frames as mink", ccd_fps, result.error_m[:nm]),
-                 stats(f"mink daqp ({nm} frames, <= {args.mink_iters} it)", mink_fps, mink_err)]
+        rows += [
+            stats(f"CCD same {nm} frames as mink", ccd_fps, result.error_m[:nm]),
+            stats(f"mink daqp ({nm} frames, <= {args.mink_iters} it)", mink_fps, mink_err),
+        ]
     else:
         mink_fps, mink_iters = float("nan"), np.zeros(1)
-    print(f"humanoid {args.model.name}: nq={tree.nq}, {len(EFFECTOR_SITES)} effectors, {args.frames} frames "
-          f"at {args.fps:g} fps, core {core}, NUMBA_NUM_THREADS=1")
-    print(f"import {import_s:.2f} s; first CCD call (compile or cache load) {first_call_s:.2f} s; "
-          f"CCD runs {', '.join(f'{r * 1e3:.1f}' for r in runs)} ms")
-    print(f"CCD iterations/frame mean {result.iterations.mean():.2f} (max {result.iterations.max()}), "
-          f"success {result.success.mean():.3f}, joints outside range: {outside}; "
-          f"mink iterations/frame mean {mink_iters.mean():.2f}")
+    print(
+        f"humanoid {args.model.name}: nq={tree.nq}, {len(EFFECTOR_SITES)} effectors, {args.frames} frames "
+        f"at {args.fps:g} fps, core {core}, NUMBA_NUM_THREADS=1"
+    )
+    print(
+        f"import {import_s:.2f} s; first CCD call (compile or cache load) {first_call_s:.2f} s; "
+        f"CCD runs {', '.join(f'{r * 1e3:.1f}' for r in runs)} ms"
+    )
+    print(
+        f"CCD iterations/frame mean {result.iterations.mean():.2f} (max {result.iterations.max()}), "
+        f"success {result.success.mean():.3f}, joints outside range: {outside}; "
+        f"mink iterations/frame mean {mink_iters.mean():.2f}"
+    )
     header = f"{'method':<40} {'frames/s':>10} {'median mm':>10} {'p95 mm':>9} {'max mm':>9} {'<1mm':>7}"
     print(header)
     print("-" * len(header))
     for r in rows:
-        print(f"{r['method']:<40} {r['fps']:>10.0f} {r['median']:>10.3f} {r['p95']:>9.3f} {r['max']:>9.2f} "
-              f"{r['under']:>7.3f}")
+        print(
+            f"{r['method']:<40} {r['fps']:>10.0f} {r['median']:>10.3f} {r['p95']:>9.3f} {r['max']:>9.2f} "
+            f"{r['under']:>7.3f}"
+        )
     if nm > 0:
         print(f"CCD / mink frames/s: {ccd_fps / mink_fps:.0f}x")
     return 0

@@ -56,8 +56,13 @@ from retarget.validation.targets import ReferenceTasks  # noqa: E402
 from retarget.validation.tracker import WholeBodyTracker  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
-WALKS = ("bandai_walk_6ch.bvh", "lafan_names_metres_momask_template.bvh", "smpl_smpl2bvh_names_momask.bvh",
-         "root_above_pelvis_walkcircle_sst.bvh", "xsens_100style_deg0to360_camdm.bvh")
+WALKS = (
+    "bandai_walk_6ch.bvh",
+    "lafan_names_metres_momask_template.bvh",
+    "smpl_smpl2bvh_names_momask.bvh",
+    "root_above_pelvis_walkcircle_sst.bvh",
+    "xsens_100style_deg0to360_camdm.bvh",
+)
 
 
 def _worst(rows) -> str:
@@ -99,9 +104,11 @@ def reference_feasibility(result, report) -> dict:
     xipos = kp.xpos + np.einsum("fbij,bj->fbi", kp.xmat, model.body_ipos)
     com = np.einsum("fbi,b->fi", xipos, mass) / mass.sum()
     _, acc = smooth_derivatives(np.diff(com, axis=0), result.fps, 0.15, 3)
-    dt2 = result.fps ** 2
-    out = {"com_acc_p95": float(np.percentile(np.linalg.norm(acc[:, :2], axis=1), 95)),
-           "pelvis_acc_result_p95": float(np.percentile(np.abs(np.diff(result.qpos[:, 2], 2)) * dt2, 95))}
+    dt2 = result.fps**2
+    out = {
+        "com_acc_p95": float(np.percentile(np.linalg.norm(acc[:, :2], axis=1), 95)),
+        "pelvis_acc_result_p95": float(np.percentile(np.abs(np.diff(result.qpos[:, 2], 2)) * dt2, 95)),
+    }
     if result.source_pos is not None:
         z = result.source_pos[:, _source_pelvis(result), 2]
         out["pelvis_acc_source_p95"] = float(np.percentile(np.abs(np.diff(z, 2)) * dt2, 95))
@@ -135,10 +142,17 @@ def swing_drag(result) -> tuple[float, float]:
 
 def track(name: str, result) -> dict:
     report, _ = validate_result(result, None, ValidationConfig())
-    row = {"clip": name, "frames": result.num_frames, "duration_s": (result.num_frames - 1) / result.fps,
-           "free": report.rollout.summary, "verdict": report.verdict, "failed": report.failed,
-           "dynamic": report.dynamic.summary, "drag": swing_drag(result),
-           "feasibility": reference_feasibility(result, report)}
+    row = {
+        "clip": name,
+        "frames": result.num_frames,
+        "duration_s": (result.num_frames - 1) / result.fps,
+        "free": report.rollout.summary,
+        "verdict": report.verdict,
+        "failed": report.failed,
+        "dynamic": report.dynamic.summary,
+        "drag": swing_drag(result),
+        "feasibility": reference_feasibility(result, report),
+    }
     if report.rollout.summary["tracked_fraction"] < 0.95:
         assisted, _ = validate_result(result, None, ValidationConfig().with_assist())
         row["assisted"] = assisted.rollout.summary
@@ -174,8 +188,9 @@ def log_steps(result, seconds: float, every: int = 25) -> None:
         mujoco.mj_step1(sim, data)
         i, w = _interp(result.qpos, kp.dq, sim, n * sim.opt.timestep * result.fps, q_ref)
         j = min(i + 1, result.num_frames - 1)
-        step = tracker.control(data, q_ref, qvel[i] * (1 - w) + qvel[j] * w, qacc[i] * (1 - w) + qacc[j] * w,
-                               None, tasks.at(i, w))
+        step = tracker.control(
+            data, q_ref, qvel[i] * (1 - w) + qvel[j] * w, qacc[i] * (1 - w) + qacc[j] * w, None, tasks.at(i, w)
+        )
         if n % every == 0:
             mujoco.mj_differentiatePos(sim, err, 1.0, data.qpos, q_ref)
             mujoco.mju_quat2Mat(up, data.xquat[root])
@@ -183,14 +198,21 @@ def log_steps(result, seconds: float, every: int = 25) -> None:
             mujoco.mju_quat2Mat(up, q_ref[3:7])
             tilt_ref = np.degrees(np.arccos(np.clip(up[8], -1, 1)))
             bodies = prep.body_names
-            touching = sorted({bodies[b] for b in tracker.model.geom_bodyid[data.contact.geom[:data.ncon]].ravel() if b})
+            touching = sorted(
+                {bodies[b] for b in tracker.model.geom_bodyid[data.contact.geom[: data.ncon]].ravel() if b}
+            )
             joints = np.argsort(-np.abs(err[6:]))[:3] + 6
-            sat = [prep.dof_names[k] for k in tracker.act
-                   if step.tau[k] >= prep.torque_hi[k] - 1e-6 or step.tau[k] <= prep.torque_lo[k] + 1e-6]
-            print(f"t {n * sim.opt.timestep:5.2f} s frame {i:4d} qp {'ok' if step.solved else 'FAILED'} "
-                  f"touching {touching} contacts in the QP {len(step.contact_pos)} "
-                  f"root dz {data.xpos[root, 2] - q_ref[2]:+.3f} m tilt {tilt_sim:4.1f}/{tilt_ref:4.1f} deg "
-                  f"worst {[(prep.dof_names[k], round(float(err[k]), 2)) for k in joints]} saturated {sat}")
+            sat = [
+                prep.dof_names[k]
+                for k in tracker.act
+                if step.tau[k] >= prep.torque_hi[k] - 1e-6 or step.tau[k] <= prep.torque_lo[k] + 1e-6
+            ]
+            print(
+                f"t {n * sim.opt.timestep:5.2f} s frame {i:4d} qp {'ok' if step.solved else 'FAILED'} "
+                f"touching {touching} contacts in the QP {len(step.contact_pos)} "
+                f"root dz {data.xpos[root, 2] - q_ref[2]:+.3f} m tilt {tilt_sim:4.1f}/{tilt_ref:4.1f} deg "
+                f"worst {[(prep.dof_names[k], round(float(err[k]), 2)) for k in joints]} saturated {sat}"
+            )
         mujoco.mj_step2(sim, data)
 
 
@@ -225,41 +247,63 @@ def main() -> None:
                 continue
             rows.append(track(name, result))
 
-    print("\n| clip | frames | s | tracked, no help | fall (frame, check) | joint err rad | root err m "
-          "| peak torque ratio | with help: tracked | help median / peak m g | most help at frames (peak m g) "
-          "| us/step (MuJoCo + QP build + solve) | x real time |")
+    print(
+        "\n| clip | frames | s | tracked, no help | fall (frame, check) | joint err rad | root err m "
+        "| peak torque ratio | with help: tracked | help median / peak m g | most help at frames (peak m g) "
+        "| us/step (MuJoCo + QP build + solve) | x real time |"
+    )
     print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         f = r["free"]
         fall = f"{f['fall_frame']}, {f['fall_check']}" if f["fell"] else "none"
         a = r.get("assisted")
-        helped = (f"{a['tracked_fraction']:.1%} | {a['assist_force_median']:.3f} / {a['assist_force_peak']:.2f} | "
-                  f"{_worst(a['assist_worst'])}") if a else "- | - | -"
-        cost = (f"{f['us_per_step']:.0f} ({f['us_per_step_mujoco']:.0f} + {f['us_per_step_qp_build']:.0f} + "
-                f"{f['us_per_step_qp_solve']:.0f})")
-        print(f"| {r['clip']} | {r['frames']} | {r['duration_s']:.1f} | {f['tracked_fraction']:.1%} | {fall} "
-              f"| {f['joint_error_mean_rad']:.3f} | {f['root_error_mean_m']:.3f} | {f['peak_torque_ratio']:.2f} "
-              f"| {helped} | {cost} | {f['real_time_factor']:.2f} |")
+        helped = (
+            (
+                f"{a['tracked_fraction']:.1%} | {a['assist_force_median']:.3f} / {a['assist_force_peak']:.2f} | "
+                f"{_worst(a['assist_worst'])}"
+            )
+            if a
+            else "- | - | -"
+        )
+        cost = (
+            f"{f['us_per_step']:.0f} ({f['us_per_step_mujoco']:.0f} + {f['us_per_step_qp_build']:.0f} + "
+            f"{f['us_per_step_qp_solve']:.0f})"
+        )
+        print(
+            f"| {r['clip']} | {r['frames']} | {r['duration_s']:.1f} | {f['tracked_fraction']:.1%} | {fall} "
+            f"| {f['joint_error_mean_rad']:.3f} | {f['root_error_mean_m']:.3f} | {f['peak_torque_ratio']:.2f} "
+            f"| {helped} | {cost} | {f['real_time_factor']:.2f} |"
+        )
     print("\nwhat the reference asks (dynamic check; swing feet on the floor):")
-    print("| clip | root residual median / p95 m g | frames over a torque limit | worst joint (x limit) "
-          f"| swing foot-frames within {SKIM_M * 1e3:g} mm of the floor | their sliding speed median m/s |")
+    print(
+        "| clip | root residual median / p95 m g | frames over a torque limit | worst joint (x limit) "
+        f"| swing foot-frames within {SKIM_M * 1e3:g} mm of the floor | their sliding speed median m/s |"
+    )
     print("|---|---|---|---|---|---|")
     for r in rows:
         d = r["dynamic"]
         share, speed = r["drag"]
-        print(f"| {r['clip']} | {d['residual_force_median']:.3f} / {d['residual_force_p95']:.2f} "
-              f"| {d['torque_over_fraction']:.1%} | {d['worst_joint']} ({d['worst_joint_ratio']:.1f}) "
-              f"| {share:.0%} | {speed:.2f} |")
-    print(f"\ncan it be tracked (centre of mass acceleration against mu g = {FRICTION * 9.81:.1f} m/s^2; pelvis "
-          "jitter; imbalance on one foot):")
-    print("| clip | CoM horizontal acc p95 m/s^2 | pelvis vertical acc p95 source -> result m/s^2 "
-          "| one-foot frames: median root residual torque m g h |")
+        print(
+            f"| {r['clip']} | {d['residual_force_median']:.3f} / {d['residual_force_p95']:.2f} "
+            f"| {d['torque_over_fraction']:.1%} | {d['worst_joint']} ({d['worst_joint_ratio']:.1f}) "
+            f"| {share:.0%} | {speed:.2f} |"
+        )
+    print(
+        f"\ncan it be tracked (centre of mass acceleration against mu g = {FRICTION * 9.81:.1f} m/s^2; pelvis "
+        "jitter; imbalance on one foot):"
+    )
+    print(
+        "| clip | CoM horizontal acc p95 m/s^2 | pelvis vertical acc p95 source -> result m/s^2 "
+        "| one-foot frames: median root residual torque m g h |"
+    )
     print("|---|---|---|---|")
     for r in rows:
         q = r["feasibility"]
         src = f"{q['pelvis_acc_source_p95']:.1f}" if "pelvis_acc_source_p95" in q else "-"
-        print(f"| {r['clip']} | {q['com_acc_p95']:.1f} | {src} -> {q['pelvis_acc_result_p95']:.1f} "
-              f"| {q['single_stance_torque_median']:.3f} |")
+        print(
+            f"| {r['clip']} | {q['com_acc_p95']:.1f} | {src} -> {q['pelvis_acc_result_p95']:.1f} "
+            f"| {q['single_stance_torque_median']:.3f} |"
+        )
     for name, why in skipped:
         print(f"skipped {name}: {why}")
 
@@ -268,12 +312,18 @@ def main() -> None:
     longest = max(runs, key=lambda s: s["steps"])
     bare = bare_step_us(str(REPO / "skeletons" / "humanoid.xml"))
     print(f"\nper physics step ({longest['steps']} steps of {longest['timestep_s'] * 1e3:g} ms, bundled humanoid):")
-    for label, key in (("MuJoCo mj_step1 + mj_step2", "us_per_step_mujoco"), ("QP build", "us_per_step_qp_build"),
-                       ("QP solve (daqp)", "us_per_step_qp_solve"), ("whole control loop", "us_per_step")):
+    for label, key in (
+        ("MuJoCo mj_step1 + mj_step2", "us_per_step_mujoco"),
+        ("QP build", "us_per_step_qp_build"),
+        ("QP solve (daqp)", "us_per_step_qp_solve"),
+        ("whole control loop", "us_per_step"),
+    ):
         print(f"  {label:28} {longest[key]:7.1f} us")
     print(f"  {'bare mj_step loop':28} {bare:7.1f} us")
-    print(f"  real time: {longest['timestep_s'] * 1e6:.0f} us of simulated time per step -> "
-          f"{longest['real_time_factor']:.2f}x real time")
+    print(
+        f"  real time: {longest['timestep_s'] * 1e6:.0f} us of simulated time per step -> "
+        f"{longest['real_time_factor']:.2f}x real time"
+    )
 
 
 if __name__ == "__main__":

@@ -22,8 +22,12 @@ REPO = Path(__file__).resolve().parents[1]
 CLIPS = REPO.parent / "shared" / "mocap" / "bvh"
 TARGETS = ("humanoid.xml", "mujoco_humanoid.xml")
 #: Issue 13's tolerances: figure, limit, label.
-TOLERANCES = (("skid_mean_cm_s", 1.0, "skid mean > 1 cm/s"), ("drag_share", 0.005, "drag > 0.5%"),
-              ("contact_skid_p95_cm", 2.0, "skid/contact p95 > 2 cm"), ("penetration_max_mm", 5.0, "penetration > 5 mm"))
+TOLERANCES = (
+    ("skid_mean_cm_s", 1.0, "skid mean > 1 cm/s"),
+    ("drag_share", 0.005, "drag > 0.5%"),
+    ("contact_skid_p95_cm", 2.0, "skid/contact p95 > 2 cm"),
+    ("penetration_max_mm", 5.0, "penetration > 5 mm"),
+)
 
 
 def misses(result: dict, hover: dict) -> list[str]:
@@ -42,8 +46,10 @@ def main(filters: list[str]) -> None:
     if not CLIPS.is_dir():
         print(f"{CLIPS} not found: nothing to measure")
         return
-    print("| clip | target | frames | touching | skid mean cm/s | skid p95 cm/s | drag | skid/contact median cm "
-          "| skid/contact p95 cm | penetration mm | tilt p95 deg | hover>1cm | hinge jumps (source still) | misses |")
+    print(
+        "| clip | target | frames | touching | skid mean cm/s | skid p95 cm/s | drag | skid/contact median cm "
+        "| skid/contact p95 cm | penetration mm | tilt p95 deg | hover>1cm | hinge jumps (source still) | misses |"
+    )
     print("|" + "---|" * 15)
     for clip in sorted(CLIPS.glob("*.bvh")):
         if filters and not any(f in clip.name for f in filters):
@@ -58,16 +64,24 @@ def main(filters: list[str]) -> None:
             g = summary.foot_geometry
             r, s, hover = g.result, g.source, g.hover_over_1cm
             jumps = summary.hinge_jumps
-            cells = [pair(r, s, "touching_share", ".1%"), pair(r, s, "skid_mean_cm_s", ".2f"),
-                     pair(r, s, "skid_p95_cm_s", ".2f"), pair(r, s, "drag_share", ".2%"),
-                     pair(r, s, "contact_skid_median_cm", ".2f"), pair(r, s, "contact_skid_p95_cm", ".2f"),
-                     pair(r, s, "penetration_max_mm", ".1f"), pair(r, s, "tilt_p95_deg", ".1f"),
-                     f"{hover['share']:.1%}", f"{jumps.count} ({jumps.source_still})",
-                     "; ".join(misses(r, hover)) or "-"]
-            print(f"| {clip.stem} | {Path(target).stem} | {summary.frames} | " + " | ".join(cells) + " |",
-                  flush=True)
-            print(f"<!-- {clip.stem} {target}: {time.perf_counter() - started:.1f} s; worst "
-                  f"{r['worst_frames'][:3]} -->", flush=True)
+            cells = [
+                pair(r, s, "touching_share", ".1%"),
+                pair(r, s, "skid_mean_cm_s", ".2f"),
+                pair(r, s, "skid_p95_cm_s", ".2f"),
+                pair(r, s, "drag_share", ".2%"),
+                pair(r, s, "contact_skid_median_cm", ".2f"),
+                pair(r, s, "contact_skid_p95_cm", ".2f"),
+                pair(r, s, "penetration_max_mm", ".1f"),
+                pair(r, s, "tilt_p95_deg", ".1f"),
+                f"{hover['share']:.1%}",
+                f"{jumps.count} ({jumps.source_still})",
+                "; ".join(misses(r, hover)) or "-",
+            ]
+            print(f"| {clip.stem} | {Path(target).stem} | {summary.frames} | " + " | ".join(cells) + " |", flush=True)
+            print(
+                f"<!-- {clip.stem} {target}: {time.perf_counter() - started:.1f} s; worst {r['worst_frames'][:3]} -->",
+                flush=True,
+            )
 
 
 if __name__ == "__main__":

@@ -56,11 +56,8 @@ FLOAT_M = 0.01
 
 
 def cut(motion: Motion, frames: int) -> Motion:
-    if motion.num_frames <= frames:
-        return motion
-    lt = None if motion.local_translations is None else motion.local_translations[:frames]
-    return Motion(skeleton=motion.skeleton, fps=motion.fps, root_translation=motion.root_translation[:frames],
-                  local_rotations=motion.local_rotations[:frames], local_translations=lt)
+    """The clip's first `frames` frames."""
+    return motion.frames(slice(0, frames))
 
 
 def run_one(clip_path: Path, model_path: Path, frames: int, rollout: bool, flat_feet: bool = True) -> dict:
@@ -72,11 +69,14 @@ def run_one(clip_path: Path, model_path: Path, frames: int, rollout: bool, flat_
     model, prep = prepare_target(model_path)
     import hashlib
 
-    tree = KinematicTree.from_model(model, str(model_path.resolve()), hashlib.sha256(model_path.read_bytes()).hexdigest())
+    tree = KinematicTree.from_model(
+        model, str(model_path.resolve()), hashlib.sha256(model_path.read_bytes()).hexdigest()
+    )
     target_map = load_target_map(tree, None, model)
     started = time.perf_counter()
-    out = retarget_motion(cut(clip.motion, frames), source_map, tree, target_map, model,
-                          RunOptions(flat_feet=flat_feet), str(clip_path))
+    out = retarget_motion(
+        cut(clip.motion, frames), source_map, tree, target_map, model, RunOptions(flat_feet=flat_feet), str(clip_path)
+    )
     seconds = time.perf_counter() - started
     result = out.result
     info = {**result.info, "target_prep": prep.describe()}
@@ -88,19 +88,28 @@ def run_one(clip_path: Path, model_path: Path, frames: int, rollout: bool, flat_
     errors = summary["effector_error"]
     geometry = summary["foot_geometry"]
     feet = geometry["result"]
-    clearance = measure_feet(model, qpos, result.fps, feet=tuple(
-        tree.body(name) for name in result.info["foot_bodies"])).clearance_m
-    row = {"status": "ok", "frames": result.num_frames, "seconds": seconds,
-           "nan": bool(np.isnan(qpos).any()),
-           "limits": int(np.sum(joint_limit_excess(tree, qpos) > 1e-6)),
-           "pelvis_mm": errors.get("pelvis", {}).get("median_mm"),
-           "head_mm": errors.get("head", {}).get("median_mm"),
-           "hand_mm": max((errors[h]["median_mm"] for h in ("left_hand", "right_hand") if h in errors), default=None),
-           "touch_pct": feet["touching_share"] * 100, "skid_cm_s": feet["skid_mean_cm_s"],
-           "skid_p95_cm_s": feet["skid_p95_cm_s"], "pen_mm": feet["penetration_max_mm"],
-           "tilt_deg": feet["tilt_median_deg"], "tilt_p95_deg": feet["tilt_p95_deg"],
-           "float_pct": float(np.mean(~(clearance <= FLOAT_M).any(axis=1)) * 100),
-           "hover_pct": geometry["hover_over_1cm"]["share"] * 100, "flat_feet": out.summary.flat_feet}
+    clearance = measure_feet(
+        model, qpos, result.fps, feet=tuple(tree.body(name) for name in result.info["foot_bodies"])
+    ).clearance_m
+    row = {
+        "status": "ok",
+        "frames": result.num_frames,
+        "seconds": seconds,
+        "nan": bool(np.isnan(qpos).any()),
+        "limits": int(np.sum(joint_limit_excess(tree, qpos) > 1e-6)),
+        "pelvis_mm": errors.get("pelvis", {}).get("median_mm"),
+        "head_mm": errors.get("head", {}).get("median_mm"),
+        "hand_mm": max((errors[h]["median_mm"] for h in ("left_hand", "right_hand") if h in errors), default=None),
+        "touch_pct": feet["touching_share"] * 100,
+        "skid_cm_s": feet["skid_mean_cm_s"],
+        "skid_p95_cm_s": feet["skid_p95_cm_s"],
+        "pen_mm": feet["penetration_max_mm"],
+        "tilt_deg": feet["tilt_median_deg"],
+        "tilt_p95_deg": feet["tilt_p95_deg"],
+        "float_pct": float(np.mean(~(clearance <= FLOAT_M).any(axis=1)) * 100),
+        "hover_pct": geometry["hover_over_1cm"]["share"] * 100,
+        "flat_feet": out.summary.flat_feet,
+    }
     from retarget.validation import load_config, validate_result
 
     config = load_config(None)
@@ -129,8 +138,26 @@ def main() -> None:
     clips = list({c.name: c for c in reversed(clips) if c.exists()}.values())[::-1]
     if args.clips:
         clips = [c for c in clips if any(part in c.name for part in args.clips.split(","))]
-    header = ("model", "clip", "frames", "s", "touch %", "skid cm/s", "skid p95", "pen mm", "tilt deg", "tilt p95",
-              "float %", "hover %", "pelvis mm", "head mm", "hand mm", "limits", "nan", "validate")
+    header = (
+        "model",
+        "clip",
+        "frames",
+        "s",
+        "touch %",
+        "skid cm/s",
+        "skid p95",
+        "pen mm",
+        "tilt deg",
+        "tilt p95",
+        "float %",
+        "hover %",
+        "pelvis mm",
+        "head mm",
+        "hand mm",
+        "limits",
+        "nan",
+        "validate",
+    )
     if args.markdown:
         shown = MODEL_HEADER if args.per_model else header
         print("| " + " | ".join(shown) + " |")
@@ -151,11 +178,26 @@ def main() -> None:
                 cells = (name, clip.stem, *[""] * (len(header) - 3), row["status"])
             else:
                 fmt = lambda v: "-" if v is None else f"{v:.1f}"  # noqa: E731
-                cells = (name, clip.stem, str(row["frames"]), f"{row['seconds']:.0f}", fmt(row["touch_pct"]),
-                         f"{row['skid_cm_s']:.2f}", f"{row['skid_p95_cm_s']:.1f}", fmt(row["pen_mm"]),
-                         fmt(row["tilt_deg"]), fmt(row["tilt_p95_deg"]), fmt(row["float_pct"]), fmt(row["hover_pct"]),
-                         fmt(row["pelvis_mm"]), fmt(row["head_mm"]), fmt(row["hand_mm"]), str(row["limits"]),
-                         "NaN" if row["nan"] else "ok", row["validate"])
+                cells = (
+                    name,
+                    clip.stem,
+                    str(row["frames"]),
+                    f"{row['seconds']:.0f}",
+                    fmt(row["touch_pct"]),
+                    f"{row['skid_cm_s']:.2f}",
+                    f"{row['skid_p95_cm_s']:.1f}",
+                    fmt(row["pen_mm"]),
+                    fmt(row["tilt_deg"]),
+                    fmt(row["tilt_p95_deg"]),
+                    fmt(row["float_pct"]),
+                    fmt(row["hover_pct"]),
+                    fmt(row["pelvis_mm"]),
+                    fmt(row["head_mm"]),
+                    fmt(row["hand_mm"]),
+                    str(row["limits"]),
+                    "NaN" if row["nan"] else "ok",
+                    row["validate"],
+                )
             rows.append(row)
             if args.per_model:
                 print("  ".join(cells), file=sys.stderr, flush=True)
@@ -166,8 +208,20 @@ def main() -> None:
             print(("| " + " | ".join(cells) + " |") if args.markdown else "  ".join(cells), flush=True)
 
 
-MODEL_HEADER = ("model", "clips", "validate pass", "NaN / limit runs", "touch %", "skid cm/s", "pen mm", "tilt p95 deg",
-                "hover %", "pelvis mm", "head mm", "hand mm")
+MODEL_HEADER = (
+    "model",
+    "clips",
+    "validate pass",
+    "NaN / limit runs",
+    "touch %",
+    "skid cm/s",
+    "pen mm",
+    "tilt p95 deg",
+    "hover %",
+    "pelvis mm",
+    "head mm",
+    "hand mm",
+)
 
 
 def model_row(name: str, rows: list[dict]) -> tuple[str, ...]:
@@ -183,9 +237,20 @@ def model_row(name: str, rows: list[dict]) -> tuple[str, ...]:
         text = f"{np.median(values):.1f}"
         return f"{text} ({max(values):.1f})" if worst else text
 
-    return (name, f"{len(ok)}/{len(rows)}", str(passed), str(broken), median("touch_pct"), median("skid_cm_s", True),
-            median("pen_mm", True), median("tilt_p95_deg"), median("hover_pct"), median("pelvis_mm"),
-            median("head_mm"), median("hand_mm"))
+    return (
+        name,
+        f"{len(ok)}/{len(rows)}",
+        str(passed),
+        str(broken),
+        median("touch_pct"),
+        median("skid_cm_s", True),
+        median("pen_mm", True),
+        median("tilt_p95_deg"),
+        median("hover_pct"),
+        median("pelvis_mm"),
+        median("head_mm"),
+        median("hand_mm"),
+    )
 
 
 if __name__ == "__main__":

@@ -39,28 +39,38 @@ def write_png(path: Path, image: np.ndarray) -> None:
     def chunk(kind: bytes, data: bytes) -> bytes:
         return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF)
 
-    path.write_bytes(b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", width, height, 8, 2, 0, 0, 0))
-                     + chunk(b"IDAT", zlib.compress(raw, 6)) + chunk(b"IEND", b""))
+    path.write_bytes(
+        b"\x89PNG\r\n\x1a\n"
+        + chunk(b"IHDR", struct.pack(">IIBBBBB", width, height, 8, 2, 0, 0, 0))
+        + chunk(b"IDAT", zlib.compress(raw, 6))
+        + chunk(b"IEND", b"")
+    )
 
 
 def add_stick(scene: mujoco.MjvScene, a: np.ndarray, b: np.ndarray, radius: float, rgba) -> None:
     if scene.ngeom >= scene.maxgeom:
         return
     geom = scene.geoms[scene.ngeom]
-    mujoco.mjv_initGeom(geom, mujoco.mjtGeom.mjGEOM_CAPSULE, np.zeros(3), np.zeros(3), np.eye(3).ravel(),
-                        np.asarray(rgba, np.float32))
+    mujoco.mjv_initGeom(
+        geom, mujoco.mjtGeom.mjGEOM_CAPSULE, np.zeros(3), np.zeros(3), np.eye(3).ravel(), np.asarray(rgba, np.float32)
+    )
     mujoco.mjv_connector(geom, mujoco.mjtGeom.mjGEOM_CAPSULE, radius, a, b)
     scene.ngeom += 1
 
 
-def render(model_path: Path, clip_path: Path, frames: list[int], max_frames: int, size: int = 360,
-           side_deg: float = 0.0) -> np.ndarray:
+def render(
+    model_path: Path, clip_path: Path, frames: list[int], max_frames: int, size: int = 360, side_deg: float = 0.0
+) -> np.ndarray:
     clip = load_clip(clip_path)
     source_map = resolve_source_map(clip.motion)
     model, _ = prepare_target(model_path)
-    tree = KinematicTree.from_model(model, str(model_path.resolve()), hashlib.sha256(model_path.read_bytes()).hexdigest())
+    tree = KinematicTree.from_model(
+        model, str(model_path.resolve()), hashlib.sha256(model_path.read_bytes()).hexdigest()
+    )
     target_map = load_target_map(tree, None, model)
-    out = retarget_motion(cut(clip.motion, max_frames), source_map, tree, target_map, model, RunOptions(), str(clip_path))
+    out = retarget_motion(
+        cut(clip.motion, max_frames), source_map, tree, target_map, model, RunOptions(), str(clip_path)
+    )
     result = out.result
     data = mujoco.MjData(model)
     renderer = mujoco.Renderer(model, size, size)
@@ -89,8 +99,13 @@ def render(model_path: Path, clip_path: Path, frames: list[int], max_frames: int
         renderer.update_scene(data, camera)
         for j, p in enumerate(result.source_parents):
             if p >= 0:
-                add_stick(renderer.scene, result.source_pos[f, p] + shift, result.source_pos[f, j] + shift,
-                          0.012 * height, (0.9, 0.2, 0.2, 1.0))
+                add_stick(
+                    renderer.scene,
+                    result.source_pos[f, p] + shift,
+                    result.source_pos[f, j] + shift,
+                    0.012 * height,
+                    (0.9, 0.2, 0.2, 1.0),
+                )
         columns.append(renderer.render())
     renderer.close()
     return np.concatenate(columns, axis=1)

@@ -15,8 +15,11 @@ from pathlib import Path
 from retarget.pipeline import RunOptions, retarget_clip
 
 REPO = Path(__file__).resolve().parents[1]
-CLIPS = [REPO / "mocap_samples/cmu_01_01_walk.bvh", REPO.parent / "shared/mocap/bvh/bandai_walk_6ch.bvh",
-         REPO / "tests/data/mixamo_free_lf.bvh"]
+CLIPS = [
+    REPO / "mocap_samples/cmu_01_01_walk.bvh",
+    REPO.parent / "shared/mocap/bvh/bandai_walk_6ch.bvh",
+    REPO / "tests/data/mixamo_free_lf.bvh",
+]
 TARGETS = ["humanoid.xml", "mujoco_humanoid.xml"]
 
 
@@ -28,12 +31,17 @@ def main() -> None:
                 continue
             started = time.perf_counter()
             s = retarget_clip(clip, RunOptions(target=str(REPO / "skeletons" / target))).summary
-            feet = "  ".join(f"{side[0]} {f.skate_source_cm_s:.2f}->{f.skate_result_cm_s:.3f} cm/s "
-                             f"{f.contact_height_error_max_mm:.1f} mm" for side, f in s.feet.items())
+            feet = "  ".join(
+                f"{side[0]} {f.skate_source_cm_s:.2f}->{f.skate_result_cm_s:.3f} cm/s "
+                f"{f.contact_height_error_max_mm:.1f} mm"
+                for side, f in s.feet.items()
+            )
             errors = " ".join(f"{name} {e.median_mm:.2f}" for name, e in s.effector_error.items())
-            print(f"{target:<20} {clip.name:<24} {time.perf_counter() - started:5.1f} s  {feet}  median mm: {errors}  "
-                  f"limit violations {s.joint_limit_violations}  jumps {s.joint_jumps}  largest step "
-                  f"{s.max_joint_step_rad:.2f} ({s.max_joint_step_transfer_rad:.2f}) rad")
+            print(
+                f"{target:<20} {clip.name:<24} {time.perf_counter() - started:5.1f} s  {feet}  median mm: {errors}  "
+                f"limit violations {s.joint_limit_violations}  jumps {s.joint_jumps}  largest step "
+                f"{s.max_joint_step_rad:.2f} ({s.max_joint_step_transfer_rad:.2f}) rad"
+            )
 
 
 if __name__ == "__main__":

@@ -43,35 +43,65 @@ def formats_arg(text: str) -> tuple[str, ...]:
 
 
 def register(subparsers) -> None:
-    parser = add_command(subparsers, "batch", help="retarget many clips in parallel (resumable)",
-                         description=DESCRIPTION)
+    parser = add_command(
+        subparsers, "batch", help="retarget many clips in parallel (resumable)", description=DESCRIPTION
+    )
     parser.add_argument("inputs", nargs="+", metavar="INPUT", help="clip file, folder or glob pattern")
     parser.add_argument("-o", "--out-dir", type=Path, required=True, metavar="OUT_DIR", help="output folder")
-    parser.add_argument("--format", type=formats_arg, default="npz", metavar="FORMATS",
-                        help="comma-separated output formats among npz, bvh, mcap")
-    parser.add_argument("--workers", type=int, default=os.cpu_count() or 1, metavar="N",
-                        help="worker processes (0: one clip after the other in this process)")
+    parser.add_argument(
+        "--format",
+        type=formats_arg,
+        default="npz",
+        metavar="FORMATS",
+        help="comma-separated output formats among npz, bvh, mcap",
+    )
+    parser.add_argument(
+        "--workers",
+        type=int,
+        default=os.cpu_count() or 1,
+        metavar="N",
+        help="worker processes (0: one clip after the other in this process)",
+    )
     parser.add_argument("--force", action="store_true", help="redo clips whose outputs are up to date")
-    parser.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
-                        help="run on this Dask distributed scheduler instead of local workers "
-                             "(needs pip install retarget[distributed]; paths must be visible to the workers)")
+    parser.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="tcp://HOST:PORT",
+        help="run on this Dask distributed scheduler instead of local workers "
+        "(needs pip install retarget[distributed]; paths must be visible to the workers)",
+    )
     add_reader_options(parser)
     add_run_options(parser)
-    parser.add_argument("--physics-output", action="store_true",
-                        help="also write each clip's simulated motion (the physics rollout, as `retarget validate "
-                             "--physics-output`) as OUT_DIR/<name>.physics.npz; its verdict goes in the summary")
-    parser.add_argument("--assist", action="store_true",
-                        help="let the rollout help the root with a penalised residual wrench and report the help "
-                             "needed (rollout.assist)")
+    parser.add_argument(
+        "--physics-output",
+        action="store_true",
+        help="also write each clip's simulated motion (the physics rollout, as `retarget validate "
+        "--physics-output`) as OUT_DIR/<name>.physics.npz; its verdict goes in the summary",
+    )
+    parser.add_argument(
+        "--assist",
+        action="store_true",
+        help="let the rollout help the root with a penalised residual wrench and report the help "
+        "needed (rollout.assist)",
+    )
     parser.add_argument("--json", action="store_true", help="print the summary as one JSON object instead of a table")
     parser.set_defaults(handler=run)
 
 
 def run(args) -> int:
-    options = BatchOptions(out_dir=args.out_dir, formats=args.format, run=run_options_from_args(args),
-                           validate=args.validate, mcap_encoding=args.mcap_encoding, mcap_source=args.mcap_source,
-                           workers=args.workers, force=args.force, scheduler=args.scheduler,
-                           physics_output=args.physics_output, assist=args.assist)
+    options = BatchOptions(
+        out_dir=args.out_dir,
+        formats=args.format,
+        run=run_options_from_args(args),
+        validate=args.validate,
+        mcap_encoding=args.mcap_encoding,
+        mcap_source=args.mcap_source,
+        workers=args.workers,
+        force=args.force,
+        scheduler=args.scheduler,
+        physics_output=args.physics_output,
+        assist=args.assist,
+    )
     report = run_batch(args.inputs, options, progress=make_progress(sys.stderr))
     if args.json:
         print(json.dumps(to_json(report.records, report.elapsed_s)))

@@ -42,14 +42,21 @@ def run(args) -> int:
         raise OutputPathError(args.output, f"cleanup writes BVH; expected a .bvh output, got {args.output.suffix!r}")
     check_distinct([args.output], [args.clip] + ([args.map] if args.map else []))
     with progress_reporting(sys.stderr, args.json, "retarget cleanup"):
-        out = cleanup_file(args.clip, args.output, scale=args.scale, up=args.up,
-                           map_path=str(args.map) if args.map else None,
-                           before_solve=_warm_up)
+        out = cleanup_file(
+            args.clip,
+            args.output,
+            scale=args.scale,
+            up=args.up,
+            map_path=str(args.map) if args.map else None,
+            before_solve=_warm_up,
+        )
     if args.json:
         print(json.dumps(out.summary))
         return 0
     for side, skate in out.summary["cleanup"].items():
-        print(f"{side} foot skate during contact: {skate['skate_before_cm_s']:.3f} cm/s -> "
-              f"{skate['skate_after_cm_s']:.3f} cm/s")
+        print(
+            f"{side} foot skate during contact: {skate['skate_before_cm_s']:.3f} cm/s -> "
+            f"{skate['skate_after_cm_s']:.3f} cm/s"
+        )
     print(f"wrote {args.output}")
     return 0

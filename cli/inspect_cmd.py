@@ -32,15 +32,30 @@ role was inferred from, and the points head and hands are tracked at."""
 
 
 def register(subparsers) -> None:
-    parser = add_command(subparsers, "inspect", help="describe a BVH or MCAP clip, or a target model",
-                         description=DESCRIPTION + TARGET_DESCRIPTION)
-    parser.add_argument("clip", nargs="?", default=str(sample_path()), metavar="CLIP|MODEL",
-                        help="clip file (.bvh, .mcap), or a target model (.xml MJCF, .urdf) to describe")
-    parser.add_argument("--target-up", type=str.upper, default=None, choices=("+X", "-X", "+Y", "-Y", "+Z", "-Z"),
-                        help="MODEL: its rest pose's up axis (default: detected)")
+    parser = add_command(
+        subparsers,
+        "inspect",
+        help="describe a BVH or MCAP clip, or a target model",
+        description=DESCRIPTION + TARGET_DESCRIPTION,
+    )
+    parser.add_argument(
+        "clip",
+        nargs="?",
+        default=str(sample_path()),
+        metavar="CLIP|MODEL",
+        help="clip file (.bvh, .mcap), or a target model (.xml MJCF, .urdf) to describe",
+    )
+    parser.add_argument(
+        "--target-up",
+        type=str.upper,
+        default=None,
+        choices=("+X", "-X", "+Y", "-Y", "+Z", "-Z"),
+        help="MODEL: its rest pose's up axis (default: detected)",
+    )
     add_reader_options(parser)
-    parser.add_argument("--topic", default=None,
-                        help="MCAP input: the FrameTransforms topic (None: the one with the most messages)")
+    parser.add_argument(
+        "--topic", default=None, help="MCAP input: the FrameTransforms topic (None: the one with the most messages)"
+    )
     parser.add_argument("--json", action="store_true", help="print one JSON object instead of text")
     parser.set_defaults(handler=run)
 
@@ -67,8 +82,10 @@ def role_table(motion, map_path: Path | None) -> dict:
         return {"joint_map": None, "roles": {}, "unsure": [], "warnings": [], "error": str(exc)}
     return {
         "joint_map": found.name,
-        "roles": {role: {"joint": joint, "evidence": found.evidence.get(role, ""), "sure": role not in found.unsure}
-                  for role, joint in found.roles.items()},
+        "roles": {
+            role: {"joint": joint, "evidence": found.evidence.get(role, ""), "sure": role not in found.unsure}
+            for role, joint in found.roles.items()
+        },
         "unsure": list(found.unsure),
         "warnings": list(found.warnings),
         "error": None,

@@ -27,18 +27,36 @@ goes to stdout."""
 
 
 def register(subparsers) -> None:
-    parser = add_command(subparsers, "map", help="write a clip's inferred joint map as a TOML file to edit",
-                         description=DESCRIPTION)
+    parser = add_command(
+        subparsers, "map", help="write a clip's inferred joint map as a TOML file to edit", description=DESCRIPTION
+    )
     parser.add_argument("clip", nargs="?", default=None, metavar="CLIP", help="clip file (.bvh, .mcap)")
-    parser.add_argument("--target", type=Path, default=skeleton_path(), metavar="MJCF",
-                        help="target MuJoCo model whose roles go in [target]")
-    parser.add_argument("--scale", type=auto_or(float), default="auto", metavar="S",
-                        help="metres per file length unit, or 'auto'")
-    parser.add_argument("--up", type=auto_or(str.upper), default="auto", choices=("Y", "Z", None),
-                        metavar="{Y,Z,auto}", help="the file's up axis, or 'auto'")
-    parser.add_argument("--bundled", default=None, metavar="NAME",
-                        help="print the bundled map NAME (" + ", ".join(c.name for c in jointmap.builtin_conventions())
-                        + ") instead of inferring one")
+    parser.add_argument(
+        "--target",
+        type=Path,
+        default=skeleton_path(),
+        metavar="MJCF",
+        help="target MuJoCo model whose roles go in [target]",
+    )
+    parser.add_argument(
+        "--scale", type=auto_or(float), default="auto", metavar="S", help="metres per file length unit, or 'auto'"
+    )
+    parser.add_argument(
+        "--up",
+        type=auto_or(str.upper),
+        default="auto",
+        choices=("Y", "Z", None),
+        metavar="{Y,Z,auto}",
+        help="the file's up axis, or 'auto'",
+    )
+    parser.add_argument(
+        "--bundled",
+        default=None,
+        metavar="NAME",
+        help="print the bundled map NAME ("
+        + ", ".join(c.name for c in jointmap.builtin_conventions())
+        + ") instead of inferring one",
+    )
     parser.add_argument("-o", "--output", type=Path, default=None, metavar="OUT", help="TOML file to write")
     parser.set_defaults(handler=run)
 
@@ -47,8 +65,9 @@ def bundled_text(name: str) -> str:
     for convention in jointmap.builtin_conventions():
         if convention.name == name:
             return Path(convention.path).read_text(encoding="utf-8")
-    raise JointMapError(f"no bundled map {name!r}; bundled maps: "
-                        f"{', '.join(c.name for c in jointmap.builtin_conventions())}")
+    raise JointMapError(
+        f"no bundled map {name!r}; bundled maps: {', '.join(c.name for c in jointmap.builtin_conventions())}"
+    )
 
 
 def inferred_text(clip_path: str, target: Path, scale, up, name: str) -> tuple[str, list[str]]:
@@ -68,9 +87,19 @@ def inferred_text(clip_path: str, target: Path, scale, up, name: str) -> tuple[s
         roles, evidence, alternatives, unsure, warnings = {}, {}, {}, (), ()
     missing = {role: jointmap.role_candidates(role, names) for role in jointmap.ROLES if role not in roles}
     target_map = jointmap.load_target_map(compile_mjcf(target))
-    text = render_map(name, f"roles of {Path(clip_path).name}, inferred by retarget map", roles, evidence,
-                      alternatives, unsure, warnings, jointmap.ROLES, missing, target_map,
-                      str(skeletons_dir() / "maps" / "cmu.toml"))
+    text = render_map(
+        name,
+        f"roles of {Path(clip_path).name}, inferred by retarget map",
+        roles,
+        evidence,
+        alternatives,
+        unsure,
+        warnings,
+        jointmap.ROLES,
+        missing,
+        target_map,
+        str(skeletons_dir() / "maps" / "cmu.toml"),
+    )
     return text, notes + list(warnings)
 
 

@@ -15,8 +15,13 @@ from retarget.validation.verdict import Verdict
 from retarget.warmup import warm_up_solver
 
 from .main import add_command
-from .options import (add_physics_options, add_reader_options, add_run_options, physics_output_path,
-                      run_options_from_args)
+from .options import (
+    add_physics_options,
+    add_reader_options,
+    add_run_options,
+    physics_output_path,
+    run_options_from_args,
+)
 
 DESCRIPTION = """\
 Retarget CLIP (BVH or MCAP; default: the bundled CMU sample) onto a MuJoCo model (default: the
@@ -32,8 +37,15 @@ def _warm_up() -> None:
 def register(subparsers) -> None:
     parser = add_command(subparsers, "run", help="retarget a clip onto a MuJoCo model", description=DESCRIPTION)
     parser.add_argument("clip", nargs="?", default=str(sample_path()), metavar="CLIP", help="clip file (.bvh, .mcap)")
-    parser.add_argument("-o", "--output", action="append", type=Path, default=None, metavar="OUT",
-                        help="output file (.npz, .bvh, .mcap); repeat for several")
+    parser.add_argument(
+        "-o",
+        "--output",
+        action="append",
+        type=Path,
+        default=None,
+        metavar="OUT",
+        help="output file (.npz, .bvh, .mcap); repeat for several",
+    )
     add_reader_options(parser)
     add_run_options(parser)
     add_physics_options(parser)
@@ -48,16 +60,25 @@ def default_output(clip: Path, target: Path) -> Path:
 def run(args) -> int:
     inputs = [args.clip, args.target] + ([args.map] if args.map else [])
     physics_path = physics_output_path(args.physics_output)
-    outputs = check_output_paths((args.output or [default_output(Path(args.clip), Path(args.target))])
-                                 + ([physics_path] if physics_path is not None else []), inputs)
+    outputs = check_output_paths(
+        (args.output or [default_output(Path(args.clip), Path(args.target))])
+        + ([physics_path] if physics_path is not None else []),
+        inputs,
+    )
     if physics_path is not None:
         outputs = outputs[:-1]  # checked with the others; written by the rollout
     checks = ValidateOptions(validate=args.validate, assist=args.assist, physics_output=physics_path)
     writing = WriteOptions(mcap_encoding=args.mcap_encoding, mcap_source=args.mcap_source, fps=args.fps)
     # The solver is compiled once the inputs are known good, outside the summary's "solved in" figure.
-    done = run_validate_write(args.clip, run_options_from_args(args), outputs, checks, writing,
-                              before_solve=_warm_up,
-                              progress=lambda: progress_reporting(sys.stderr, args.json, "retarget run"))
+    done = run_validate_write(
+        args.clip,
+        run_options_from_args(args),
+        outputs,
+        checks,
+        writing,
+        before_solve=_warm_up,
+        progress=lambda: progress_reporting(sys.stderr, args.json, "retarget run"),
+    )
     if args.json:
         print(json.dumps(done.to_dict()))
     else:
@@ -70,5 +91,8 @@ def run(args) -> int:
 def format_verdict(validation: dict) -> str:
     """The verdict, the failed checks or the reason it could not run."""
     failed = validation.get("failed")
-    return (validation["verdict"] + (f" ({', '.join(failed)})" if failed else "")
-            + (f" ({validation['error']})" if "error" in validation else ""))
+    return (
+        validation["verdict"]
+        + (f" ({', '.join(failed)})" if failed else "")
+        + (f" ({validation['error']})" if "error" in validation else "")
+    )

@@ -26,20 +26,40 @@ passes, 1 when one fails, 2 on bad input."""
 
 
 def register(subparsers) -> None:
-    parser = add_command(subparsers, "validate", help="check a result's physical plausibility",
-                         description=DESCRIPTION)
+    parser = add_command(subparsers, "validate", help="check a result's physical plausibility", description=DESCRIPTION)
     parser.add_argument("result", metavar="RESULT", help="result file written by `retarget run` (.npz)")
-    parser.add_argument("--target", type=Path, default=None, metavar="MJCF",
-                        help="model to validate on instead of the one the result names (same nq)")
-    parser.add_argument("--map", type=Path, default=None, metavar="FILE",
-                        help="joint map TOML whose [target] table the run used (the same --map as `run`)")
-    parser.add_argument("--config", type=Path, default=None, metavar="TOML",
-                        help="thresholds file (default: the bundled validation.toml)")
+    parser.add_argument(
+        "--target",
+        type=Path,
+        default=None,
+        metavar="MJCF",
+        help="model to validate on instead of the one the result names (same nq)",
+    )
+    parser.add_argument(
+        "--map",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help="joint map TOML whose [target] table the run used (the same --map as `run`)",
+    )
+    parser.add_argument(
+        "--config",
+        type=Path,
+        default=None,
+        metavar="TOML",
+        help="thresholds file (default: the bundled validation.toml)",
+    )
     parser.add_argument("--json", action="store_true", help="print the JSON report instead of text")
-    parser.add_argument("-o", "--output", type=Path, default=None, metavar="JSON",
-                        help="write the JSON report to this file")
-    parser.add_argument("--plot", type=Path, default=None, metavar="PNG",
-                        help="write a figure (a .png path, or a folder for <RESULT stem>.png); needs matplotlib")
+    parser.add_argument(
+        "-o", "--output", type=Path, default=None, metavar="JSON", help="write the JSON report to this file"
+    )
+    parser.add_argument(
+        "--plot",
+        type=Path,
+        default=None,
+        metavar="PNG",
+        help="write a figure (a .png path, or a folder for <RESULT stem>.png); needs matplotlib",
+    )
     parser.add_argument("--no-rollout", action="store_true", help="skip the physics rollout")
     add_physics_options(parser)
     parser.set_defaults(handler=run)
@@ -61,8 +81,11 @@ def run(args) -> int:
             raise RetargetError("--physics-output needs the physics rollout: drop --no-rollout")
         config = config.without_rollout()
     result_path = Path(args.result)
-    outputs = [p for p in (args.output, None if args.plot is None else _plot_path(args.plot, result_path),
-                           physics_path) if p is not None]
+    outputs = [
+        p
+        for p in (args.output, None if args.plot is None else _plot_path(args.plot, result_path), physics_path)
+        if p is not None
+    ]
     for path in outputs:
         check_writable(path)
     inputs = [result_path] + [p for p in (args.target, args.config) if p is not None]

@@ -48,6 +48,7 @@ def _new_file_mode(path: Path) -> int:
 def atomic_write_text(path: str | Path, text: str) -> None:
     """Write `text` as UTF-8 to `path` atomically, line ends exactly as given."""
     data = text.encode("utf-8")
+
     def write(stream: BinaryIO) -> None:
         stream.write(data)
 
@@ -102,5 +103,6 @@ def check_distinct(outputs: Sequence[str | Path], inputs: Iterable[str | Path] =
                 raise OutputPathError(path, f"given twice as an output (also as {earlier})")
         for source in inputs:
             if _same_file(path, Path(source)):
-                raise OutputPathError(path, "is the input; writing it would overwrite the clip being read "
-                                            "(choose another output name)")
+                raise OutputPathError(
+                    path, "is the input; writing it would overwrite the clip being read (choose another output name)"
+                )

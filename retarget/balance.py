@@ -38,8 +38,11 @@ def support_margins(plan: SupportPlan, outlines: list[np.ndarray], com_xy: np.nd
     for f in range(frames):
         key = plan.planted_pos[f].tobytes() + rotations[f].tobytes()
         if key not in hulls:
-            points = [plan.planted_pos[f, k, :2] + (outlines[k] @ rotations[f, k].T)[:, :2]
-                      for k in range(2) if np.isfinite(plan.planted_pos[f, k, 0])]
+            points = [
+                plan.planted_pos[f, k, :2] + (outlines[k] @ rotations[f, k].T)[:, :2]
+                for k in range(2)
+                if np.isfinite(plan.planted_pos[f, k, 0])
+            ]
             equations = None
             if points:
                 try:
@@ -53,8 +56,7 @@ def support_margins(plan: SupportPlan, outlines: list[np.ndarray], com_xy: np.nd
     return margin
 
 
-def balance_shift(plan: SupportPlan, outlines: list[np.ndarray], com_xy: np.ndarray,
-                  margin: np.ndarray) -> np.ndarray:
+def balance_shift(plan: SupportPlan, outlines: list[np.ndarray], com_xy: np.ndarray, margin: np.ndarray) -> np.ndarray:
     """(F, 2) horizontal pelvis-goal shifts [m] that bring each short-margin stance frame's CoM
     BALANCE_MARGIN_M inside, toward the middle of the planted feet."""
     shift = np.zeros((com_xy.shape[0], 2))

@@ -32,8 +32,12 @@ class CleanupOutput:
     summary: dict
 
 
-def cleanup_motion(clip: BvhClip, map_path: str | None = None, options: RunOptions | None = None,
-                   before_solve: Callable[[], None] | None = None) -> CleanupOutput:
+def cleanup_motion(
+    clip: BvhClip,
+    map_path: str | None = None,
+    options: RunOptions | None = None,
+    before_solve: Callable[[], None] | None = None,
+) -> CleanupOutput:
     """Plant the feet of `clip` on its own skeleton (`before_solve`: as in `retarget_clip`)."""
     motion = clip.motion
     offsets = np.median(motion.offsets_per_frame(), axis=0)
@@ -42,14 +46,28 @@ def cleanup_motion(clip: BvhClip, map_path: str | None = None, options: RunOptio
     if before_solve is not None:
         before_solve()
     target_map = TargetMap(name="self", path="", roles=dict(source_map.roles))
-    options = replace(options or RunOptions(), upper_body=False, flat_feet=False, reach_windows=False,
-                      comfort_regions=False, drop_reference_frame=False)
-    run = retarget_motion(motion, source_map, tree, target_map, model, options, clip.path,
-                          initial_qpos=lambda scaled: motion_to_qpos(scaled, tree))
+    options = replace(
+        options or RunOptions(),
+        upper_body=False,
+        flat_feet=False,
+        reach_windows=False,
+        comfort_regions=False,
+        drop_reference_frame=False,
+    )
+    run = retarget_motion(
+        motion,
+        source_map,
+        tree,
+        target_map,
+        model,
+        options,
+        clip.path,
+        initial_qpos=lambda scaled: motion_to_qpos(scaled, tree),
+    )
     qpos = np.array(run.result.qpos)
     root_adr = tree.jnt_qposadr[tree.root_free_joint()]
     # Back onto the clip's own ground: the run worked on the clip shifted to z = 0 (scale 1).
-    qpos[:, root_adr:root_adr + 3] -= run.source_motion.root_translation - motion.root_translation
+    qpos[:, root_adr : root_adr + 3] -= run.source_motion.root_translation - motion.root_translation
     cleaned = qpos_to_motion(qpos, tree, motion)
     cleaned = replace(cleaned, local_translations=motion.local_translations)
 
@@ -59,15 +77,23 @@ def cleanup_motion(clip: BvhClip, map_path: str | None = None, options: RunOptio
     skate = {}
     for k, side in enumerate(("left", "right")):
         mask = run.result.contacts[:, k]
-        skate[side] = {"skate_before_cm_s": round(foot_skate(before[:, ankles[k]], mask, motion.fps) * 100, 4),
-                       "skate_after_cm_s": round(foot_skate(after[:, ankles[k]], mask, motion.fps) * 100, 4)}
+        skate[side] = {
+            "skate_before_cm_s": round(foot_skate(before[:, ankles[k]], mask, motion.fps) * 100, 4),
+            "skate_after_cm_s": round(foot_skate(after[:, ankles[k]], mask, motion.fps) * 100, 4),
+        }
     summary = {**run.summary.to_dict(), "cleanup": skate}
     return CleanupOutput(clip=clip, motion=cleaned, summary=summary)
 
 
-def cleanup_file(path: str | Path, output: str | Path, scale: float | None = None, up: str | None = None,
-                 map_path: str | None = None, options: RunOptions | None = None,
-                 before_solve: Callable[[], None] | None = None) -> CleanupOutput:
+def cleanup_file(
+    path: str | Path,
+    output: str | Path,
+    scale: float | None = None,
+    up: str | None = None,
+    map_path: str | None = None,
+    options: RunOptions | None = None,
+    before_solve: Callable[[], None] | None = None,
+) -> CleanupOutput:
     """Read BVH `path`, plant its feet, write BVH `output` with the same layout (atomically)."""
     clip = load_bvh(path, scale=scale, up=up)
     out = cleanup_motion(clip, map_path, options, before_solve)

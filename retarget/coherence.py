@@ -9,7 +9,6 @@ import numpy as np
 from .mjcf import KinematicTree, scalar_joint_columns
 from .skeleton import Motion
 
-
 #: Per-frame joint-step limit (paper 10: clamp large angular displacements between updates):
 #: at most this many radians per frame, nor faster than MAX_JOINT_SPEED_RAD_S (under the
 #: validator's 40 rad/s), unless the source itself moves faster (`source_steps`); joints off the
@@ -78,5 +77,10 @@ def leading_reference_frame(motion: Motion) -> bool:
 
 def without_first_frame(motion: Motion) -> Motion:
     trans = None if motion.local_translations is None else motion.local_translations[1:]
-    return Motion(skeleton=motion.skeleton, fps=motion.fps, root_translation=motion.root_translation[1:],
-                  local_rotations=motion.local_rotations[1:], local_translations=trans)
+    return Motion(
+        skeleton=motion.skeleton,
+        fps=motion.fps,
+        root_translation=motion.root_translation[1:],
+        local_rotations=motion.local_rotations[1:],
+        local_translations=trans,
+    )

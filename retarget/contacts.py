@@ -64,14 +64,19 @@ class ContactOptions:
                 raise InvariantError(f"ContactOptions.{name}", "a finite value >= 0", repr(value))
             object.__setattr__(self, name, value)
         if self.height_exit_m < self.height_enter_m:
-            raise InvariantError("ContactOptions.height_exit_m", f">= height_enter_m ({self.height_enter_m})",
-                                  repr(self.height_exit_m))
+            raise InvariantError(
+                "ContactOptions.height_exit_m", f">= height_enter_m ({self.height_enter_m})", repr(self.height_exit_m)
+            )
         if self.speed_exit_mps < self.speed_enter_mps:
-            raise InvariantError("ContactOptions.speed_exit_mps", f">= speed_enter_mps ({self.speed_enter_mps})",
-                                  repr(self.speed_exit_mps))
+            raise InvariantError(
+                "ContactOptions.speed_exit_mps",
+                f">= speed_enter_mps ({self.speed_enter_mps})",
+                repr(self.speed_exit_mps),
+            )
         if not 0.0 <= self.clearance_percentile <= 100.0:
-            raise InvariantError("ContactOptions.clearance_percentile", "a percentile in [0, 100]",
-                                  repr(self.clearance_percentile))
+            raise InvariantError(
+                "ContactOptions.clearance_percentile", "a percentile in [0, 100]", repr(self.clearance_percentile)
+            )
 
 
 @dataclass(frozen=True)
@@ -203,8 +208,9 @@ def clean_phases(mask: np.ndarray, min_contact: int, min_gap: int) -> np.ndarray
     return out
 
 
-def _point_contact(points: np.ndarray, level: float, fps: float, opts: ContactOptions,
-                   min_contact: int, min_gap: int) -> np.ndarray:
+def _point_contact(
+    points: np.ndarray, level: float, fps: float, opts: ContactOptions, min_contact: int, min_gap: int
+) -> np.ndarray:
     height = points[:, 2] - level
     speed = point_speed(points, fps, opts.smoothing_s)
     enter = (height < opts.height_enter_m) & (speed < opts.speed_enter_mps)

@@ -63,4 +63,3 @@ def quat_angle(a: np.ndarray, b: np.ndarray | None = None) -> np.ndarray:
         dot = np.abs(np.sum(a * b, axis=-1))
         norm = np.linalg.norm(a, axis=-1) * np.linalg.norm(b, axis=-1)
     return 2.0 * np.arccos(np.clip(dot / np.maximum(norm, 1e-12), 0.0, 1.0))
-

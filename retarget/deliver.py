@@ -68,7 +68,7 @@ class Delivery:
 
     @property
     def verdict(self) -> str | None:
-        """"pass", "fail" or "error"; None when not validated."""
+        """ "pass", "fail" or "error"; None when not validated."""
         return None if self.validation is None else self.validation["verdict"]
 
     def to_dict(self) -> dict:
@@ -91,14 +91,17 @@ def write_physics_output(path: Path, result, report, model_path: str) -> None:
     save_npz(path, physics_result(result, report, load_model(model_path)))
 
 
-def validate_run(result, options: RunOptions, checks: ValidateOptions) -> tuple[dict, dict | None, RetargetError | None]:
+def validate_run(
+    result, options: RunOptions, checks: ValidateOptions
+) -> tuple[dict, dict | None, RetargetError | None]:
     """(verdict document, per-frame metrics, error) of `retarget validate` on a fresh result, on
     the run's target with the run's map; an error that stops the check becomes the verdict "error"."""
     from .validation import ValidationConfig, Verdict, per_frame_metrics, to_json, validate_result
 
     try:
-        report, facts = validate_result(result, options.target, ValidationConfig().with_assist(checks.assist),
-                                        map_path=options.map_path)
+        report, facts = validate_result(
+            result, options.target, ValidationConfig().with_assist(checks.assist), map_path=options.map_path
+        )
     except RetargetError as exc:
         return {"verdict": Verdict.ERROR.value, "error": str(exc)}, None, exc
     if checks.physics_output is not None:
@@ -106,10 +109,17 @@ def validate_run(result, options: RunOptions, checks: ValidateOptions) -> tuple[
     return to_json(report, per_frame=False), per_frame_metrics(report), None
 
 
-def run_validate_write(clip: str | Path | None, options: RunOptions, outputs: Sequence[str | Path],
-                       checks: ValidateOptions = ValidateOptions(), writing: WriteOptions = WriteOptions(), *,
-                       target: LoadedTarget | None = None, before_solve: Callable[[], object] | None = None,
-                       progress: Callable[[], AbstractContextManager] = nullcontext) -> Delivery:
+def run_validate_write(
+    clip: str | Path | None,
+    options: RunOptions,
+    outputs: Sequence[str | Path],
+    checks: ValidateOptions = ValidateOptions(),
+    writing: WriteOptions = WriteOptions(),
+    *,
+    target: LoadedTarget | None = None,
+    before_solve: Callable[[], object] | None = None,
+    progress: Callable[[], AbstractContextManager] = nullcontext,
+) -> Delivery:
     """Retarget `clip` (`retarget_clip`), validate it (`checks`), write `outputs` (`writing`).
 
     target, before_solve: as in `retarget_clip`. progress: a context (a progress reporter)
@@ -123,5 +133,10 @@ def run_validate_write(clip: str | Path | None, options: RunOptions, outputs: Se
             validation, per_frame, error = validate_run(run.result, options, checks)
     mcap = {"encoding": writing.mcap_encoding, "include_source": writing.mcap_source, "validation": per_frame}
     written = write_outputs(run.result, run.tree, outputs, mcap_options=mcap, fps=writing.fps)
-    return Delivery(run=run, validation=validation, validation_error=error, written=tuple(written),
-                    physics_output=checks.physics_output)
+    return Delivery(
+        run=run,
+        validation=validation,
+        validation_error=error,
+        written=tuple(written),
+        physics_output=checks.physics_output,
+    )

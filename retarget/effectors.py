@@ -111,7 +111,7 @@ def mesh_hull_points(model: mujoco.MjModel, mesh: int) -> np.ndarray:
     from scipy.spatial import ConvexHull, QhullError
 
     start, count = int(model.mesh_vertadr[mesh]), int(model.mesh_vertnum[mesh])
-    vertices = np.asarray(model.mesh_vert[start:start + count], float)
+    vertices = np.asarray(model.mesh_vert[start : start + count], float)
     try:
         return vertices[ConvexHull(vertices).vertices]
     except (QhullError, ValueError):  # flat or degenerate: every vertex
@@ -138,8 +138,9 @@ def _sole(outline: np.ndarray | FootSole) -> FootSole:
 
 def sole_heights(outlines: Sequence[np.ndarray | FootSole], rest_quat: np.ndarray) -> np.ndarray:
     """Height of each foot body above its lowest point in the rest orientation [m]."""
-    return np.array([-float(sole_clearance(np.zeros((1, 3)), q[None], outline)[0])
-                     for outline, q in zip(outlines, rest_quat)])
+    return np.array(
+        [-float(sole_clearance(np.zeros((1, 3)), q[None], outline)[0]) for outline, q in zip(outlines, rest_quat)]
+    )
 
 
 def sole_clearance(pos: np.ndarray, quat: np.ndarray, outline: np.ndarray | FootSole) -> np.ndarray:
@@ -150,8 +151,9 @@ def sole_clearance(pos: np.ndarray, quat: np.ndarray, outline: np.ndarray | Foot
     return pos[:, 2] + heights.min(axis=1)
 
 
-def lift_above_floor(pos: np.ndarray, quat: np.ndarray, outline: np.ndarray | FootSole,
-                     clearance: np.ndarray | float = 0.0) -> np.ndarray:
+def lift_above_floor(
+    pos: np.ndarray, quat: np.ndarray, outline: np.ndarray | FootSole, clearance: np.ndarray | float = 0.0
+) -> np.ndarray:
     """Foot targets (F, 3) raised where the foot, posed at (pos, quat), would come closer than
     `clearance` ((F,) or scalar [m]) to the floor z = 0."""
     lowest = sole_clearance(pos, quat, outline)
@@ -175,12 +177,23 @@ PLANTED_ORIENTATION_WEIGHT = 0.5
 PLANTED_TOLERANCE_M = 5e-4
 #: Limb goals are kept this far inside the limb's reach (see `clamp_reach`).
 REACH_MARGIN = 0.995
-REANCHORED = (("head", "head", ("neck", "chest")), ("left_hand", "left_wrist", ("left_shoulder",)),
-              ("right_hand", "right_wrist", ("right_shoulder",)))
+REANCHORED = (
+    ("head", "head", ("neck", "chest")),
+    ("left_hand", "left_wrist", ("left_shoulder",)),
+    ("right_hand", "right_wrist", ("right_shoulder",)),
+)
 
 
-def reanchored_target(src_pos: np.ndarray, body_pos: np.ndarray, src: Motion, source_map: SourceMap,
-                      tree: KinematicTree, target_map: TargetMap, role: str, anchors: tuple[str, ...]) -> np.ndarray:
+def reanchored_target(
+    src_pos: np.ndarray,
+    body_pos: np.ndarray,
+    src: Motion,
+    source_map: SourceMap,
+    tree: KinematicTree,
+    target_map: TargetMap,
+    role: str,
+    anchors: tuple[str, ...],
+) -> np.ndarray:
     """(F, 3) world target of `role`: source vector from the first shared anchor, hung on the target."""
     joint = role_joint(src, source_map, role)
     source_rest = rest_positions(src.skeleton, rest_offsets(src))
@@ -229,17 +242,33 @@ def build_effectors(tree: KinematicTree, target_map: TargetMap, options: RunOpti
         return max(1, joints_between(tree, body[end], body[top])) if top in body else None
 
     planted = [
-        Effector(f"{side}_foot_planted", tree.body_names[soles[side]], priority=rank["support_foot"],
-                 orientation_weight=PLANTED_ORIENTATION_WEIGHT, tolerance_m=PLANTED_TOLERANCE_M)
+        Effector(
+            f"{side}_foot_planted",
+            tree.body_names[soles[side]],
+            priority=rank["support_foot"],
+            orientation_weight=PLANTED_ORIENTATION_WEIGHT,
+            tolerance_m=PLANTED_TOLERANCE_M,
+        )
         for side in ("left", "right")
     ]
     effectors = [
-        Effector("left_foot", tree.body_names[soles["left"]], priority=rank["swing_foot"],
-                 orientation_weight=options.foot_orientation_weight, link_limit=limb("left_sole", "left_hip")),
-        Effector("right_foot", tree.body_names[soles["right"]], priority=rank["swing_foot"],
-                 orientation_weight=options.foot_orientation_weight, link_limit=limb("right_sole", "right_hip")),
-        Effector("pelvis", roles["pelvis"], priority=rank["pelvis"],
-                 orientation_weight=options.pelvis_orientation_weight),
+        Effector(
+            "left_foot",
+            tree.body_names[soles["left"]],
+            priority=rank["swing_foot"],
+            orientation_weight=options.foot_orientation_weight,
+            link_limit=limb("left_sole", "left_hip"),
+        ),
+        Effector(
+            "right_foot",
+            tree.body_names[soles["right"]],
+            priority=rank["swing_foot"],
+            orientation_weight=options.foot_orientation_weight,
+            link_limit=limb("right_sole", "right_hip"),
+        ),
+        Effector(
+            "pelvis", roles["pelvis"], priority=rank["pelvis"], orientation_weight=options.pelvis_orientation_weight
+        ),
     ]
     if options.upper_body:
         # Head and hands sit at their points (`TargetMap.points`): a role body's origin, a
@@ -247,15 +276,30 @@ def build_effectors(tree: KinematicTree, target_map: TargetMap, options: RunOpti
         points = target_map.points
         if "head" in points and tree.body(points["head"][0]) != body["pelvis"]:
             carrier, point = points["head"]
-            effectors.append(Effector("head", carrier, point=point, priority=rank["head"],
-                                      orientation_weight=options.limb_orientation_weight))
+            effectors.append(
+                Effector(
+                    "head",
+                    carrier,
+                    point=point,
+                    priority=rank["head"],
+                    orientation_weight=options.limb_orientation_weight,
+                )
+            )
         for side in ("left", "right"):
             if f"{side}_hand" not in points or f"{side}_shoulder" not in body:
                 continue
             carrier, point = points[f"{side}_hand"]
             top = max(1, joints_between(tree, tree.body(carrier), body[f"{side}_shoulder"]))
-            effectors.append(Effector(f"{side}_hand", carrier, point=point, priority=rank["hands"], link_limit=top,
-                                      orientation_weight=options.limb_orientation_weight))
+            effectors.append(
+                Effector(
+                    f"{side}_hand",
+                    carrier,
+                    point=point,
+                    priority=rank["hands"],
+                    link_limit=top,
+                    orientation_weight=options.limb_orientation_weight,
+                )
+            )
     return effectors + planted
 
 
@@ -268,12 +312,23 @@ def _near(mask: np.ndarray, frames: int) -> np.ndarray:
     return out
 
 
-def effector_targets(effectors: list[Effector], src: Motion, src_pos: np.ndarray, body_pos: np.ndarray,
-                     body_quat: np.ndarray, plan: SupportPlan, source_map: SourceMap, tree: KinematicTree,
-                     target_map: TargetMap, ankles: list[int], foot_bodies: list[int],
-                     blend_frames: int, outlines: Sequence[np.ndarray | FootSole],
-                     swing_clearance: np.ndarray | None = None,
-                     toe_points: list[np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def effector_targets(
+    effectors: list[Effector],
+    src: Motion,
+    src_pos: np.ndarray,
+    body_pos: np.ndarray,
+    body_quat: np.ndarray,
+    plan: SupportPlan,
+    source_map: SourceMap,
+    tree: KinematicTree,
+    target_map: TargetMap,
+    ankles: list[int],
+    foot_bodies: list[int],
+    blend_frames: int,
+    outlines: Sequence[np.ndarray | FootSole],
+    swing_clearance: np.ndarray | None = None,
+    toe_points: list[np.ndarray] | None = None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Targets (F, E, 3), orientations (F, E, 4) and the on/off mask (F, E) of every effector.
 
     Swing feet follow the scaled source's ankles (eased into landings), with the transferred
@@ -291,14 +346,22 @@ def effector_targets(effectors: list[Effector], src: Motion, src_pos: np.ndarray
     for k, side in enumerate(("left", "right")):
         swing, held = names.index(f"{side}_foot"), names.index(f"{side}_foot_planted")
         swing_pos, target_quat[:, swing] = blend_toward_planted(
-            src_pos[:, ankles[k]], body_quat[:, foot_bodies[k]], plan, k, blend_frames,
-            None if toe_points is None else toe_points[k])
+            src_pos[:, ankles[k]],
+            body_quat[:, foot_bodies[k]],
+            plan,
+            k,
+            blend_frames,
+            None if toe_points is None else toe_points[k],
+        )
         # A swing foot never dips into the floor (the target's foot may be longer than the actor's)
         # nor brushes it: off its plants it keeps its clearance.
         planted = np.isfinite(plan.planted_pos[:, k, 0])
         clearance = 0.0 if swing_clearance is None else np.where(planted, 0.0, swing_clearance[:, k])
         target_pos[:, swing] = lift_above_floor(swing_pos, target_quat[:, swing], outlines[k], clearance)
-        target_pos[planted, held], target_quat[planted, held] = plan.planted_pos[planted, k], plan.planted_quat[planted, k]
+        target_pos[planted, held], target_quat[planted, held] = (
+            plan.planted_pos[planted, k],
+            plan.planted_quat[planted, k],
+        )
         # Just after a take-off and before a landing the foot is near its plant, where the leg
         # alone may not reach (the pelvis followed the source): the held effector, which may
         # move the pelvis too, takes the swing target there.
@@ -326,21 +389,26 @@ def effector_targets(effectors: list[Effector], src: Motion, src_pos: np.ndarray
     return target_pos, target_quat, active
 
 
-def effector_points_world(tree: KinematicTree, effectors: list[Effector], xpos: np.ndarray,
-                          xquat: np.ndarray) -> np.ndarray:
+def effector_points_world(
+    tree: KinematicTree, effectors: list[Effector], xpos: np.ndarray, xquat: np.ndarray
+) -> np.ndarray:
     """(F, E, 3) world position of every effector's point [m] for body poses (F, B, 3) / (F, B, 4)."""
     bodies = [tree.body(e.body) for e in effectors]
     points = np.array([e.point for e in effectors], float)
     return xpos[:, bodies] + np.einsum("feij,ej->fei", quat_to_matrix(xquat[:, bodies]), points)
 
 
-LIMBS = (("left_foot", ("left_hip", "left_knee", "left_ankle")), ("right_foot", ("right_hip", "right_knee", "right_ankle")),
-         ("left_hand", ("left_shoulder", "left_elbow", "left_wrist")),
-         ("right_hand", ("right_shoulder", "right_elbow", "right_wrist")))
+LIMBS = (
+    ("left_foot", ("left_hip", "left_knee", "left_ankle")),
+    ("right_foot", ("right_hip", "right_knee", "right_ankle")),
+    ("left_hand", ("left_shoulder", "left_elbow", "left_wrist")),
+    ("right_hand", ("right_shoulder", "right_elbow", "right_wrist")),
+)
 
 
-def limb_reach(tree: KinematicTree, target_map: TargetMap, roles: tuple[str, str, str],
-               windows: dict[str, tuple[float, float]]) -> float:
+def limb_reach(
+    tree: KinematicTree, target_map: TargetMap, roles: tuple[str, str, str], windows: dict[str, tuple[float, float]]
+) -> float:
     """Farthest root-to-end distance of a two-bone limb [m] when its middle joint may not
     straighten past its reach window (paper 10)."""
     rest, _ = target_rest(tree)
@@ -362,8 +430,9 @@ def clamp_reach(targets: np.ndarray, anchors: np.ndarray, reach: float) -> np.nd
     return anchors + offset * scale
 
 
-def reported_effectors(effectors: list[Effector], error_m: np.ndarray, target_pos: np.ndarray,
-                       active: np.ndarray) -> tuple[list[str], np.ndarray, np.ndarray]:
+def reported_effectors(
+    effectors: list[Effector], error_m: np.ndarray, target_pos: np.ndarray, active: np.ndarray
+) -> tuple[list[str], np.ndarray, np.ndarray]:
     """Effector names, errors (F, E') and targets (F, E', 3) with each foot's swing and planted
     effectors merged into one column (a base foot has error 0: it is held exactly)."""
     names = [e.name for e in effectors]

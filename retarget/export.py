@@ -20,7 +20,7 @@ TRACKING_SUFFIX = ".tracking.npz"
 
 
 def output_kind(path: Path) -> str:
-    """"result", "bvh", "mcap", "robot_csv" or "tracking" for an output path."""
+    """ "result", "bvh", "mcap", "robot_csv" or "tracking" for an output path."""
     name = path.name.lower()
     if name.endswith(TRACKING_SUFFIX):
         return "tracking"
@@ -58,8 +58,9 @@ def result_to_motion(result: RetargetResult, tree: KinematicTree) -> Motion:
         parent = Rotation.from_quat(world_q[:, parents[i]], scalar_first=True)
         child = Rotation.from_quat(world_q[:, i], scalar_first=True)
         local[:, i] = (parent.inv() * child).as_quat(canonical=True, scalar_first=True)
-    return Motion(skeleton=skeleton, fps=result.fps, root_translation=result.body_pos[:, bodies[0]],
-                  local_rotations=local)
+    return Motion(
+        skeleton=skeleton, fps=result.fps, root_translation=result.body_pos[:, bodies[0]], local_rotations=local
+    )
 
 
 def check_output_paths(paths: Sequence[str | Path], inputs: Sequence[str | Path] = ()) -> list[Path]:
@@ -77,9 +78,14 @@ def check_output_paths(paths: Sequence[str | Path], inputs: Sequence[str | Path]
     return out
 
 
-def write_outputs(result: RetargetResult, tree: KinematicTree, paths: Sequence[str | Path],
-                  mcap_options: dict | None = None, bvh_options: dict | None = None,
-                  fps: float | None = None) -> list[Path]:
+def write_outputs(
+    result: RetargetResult,
+    tree: KinematicTree,
+    paths: Sequence[str | Path],
+    mcap_options: dict | None = None,
+    bvh_options: dict | None = None,
+    fps: float | None = None,
+) -> list[Path]:
     """Write `result` to every path, the format following its extension; returns the paths.
 
     `.csv` and `*.tracking.npz` are the robot-learning layouts; `fps` resamples them (slerp for
@@ -98,8 +104,14 @@ def write_outputs(result: RetargetResult, tree: KinematicTree, paths: Sequence[s
     return written
 
 
-def _write_one(result: RetargetResult, tree: KinematicTree, path: Path, mcap_options: dict | None,
-               bvh_options: dict | None, fps: float | None) -> None:
+def _write_one(
+    result: RetargetResult,
+    tree: KinematicTree,
+    path: Path,
+    mcap_options: dict | None,
+    bvh_options: dict | None,
+    fps: float | None,
+) -> None:
     suffix = path.suffix.lower()
     kind = output_kind(path)
     try:

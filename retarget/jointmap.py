@@ -41,12 +41,22 @@ CENTRE_ROLES = ("pelvis", "spine", "chest", "neck", "head")
 LIMB_PARTS = ("hip", "knee", "ankle", "toe", "collar", "shoulder", "elbow", "wrist")
 ROLES = CENTRE_ROLES + tuple(f"{side}_{part}" for side in SIDES for part in LIMB_PARTS)
 REQUIRED_ROLES = ("pelvis", "head") + tuple(
-    f"{side}_{part}" for side in SIDES for part in ("hip", "knee", "ankle", "shoulder", "elbow", "wrist"))
+    f"{side}_{part}" for side in SIDES for part in ("hip", "knee", "ankle", "shoulder", "elbow", "wrist")
+)
 # The chest claims the topmost spine joint before the spine role sees the rest.
-_RESOLVE_ORDER = ("pelvis", "chest", "spine", "neck", "head") + ROLES[len(CENTRE_ROLES):]
+_RESOLVE_ORDER = ("pelvis", "chest", "spine", "neck", "head") + ROLES[len(CENTRE_ROLES) :]
 
-EFFECTORS = ("left_foot_heel", "left_foot_toe", "right_foot_heel", "right_foot_toe",
-             "left_foot", "right_foot", "left_hand", "right_hand", "head")
+EFFECTORS = (
+    "left_foot_heel",
+    "left_foot_toe",
+    "right_foot_heel",
+    "right_foot_toe",
+    "left_foot",
+    "right_foot",
+    "left_hand",
+    "right_hand",
+    "head",
+)
 
 
 def _frozen(mapping: Mapping) -> Mapping:
@@ -123,6 +133,7 @@ def _check_role_names(roles: Mapping[str, str], where: str) -> None:
 
 # ------------------------------------------------------------------------- convention files
 
+
 @dataclass(frozen=True)
 class Convention:
     """A naming convention as written in its TOML file (before meeting a clip).
@@ -193,8 +204,7 @@ def load_convention(path: str | Path) -> Convention:
 
 def builtin_conventions() -> tuple[Convention, ...]:
     """The conventions shipped in skeletons/maps/, sorted by name."""
-    return tuple(sorted((load_convention(p) for p in (skeletons_dir() / "maps").glob("*.toml")),
-                        key=lambda c: c.name))
+    return tuple(sorted((load_convention(p) for p in (skeletons_dir() / "maps").glob("*.toml")), key=lambda c: c.name))
 
 
 def _builtin_by_name(name: str, where: str) -> Convention:
@@ -202,11 +212,13 @@ def _builtin_by_name(name: str, where: str) -> Convention:
     for convention in conventions:
         if convention.name == name:
             return convention
-    raise JointMapError(f"{where}: extends unknown map {name!r}; built-in maps: "
-                        f"{', '.join(c.name for c in conventions)}")
+    raise JointMapError(
+        f"{where}: extends unknown map {name!r}; built-in maps: {', '.join(c.name for c in conventions)}"
+    )
 
 
 # ------------------------------------------------------------------------- source side
+
 
 def _plain(name: str) -> str:
     """A joint name without its "namespace:" prefix, lower case: "mixamorig1:Hips" -> "hips"."""
@@ -269,8 +281,7 @@ def detect_source_map(joint_names: Sequence[str]) -> SourceMap | None:
 def first_pose(source: Motion | Skeleton) -> tuple[Skeleton, np.ndarray]:
     """(skeleton, (J, 3) world positions [m], Z-up) of the first frame, or of the rest pose."""
     if isinstance(source, Skeleton):
-        motion = Motion(source, 1.0, np.zeros((1, 3)),
-                        np.tile([1.0, 0.0, 0.0, 0.0], (1, source.num_joints, 1)))
+        motion = Motion(source, 1.0, np.zeros((1, 3)), np.tile([1.0, 0.0, 0.0, 0.0], (1, source.num_joints, 1)))
     else:
         local = None if source.local_translations is None else source.local_translations[:1]
         motion = Motion(source.skeleton, source.fps, source.root_translation[:1], source.local_rotations[:1], local)
@@ -286,13 +297,16 @@ def infer_source_map(source: Motion | Skeleton) -> InferredRoles:
     try:
         return infer_roles(skeleton.names, skeleton.parents, positions, skeleton.end_site)
     except InferenceError as exc:
-        raise JointMapError(f"cannot infer the roles of this skeleton: {exc}; {_write_a_map_hint()}",
-                            found=skeleton.names) from None
+        raise JointMapError(
+            f"cannot infer the roles of this skeleton: {exc}; {_write_a_map_hint()}", found=skeleton.names
+        ) from None
 
 
 def _write_a_map_hint() -> str:
-    return (f"write a map with `retarget map CLIP -o map.toml` (schema: "
-            f"{skeletons_dir() / 'maps' / 'cmu.toml'}) and pass it with --map FILE")
+    return (
+        f"write a map with `retarget map CLIP -o map.toml` (schema: "
+        f"{skeletons_dir() / 'maps' / 'cmu.toml'}) and pass it with --map FILE"
+    )
 
 
 def _convention_name(roles: Mapping[str, str], names: Sequence[str]) -> str:
@@ -304,20 +318,27 @@ def _convention_name(roles: Mapping[str, str], names: Sequence[str]) -> str:
     return "inferred"
 
 
-def _amend_source_roles(roles: dict[str, str], evidence: dict[str, str], convention: Convention,
-                        names: Sequence[str]) -> None:
+def _amend_source_roles(
+    roles: dict[str, str], evidence: dict[str, str], convention: Convention, names: Sequence[str]
+) -> None:
     """Apply the roles a map file states (and those it extends) over the inferred ones."""
     match = _match(convention, names).roles
     for role in convention.stated:
         if role not in match:
-            raise JointMapError(f"{convention.path}: roles.{role} names "
-                                f"{' or '.join(map(repr, convention.roles[role]))}, not a joint of "
-                                f"the clip", found=names)
+            raise JointMapError(
+                f"{convention.path}: roles.{role} names "
+                f"{' or '.join(map(repr, convention.roles[role]))}, not a joint of "
+                f"the clip",
+                found=names,
+            )
     for role, joint in match.items():
         if role in convention.stated or role not in roles:
             roles[role] = joint
-            evidence[role] = f"map file {convention.path}" if role in convention.stated \
+            evidence[role] = (
+                f"map file {convention.path}"
+                if role in convention.stated
                 else f"map {convention.name} (extended by {convention.path})"
+            )
     # One joint, one role: a role the file moved elsewhere frees the inferred owner.
     for role in list(roles):
         if role not in convention.stated and roles[role] in {match[r] for r in convention.stated}:
@@ -328,8 +349,9 @@ def _amend_source_roles(roles: dict[str, str], evidence: dict[str, str], convent
 def role_candidates(role: str, names: Sequence[str]) -> tuple[str, ...]:
     """Joints whose names suggest `role` (its part, on its side or on none)."""
     side, part = role.split("_", 1) if role.startswith(SIDES) else (None, role)
-    return tuple(n for n in names if part in suggested_parts(n)
-                 and (side is None or split_name(n).side in (side, None)))
+    return tuple(
+        n for n in names if part in suggested_parts(n) and (side is None or split_name(n).side in (side, None))
+    )
 
 
 def missing_roles_message(missing: Sequence[str], names: Sequence[str], where: str = "") -> str:
@@ -341,8 +363,10 @@ def missing_roles_message(missing: Sequence[str], names: Sequence[str], where: s
         parts.append(f"{role} (candidates considered: {', '.join(candidates) or 'none by name'})")
         lines.append(f'{role} = "{candidates[0] if candidates else "JOINT_NAME"}"')
     lines_text = "; ".join(f"'{line}'" for line in lines)
-    return (f"{where + ': ' if where else ''}no joint for required role(s) {', '.join(parts)}; add "
-            f"these TOML lines to a map file and pass it with --map FILE: {lines_text}")
+    return (
+        f"{where + ': ' if where else ''}no joint for required role(s) {', '.join(parts)}; add "
+        f"these TOML lines to a map file and pass it with --map FILE: {lines_text}"
+    )
 
 
 def resolve_source_map(source: Motion | Skeleton | Sequence[str], map_path: str | Path | None = None) -> SourceMap:
@@ -376,7 +400,9 @@ def resolve_source_map(source: Motion | Skeleton | Sequence[str], map_path: str 
             raise JointMapError(
                 f"no built-in joint map ({', '.join(c.name for c in builtin_conventions())}) fits the "
                 f"names; the closest, {closest.name}, lacks {_describe_missing(closest, missing)}; "
-                f"{_write_a_map_hint()}", found=names)
+                f"{_write_a_map_hint()}",
+                found=names,
+            )
         roles = dict(found.roles) if found else {}
         evidence = {role: f"names of map {found.name}" for role in roles} if found else {}
         unsure, warnings, name = (), (), found.name if found else ""
@@ -425,8 +451,9 @@ def load_target_map(tree: KinematicTree, map_path: str | Path | None = None, mod
     model_path = Path(tree.model_path) if tree.model_path else None
     stem = model_path.stem if model_path else "model"
     roles, evidence, joints, points = _inferred(tree, model)
-    target = TargetMap(stem, "", roles, guess_effectors(tree, roles), {}, guessed=True, evidence=evidence,
-                       joints=joints, points=points)
+    target = TargetMap(
+        stem, "", roles, guess_effectors(tree, roles), {}, guessed=True, evidence=evidence, joints=joints, points=points
+    )
     if model_path is not None:
         beside = model_path.with_suffix(".toml")
         if beside.is_file():
@@ -499,8 +526,17 @@ def _amend_target_map(base: TargetMap, table: TargetMap) -> TargetMap:
     evidence.update({name: f"given in {table.path}" for name in table.effectors})
     solver = {**base.solver, **table.solver}
     ordered = {r: roles[r] for r in ROLES if r in roles}
-    return TargetMap(table.name, table.path, ordered, effectors, solver, guessed=False, points=points,
-                     evidence=evidence, joints={r: j for r, j in base.joints.items() if roles.get(r) == base.roles.get(r)})
+    return TargetMap(
+        table.name,
+        table.path,
+        ordered,
+        effectors,
+        solver,
+        guessed=False,
+        points=points,
+        evidence=evidence,
+        joints={r: j for r, j in base.joints.items() if roles.get(r) == base.roles.get(r)},
+    )
 
 
 def _with_points(tree: KinematicTree, target: TargetMap) -> TargetMap:
@@ -516,8 +552,17 @@ def _with_points(tree: KinematicTree, target: TargetMap) -> TargetMap:
             points[name] = (tree.body_names[body], tuple(float(v) for v in point))
         elif name not in points and fallback[name] in target.roles:
             points[name] = (target.roles[fallback[name]], (0.0, 0.0, 0.0))
-    return TargetMap(target.name, target.path, target.roles, target.effectors, target.solver, target.guessed,
-                     points=points, evidence=target.evidence, joints=target.joints)
+    return TargetMap(
+        target.name,
+        target.path,
+        target.roles,
+        target.effectors,
+        target.solver,
+        target.guessed,
+        points=points,
+        evidence=target.evidence,
+        joints=target.joints,
+    )
 
 
 def read_sidecar(path: str | Path, stem: str | None = None) -> TargetMap:
@@ -544,14 +589,18 @@ def _checked(tree: KinematicTree, target: TargetMap) -> TargetMap:
         raise JointMapError(f"{where}: no such body for {shown}; bodies in the model: {listed}")
     missing = [role for role in TARGET_REQUIRED_ROLES if role not in target.roles]
     if missing:
-        raise JointMapError(f"{where}: no body for required role(s) {', '.join(missing)}; bodies in "
-                            f"the model: {listed}; add a [target] table to a --map file")
+        raise JointMapError(
+            f"{where}: no body for required role(s) {', '.join(missing)}; bodies in "
+            f"the model: {listed}; add a [target] table to a --map file"
+        )
     frames = set(bodies) | set(tree.site_names)
     bad = {name: frame for name, frame in target.effectors.items() if frame not in frames}
     if bad:
         shown = ", ".join(f"{name} = {frame!r}" for name, frame in bad.items())
-        raise JointMapError(f"{where}: effector(s) {shown} name neither a site nor a body; sites: "
-                            f"{', '.join(tree.site_names) or '(none)'}")
+        raise JointMapError(
+            f"{where}: effector(s) {shown} name neither a site nor a body; sites: "
+            f"{', '.join(tree.site_names) or '(none)'}"
+        )
     _check_solver(tree, target.solver, where)
     return target
 
@@ -562,8 +611,9 @@ def _check_solver(tree: KinematicTree, solver: Mapping, where: str) -> None:
         raise JointMapError(f"{where}: [solver.joints] must be a table of joint = {{ ... }}")
     for joint, spec in joints.items():
         if joint not in tree.joint_names:
-            raise JointMapError(f"{where}: solver.joints names unknown joint {joint!r}; joints: "
-                                f"{', '.join(tree.joint_names)}")
+            raise JointMapError(
+                f"{where}: solver.joints names unknown joint {joint!r}; joints: {', '.join(tree.joint_names)}"
+            )
         index = tree.joint_names.index(joint)
         limits = np.degrees(tree.jnt_range[index]) if tree.jnt_limited[index] else np.array([-np.inf, np.inf])
         here = f"{where}: solver.joints.{joint}"
@@ -589,8 +639,10 @@ def _window(spec, key: str, outer: np.ndarray, where: str) -> np.ndarray:
     window = np.asarray(value, dtype=float) if isinstance(value, list) else np.array([])
     tol = 1e-9
     if window.shape != (2,) or not window[0] <= window[1] or window[0] < outer[0] - tol or window[1] > outer[1] + tol:
-        raise JointMapError(f"{where}: {key} must be [lo, hi] degrees with lo <= hi inside "
-                            f"[{outer[0]:.6g}, {outer[1]:.6g}], got {value!r}")
+        raise JointMapError(
+            f"{where}: {key} must be [lo, hi] degrees with lo <= hi inside "
+            f"[{outer[0]:.6g}, {outer[1]:.6g}], got {value!r}"
+        )
     return window
 
 
@@ -649,8 +701,11 @@ def _guess_by_names(tree: KinematicTree) -> dict[str, str]:
 
     def pick(role: str, side: str | None, part: str) -> None:
         for pattern in _PATTERNS[part]:
-            found = [b for b in range(1, tree.num_bodies)
-                     if b not in claimed and split[b][0] == side and re.search(pattern, split[b][1])]
+            found = [
+                b
+                for b in range(1, tree.num_bodies)
+                if b not in claimed and split[b][0] == side and re.search(pattern, split[b][1])
+            ]
             if not found:
                 continue
             if part == "spine":  # the lowest of several spine bodies; the chest took the highest
@@ -727,8 +782,11 @@ def guess_effectors(tree: KinematicTree, roles: Mapping[str, str]) -> dict[str, 
         if wrist:
             effectors[f"{side}_hand"] = site_like(side, r"hand|palm", wrist) or wrist
     if "head" in roles:
-        effectors["head"] = (site_like(None, r"top|crown|vertex", roles["head"])
-                             or site_like(None, r"head", roles["head"]) or roles["head"])
+        effectors["head"] = (
+            site_like(None, r"top|crown|vertex", roles["head"])
+            or site_like(None, r"head", roles["head"])
+            or roles["head"]
+        )
     return effectors
 
 

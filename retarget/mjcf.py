@@ -19,8 +19,12 @@ from .conventions import quat_angle, quat_multiply
 from .errors import ModelError, UnknownNameError
 from .resources import skeleton_path
 
-FREE, BALL, SLIDE, HINGE = (int(mujoco.mjtJoint.mjJNT_FREE), int(mujoco.mjtJoint.mjJNT_BALL),
-                            int(mujoco.mjtJoint.mjJNT_SLIDE), int(mujoco.mjtJoint.mjJNT_HINGE))
+FREE, BALL, SLIDE, HINGE = (
+    int(mujoco.mjtJoint.mjJNT_FREE),
+    int(mujoco.mjtJoint.mjJNT_BALL),
+    int(mujoco.mjtJoint.mjJNT_SLIDE),
+    int(mujoco.mjtJoint.mjJNT_HINGE),
+)
 JOINT_TYPE_NAMES = {FREE: "free", BALL: "ball", SLIDE: "slide", HINGE: "hinge"}
 
 
@@ -28,6 +32,7 @@ JOINT_TYPE_NAMES = {FREE: "free", BALL: "ball", SLIDE: "slide", HINGE: "hinge"}
 # (the world's parent -1) or an `MjModel.body_parentid` (the world its own parent); MuJoCo orders
 # bodies topologically (a parent before its children). `KinematicTree` has them as methods; these
 # serve code that holds only an `MjModel`.
+
 
 def chain_to_world(parent: np.ndarray, body: int) -> list[int]:
     """[body, parent(body), ..., 0]: the body itself, every body above it and the world.
@@ -174,8 +179,9 @@ class KinematicTree:
     def compiled_model(self) -> mujoco.MjModel:
         """The compiled `MjModel`; raises `ModelError` for a tree built without one."""
         if self.model is None:
-            raise ModelError("this kinematic tree has no compiled MuJoCo model (build it with "
-                             "KinematicTree.from_model)")
+            raise ModelError(
+                "this kinematic tree has no compiled MuJoCo model (build it with KinematicTree.from_model)"
+            )
         return self.model
 
     def root_free_joint(self) -> int | None:
@@ -184,9 +190,12 @@ class KinematicTree:
         return int(free[0]) if free.size else None
 
     @classmethod
-    def from_model(cls, model: mujoco.MjModel, model_path: str = "", model_sha256: str = "") -> "KinematicTree":
-        prefixes = {mujoco.mjtObj.mjOBJ_BODY: "body", mujoco.mjtObj.mjOBJ_JOINT: "joint",
-                    mujoco.mjtObj.mjOBJ_SITE: "site"}
+    def from_model(cls, model: mujoco.MjModel, model_path: str = "", model_sha256: str = "") -> KinematicTree:
+        prefixes = {
+            mujoco.mjtObj.mjOBJ_BODY: "body",
+            mujoco.mjtObj.mjOBJ_JOINT: "joint",
+            mujoco.mjtObj.mjOBJ_SITE: "site",
+        }
 
         def name(obj, i):
             return mujoco.mj_id2name(model, obj, i) or f"{prefixes[obj]}{i}"
@@ -252,9 +261,15 @@ class TargetPrep:
     floor_added: bool = False
 
     def describe(self) -> dict:
-        return {"free_joint_added": self.free_joint_added, "up_axis": self.up_axis,
-                "up_detected": self.detected, "rotated_upright": self.rotated,
-                "floor_added": self.floor_added, "file_format": self.file_format, "root_body": self.root_body}
+        return {
+            "free_joint_added": self.free_joint_added,
+            "up_axis": self.up_axis,
+            "up_detected": self.detected,
+            "rotated_upright": self.rotated,
+            "floor_added": self.floor_added,
+            "file_format": self.file_format,
+            "root_body": self.root_body,
+        }
 
 
 def _one_line(exc: Exception) -> str:
@@ -359,7 +374,7 @@ def _feet_apart(model: mujoco.MjModel, points: np.ndarray, owner: np.ndarray, ax
     bodies = np.unique(owner)
     centres = {b: points[owner == b][:, across].mean(axis=0) for b in bodies}
     for i, a in enumerate(bodies):
-        for b in bodies[i + 1:]:
+        for b in bodies[i + 1 :]:
             if _two_branches(model, np.array([a, b])) and np.linalg.norm(centres[a] - centres[b]) >= apart_m:
                 return True
     return False
@@ -368,8 +383,9 @@ def _feet_apart(model: mujoco.MjModel, points: np.ndarray, owner: np.ndarray, ax
 def _geom_corners(model: mujoco.MjModel, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
     """World corners (N, 3) [m] of the moving geoms' bounding boxes and the body owning each."""
     signs = np.array(np.meshgrid([-1, 1], [-1, 1], [-1, 1])).reshape(3, -1).T
-    moving = [g for g in range(model.ngeom) if model.geom_bodyid[g] != 0
-              and model.geom_type[g] != mujoco.mjtGeom.mjGEOM_PLANE]
+    moving = [
+        g for g in range(model.ngeom) if model.geom_bodyid[g] != 0 and model.geom_type[g] != mujoco.mjtGeom.mjGEOM_PLANE
+    ]
     points, owner = [], []
     for g in moving:
         local = model.geom_aabb[g, :3] + model.geom_aabb[g, 3:] * signs
@@ -383,7 +399,7 @@ def _geom_corners(model: mujoco.MjModel, data: mujoco.MjData) -> tuple[np.ndarra
 def _two_branches(model: mujoco.MjModel, bodies: np.ndarray) -> bool:
     """Whether two of `bodies` lie on different branches (neither above the other)."""
     for i, a in enumerate(bodies):
-        for b in bodies[i + 1:]:
+        for b in bodies[i + 1 :]:
             if a not in chain_to_world(model.body_parentid, b) and b not in chain_to_world(model.body_parentid, a):
                 return True
     return False
@@ -428,13 +444,16 @@ def prepare_target(path: str | Path, up: str | None = None, floor: bool = False)
         if root_spec is None:
             raise ModelError(f"{path}: the root body has no name; name it to let a free joint be added")
         if model.body_jntnum[root] > 0:
-            raise ModelError(f"{path}: no free joint, and the root body {root_spec.name!r} carries joints "
-                             f"to the world; add <freejoint/> to a body above them")
+            raise ModelError(
+                f"{path}: no free joint, and the root body {root_spec.name!r} carries joints "
+                f"to the world; add <freejoint/> to a body above them"
+            )
         root_spec.add_freejoint()
         for key in spec.keys:  # keyframes gain the new joint's 7 coordinates in front
             if len(key.qpos):
-                key.qpos = np.concatenate([np.asarray(root_spec.pos, float), np.asarray(root_spec.quat, float),
-                                           np.asarray(key.qpos, float)])
+                key.qpos = np.concatenate(
+                    [np.asarray(root_spec.pos, float), np.asarray(root_spec.quat, float), np.asarray(key.qpos, float)]
+                )
         free_added = True
         model = _compile(spec, path)
     detected = up is None
@@ -458,8 +477,9 @@ def prepare_target(path: str | Path, up: str | None = None, floor: bool = False)
         floor_added = True
         model = _compile(spec, path)
     fmt = "urdf" if path.suffix.lower() == ".urdf" else "mjcf"
-    return model, TargetPrep(str(path), fmt, root_spec.name if root_spec is not None else "", free_added, up,
-                             detected, rotated, floor_added)
+    return model, TargetPrep(
+        str(path), fmt, root_spec.name if root_spec is not None else "", free_added, up, detected, rotated, floor_added
+    )
 
 
 def load_model(path: str | Path, up: str | None = None) -> mujoco.MjModel:
@@ -530,5 +550,5 @@ def joint_limit_excess(model, qpos: np.ndarray) -> np.ndarray:
         if jtype in (HINGE, SLIDE):
             excess[:, j] = np.maximum(lo - qpos[:, adr], qpos[:, adr] - hi)
         elif jtype == BALL:
-            excess[:, j] = quat_angle(qpos[:, adr:adr + 4]) - hi
+            excess[:, j] = quat_angle(qpos[:, adr : adr + 4]) - hi
     return np.maximum(excess, 0.0)

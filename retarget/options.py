@@ -65,8 +65,11 @@ class RunOptions:
     flat_feet: bool = True
     drop_reference_frame: bool = True
     contact: ContactOptions = field(default_factory=ContactOptions)
-    solver: SolverOptions = field(default_factory=lambda: SolverOptions(
-        warm_start=False, restarts=0, max_sweeps=4, polish_iterations=6, max_step_rad=0.25))
+    solver: SolverOptions = field(
+        default_factory=lambda: SolverOptions(
+            warm_start=False, restarts=0, max_sweeps=4, polish_iterations=6, max_step_rad=0.25
+        )
+    )
 
     def __post_init__(self) -> None:
         priorities = tuple(self.priorities)

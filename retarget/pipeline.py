@@ -21,29 +21,37 @@ from .mjcf import KinematicTree, TargetPrep, prepare_tree
 from .options import PRIORITY_GROUPS, RunOptions
 from .resources import sample_path, skeleton_path
 from .skeleton import Motion
-from .stages import (RunContext, RunOutput, RunState, Stage, balance, coherence, contacts, goals, report, solve,
-                     source)
+from .stages import RunContext, RunOutput, RunState, Stage, balance, coherence, contacts, goals, report, solve, source
 
-__all__ = ["PRIORITY_GROUPS", "STAGES", "LoadedTarget", "RunOptions", "RunOutput", "load_target", "retarget_clip",
-           "retarget_motion", "run_stages"]
+__all__ = [
+    "PRIORITY_GROUPS",
+    "STAGES",
+    "LoadedTarget",
+    "RunOptions",
+    "RunOutput",
+    "load_target",
+    "retarget_clip",
+    "retarget_motion",
+    "run_stages",
+]
 
 FOOT_ROLES = source.FOOT_ROLES
 
 #: The stages of a run, in order.
 STAGES: tuple[Stage, ...] = (
-    source.drop_reference_frame,      # a leading T-pose is a reference, not motion
-    source.scale_to_target,           # limb lengths of the source scaled to the target's
-    source.transfer_pose,             # rest-pose alignment and rotation transfer: every frame's start
-    contacts.find_target_feet,        # the target's foot bodies, soles and footprints
-    contacts.detect_contacts,         # foot contacts of the scaled source (flat feet: raised to the soles)
-    contacts.plan_support,            # the base of every frame, where planted feet stay
-    goals.set_goals,                  # effectors, goals and bases: the clip's IKProblem
-    solve.solve_clip,                 # CCD of the whole clip
-    coherence.ease_take_offs,         # (flat feet) the pelvis base eased into flight at take-offs
+    source.drop_reference_frame,  # a leading T-pose is a reference, not motion
+    source.scale_to_target,  # limb lengths of the source scaled to the target's
+    source.transfer_pose,  # rest-pose alignment and rotation transfer: every frame's start
+    contacts.find_target_feet,  # the target's foot bodies, soles and footprints
+    contacts.detect_contacts,  # foot contacts of the scaled source (flat feet: raised to the soles)
+    contacts.plan_support,  # the base of every frame, where planted feet stay
+    goals.set_goals,  # effectors, goals and bases: the clip's IKProblem
+    solve.solve_clip,  # CCD of the whole clip
+    coherence.ease_take_offs,  # (flat feet) the pelvis base eased into flight at take-offs
     coherence.ease_pelvis_conflicts,  # frames where planted feet forbid the pelvis goal, eased
-    coherence.resolve_outliers,       # isolated bad frames, from their neighbour's solution
-    balance.keep_balance,             # (options.balance) the centre of mass over the support polygon
-    coherence.limit_joint_steps,      # joint jumps spread over frames
+    coherence.resolve_outliers,  # isolated bad frames, from their neighbour's solution
+    balance.keep_balance,  # (options.balance) the centre of mass over the support polygon
+    coherence.limit_joint_steps,  # joint jumps spread over frames
 )
 
 
@@ -54,17 +62,31 @@ def run_stages(run: RunContext, state: RunState, stages: tuple[Stage, ...] = STA
     return state
 
 
-def retarget_motion(motion: Motion, source_map: SourceMap, tree: KinematicTree, target_map: TargetMap,
-                    model: mujoco.MjModel, options: RunOptions = RunOptions(), source_path: str = "",
-                    initial_qpos: Callable[[Motion], np.ndarray] | None = None) -> RunOutput:
+def retarget_motion(
+    motion: Motion,
+    source_map: SourceMap,
+    tree: KinematicTree,
+    target_map: TargetMap,
+    model: mujoco.MjModel,
+    options: RunOptions = RunOptions(),
+    source_path: str = "",
+    initial_qpos: Callable[[Motion], np.ndarray] | None = None,
+) -> RunOutput:
     """Retarget an in-memory clip through `STAGES`.
 
     initial_qpos: maps the scaled clip to the (F, nq) initial guess instead of the rotation
     transfer (a skeleton cleaned on itself has an exact one, `selfmodel.motion_to_qpos`).
     """
     started = time.perf_counter()
-    run = RunContext(source_map=source_map, tree=tree, target_map=target_map, model=model, options=options,
-                     source_path=source_path, initial_qpos=initial_qpos)
+    run = RunContext(
+        source_map=source_map,
+        tree=tree,
+        target_map=target_map,
+        model=model,
+        options=options,
+        source_path=source_path,
+        initial_qpos=initial_qpos,
+    )
     return report.report(run, run_stages(run, RunState(motion=motion)), started)
 
 
@@ -88,9 +110,12 @@ def load_target(target: str | Path, up: str | None = None, map_path: str | Path 
     return LoadedTarget(model=tree.model, prep=prep, tree=tree, target_map=load_target_map(tree, map_path, tree.model))
 
 
-def retarget_clip(path: str | Path | None = None, options: RunOptions = RunOptions(),
-                  before_solve: Callable[[], object] | None = None,
-                  target: LoadedTarget | None = None) -> RunOutput:
+def retarget_clip(
+    path: str | Path | None = None,
+    options: RunOptions = RunOptions(),
+    before_solve: Callable[[], object] | None = None,
+    target: LoadedTarget | None = None,
+) -> RunOutput:
     """Read a clip (default: the bundled sample) and retarget it onto `options.target`.
 
     before_solve: called once every input is read and checked, before the timed work (the CLI

@@ -16,9 +16,9 @@ import numpy as np
 from scipy.spatial.transform import Rotation, Slerp
 
 from .contacts import contact_phases
-from .mjcf import KinematicTree, forward_kinematics as tree_fk
+from .mjcf import KinematicTree
+from .mjcf import forward_kinematics as tree_fk
 from .result import Support
-
 
 #: A planted foot whose source drifts farther than this from the phase's mean so far [m], or
 #: turns farther than MAX_TURN_RAD, is lifted for REPLANT_GAP_S and planted again (a pivot or a
@@ -28,9 +28,14 @@ MAX_TURN_RAD = np.radians(25.0)
 REPLANT_GAP_S = 0.05
 
 
-def split_drifting_phases(contacts: np.ndarray, foot_pos: np.ndarray, foot_yaw: np.ndarray,
-                          gap_frames: int, max_drift_m: float = MAX_DRIFT_M,
-                          max_turn_rad: float = MAX_TURN_RAD) -> np.ndarray:
+def split_drifting_phases(
+    contacts: np.ndarray,
+    foot_pos: np.ndarray,
+    foot_yaw: np.ndarray,
+    gap_frames: int,
+    max_drift_m: float = MAX_DRIFT_M,
+    max_turn_rad: float = MAX_TURN_RAD,
+) -> np.ndarray:
     """Contacts (F, 2) with drifting phases split into plants separated by `gap_frames`, where
     the other foot is in contact over the gap (a foot lifts to step only while the other stands).
 
@@ -41,8 +46,8 @@ def split_drifting_phases(contacts: np.ndarray, foot_pos: np.ndarray, foot_yaw: 
         for start, end in contact_phases(out[:, foot]):
             seg = f = start
             while f < end:
-                xy = foot_pos[seg:f + 1, foot, :2]
-                yaw = foot_yaw[seg:f + 1, foot]
+                xy = foot_pos[seg : f + 1, foot, :2]
+                yaw = foot_yaw[seg : f + 1, foot]
                 mean_yaw = np.arctan2(np.sin(yaw).mean(), np.cos(yaw).mean())
                 turn = abs(np.angle(np.exp(1j * (yaw[-1] - mean_yaw))))
                 drifted = np.linalg.norm(xy[-1] - xy.mean(axis=0)) > max_drift_m or turn > max_turn_rad
@@ -82,9 +87,14 @@ def _yaw(rotations: Rotation) -> np.ndarray:
     return np.arctan2(forward[:, 1], forward[:, 0])
 
 
-def plan_support(contacts: np.ndarray, foot_pos: np.ndarray, foot_quat: np.ndarray,
-                 rest_height_m: np.ndarray | None = None, rest_quat: np.ndarray | None = None,
-                 replant_gap_frames: int = 0) -> SupportPlan:
+def plan_support(
+    contacts: np.ndarray,
+    foot_pos: np.ndarray,
+    foot_quat: np.ndarray,
+    rest_height_m: np.ndarray | None = None,
+    rest_quat: np.ndarray | None = None,
+    replant_gap_frames: int = 0,
+) -> SupportPlan:
     """Plan the base of every frame and the planted pose of every contact phase.
 
     contacts: (F, 2) bool, left/right foot in contact.
@@ -148,8 +158,14 @@ def _slerp(a: np.ndarray, b: np.ndarray, w: np.ndarray) -> np.ndarray:
     return out
 
 
-def blend_toward_planted(target_pos: np.ndarray, target_quat: np.ndarray, plan: SupportPlan, foot: int,
-                         blend_frames: int, toe_local: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+def blend_toward_planted(
+    target_pos: np.ndarray,
+    target_quat: np.ndarray,
+    plan: SupportPlan,
+    foot: int,
+    blend_frames: int,
+    toe_local: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
     """Swing-foot targets (F, 3), (F, 4) eased into each landing and out of each take-off.
 
     Inside a contact phase the target is the planted pose. The frame right after a take-off and
@@ -187,8 +203,10 @@ def blend_toward_planted(target_pos: np.ndarray, target_quat: np.ndarray, plan: 
         following = phases[n + 1][0] if n + 1 < len(phases) else frames
         take_off_anchor = (plan.planted_pos[end - 1, foot], plan.planted_quat[end - 1, foot])
         take_off = np.arange(end, min(frames, end + window + 1)) if following - end > 2 * window else np.arange(0)
-        for idx, edge, (a_pos, a_quat) in ((landing, start, (anchor_pos, anchor_quat)),
-                                           (take_off, end - 1, take_off_anchor)):
+        for idx, edge, (a_pos, a_quat) in (
+            (landing, start, (anchor_pos, anchor_quat)),
+            (take_off, end - 1, take_off_anchor),
+        ):
             if idx.size == 0:
                 continue
             w = 1.0 - _smoothstep((np.abs(idx - edge) - 1) / window)
@@ -204,8 +222,14 @@ def blend_toward_planted(target_pos: np.ndarray, target_quat: np.ndarray, plan: 
     return pos, quat
 
 
-def place_bases(tree: KinematicTree, qpos: np.ndarray, base_body: np.ndarray, base_pos: np.ndarray,
-                base_quat: np.ndarray, frames: np.ndarray) -> np.ndarray:
+def place_bases(
+    tree: KinematicTree,
+    qpos: np.ndarray,
+    base_body: np.ndarray,
+    base_pos: np.ndarray,
+    base_quat: np.ndarray,
+    frames: np.ndarray,
+) -> np.ndarray:
     """qpos with the free joint moved so that `base_body[f]` sits at (base_pos, base_quat)[f]."""
     joint = tree.root_free_joint()
     if joint is None or frames.size == 0:
@@ -216,11 +240,11 @@ def place_bases(tree: KinematicTree, qpos: np.ndarray, base_body: np.ndarray, ba
     idx = np.arange(frames.size)
     r_base = Rotation.from_quat(xquat[idx, base_body[frames]], scalar_first=True)
     r_goal = Rotation.from_quat(base_quat[frames], scalar_first=True)
-    r_root = Rotation.from_quat(qpos[frames, adr + 3:adr + 7], scalar_first=True)
+    r_root = Rotation.from_quat(qpos[frames, adr + 3 : adr + 7], scalar_first=True)
     turn = r_goal * r_base.inv()
-    root_pos = qpos[frames, adr:adr + 3]
-    qpos[frames, adr:adr + 3] = base_pos[frames] + turn.apply(root_pos - xpos[idx, base_body[frames]])
-    qpos[frames, adr + 3:adr + 7] = (turn * r_root).as_quat(canonical=True, scalar_first=True)
+    root_pos = qpos[frames, adr : adr + 3]
+    qpos[frames, adr : adr + 3] = base_pos[frames] + turn.apply(root_pos - xpos[idx, base_body[frames]])
+    qpos[frames, adr + 3 : adr + 7] = (turn * r_root).as_quat(canonical=True, scalar_first=True)
     return qpos
 
 
@@ -230,8 +254,16 @@ SEAT_ORIENTATION_WEIGHT = 1.0
 SEAT_TOLERANCE_M = 0.002
 
 
-def seat_planted_feet(tree: KinematicTree, qpos: np.ndarray, pelvis: int, foot_bodies: list[int],
-                      leg_tops: list[int], plan: SupportPlan, options, position_first: bool = True) -> np.ndarray:
+def seat_planted_feet(
+    tree: KinematicTree,
+    qpos: np.ndarray,
+    pelvis: int,
+    foot_bodies: list[int],
+    leg_tops: list[int],
+    plan: SupportPlan,
+    options,
+    position_first: bool = True,
+) -> np.ndarray:
     """qpos (F, nq) whose legs reach toward each planted foot's pose with the pelvis where it is.
 
     A planted foot becomes the solve's fixed base (`place_bases`), so the whole body is placed
@@ -243,8 +275,8 @@ def seat_planted_feet(tree: KinematicTree, qpos: np.ndarray, pelvis: int, foot_b
     without roll) is left for the solve. leg_tops: per foot, the body whose joints are the top
     of its leg (the hip); pelvis: the body held where qpos puts it; options: the run's `SolverOptions`.
     """
-    from .ik import Effector, solve
     from .effectors import joints_between
+    from .ik import Effector, solve
 
     planted = np.isfinite(plan.planted_pos[:, :, 0])
     if not planted.any():
@@ -252,27 +284,47 @@ def seat_planted_feet(tree: KinematicTree, qpos: np.ndarray, pelvis: int, foot_b
     limits = [max(1, joints_between(tree, body, top)) for body, top in zip(foot_bodies, leg_tops)]
     names = [tree.body_names[body] for body in foot_bodies]
     if position_first:
-        effectors = [Effector(f"seat_{k}", names[k], link_limit=limits[k], tolerance_m=SEAT_TOLERANCE_M)
-                     for k in range(2)]
-        effectors += [Effector(f"seat_level_{k}", names[k], orientation_weight=SEAT_ORIENTATION_WEIGHT, priority=1,
-                               link_limit=limits[k]) for k in range(2)]
+        effectors = [
+            Effector(f"seat_{k}", names[k], link_limit=limits[k], tolerance_m=SEAT_TOLERANCE_M) for k in range(2)
+        ]
+        effectors += [
+            Effector(
+                f"seat_level_{k}",
+                names[k],
+                orientation_weight=SEAT_ORIENTATION_WEIGHT,
+                priority=1,
+                link_limit=limits[k],
+            )
+            for k in range(2)
+        ]
     else:
-        effectors = [Effector(f"seat_level_{k}", names[k], orientation_weight=SEAT_ORIENTATION_WEIGHT,
-                              link_limit=limits[k]) for k in range(2)]
+        effectors = [
+            Effector(f"seat_level_{k}", names[k], orientation_weight=SEAT_ORIENTATION_WEIGHT, link_limit=limits[k])
+            for k in range(2)
+        ]
     pos = np.where(planted[..., None], plan.planted_pos, 0.0)
     quat = np.where(planted[..., None], plan.planted_quat, [1.0, 0.0, 0.0, 0.0])
     frames = np.flatnonzero(planted.any(axis=1))
     if position_first:
         pos, quat, planted = (np.concatenate([a, a], axis=1) for a in (pos, quat, planted))
-    seated = solve(tree, effectors, pos[frames], quat[frames], planted[frames], np.full(frames.size, pelvis),
-                   qpos[frames], options)
+    seated = solve(
+        tree, effectors, pos[frames], quat[frames], planted[frames], np.full(frames.size, pelvis), qpos[frames], options
+    )
     out = qpos.copy()
     out[frames] = seated.qpos
     return out
 
 
-def reachable_plan(tree: KinematicTree, qpos: np.ndarray, pelvis: int, foot_bodies: list[int], leg_tops: list[int],
-                   plan: SupportPlan, soles: list, options) -> SupportPlan:
+def reachable_plan(
+    tree: KinematicTree,
+    qpos: np.ndarray,
+    pelvis: int,
+    foot_bodies: list[int],
+    leg_tops: list[int],
+    plan: SupportPlan,
+    soles: list,
+    options,
+) -> SupportPlan:
     """`plan` with each planted pose moved to the flattest one its leg reaches (see below).
 
     For an ankle that cannot both pitch and roll (`stages.contacts.ankle_can_level`: H1's pitch-only
@@ -311,17 +363,28 @@ def steady_toes(tree: KinematicTree, qpos: np.ndarray, foot_bodies: list[int], p
 
     out = qpos.copy()
     for foot, body in enumerate(foot_bodies):
-        columns = [int(tree.jnt_qposadr[j]) for j in range(len(tree.joint_names))
-                   if tree.jnt_type[j] in (HINGE, SLIDE) and int(tree.jnt_body[j]) != body
-                   and is_in_subtree(tree, body, int(tree.jnt_body[j]))]
+        columns = [
+            int(tree.jnt_qposadr[j])
+            for j in range(len(tree.joint_names))
+            if tree.jnt_type[j] in (HINGE, SLIDE)
+            and int(tree.jnt_body[j]) != body
+            and is_in_subtree(tree, body, int(tree.jnt_body[j]))
+        ]
         for start, end in plan.phases[foot]:
             out[start:end, columns] = qpos[start:end, columns].mean(axis=0)
     return out
 
 
-def ease_flight_bases(tree: KinematicTree, pelvis: int, base_body: np.ndarray, base_pos: np.ndarray,
-                      base_quat: np.ndarray, pelvis_pos: np.ndarray, solved_qpos: np.ndarray,
-                      blend_frames: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def ease_flight_bases(
+    tree: KinematicTree,
+    pelvis: int,
+    base_body: np.ndarray,
+    base_pos: np.ndarray,
+    base_quat: np.ndarray,
+    pelvis_pos: np.ndarray,
+    solved_qpos: np.ndarray,
+    blend_frames: int,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Flight bases (F, 3), (F, 4) eased from where the stance solve left the pelvis, and the
     frames changed.
 

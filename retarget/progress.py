@@ -64,8 +64,9 @@ def format_progress(label: str, done: int, total: int, elapsed_s: float) -> str:
 class TerminalProgress:
     """Rewrites one line of `stream` (carriage return), at most every `interval_s` seconds."""
 
-    def __init__(self, stream: TextIO, prefix: str, interval_s: float = 0.25,
-                 clock: Callable[[], float] = time.monotonic):
+    def __init__(
+        self, stream: TextIO, prefix: str, interval_s: float = 0.25, clock: Callable[[], float] = time.monotonic
+    ):
         self.stream = stream
         self.prefix = prefix
         self.interval_s = interval_s

@@ -26,7 +26,9 @@ def _folder(checkout_name: str, package: str) -> Path:
     # folder on disk for a wheel, an sdist and an editable install alike.
     folder = resources.files(package)
     if not isinstance(folder, Path) or not folder.is_dir():
-        raise ResourceMissingError(f"the installed package has no data folder {package!r} ({folder!r}); reinstall retarget")
+        raise ResourceMissingError(
+            f"the installed package has no data folder {package!r} ({folder!r}); reinstall retarget"
+        )
     return folder
 
 

@@ -158,8 +158,19 @@ def save_npz(path: str | Path, result: RetargetResult) -> None:
     atomic_write(path, lambda handle: np.savez_compressed(handle, **arrays))
 
 
-REQUIRED_KEYS = ("fps", "qpos", "joint_names", "body_names", "body_pos", "contacts", "support",
-                 "effector_names", "effector_error", "target_model", "target_sha256")
+REQUIRED_KEYS = (
+    "fps",
+    "qpos",
+    "joint_names",
+    "body_names",
+    "body_pos",
+    "contacts",
+    "support",
+    "effector_names",
+    "effector_error",
+    "target_model",
+    "target_sha256",
+)
 
 #: What each key must hold: (dtype kinds, number of dimensions, may hold NaN). Kinds are numpy's:
 #: f float, i/u integer, b bool, U unicode string. Shapes across keys are checked by
@@ -232,8 +243,10 @@ def load_npz(path: str | Path) -> RetargetResult:
     except _ZIP_DAMAGE as exc:
         raise ParseError(path, f"not a readable NPZ file ({type(exc).__name__}: {exc})") from None
     if not isinstance(data, np.lib.npyio.NpzFile):
-        raise ParseError(path, f"holds a single array ({_describe(data)}), not an NPZ archive of named arrays "
-                               "(a .npy file renamed .npz?)")
+        raise ParseError(
+            path,
+            f"holds a single array ({_describe(data)}), not an NPZ archive of named arrays (a .npy file renamed .npz?)",
+        )
     with data:
         missing = [k for k in REQUIRED_KEYS if k not in data.files]
         if missing:
@@ -245,8 +258,11 @@ def load_npz(path: str | Path) -> RetargetResult:
         raise ParseError(path, f"key 'fps': {problem}")
     support = arrays["support"]
     if support.size and not np.all(np.isin(support, [s.value for s in Support])):
-        raise ParseError(path, f"key 'support': expected codes {[s.value for s in Support]}, got "
-                               f"{sorted(set(support.tolist()) - {s.value for s in Support})[:5]}")
+        raise ParseError(
+            path,
+            f"key 'support': expected codes {[s.value for s in Support]}, got "
+            f"{sorted(set(support.tolist()) - {s.value for s in Support})[:5]}",
+        )
     try:
         info = json.loads(str(arrays.get("info_json", "{}")))
     except json.JSONDecodeError as exc:

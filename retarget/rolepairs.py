@@ -7,16 +7,16 @@ measures the rest poses they are compared in.
 
 from __future__ import annotations
 
-from functools import lru_cache
-
 from collections.abc import Mapping
 from dataclasses import dataclass
+from functools import lru_cache
 from typing import Protocol
 
 import numpy as np
 
 from .errors import JointMapError
-from .mjcf import KinematicTree, forward_kinematics as tree_fk
+from .mjcf import KinematicTree
+from .mjcf import forward_kinematics as tree_fk
 from .skeleton import Motion, Skeleton
 
 #: Trunk roles from the pelvis up: the preferred path when a bone leads to several mapped joints.
@@ -57,19 +57,20 @@ def pair_roles(skeleton: Skeleton, source_map: HasRoles, tree: KinematicTree, ta
     bodies: dict[str, int] = {}
     for role, name in source_map.roles.items():
         if name not in skeleton.names:
-            raise JointMapError(f"source map names joint {name!r} for role {role!r}, not in the clip",
-                                found=skeleton.names)
+            raise JointMapError(
+                f"source map names joint {name!r} for role {role!r}, not in the clip", found=skeleton.names
+            )
     for role, name in target_map.roles.items():
         if name not in tree.body_names[1:]:
-            raise JointMapError(f"target map names body {name!r} for role {role!r}, not in the model",
-                                found=tree.body_names[1:])
+            raise JointMapError(
+                f"target map names body {name!r} for role {role!r}, not in the model", found=tree.body_names[1:]
+            )
     for role, name in source_map.roles.items():
         if role in target_map.roles:
             joints[role] = skeleton.index(name)
             bodies[role] = tree.body(target_map.roles[role])
     if "pelvis" not in joints:
-        raise JointMapError("role 'pelvis' must be mapped in both the source and the target map",
-                            found=sorted(joints))
+        raise JointMapError("role 'pelvis' must be mapped in both the source and the target map", found=sorted(joints))
     order = sorted(joints, key=lambda r: joints[r])
     return RolePairs({r: joints[r] for r in order}, {r: bodies[r] for r in order})
 

@@ -31,8 +31,12 @@ from .skeleton import Motion, Skeleton
 #: Source segments shorter than this [m] are merged into the next one (their ratio is undefined).
 MIN_SEGMENT_M = 1e-6
 
-LEG_SEGMENTS = (("left_hip", "left_knee"), ("left_knee", "left_ankle"),
-                ("right_hip", "right_knee"), ("right_knee", "right_ankle"))
+LEG_SEGMENTS = (
+    ("left_hip", "left_knee"),
+    ("left_knee", "left_ankle"),
+    ("right_hip", "right_knee"),
+    ("right_knee", "right_ankle"),
+)
 FOOT_ROLES = ("left_ankle", "right_ankle")
 
 
@@ -111,7 +115,9 @@ def _lower_anchor(skel: Skeleton, j: int, anchors: set[int], role_of: dict[int, 
     return best
 
 
-def scale_source(motion: Motion, source_map: HasRoles, target_tree: KinematicTree, target_map: HasRoles) -> ScaledSource:
+def scale_source(
+    motion: Motion, source_map: HasRoles, target_tree: KinematicTree, target_map: HasRoles
+) -> ScaledSource:
     """Scale `motion` so its mapped segment lengths equal `target_tree`'s rest lengths."""
     skel = motion.skeleton
     pairs = pair_roles(skel, source_map, target_tree, target_map)
@@ -181,6 +187,7 @@ def stance_height_offset(contacts: np.ndarray, ankle_z: np.ndarray, target_ankle
     contacts: (F, 2) bool; ankle_z: (F, 2) source ankle heights [m]; target_ankle_heights: (2,) [m].
     0 when no foot is ever in contact.
     """
-    offsets = [float(target_ankle_heights[k] - np.median(ankle_z[contacts[:, k], k]))
-               for k in range(2) if contacts[:, k].any()]
+    offsets = [
+        float(target_ankle_heights[k] - np.median(ankle_z[contacts[:, k], k])) for k in range(2) if contacts[:, k].any()
+    ]
     return float(np.mean(offsets)) if offsets else 0.0

@@ -30,8 +30,9 @@ def skeleton_spec(skeleton: Skeleton, offsets: np.ndarray | None = None, model_n
     spec = mujoco.MjSpec()
     spec.modelname = model_name
     spec.option.timestep = 0.002
-    spec.worldbody.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[20, 20, 0.1],
-                            contype=1, conaffinity=1)
+    spec.worldbody.add_geom(
+        name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[20, 20, 0.1], contype=1, conaffinity=1
+    )
     bodies: list[mujoco.MjsBody] = []
     for j, name in enumerate(skeleton.names):
         parent = skeleton.parents[j]
@@ -47,13 +48,19 @@ def skeleton_spec(skeleton: Skeleton, offsets: np.ndarray | None = None, model_n
         parent = skeleton.parents[j]
         if parent >= 0 and np.linalg.norm(offsets[j]) > 1e-6:
             # The bone from the parent's origin to this joint, owned by the parent.
-            bodies[parent].add_geom(type=mujoco.mjtGeom.mjGEOM_CAPSULE, size=[BONE_RADIUS_M, 0, 0],
-                                    fromto=np.concatenate([np.zeros(3), offsets[j]]), density=500,
-                                    contype=0, conaffinity=0)
+            bodies[parent].add_geom(
+                type=mujoco.mjtGeom.mjGEOM_CAPSULE,
+                size=[BONE_RADIUS_M, 0, 0],
+                fromto=np.concatenate([np.zeros(3), offsets[j]]),
+                density=500,
+                contype=0,
+                conaffinity=0,
+            )
             has_geom[parent] = True
     for bare in np.flatnonzero(~has_geom):
-        bodies[bare].add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[BONE_RADIUS_M, 0, 0], density=500,
-                           contype=0, conaffinity=0)
+        bodies[bare].add_geom(
+            type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[BONE_RADIUS_M, 0, 0], density=500, contype=0, conaffinity=0
+        )
     return spec
 
 
@@ -74,10 +81,10 @@ def motion_to_qpos(motion: Motion, tree: KinematicTree) -> np.ndarray:
         joint = tree.body_jntadr[body]
         adr = tree.jnt_qposadr[joint]
         if skel.parents[j] < 0:
-            qpos[:, adr:adr + 3] = motion.root_translation
-            qpos[:, adr + 3:adr + 7] = motion.local_rotations[:, j]
+            qpos[:, adr : adr + 3] = motion.root_translation
+            qpos[:, adr + 3 : adr + 7] = motion.local_rotations[:, j]
         else:
-            qpos[:, adr:adr + 4] = motion.local_rotations[:, j]
+            qpos[:, adr : adr + 4] = motion.local_rotations[:, j]
     return qpos
 
 
@@ -95,9 +102,9 @@ def qpos_to_motion(qpos: np.ndarray, tree: KinematicTree, template: Motion) -> M
         body = tree.body(name)
         adr = tree.jnt_qposadr[tree.body_jntadr[body]]
         if skel.parents[j] < 0:
-            root = qpos[:, adr:adr + 3]
-            quat = qpos[:, adr + 3:adr + 7]
+            root = qpos[:, adr : adr + 3]
+            quat = qpos[:, adr + 3 : adr + 7]
         else:
-            quat = qpos[:, adr:adr + 4]
+            quat = qpos[:, adr : adr + 4]
         rotations[:, j] = quat / np.linalg.norm(quat, axis=-1, keepdims=True)
     return Motion(skeleton=skel, fps=template.fps, root_translation=root, local_rotations=rotations)

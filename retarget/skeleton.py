@@ -59,9 +59,7 @@ class Skeleton:
             raise InvariantError("Skeleton.names", "unique names", f"duplicates {dupes}")
         parents = _frozen(self.parents, dtype=np.int64)
         offsets = _frozen(self.offsets)
-        end_site = _frozen(
-            np.zeros(n, bool) if self.end_site is None else self.end_site, dtype=bool
-        )
+        end_site = _frozen(np.zeros(n, bool) if self.end_site is None else self.end_site, dtype=bool)
         _check_shape("Skeleton.parents", parents, (n,))
         _check_shape("Skeleton.offsets", offsets, (n, 3))
         _check_shape("Skeleton.end_site", end_site, (n,))
@@ -156,6 +154,11 @@ class Motion:
     @property
     def duration_s(self) -> float:
         return self.num_frames / self.fps
+
+    def frames(self, index: slice | np.ndarray) -> Motion:
+        """The clip at frames `index` (a slice, or (K,) frame indices), same skeleton and rate."""
+        lt = None if self.local_translations is None else self.local_translations[index]
+        return Motion(self.skeleton, self.fps, self.root_translation[index], self.local_rotations[index], lt)
 
     def offsets_per_frame(self) -> np.ndarray:
         """(F, J, 3) joint offsets in the parent frame [m], per frame."""

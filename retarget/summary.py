@@ -62,9 +62,11 @@ def error_stats_mm(errors_m: np.ndarray, mask: np.ndarray | None = None) -> Erro
     values = errors_m if mask is None else errors_m[mask]
     if values.size == 0:
         return ErrorStats(0.0, 0.0, 0.0)
-    return ErrorStats(median_mm=round(float(np.median(values)) * 1e3, 3),
-                      p95_mm=round(float(np.percentile(values, 95)) * 1e3, 3),
-                      max_mm=round(float(values.max()) * 1e3, 3))
+    return ErrorStats(
+        median_mm=round(float(np.median(values)) * 1e3, 3),
+        p95_mm=round(float(np.percentile(values, 95)) * 1e3, 3),
+        max_mm=round(float(values.max()) * 1e3, 3),
+    )
 
 
 @dataclass(frozen=True)
@@ -123,8 +125,12 @@ class HingeJumps:
 
     @classmethod
     def from_dict(cls, figures: Mapping[str, Any]) -> HingeJumps:
-        return cls(count=figures["count"], source_still=figures["source_still"], max_rad=figures["max_rad"],
-                   largest=tuple(HingeJump(**jump) for jump in figures["largest"]))
+        return cls(
+            count=figures["count"],
+            source_still=figures["source_still"],
+            max_rad=figures["max_rad"],
+            largest=tuple(HingeJump(**jump) for jump in figures["largest"]),
+        )
 
 
 @dataclass(frozen=True)
@@ -141,9 +147,12 @@ class BalanceSummary:
     def of(cls, margin: np.ndarray, goal: bool) -> BalanceSummary:
         """From the (F,) margins [m] of `balance.support_margins` (NaN in flight)."""
         stance = np.isfinite(margin)
-        return cls(goal=goal, stance_frames=int(stance.sum()),
-                   com_inside_fraction=round(float(np.mean(margin[stance] >= 0.0)), 4) if stance.any() else 1.0,
-                   min_margin_mm=round(float(margin[stance].min()) * 1e3, 1) if stance.any() else 0.0)
+        return cls(
+            goal=goal,
+            stance_frames=int(stance.sum()),
+            com_inside_fraction=round(float(np.mean(margin[stance] >= 0.0)), 4) if stance.any() else 1.0,
+            min_margin_mm=round(float(margin[stance].min()) * 1e3, 1) if stance.any() else 0.0,
+        )
 
 
 @dataclass(frozen=True)
@@ -207,11 +216,25 @@ def _plain(value):
     return value
 
 
-def summarise(result: RetargetResult, tree: KinematicTree, plan, source_feet: np.ndarray, solved,
-              qpos_transfer: np.ndarray, elapsed_s: float, foot_bodies: list[int],
-              rest_heights: np.ndarray | None, source_steps: np.ndarray, *, foot_geometry: FootGeometry,
-              hinge_jumps: HingeJumps, dropped_reference_frame: bool, flat_feet: bool, planted_soles: str,
-              balance: BalanceSummary) -> RunSummary:
+def summarise(
+    result: RetargetResult,
+    tree: KinematicTree,
+    plan,
+    source_feet: np.ndarray,
+    solved,
+    qpos_transfer: np.ndarray,
+    elapsed_s: float,
+    foot_bodies: list[int],
+    rest_heights: np.ndarray | None,
+    source_steps: np.ndarray,
+    *,
+    foot_geometry: FootGeometry,
+    hinge_jumps: HingeJumps,
+    dropped_reference_frame: bool,
+    flat_feet: bool,
+    planted_soles: str,
+    balance: BalanceSummary,
+) -> RunSummary:
     """The `RunSummary` of a run; source_feet: (F, 2, 3) the scaled source's ankles, world [m];
     source_steps (F-1, C): see `joint_jumps`."""
     frames = result.num_frames
@@ -233,8 +256,10 @@ def summarise(result: RetargetResult, tree: KinematicTree, plan, source_feet: np
         active = result.effector_error[:, e] > 0
         effectors[name] = error_stats_mm(result.effector_error[:, e], active if active.any() else None)
     violations, worst = limit_violations(tree, result.qpos)
-    support = {name: int(np.count_nonzero(result.support == code))
-               for code, name in enumerate(("flight", "left", "right", "double"))}
+    support = {
+        name: int(np.count_nonzero(result.support == code))
+        for code, name in enumerate(("flight", "left", "right", "double"))
+    }
     return RunSummary(
         frames=frames,
         fps=result.fps,
@@ -260,12 +285,17 @@ def summarise(result: RetargetResult, tree: KinematicTree, plan, source_feet: np
 
 
 #: Foot geometry figures shown for the result and the source, with their units.
-FOOT_FIGURES = (("touching_share", "touching", "%"), ("skid_mean_cm_s", "skid mean", "cm/s"),
-                ("skid_p95_cm_s", "skid p95", "cm/s"), ("drag_share", "dragging > 20 cm/s", "%"),
-                ("contact_skid_median_cm", "skid per contact median", "cm"),
-                ("contact_skid_p95_cm", "skid per contact p95", "cm"),
-                ("penetration_max_mm", "deepest penetration", "mm"),
-                ("tilt_median_deg", "sole tilt planted flat median", "deg"), ("tilt_p95_deg", "p95", "deg"))
+FOOT_FIGURES = (
+    ("touching_share", "touching", "%"),
+    ("skid_mean_cm_s", "skid mean", "cm/s"),
+    ("skid_p95_cm_s", "skid p95", "cm/s"),
+    ("drag_share", "dragging > 20 cm/s", "%"),
+    ("contact_skid_median_cm", "skid per contact median", "cm"),
+    ("contact_skid_p95_cm", "skid per contact p95", "cm"),
+    ("penetration_max_mm", "deepest penetration", "mm"),
+    ("tilt_median_deg", "sole tilt planted flat median", "deg"),
+    ("tilt_p95_deg", "p95", "deg"),
+)
 
 
 def foot_geometry_summary(result, source) -> FootGeometry:
@@ -282,13 +312,19 @@ def _figure(value: float, unit: str) -> str:
 def format_foot_geometry(geometry: FootGeometry) -> list[str]:
     """Lines of the foot geometry figures: result -> source."""
     result, source = geometry.result, geometry.source
-    parts = [f"{label} {_figure(result[key], unit)} (source {_figure(source[key], unit)}){'' if unit == '%' else ' ' + unit}"
-             for key, label, unit in FOOT_FIGURES]
-    lines = ["feet on the floor, from the result's geometry (source in brackets): " + "; ".join(parts[:4]),
-             "  " + "; ".join(parts[4:])]
+    parts = [
+        f"{label} {_figure(result[key], unit)} (source {_figure(source[key], unit)}){'' if unit == '%' else ' ' + unit}"
+        for key, label, unit in FOOT_FIGURES
+    ]
+    lines = [
+        "feet on the floor, from the result's geometry (source in brackets): " + "; ".join(parts[:4]),
+        "  " + "; ".join(parts[4:]),
+    ]
     high = geometry.hover_over_1cm
-    lines.append(f"  foot more than 1 cm up while the source's foot is on its floor: {high['frames']} foot-frames "
-                 f"({high['share']:.1%}), highest {high['max_mm']:.1f} mm")
+    lines.append(
+        f"  foot more than 1 cm up while the source's foot is on its floor: {high['frames']} foot-frames "
+        f"({high['share']:.1%}), highest {high['max_mm']:.1f} mm"
+    )
     return lines
 
 
@@ -311,19 +347,27 @@ def format_summary(summary: RunSummary, written: list[str]) -> str:
     for name, err in summary.effector_error.items():
         lines.append(f"  {name:<18} {err.median_mm:>8.2f} {err.p95_mm:>8.2f} {err.max_mm:>8.2f}")
     lines.append(f"frames with every effector within tolerance: {summary.solved_fraction:.1%}")
-    lines.append(f"joint-limit violations: {summary.joint_limit_violations}; largest joint step "
-                 f"{summary.max_joint_step_rad:.3f} rad (rotation transfer: "
-                 f"{summary.max_joint_step_transfer_rad:.3f} rad); jumps over {JUMP_RAD} rad the source does "
-                 f"not make: {summary.joint_jumps}")
+    lines.append(
+        f"joint-limit violations: {summary.joint_limit_violations}; largest joint step "
+        f"{summary.max_joint_step_rad:.3f} rad (rotation transfer: "
+        f"{summary.max_joint_step_transfer_rad:.3f} rad); jumps over {JUMP_RAD} rad the source does "
+        f"not make: {summary.joint_jumps}"
+    )
     jumps = summary.hinge_jumps
-    worst = ", ".join(f"{j.joint} {j.step_rad:.2f} rad at frame {j.frame} (source {j.source_step_rad if j.source_step_rad is None else round(j.source_step_rad, 2)})"
-                      for j in jumps.largest[:3])
-    lines.append(f"hinge steps over {JUMP_RAD} rad: {jumps.count} "
-                 f"({jumps.source_still} where the source turns less)" + (f"; largest {worst}" if worst else ""))
+    worst = ", ".join(
+        f"{j.joint} {j.step_rad:.2f} rad at frame {j.frame} (source {j.source_step_rad if j.source_step_rad is None else round(j.source_step_rad, 2)})"
+        for j in jumps.largest[:3]
+    )
+    lines.append(
+        f"hinge steps over {JUMP_RAD} rad: {jumps.count} "
+        f"({jumps.source_still} where the source turns less)" + (f"; largest {worst}" if worst else "")
+    )
     balance = summary.balance
-    lines.append(f"centre of mass over the support polygon in {balance.com_inside_fraction:.1%} of "
-                 f"{balance.stance_frames} stance frames (worst {balance.min_margin_mm:.0f} mm)"
-                 + (", balance goal on" if balance.goal else ""))
+    lines.append(
+        f"centre of mass over the support polygon in {balance.com_inside_fraction:.1%} of "
+        f"{balance.stance_frames} stance frames (worst {balance.min_margin_mm:.0f} mm)"
+        + (", balance goal on" if balance.goal else "")
+    )
     target = summary.target
     if target is not None and (target.free_joint_added or target.rotated):
         done = []

@@ -44,7 +44,8 @@ from .conventions import matrix_to_quat, quat_to_matrix
 from .errors import InvariantError
 from .hinges import compose, solve_hinge_angles
 from .kinematics import forward_kinematics_matrices
-from .mjcf import BALL, FREE, HINGE, KinematicTree, forward_kinematics as tree_fk
+from .mjcf import BALL, FREE, HINGE, KinematicTree
+from .mjcf import forward_kinematics as tree_fk
 from .rolepairs import TRUNK_ROLES, HasRoles, RolePairs, pair_roles, target_rest
 from .skeleton import Motion, Skeleton
 
@@ -56,14 +57,16 @@ CHILD_ROLES: dict[str, tuple[str, ...]] = {
     "neck": ("head",),
 }
 for _side in ("left", "right"):
-    CHILD_ROLES.update({
-        f"{_side}_hip": (f"{_side}_knee",),
-        f"{_side}_knee": (f"{_side}_ankle",),
-        f"{_side}_ankle": (f"{_side}_toe",),
-        f"{_side}_collar": (f"{_side}_shoulder",),
-        f"{_side}_shoulder": (f"{_side}_elbow",),
-        f"{_side}_elbow": (f"{_side}_wrist",),
-    })
+    CHILD_ROLES.update(
+        {
+            f"{_side}_hip": (f"{_side}_knee",),
+            f"{_side}_knee": (f"{_side}_ankle",),
+            f"{_side}_ankle": (f"{_side}_toe",),
+            f"{_side}_collar": (f"{_side}_shoulder",),
+            f"{_side}_shoulder": (f"{_side}_elbow",),
+            f"{_side}_elbow": (f"{_side}_wrist",),
+        }
+    )
 
 #: Bend planes (upper, middle, lower role) fixing the twist of the roles listed with them.
 BEND_PLANES: dict[str, tuple[str, str, str]] = {}
@@ -119,8 +122,9 @@ def minimal_rotation(u: np.ndarray, v: np.ndarray) -> np.ndarray:
 def align_two(primary_src, primary_dst, secondary_src, secondary_dst) -> np.ndarray:
     """(3, 3) rotation taking primary_src exactly onto primary_dst and secondary_src as close to
     secondary_dst as that allows."""
-    rot, _ = Rotation.align_vectors(np.stack([primary_dst, secondary_dst]),
-                                    np.stack([primary_src, secondary_src]), weights=[np.inf, 1.0])
+    rot, _ = Rotation.align_vectors(
+        np.stack([primary_dst, secondary_dst]), np.stack([primary_src, secondary_src]), weights=[np.inf, 1.0]
+    )
     return rot.as_matrix()
 
 
@@ -148,13 +152,17 @@ class RestAlignment:
     pelvis_from_anchor: np.ndarray
 
 
-def source_rest_pose(skeleton: Skeleton, reference_rotations: np.ndarray | None = None,
-                     offsets: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+def source_rest_pose(
+    skeleton: Skeleton, reference_rotations: np.ndarray | None = None, offsets: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """World positions (J, 3) [m] and rotations (J, 3, 3) of the source rest pose (root at the
     origin): identity local rotations, or the given (J, 4) local rotations of a reference frame."""
     j = skeleton.num_joints
-    rot = np.tile([1.0, 0.0, 0.0, 0.0], (1, j, 1)) if reference_rotations is None else \
-        np.asarray(reference_rotations, dtype=float).reshape(1, j, 4)
+    rot = (
+        np.tile([1.0, 0.0, 0.0, 0.0], (1, j, 1))
+        if reference_rotations is None
+        else np.asarray(reference_rotations, dtype=float).reshape(1, j, 4)
+    )
     trans = None if offsets is None else np.asarray(offsets, dtype=float)[None]
     pose = Motion(skeleton, 1.0, np.zeros((1, 3)), rot, trans)
     pos, mat = forward_kinematics_matrices(pose)
@@ -162,8 +170,11 @@ def source_rest_pose(skeleton: Skeleton, reference_rotations: np.ndarray | None 
 
 
 def _heading(pairs: RolePairs, src_pos: np.ndarray, tgt_pos: np.ndarray) -> np.ndarray:
-    for left, right in (("left_hip", "right_hip"), ("left_shoulder", "right_shoulder"),
-                        ("left_collar", "right_collar")):
+    for left, right in (
+        ("left_hip", "right_hip"),
+        ("left_shoulder", "right_shoulder"),
+        ("left_collar", "right_collar"),
+    ):
         if left in pairs.joint and right in pairs.joint:
             a = src_pos[pairs.joint[left]] - src_pos[pairs.joint[right]]
             b = tgt_pos[pairs.body[left]] - tgt_pos[pairs.body[right]]
@@ -185,6 +196,7 @@ def _bone(role: str, pairs: RolePairs, src_pos, tgt_pos) -> tuple[np.ndarray, np
 
 def _secondary(role: str, pairs: RolePairs, src_pos, tgt_pos, es, et):
     """A second (source, target) direction pair for `role`, or None."""
+
     def ortho(v, e):
         v = v - e * np.dot(v, e)
         return v if np.linalg.norm(v) > 1e-3 else None
@@ -197,6 +209,7 @@ def _secondary(role: str, pairs: RolePairs, src_pos, tgt_pos, es, et):
                 return a, b
     plane = BEND_PLANES.get(role)
     if plane and all(r in pairs.joint for r in plane):
+
         def normal(pos, idx):
             upper = _unit(pos[idx[1]] - pos[idx[0]])
             lower = _unit(pos[idx[2]] - pos[idx[1]])
@@ -264,7 +277,7 @@ def _slerp_world(a: np.ndarray, b: np.ndarray, fraction: float) -> np.ndarray:
 
 
 def _rotational(tree: KinematicTree, b: int) -> bool:
-    types = tree.jnt_type[tree.body_jntadr[b]:tree.body_jntadr[b] + tree.body_jntnum[b]]
+    types = tree.jnt_type[tree.body_jntadr[b] : tree.body_jntadr[b] + tree.body_jntnum[b]]
     return bool(np.any((types == HINGE) | (types == BALL) | (types == FREE)))
 
 
@@ -280,8 +293,10 @@ def _world_deltas(tree: KinematicTree, pairs: RolePairs, mapped: dict[int, np.nd
         below = [d for d in mapped if b in tree.ancestors(d)]
         desc = None
         if below:
-            def key(d):
+
+            def key(d, b=b):  # used at once, within this iteration
                 return (0 if role_of_body.get(d) in TRUNK_ROLES else 1, tree.ancestors(d).index(b), d)
+
             desc = min(below, key=key)
         if anc is not None and desc is not None:
             path = [x for x in [desc, *tree.ancestors(desc)] if x != anc and anc in tree.ancestors(x)]
@@ -305,8 +320,9 @@ def _joint_range(tree: KinematicTree, j: int) -> tuple[float, float]:
     return float(tree.jnt_range[j, 0] - ref), float(tree.jnt_range[j, 1] - ref)
 
 
-def _solve_body(tree: KinematicTree, b: int, local: np.ndarray, qpos: np.ndarray,
-                direction: np.ndarray | None) -> np.ndarray:
+def _solve_body(
+    tree: KinematicTree, b: int, local: np.ndarray, qpos: np.ndarray, direction: np.ndarray | None
+) -> np.ndarray:
     """Write body b's joint values for local rotations (F, 3, 3); return the rotation reached."""
     joints = list(range(tree.body_jntadr[b], tree.body_jntadr[b] + tree.body_jntnum[b]))
     balls = [j for j in joints if tree.jnt_type[j] == BALL]
@@ -319,7 +335,7 @@ def _solve_body(tree: KinematicTree, b: int, local: np.ndarray, qpos: np.ndarray
             angle = np.linalg.norm(rotvec, axis=1, keepdims=True)
             rotvec = rotvec * np.minimum(1.0, tree.jnt_range[j, 1] / np.maximum(angle, 1e-12))
         adr = tree.jnt_qposadr[j]
-        qpos[:, adr:adr + 4] = Rotation.from_rotvec(rotvec).as_quat(scalar_first=True)
+        qpos[:, adr : adr + 4] = Rotation.from_rotvec(rotvec).as_quat(scalar_first=True)
         return Rotation.from_rotvec(rotvec).as_matrix()
     if not hinges:
         return np.broadcast_to(np.eye(3), local.shape).copy()
@@ -342,14 +358,18 @@ def transfer_rotations(motion: Motion, alignment: RestAlignment, tree: Kinematic
     motion: the (scaled) source clip on the skeleton `alignment` was computed for.
     """
     if motion.skeleton.names != alignment.source_names:
-        raise InvariantError("transfer_rotations motion", "the skeleton the alignment was computed for",
-                              f"joints {list(motion.skeleton.names)[:5]}...")
+        raise InvariantError(
+            "transfer_rotations motion",
+            "the skeleton the alignment was computed for",
+            f"joints {list(motion.skeleton.names)[:5]}...",
+        )
     pairs = alignment.pairs
     src_pos, src_rot = forward_kinematics_matrices(motion)
     _, tgt_rot = target_rest(tree)
     frames = motion.num_frames
-    mapped = {pairs.body[r]: src_rot[:, pairs.joint[r]] @ alignment.offsets[r] @ tgt_rot[pairs.body[r]].T
-              for r in pairs.joint}
+    mapped = {
+        pairs.body[r]: src_rot[:, pairs.joint[r]] @ alignment.offsets[r] @ tgt_rot[pairs.body[r]].T for r in pairs.joint
+    }
     _follow_bend_planes(tree, pairs, src_pos, mapped)
     deltas = _world_deltas(tree, pairs, mapped)
     directions = _bone_directions(tree, pairs, tgt_rot)
@@ -361,16 +381,16 @@ def transfer_rotations(motion: Motion, alignment: RestAlignment, tree: Kinematic
     root_body = None
     for b in range(1, tree.num_bodies):
         start = reached[:, tree.body_parent[b]] @ body_rot[b]
-        types = tree.jnt_type[tree.body_jntadr[b]:tree.body_jntadr[b] + tree.body_jntnum[b]]
+        types = tree.jnt_type[tree.body_jntadr[b] : tree.body_jntadr[b] + tree.body_jntnum[b]]
         if np.any(types == FREE):
             j = tree.body_jntadr[b] + int(np.flatnonzero(types == FREE)[0])
             adr = tree.jnt_qposadr[j]
             if root_body is None and b in deltas:
                 root_body = b
                 reached[:, b] = deltas[b] @ tgt_rot[b]
-                qpos[:, adr + 3:adr + 7] = matrix_to_quat(reached[:, b])
+                qpos[:, adr + 3 : adr + 7] = matrix_to_quat(reached[:, b])
             else:
-                q = tree.qpos0[adr + 3:adr + 7]
+                q = tree.qpos0[adr + 3 : adr + 7]
                 reached[:, b] = quat_to_matrix(q / np.linalg.norm(q))
             continue
         if b not in deltas:
@@ -392,8 +412,9 @@ def _frames_from(primary: np.ndarray, secondary: np.ndarray) -> np.ndarray:
     return np.stack([e1, e2, np.cross(e1, e2)], axis=-1)
 
 
-def _follow_bend_planes(tree: KinematicTree, pairs: RolePairs, src_pos: np.ndarray,
-                        mapped: dict[int, np.ndarray]) -> None:
+def _follow_bend_planes(
+    tree: KinematicTree, pairs: RolePairs, src_pos: np.ndarray, mapped: dict[int, np.ndarray]
+) -> None:
     """Turn each upper limb body about its bone so that a single-hinge knee or elbow below it
     bends in the source's bend plane (a hinge cannot make up a twist its parent got wrong).
 
@@ -427,7 +448,9 @@ def _follow_bend_planes(tree: KinematicTree, pairs: RolePairs, src_pos: np.ndarr
         d_u, d_l = _unit_rows(d_u), _unit_rows(d_l)
         normal = np.cross(d_u, d_l)
         bend_sin = np.linalg.norm(normal, axis=1)
-        weight = np.clip((bend_sin - np.sin(np.radians(5.0))) / (np.sin(np.radians(20.0)) - np.sin(np.radians(5.0))), 0.0, 1.0)
+        weight = np.clip(
+            (bend_sin - np.sin(np.radians(5.0))) / (np.sin(np.radians(20.0)) - np.sin(np.radians(5.0))), 0.0, 1.0
+        )
         if not np.any(weight > 0):
             continue
         current = mapped[bu] @ tgt_rot[bu]
@@ -451,8 +474,11 @@ def _follow_bend_planes(tree: KinematicTree, pairs: RolePairs, src_pos: np.ndarr
             mapped[bu] = current @ tgt_rot[bu].T
             continue
         world_plane = _frames_from(d_u, secondary) @ _frames_from(u, h).T
-        mapped[bu] = _slerp_world(current, world_plane, 1.0) if np.all(weight == 1.0) else \
-            _slerp_per_frame(current, world_plane, weight)
+        mapped[bu] = (
+            _slerp_world(current, world_plane, 1.0)
+            if np.all(weight == 1.0)
+            else _slerp_per_frame(current, world_plane, weight)
+        )
         mapped[bu] = mapped[bu] @ tgt_rot[bu].T
 
 
@@ -492,12 +518,13 @@ def _bone_directions(tree: KinematicTree, pairs: RolePairs, tgt_rot: np.ndarray)
     return out
 
 
-def _place_root(tree: KinematicTree, qpos: np.ndarray, alignment: RestAlignment, src_pos: np.ndarray,
-                root_body: int) -> None:
+def _place_root(
+    tree: KinematicTree, qpos: np.ndarray, alignment: RestAlignment, src_pos: np.ndarray, root_body: int
+) -> None:
     adr = tree.jnt_qposadr[tree.body_jntadr[root_body]]
-    qpos[:, adr:adr + 3] = 0.0
+    qpos[:, adr : adr + 3] = 0.0
     pos, quat = tree_fk(tree, qpos)
     pel = alignment.pairs.body["pelvis"]
     anchor = np.mean([src_pos[:, alignment.pairs.joint[r]] for r in alignment.anchor_roles], axis=0)
     wanted = anchor + quat_to_matrix(quat[:, pel]) @ alignment.pelvis_from_anchor
-    qpos[:, adr:adr + 3] = wanted - pos[:, pel]
+    qpos[:, adr : adr + 3] = wanted - pos[:, pel]

@@ -78,7 +78,7 @@ def _extent(points: np.ndarray, axis: int) -> float:
 
 
 def detect_up_axis(poses: Sequence[np.ndarray]) -> str:
-    """"Y" or "Z" from world joint positions (J, 3) [file units] of one or more poses."""
+    """ "Y" or "Z" from world joint positions (J, 3) [file units] of one or more poses."""
     tall_y = max(_extent(p, 1) for p in poses)
     tall_z = max(_extent(p, 2) for p in poses)
     return "Z" if tall_z > Z_UP_RATIO * tall_y else "Y"

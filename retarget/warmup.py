@@ -39,11 +39,14 @@ def warm_up_solver(stream: TextIO | None = sys.stderr, prog: str = "retarget") -
     (None: silent). Returns whether they were compiled."""
     compiling = not kernels_cached()
     if compiling and stream is not None:
-        print(f"{prog}: compiling the CCD solver (first run on this machine only, about 40 s)...",
-              file=stream, flush=True)
+        print(
+            f"{prog}: compiling the CCD solver (first run on this machine only, about 40 s)...", file=stream, flush=True
+        )
     tree = KinematicTree.from_model(mujoco.MjModel.from_xml_string(_WARM_MODEL))
-    effectors = [Effector("foot", "foot", priority=0, orientation_weight=0.1),
-                 Effector("hand", "hand", (0.0, 0.0, 0.05), priority=1, link_limit=2)]
+    effectors = [
+        Effector("foot", "foot", priority=0, orientation_weight=0.1),
+        Effector("hand", "hand", (0.0, 0.0, 0.05), priority=1, link_limit=2),
+    ]
     frames = 2
     targets = np.array([[[0.1, 0.1, -0.8], [0.0, -0.3, 0.3]], [[0.2, 0.1, -0.7], [0.1, -0.2, 0.4]]])
     quats = np.tile([1.0, 0.0, 0.0, 0.0], (frames, len(effectors), 1))

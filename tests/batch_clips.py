@@ -16,7 +16,7 @@ def cut_bvh(source: Path, dest: Path, frames: int) -> Path:
     """The first `frames` frames of a BVH (its `Frames:` line rewritten)."""
     lines = source.read_text().splitlines()
     at = next(i for i, line in enumerate(lines) if line.strip().startswith("Frames:"))
-    body = lines[at + 2: at + 2 + frames]  # after "Frames:" and "Frame Time:"
+    body = lines[at + 2 : at + 2 + frames]  # after "Frames:" and "Frame Time:"
     dest.parent.mkdir(parents=True, exist_ok=True)
     dest.write_text("\n".join([*lines[:at], f"Frames: {len(body)}", lines[at + 1], *body]) + "\n")
     return dest

@@ -25,8 +25,9 @@ def _wrap(body: str, free: bool = False) -> str:
     <geom type="sphere" size="0.01"/>{body}</body></worldbody></mujoco>"""
 
 
-def chain_xml(n: int, length: float = 1.0, axes: str = "z", range_deg: float = 170.0, joint: str = "hinge",
-              prefix: str = "l") -> str:
+def chain_xml(
+    n: int, length: float = 1.0, axes: str = "z", range_deg: float = 170.0, joint: str = "hinge", prefix: str = "l"
+) -> str:
     """n links along +x, each with one joint at its start; axes cycles through e.g. "zy"."""
     link = length / n
     xml = ""
@@ -57,8 +58,11 @@ def branching_tree(trunk: int, branches: int, branch_len: int) -> tuple[Kinemati
     for b in range(branches):
         ang = 2 * np.pi * b / branches
         sub = chain_xml(branch_len, length=0.2 * branch_len, axes="zy", prefix=f"b{b}_")
-        sub = sub.replace(f'<body name="b{b}_0" pos="0 0 0">',
-                          f'<body name="b{b}_0" pos="0.3 0 0" euler="{np.degrees(ang):.3f} 0 {30 * (b % 3) - 30}">', 1)
+        sub = sub.replace(
+            f'<body name="b{b}_0" pos="0 0 0">',
+            f'<body name="b{b}_0" pos="0.3 0 0" euler="{np.degrees(ang):.3f} 0 {30 * (b % 3) - 30}">',
+            1,
+        )
         inner += sub
     close = "</body>" * trunk
     xml = xml[: len(xml) - len(close)] + inner + close

@@ -5,7 +5,6 @@ from __future__ import annotations
 import json
 
 import pytest
-
 from batch_clips import broken_bvh, copy
 from retarget_cli.main import main
 
@@ -14,8 +13,22 @@ def test_json_summary_and_exit_code_two_for_an_unreadable_clip(tmp_path, capsys)
     lib = tmp_path / "lib"
     copy("cmu_rest_1frame.bvh", lib / "a" / "rest.bvh")
     broken_bvh(lib / "broken.bvh")
-    code = main(["batch", str(lib), "-o", str(tmp_path / "out"), "--workers", "0", "--format", "npz,bvh",
-                 "--no-reroot", "--sweeps", "6", "--json"])
+    code = main(
+        [
+            "batch",
+            str(lib),
+            "-o",
+            str(tmp_path / "out"),
+            "--workers",
+            "0",
+            "--format",
+            "npz,bvh",
+            "--no-reroot",
+            "--sweeps",
+            "6",
+            "--json",
+        ]
+    )
     captured = capsys.readouterr()
     summary = json.loads(captured.out)
     assert code == 2 and summary["exit_code"] == 2
@@ -54,8 +67,17 @@ def test_help_lists_the_batch_options(capsys):
     with pytest.raises(SystemExit):
         main(["batch", "--help"])
     text = capsys.readouterr().out
-    for option in ("--workers", "--force", "--scheduler", "--format", "--validate", "--target", "--json",
-                   "--physics-output", "--assist"):
+    for option in (
+        "--workers",
+        "--force",
+        "--scheduler",
+        "--format",
+        "--validate",
+        "--target",
+        "--json",
+        "--physics-output",
+        "--assist",
+    ):
         assert option in text
 
 

@@ -6,8 +6,8 @@ import sys
 
 import numpy as np
 import pytest
-
 from batch_clips import CMU_SAMPLE, copy, cut_bvh, npz_qpos
+
 from retarget.batch import BatchOptions, run_batch
 from retarget.errors import RetargetError
 
@@ -15,8 +15,7 @@ VOLATILE = ("time_s", "frames_per_s")
 
 
 def stable(records) -> list[dict]:
-    return [{k: (sorted(v) if k == "outputs" else v) for k, v in r.items() if k not in VOLATILE}
-            for r in records]
+    return [{k: (sorted(v) if k == "outputs" else v) for k, v in r.items() if k not in VOLATILE} for r in records]
 
 
 def test_local_cluster_equals_local_run(tmp_path):
@@ -31,8 +30,9 @@ def test_local_cluster_equals_local_run(tmp_path):
     assert stable(remote.records) == stable(local.records)
     assert [r["status"] for r in remote.records] == ["error", "ok", "ok"] and remote.exit_code == 2
     for name in ("mixamo/free", "cmu/walk120"):
-        np.testing.assert_array_equal(npz_qpos(tmp_path / "dask" / f"{name}.npz"),
-                                      npz_qpos(tmp_path / "local" / f"{name}.npz"))
+        np.testing.assert_array_equal(
+            npz_qpos(tmp_path / "dask" / f"{name}.npz"), npz_qpos(tmp_path / "local" / f"{name}.npz")
+        )
     assert not list((tmp_path / "dask").glob(".retarget-partial*"))
 
 

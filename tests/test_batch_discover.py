@@ -76,12 +76,15 @@ def test_output_folder_inside_an_input_folder_is_left_out(tree):
     assert "out/a/walk" not in names(discover_clips([tree], exclude=tree / "out"))
 
 
-@pytest.mark.parametrize("make, match", [
-    (lambda root: root / "missing.bvh", "no such file or folder"),
-    (lambda root: root / "notes.txt", "not a clip"),
-    (lambda root: str(root / "*.fbx"), "matches no"),
-    (lambda root: touch(root / "empty" / "x.txt").parent, "no .bvh or .mcap clip found"),
-])
+@pytest.mark.parametrize(
+    "make, match",
+    [
+        (lambda root: root / "missing.bvh", "no such file or folder"),
+        (lambda root: root / "notes.txt", "not a clip"),
+        (lambda root: str(root / "*.fbx"), "matches no"),
+        (lambda root: touch(root / "empty" / "x.txt").parent, "no .bvh or .mcap clip found"),
+    ],
+)
 def test_bad_inputs_raise_a_clear_error(tree, make, match):
     with pytest.raises(RetargetError, match=match):
         discover_clips([make(tree)])

@@ -10,8 +10,8 @@ import sys
 import time
 
 import pytest
-
 from batch_clips import REPO, copies_of_one_clip
+
 from retarget.batch import OutputLock, OutputLockedError
 from retarget.batch.lock import LOCK_NAME, fcntl
 
@@ -60,8 +60,10 @@ def test_two_batch_processes_on_one_folder(tmp_path):
         assert first.poll() is None, "the first batch ended before the second started: nothing was tested"
         assert second.returncode == 2
         assert second.stderr.count("\n") == 1 and "Traceback" not in second.stderr
-        assert (f"retarget batch: error: {out.resolve()}: another retarget batch is writing into this folder "
-                f"(pid {first.pid} on {socket.gethostname()}, started {holder['started']})") in second.stderr
+        assert (
+            f"retarget batch: error: {out.resolve()}: another retarget batch is writing into this folder "
+            f"(pid {first.pid} on {socket.gethostname()}, started {holder['started']})"
+        ) in second.stderr
         first.kill()  # SIGKILL: its lock file stays behind, its lock does not
         first.wait(timeout=10)
     finally:

@@ -37,8 +37,14 @@ def manifest(tmp_path: Path) -> Manifest:
     (out / "sub").mkdir(parents=True)
     (out / "sub" / "walk.npz").write_bytes(b"result")
     m = Manifest(out)
-    m.record("sub/walk", "/in/walk.bvh", "in-sha", "set-sha", {"sub/walk.npz": file_sha256(out / "sub" / "walk.npz")},
-             {"clip": "sub/walk", "status": "ok", "frames": 3})
+    m.record(
+        "sub/walk",
+        "/in/walk.bvh",
+        "in-sha",
+        "set-sha",
+        {"sub/walk.npz": file_sha256(out / "sub" / "walk.npz")},
+        {"clip": "sub/walk", "status": "ok", "frames": 3},
+    )
     m.save()
     return Manifest.load(out)
 
@@ -47,8 +53,10 @@ def test_round_trip_and_current_record(manifest):
     assert manifest.current_record("sub/walk", "in-sha", "set-sha") == {"clip": "sub/walk", "status": "ok", "frames": 3}
 
 
-@pytest.mark.parametrize("name, input_sha, settings_sha", [
-    ("other", "in-sha", "set-sha"), ("sub/walk", "changed", "set-sha"), ("sub/walk", "in-sha", "changed")])
+@pytest.mark.parametrize(
+    "name, input_sha, settings_sha",
+    [("other", "in-sha", "set-sha"), ("sub/walk", "changed", "set-sha"), ("sub/walk", "in-sha", "changed")],
+)
 def test_changed_input_or_settings_is_not_current(manifest, name, input_sha, settings_sha):
     assert manifest.current_record(name, input_sha, settings_sha) is None
 

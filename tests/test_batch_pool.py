@@ -13,9 +13,20 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from batch_clips import (
+    CMU_SAMPLE,
+    DIE_ALWAYS,
+    DIE_ONCE,
+    REPO,
+    attempts_log,
+    copies_of_one_clip,
+    copy,
+    cut_bvh,
+    dying_work,
+    npz_qpos,
+    quick_work,
+)
 
-from batch_clips import (CMU_SAMPLE, DIE_ALWAYS, DIE_ONCE, REPO, attempts_log, copies_of_one_clip, copy, cut_bvh, dying_work, npz_qpos,
-                         quick_work)
 from retarget.batch import BatchOptions, ClipJob, WorkerPool, file_sha256, run_batch
 from retarget.batch import job as job_module
 from retarget.batch.pool import death_message
@@ -26,8 +37,7 @@ VOLATILE = ("time_s", "frames_per_s")
 
 def stable(records) -> list[dict]:
     """Records without timings; outputs by name only (the NPZ's info holds the run's timing)."""
-    return [{k: (sorted(v) if k == "outputs" else v) for k, v in r.items() if k not in VOLATILE}
-            for r in records]
+    return [{k: (sorted(v) if k == "outputs" else v) for k, v in r.items() if k not in VOLATILE} for r in records]
 
 
 def test_pool_of_two_equals_in_process_run(tmp_path):
@@ -40,8 +50,9 @@ def test_pool_of_two_equals_in_process_run(tmp_path):
     assert stable(pooled.records) == stable(inline.records)
     assert [r["status"] for r in pooled.records] == ["error", "ok", "ok"]
     for name in ("mixamo/free", "cmu/walk120"):
-        np.testing.assert_array_equal(npz_qpos(tmp_path / "pool" / f"{name}.npz"),
-                                      npz_qpos(tmp_path / "inline" / f"{name}.npz"))
+        np.testing.assert_array_equal(
+            npz_qpos(tmp_path / "pool" / f"{name}.npz"), npz_qpos(tmp_path / "inline" / f"{name}.npz")
+        )
     assert pooled.records[1]["frames"] == 119  # the CMU T-pose added at frame 0 is dropped
 
 
@@ -51,8 +62,25 @@ def test_ctrl_c_keeps_finished_outputs_only_and_exits_130(tmp_path):
     out = tmp_path / "out"
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     process = subprocess.Popen(
-        [sys.executable, "-m", "retarget_cli.main", "batch", str(lib), "-o", str(out), "--workers", "1",
-         "--format", "npz,bvh"], cwd=REPO, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        [
+            sys.executable,
+            "-m",
+            "retarget_cli.main",
+            "batch",
+            str(lib),
+            "-o",
+            str(out),
+            "--workers",
+            "1",
+            "--format",
+            "npz,bvh",
+        ],
+        cwd=REPO,
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     deadline = time.monotonic() + 300  # on a cold numba cache the solver is compiled first
     while not (out / "manifest.json").exists() and process.poll() is None and time.monotonic() < deadline:
         time.sleep(0.01)
@@ -99,8 +127,16 @@ def test_a_killed_worker_costs_only_its_clip_which_is_retried_once(tmp_path, mon
 
 
 def _jobs(tmp_path, names) -> list[ClipJob]:
-    return [ClipJob(name=n, source=str(tmp_path / f"{n}.bvh"), outputs=(), out_dir=str(tmp_path),
-                    staging=str(tmp_path / "staging" / n)) for n in names]
+    return [
+        ClipJob(
+            name=n,
+            source=str(tmp_path / f"{n}.bvh"),
+            outputs=(),
+            out_dir=str(tmp_path),
+            staging=str(tmp_path / "staging" / n),
+        )
+        for n in names
+    ]
 
 
 def test_pool_mechanics_every_clip_once_and_a_dead_worker_replaced(tmp_path):
@@ -156,8 +192,19 @@ def test_sigkill_of_the_batch_ends_its_workers_and_leaves_only_listed_outputs(tm
     clips = 8
     lib = copies_of_one_clip(tmp_path / "lib", clips)
     out = tmp_path / "out"
-    command = [sys.executable, "-m", "retarget_cli.main", "batch", str(lib), "-o", str(out), "--workers", "2",
-               "--format", "npz,bvh"]
+    command = [
+        sys.executable,
+        "-m",
+        "retarget_cli.main",
+        "batch",
+        str(lib),
+        "-o",
+        str(out),
+        "--workers",
+        "2",
+        "--format",
+        "npz,bvh",
+    ]
     process = subprocess.Popen(command, cwd=REPO, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     deadline = time.monotonic() + 300  # on a cold numba cache the solver is compiled first
     while not (out / "manifest.json").exists() and process.poll() is None and time.monotonic() < deadline:
@@ -175,28 +222,39 @@ def test_sigkill_of_the_batch_ends_its_workers_and_leaves_only_listed_outputs(tm
     manifest = json.loads((out / "manifest.json").read_text())["clips"]
     assert 1 <= len(manifest) < clips
     listed = {relative: digest for entry in manifest.values() for relative, digest in entry["outputs"].items()}
-    outputs = [p for p in out.rglob("*") if p.is_file() and p.suffix in (".npz", ".bvh")
-               and not p.relative_to(out).parts[0].startswith(".retarget-partial")]
+    outputs = [
+        p
+        for p in out.rglob("*")
+        if p.is_file()
+        and p.suffix in (".npz", ".bvh")
+        and not p.relative_to(out).parts[0].startswith(".retarget-partial")
+    ]
     assert outputs
     for path in outputs:  # everything published is listed, with its bytes
         assert listed.get(path.relative_to(out).as_posix()) == file_sha256(path), path
 
     again = subprocess.run(command, cwd=REPO, capture_output=True, text=True, timeout=300)  # not blocked
     assert again.returncode == 0, again.stderr
-    assert {p.name for p in out.iterdir()} == ({f"clip{k:02d}.{fmt}" for k in range(clips) for fmt in ("npz", "bvh")}
-                                               | {"manifest.json", "summary.csv", "summary.json"})
+    assert {p.name for p in out.iterdir()} == (
+        {f"clip{k:02d}.{fmt}" for k in range(clips) for fmt in ("npz", "bvh")}
+        | {"manifest.json", "summary.csv", "summary.json"}
+    )
 
 
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
 def test_parent_watch_thread_alone_ends_an_orphaned_worker(tmp_path):
     # The fallback for systems without PR_SET_PDEATHSIG: a middle process starts a child that
     # only runs watch_parent (no death signal requested), prints its pid, then is SIGKILLed.
-    child_code = ("import os, sys, time; from retarget.batch.pool import watch_parent; "
-                  "watch_parent(int(sys.argv[1])); print('watching', flush=True); time.sleep(120)")
-    middle_code = ("import os, subprocess, sys, time; "
-                   f"c = subprocess.Popen([sys.executable, '-c', {child_code!r}, str(os.getpid())], "
-                   "stdout=subprocess.PIPE, text=True); "
-                   "c.stdout.readline(); print(c.pid, flush=True); time.sleep(120)")
+    child_code = (
+        "import os, sys, time; from retarget.batch.pool import watch_parent; "
+        "watch_parent(int(sys.argv[1])); print('watching', flush=True); time.sleep(120)"
+    )
+    middle_code = (
+        "import os, subprocess, sys, time; "
+        f"c = subprocess.Popen([sys.executable, '-c', {child_code!r}, str(os.getpid())], "
+        "stdout=subprocess.PIPE, text=True); "
+        "c.stdout.readline(); print(c.pid, flush=True); time.sleep(120)"
+    )
     middle = subprocess.Popen([sys.executable, "-c", middle_code], cwd=REPO, stdout=subprocess.PIPE, text=True)
     try:
         child = int(middle.stdout.readline())

@@ -8,10 +8,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from batch_clips import DATA, broken_bvh, copy, npz_qpos, small_library
-from retarget.batch import BatchOptions, run_batch
+
 from retarget import deliver as deliver_module
+from retarget.batch import BatchOptions, run_batch
 from retarget.errors import RetargetError
 from retarget.pipeline import RunOptions
 from retarget.result import load_npz
@@ -44,7 +44,12 @@ def test_library_statuses_outputs_and_summary(tmp_path):
     records = by_clip(report)
     assert set(records) == {"mixamo/free", "mixamo/free_tf", "cmu_rest", "chain", "broken"}
     assert {k: r["status"] for k, r in records.items()} == {
-        "mixamo/free": "ok", "mixamo/free_tf": "ok", "cmu_rest": "ok", "chain": "error", "broken": "error"}
+        "mixamo/free": "ok",
+        "mixamo/free_tf": "ok",
+        "cmu_rest": "ok",
+        "chain": "error",
+        "broken": "error",
+    }
     assert report.exit_code == 2
     assert "cannot infer the roles" in records["chain"]["message"]
     assert records["broken"]["message"].startswith(str(lib / "broken.bvh"))
@@ -160,16 +165,20 @@ def test_unexpected_exception_is_reported_and_the_batch_goes_on(tmp_path, monkey
     monkeypatch.setattr(deliver_module, "retarget_clip", flaky)
     report = run_batch([lib], BatchOptions(out_dir=tmp_path / "out", workers=0))
     records = by_clip(report)
-    assert records["bio"] == {**records["bio"], "status": "error",
-                              "message": "ZeroDivisionError: division by zero second line"}
+    assert records["bio"] == {
+        **records["bio"],
+        "status": "error",
+        "message": "ZeroDivisionError: division by zero second line",
+    }
     assert records["rest"]["status"] == "ok" and report.exit_code == 2
 
 
 def test_mcap_outputs_and_bad_options(tmp_path):
     lib = tmp_path / "lib"
     copy("cmu_rest_1frame.bvh", lib / "rest.bvh")
-    report = run_batch([lib / "rest.bvh"], BatchOptions(out_dir=tmp_path / "out", formats=("mcap",),
-                                                        mcap_encoding="json", workers=0))
+    report = run_batch(
+        [lib / "rest.bvh"], BatchOptions(out_dir=tmp_path / "out", formats=("mcap",), mcap_encoding="json", workers=0)
+    )
     assert report.records[0]["outputs"].keys() == {"rest.mcap"} and (tmp_path / "out" / "rest.mcap").is_file()
     with pytest.raises(RetargetError, match="unknown output format 'fbx'"):
         BatchOptions(out_dir=tmp_path, formats=("fbx",))

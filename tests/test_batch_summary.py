@@ -9,20 +9,48 @@ import pytest
 
 from retarget.batch.summary import columns, exit_code, format_table, to_json, write_summary
 
-OK = {"clip": "a", "status": "ok", "frames": 10, "time_s": 0.5, "frames_per_s": 20.0,
-      "skate_left_source_cm_s": 3.0, "skate_left_result_cm_s": 0.1, "skate_right_source_cm_s": 2.0,
-      "skate_right_result_cm_s": 0.2, "error_pelvis_median_mm": 4.0, "error_pelvis_p95_mm": 9.0,
-      "error_head_median_mm": 6.0, "error_head_p95_mm": 7.0, "outputs": {"a.npz": "00", "a.bvh": "11"}}
-FAILED = {"clip": "b", "status": "failed_validation", "frames": 5, "validation": "fail",
-          "validation_failed": ["rollout", "speeds"], "message": "validation failed: rollout, speeds"}
+OK = {
+    "clip": "a",
+    "status": "ok",
+    "frames": 10,
+    "time_s": 0.5,
+    "frames_per_s": 20.0,
+    "skate_left_source_cm_s": 3.0,
+    "skate_left_result_cm_s": 0.1,
+    "skate_right_source_cm_s": 2.0,
+    "skate_right_result_cm_s": 0.2,
+    "error_pelvis_median_mm": 4.0,
+    "error_pelvis_p95_mm": 9.0,
+    "error_head_median_mm": 6.0,
+    "error_head_p95_mm": 7.0,
+    "outputs": {"a.npz": "00", "a.bvh": "11"},
+}
+FAILED = {
+    "clip": "b",
+    "status": "failed_validation",
+    "frames": 5,
+    "validation": "fail",
+    "validation_failed": ["rollout", "speeds"],
+    "message": "validation failed: rollout, speeds",
+}
 ERROR = {"clip": "c", "status": "error", "message": "c.bvh:3: unexpected end of HIERARCHY"}
 SKIPPED_FAILED = {**FAILED, "clip": "d", "status": "skipped", "previous_status": "failed_validation"}
 SKIPPED_OK = {**OK, "clip": "e", "status": "skipped", "previous_status": "ok"}
 
 
-@pytest.mark.parametrize("records, code", [
-    ([OK], 0), ([OK, SKIPPED_OK], 0), ([OK, FAILED], 1), ([SKIPPED_FAILED], 1), ([OK, ERROR], 2),
-    ([FAILED, ERROR], 2), ([ERROR, SKIPPED_FAILED], 2), ([], 0)])
+@pytest.mark.parametrize(
+    "records, code",
+    [
+        ([OK], 0),
+        ([OK, SKIPPED_OK], 0),
+        ([OK, FAILED], 1),
+        ([SKIPPED_FAILED], 1),
+        ([OK, ERROR], 2),
+        ([FAILED, ERROR], 2),
+        ([ERROR, SKIPPED_FAILED], 2),
+        ([], 0),
+    ],
+)
 def test_exit_code_two_wins_over_one(records, code):
     assert exit_code(records) == code
 

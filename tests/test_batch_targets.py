@@ -51,7 +51,9 @@ def test_same_result_as_pipeline_on_a_reused_target():
     options = RunOptions()
     loaded = targets.target_for(skeleton_path(), None, None)
     pipeline_retarget_clip(sample_path(), options, target=loaded)  # the cached target, used once already
-    cached = pipeline_retarget_clip(sample_path(), options, target=targets.target_for(skeleton_path(), None, None)).result
+    cached = pipeline_retarget_clip(
+        sample_path(), options, target=targets.target_for(skeleton_path(), None, None)
+    ).result
     plain = pipeline_retarget_clip(sample_path(), options).result
     np.testing.assert_array_equal(cached.qpos, plain.qpos)
     assert cached.info["target_prep"] == plain.info["target_prep"]

@@ -5,11 +5,10 @@ from __future__ import annotations
 import io
 
 import pytest
-
 from batch_clips import copy
-from retarget.batch import BatchOptions, LineProgress, run_batch
+
 from retarget import deliver as deliver_module
-from retarget.batch import warmup
+from retarget.batch import BatchOptions, LineProgress, run_batch, warmup
 from retarget.ik import kernels_cached
 
 
@@ -66,8 +65,10 @@ def test_a_failed_compile_is_noted_and_the_batch_goes_on(tmp_path, monkeypatch):
     monkeypatch.setattr(warmup, "compile_solver", broken)
     copy("cmu_rest_1frame.bvh", tmp_path / "lib" / "rest.bvh")
     stream = io.StringIO()
-    report = run_batch([tmp_path / "lib"], BatchOptions(out_dir=tmp_path / "out", workers=0),
-                       progress=LineProgress(stream))
+    report = run_batch(
+        [tmp_path / "lib"], BatchOptions(out_dir=tmp_path / "out", workers=0), progress=LineProgress(stream)
+    )
     assert report.records[0]["status"] == "ok"
-    assert ("retarget batch: could not compile the solver ahead (OSError: read-only file system); "
-            "each worker compiles it") in stream.getvalue().splitlines()
+    assert (
+        "retarget batch: could not compile the solver ahead (OSError: read-only file system); each worker compiles it"
+    ) in stream.getvalue().splitlines()

@@ -327,8 +327,8 @@ def test_writer_rejects_end_sites_that_bvh_cannot_express(tmp_path):
 # A-pose positions [cm, Y-up]; a few of them, converted here to metres and Z-up (x, -z, y) by hand:
 SOMA_REST_M = {
     "Hips": (0.0, 0.0, 0.95),
-    "LeftShin": (0.10, -0.01, 0.50),       # the knee: SOMA's LeftLeg is the thigh
-    "LeftForeArm": (0.375, 0.01, 1.225),   # A-pose: the elbow hangs 45 degrees below the shoulder
+    "LeftShin": (0.10, -0.01, 0.50),  # the knee: SOMA's LeftLeg is the thigh
+    "LeftForeArm": (0.375, 0.01, 1.225),  # A-pose: the elbow hangs 45 degrees below the shoulder
     "LeftHand": (0.552, 0.0, 1.048),
     "RightHand": (-0.552, 0.0, 1.048),
     "Head": (0.0, -0.01, 1.60),
@@ -353,6 +353,7 @@ def test_six_number_offset_with_three_numbers_elsewhere_still_reads(tmp_path):
     path = tmp_path / "rest.bvh"
     path.write_text("\n".join(lines) + "\n")
     plain, turned = load_bvh(DATA / "tiny_2joint_crlf.bvh", scale=0.01, up="Y"), load_bvh(path, scale=0.01, up="Y")
-    extra = Rotation.from_quat(plain.motion.local_rotations[:, 0], scalar_first=True).inv() * \
-        Rotation.from_quat(turned.motion.local_rotations[:, 0], scalar_first=True)
+    extra = Rotation.from_quat(plain.motion.local_rotations[:, 0], scalar_first=True).inv() * Rotation.from_quat(
+        turned.motion.local_rotations[:, 0], scalar_first=True
+    )
     np.testing.assert_allclose(extra.magnitude(), np.radians(90), atol=1e-9)

@@ -124,7 +124,9 @@ def test_binary_file(tmp_path):
 
 
 def test_missing_motion_section(tmp_path):
-    err = parse_error(broken(tmp_path, "MOTION\nFrames: 2\nFrame Time: 0.5\n0 90 0 0 0 0 1 2 3\n0 91 0 0 0 0 4 5 6\n", ""))
+    err = parse_error(
+        broken(tmp_path, "MOTION\nFrames: 2\nFrame Time: 0.5\n0 90 0 0 0 0 1 2 3\n0 91 0 0 0 0 4 5 6\n", "")
+    )
     assert "missing MOTION section" in err.reason
 
 
@@ -145,6 +147,7 @@ def test_unreadable_path_names_the_file(tmp_path):
 
 # --- the fuzz's findings (see also tests/test_fuzz_inputs.py) ----------------------------------
 
+
 @pytest.mark.parametrize("digit", ["³", "²", "٣", "６"])
 def test_a_non_ascii_channel_count_is_refused(tmp_path, digit):
     # str.isdigit() is True for all of these; int() refuses or misreads them.
@@ -161,8 +164,13 @@ def test_a_non_ascii_frame_count_is_refused(tmp_path, digit):
 def test_a_2000_deep_chain_parses_without_recursion(tmp_path):
     depth = 2000
     body = "".join(f"JOINT j{i} {{ OFFSET 0 1 0 CHANNELS 1 Zrotation\n" for i in range(depth))
-    text = (f"HIERARCHY\nROOT r {{ OFFSET 0 0 0 CHANNELS 3 Xposition Yposition Zposition\n{body}"
-            + "}\n" * (depth + 1) + "MOTION\nFrames: 1\nFrame Time: 0.01\n" + "0 " * (3 + depth) + "\n")
+    text = (
+        f"HIERARCHY\nROOT r {{ OFFSET 0 0 0 CHANNELS 3 Xposition Yposition Zposition\n{body}"
+        + "}\n" * (depth + 1)
+        + "MOTION\nFrames: 1\nFrame Time: 0.01\n"
+        + "0 " * (3 + depth)
+        + "\n"
+    )
     path = tmp_path / "deep.bvh"
     path.write_text(text)
     clip = load_bvh(path, scale=0.01, up="Y")
@@ -178,8 +186,10 @@ def test_a_2000_deep_chain_left_open_names_the_innermost_joint(tmp_path):
     path = tmp_path / "open.bvh"
     path.write_text(f"HIERARCHY\nROOT r {{ OFFSET 0 0 0 CHANNELS 1 Zrotation\n{body}MOTION\n")
     err = parse_error(path)
-    assert err.line == depth + 3 and f"missing '}}' closing joint 'j{depth - 1}' (opened at line {depth + 2})" \
-        in err.reason
+    assert (
+        err.line == depth + 3
+        and f"missing '}}' closing joint 'j{depth - 1}' (opened at line {depth + 2})" in err.reason
+    )
 
 
 @pytest.mark.parametrize("value", ["1e308", "-1e10", "1e300"])
@@ -201,12 +211,13 @@ def test_the_largest_accepted_value_loads(tmp_path):
     assert load_bvh(path, scale=0.001, up="Y").motion.root_translation[1, 2] == pytest.approx(1e6)
 
 
-@pytest.mark.parametrize("text, fps", [("1e-12", "1e+12"), ("5e-324", "inf"), ("1e-6", "1e+06"), ("3600", "0.000277778")])
+@pytest.mark.parametrize(
+    "text, fps", [("1e-12", "1e+12"), ("5e-324", "inf"), ("1e-6", "1e+06"), ("3600", "0.000277778")]
+)
 def test_an_absurd_frame_time_is_refused(tmp_path, text, fps):
     err = parse_error(broken(tmp_path, "Frame Time: 0.5", f"Frame Time: {text}"))
     assert err.line == 18
-    assert err.reason == (f"Frame Time {text} s is {fps} fps; expected 1e-05 to 60 s per frame "
-                          "(0.0167 to 100000 fps)")
+    assert err.reason == (f"Frame Time {text} s is {fps} fps; expected 1e-05 to 60 s per frame (0.0167 to 100000 fps)")
 
 
 def test_frame_times_at_the_limits_load(tmp_path):

@@ -24,8 +24,9 @@ def drifting_clip(tmp_path_factory):
     keep = slice(1, FRAMES + 1)  # frame 0 is CMU's added T-pose
     t = np.arange(FRAMES) / motion.fps
     sway = np.stack([0.06 * np.sin(2 * np.pi * 0.5 * t), 0.04 * np.sin(2 * np.pi * 0.3 * t), 0 * t], axis=1)
-    motion = replace(motion, root_translation=motion.root_translation[keep] + sway,
-                     local_rotations=motion.local_rotations[keep])
+    motion = replace(
+        motion, root_translation=motion.root_translation[keep] + sway, local_rotations=motion.local_rotations[keep]
+    )
     path = tmp_path_factory.mktemp("cleanup") / "drift.bvh"
     save_bvh_clip(path, replace(clip, motion=motion))
     return load_bvh(path)
@@ -54,8 +55,14 @@ def test_cleanup_keeps_layout_units_and_the_upper_body(drifting_clip, tmp_path):
 
 def test_cleanup_of_a_clean_clip_changes_little(tmp_path):
     clip = load_bvh(sample_path())
-    clip = replace(clip, motion=replace(clip.motion, root_translation=clip.motion.root_translation[1:241],
-                                        local_rotations=clip.motion.local_rotations[1:241]))
+    clip = replace(
+        clip,
+        motion=replace(
+            clip.motion,
+            root_translation=clip.motion.root_translation[1:241],
+            local_rotations=clip.motion.local_rotations[1:241],
+        ),
+    )
     out = cleanup_motion(clip)
     before, _ = forward_kinematics(clip.motion)
     after, _ = forward_kinematics(out.motion)

@@ -8,10 +8,10 @@ import sys
 from pathlib import Path
 
 import pytest
-
-from retarget.resources import sample_path, skeletons_dir
 from retarget_cli.inspect_cmd import channel_layout
 from retarget_cli.main import main
+
+from retarget.resources import sample_path, skeletons_dir
 
 DATA = Path(__file__).resolve().parent / "data"
 
@@ -33,7 +33,9 @@ def test_json_on_the_bundled_cmu_walk(capsys):
     # 25.65 units = 1.448 m). A wrong unit would give 26 m (metres), 0.26 m (cm) or 0.65 m
     # (inches) and a wrong up axis about 0.3 m, so a 5 cm band separates all of them.
     assert 1.45 <= info["height_m"] <= 1.55
-    assert info["channel_layout"] == "root: 6 (Xposition Yposition Zposition Zrotation Yrotation Xrotation); others: 3 ZYX"
+    assert (
+        info["channel_layout"] == "root: 6 (Xposition Yposition Zposition Zrotation Yrotation Xrotation); others: 3 ZYX"
+    )
     assert "joint_map" in info and info["hierarchy"][0] == {"name": "Hips", "parent": None, "end_site": False}
 
 
@@ -69,7 +71,9 @@ def test_mixed_channel_layout_is_grouped():
 
 def test_broken_file_gives_one_line_and_exit_2(tmp_path, capsys):
     path = tmp_path / "broken.bvh"
-    path.write_text("HIERARCHY\nROOT a\n{\n OFFSET 0 0 0\n CHANNELS 1 Xrotation\n}\nMOTION\nFrames: 1\nFrame Time: 0\n0\n")
+    path.write_text(
+        "HIERARCHY\nROOT a\n{\n OFFSET 0 0 0\n CHANNELS 1 Xrotation\n}\nMOTION\nFrames: 1\nFrame Time: 0\n0\n"
+    )
     assert main(["inspect", str(path)]) == 2
     captured = capsys.readouterr()
     assert captured.out == ""

@@ -10,31 +10,58 @@ import sys
 from pathlib import Path
 
 import pytest
-
 import retarget_cli.inspect_cmd as inspect_cmd
+from retarget_cli.main import (
+    EXIT_BAD_INPUT,
+    EXIT_WRITE_FAILED,
+    SUBCOMMANDS,
+    build_parser,
+    main,
+    one_line,
+    requested_command,
+)
+
 from retarget.errors import InvariantError, ModelError, OutputWriteError, ValidationError
-from retarget_cli.main import (EXIT_BAD_INPUT, EXIT_WRITE_FAILED, SUBCOMMANDS, build_parser, main, one_line,
-                               requested_command)
 
 
 def test_one_line_joins_the_lines_of_a_message():
-    assert one_line("model.xml: compile error:\n  line 3: bad\n\n  line 4: worse\n") == \
-        "model.xml: compile error: | line 3: bad | line 4: worse"
+    assert (
+        one_line("model.xml: compile error:\n  line 3: bad\n\n  line 4: worse\n")
+        == "model.xml: compile error: | line 3: bad | line 4: worse"
+    )
     assert one_line("plain") == "plain"
 
 
-@pytest.mark.parametrize("error, code, line", [
-    (ModelError("m.xml: MuJoCo could not compile it:\nline 1\nline 2"), EXIT_BAD_INPUT,
-     "retarget inspect: error: m.xml: MuJoCo could not compile it: | line 1 | line 2"),
-    (OutputWriteError("o.npz", "No space left on device"), EXIT_WRITE_FAILED,
-     "retarget inspect: error: o.npz: cannot write: No space left on device; nothing was written"),
-    (InvariantError("qpos", "finite values", "NaN or infinite entries"), EXIT_BAD_INPUT,
-     "retarget inspect: error: qpos: expected finite values, got NaN or infinite entries"),
-    (ValidationError("fps", "a positive frame rate", "0.0"), EXIT_BAD_INPUT,  # the former name
-     "retarget inspect: error: fps: expected a positive frame rate, got 0.0"),
-    (OSError(errno.EIO, os.strerror(errno.EIO), "/mnt/x.bvh"), EXIT_WRITE_FAILED,
-     "retarget inspect: error: /mnt/x.bvh: Input/output error"),
-])
+@pytest.mark.parametrize(
+    "error, code, line",
+    [
+        (
+            ModelError("m.xml: MuJoCo could not compile it:\nline 1\nline 2"),
+            EXIT_BAD_INPUT,
+            "retarget inspect: error: m.xml: MuJoCo could not compile it: | line 1 | line 2",
+        ),
+        (
+            OutputWriteError("o.npz", "No space left on device"),
+            EXIT_WRITE_FAILED,
+            "retarget inspect: error: o.npz: cannot write: No space left on device; nothing was written",
+        ),
+        (
+            InvariantError("qpos", "finite values", "NaN or infinite entries"),
+            EXIT_BAD_INPUT,
+            "retarget inspect: error: qpos: expected finite values, got NaN or infinite entries",
+        ),
+        (
+            ValidationError("fps", "a positive frame rate", "0.0"),
+            EXIT_BAD_INPUT,  # the former name
+            "retarget inspect: error: fps: expected a positive frame rate, got 0.0",
+        ),
+        (
+            OSError(errno.EIO, os.strerror(errno.EIO), "/mnt/x.bvh"),
+            EXIT_WRITE_FAILED,
+            "retarget inspect: error: /mnt/x.bvh: Input/output error",
+        ),
+    ],
+)
 def test_errors_become_one_line_and_their_exit_code(monkeypatch, capsys, error, code, line):
     def fail(args):
         raise error
@@ -47,6 +74,7 @@ def test_errors_become_one_line_and_their_exit_code(monkeypatch, capsys, error, 
 
 def _register_with(handler):
     """An `inspect` subcommand whose handler is `handler`."""
+
     def register(subparsers):
         parser = subparsers.add_parser("inspect")
         parser.add_argument("clip")
@@ -55,15 +83,17 @@ def _register_with(handler):
     return register
 
 
-
-@pytest.mark.parametrize("argv, expected", [
-    (["run", "clip.bvh"], "run"),
-    (["batch", "--workers", "2", "in", "out"], "batch"),
-    (["--version"], None),
-    ([], None),
-    (["runn"], None),          # mistyped: every command, so argparse can list them
-    (["-h", "validate"], "validate"),
-])
+@pytest.mark.parametrize(
+    "argv, expected",
+    [
+        (["run", "clip.bvh"], "run"),
+        (["batch", "--workers", "2", "in", "out"], "batch"),
+        (["--version"], None),
+        ([], None),
+        (["runn"], None),  # mistyped: every command, so argparse can list them
+        (["-h", "validate"], "validate"),
+    ],
+)
 def test_requested_command(argv, expected):
     assert requested_command(argv) == expected
 
@@ -79,8 +109,10 @@ def test_parser_for_one_command_has_only_that_command():
 def test_run_parser_does_not_import_validation():
     # scipy.signal (validation's filters) costs about a second of start-up; `run` without
     # --validate never uses it.
-    code = ("import sys; from retarget_cli.main import build_parser; build_parser('run');"
-            "print('retarget.validation.dynamic' in sys.modules, 'scipy.signal' in sys.modules)")
+    code = (
+        "import sys; from retarget_cli.main import build_parser; build_parser('run');"
+        "print('retarget.validation.dynamic' in sys.modules, 'scipy.signal' in sys.modules)"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.split() == ["False", "False"]
 
@@ -101,6 +133,7 @@ def test_an_invariant_broken_by_the_input_exits_2(tmp_path, capsys):
     out = tmp_path / "x.npz"
     assert main(["run", str(clip), "--up", "Y", "-o", str(out)]) == EXIT_BAD_INPUT
     err = capsys.readouterr().err
-    assert err.splitlines() == ["retarget run: error: up axis of an MCAP clip: expected Z (Foxglove's convention), "
-                                "got 'Y'"]
+    assert err.splitlines() == [
+        "retarget run: error: up axis of an MCAP clip: expected Z (Foxglove's convention), got 'Y'"
+    ]
     assert not out.exists()

@@ -51,9 +51,13 @@ def test_bundled_maps_print_to_stdout(capsys):
     assert len(err) == 1 and "bundled maps: bandai, biovision, cmu, lafan, mixamo" in err[0]
 
 
-@pytest.mark.parametrize("output, fragment", [
-    ("", "is a folder"), ("map.txt", "a map is a .toml file"),
-])
+@pytest.mark.parametrize(
+    "output, fragment",
+    [
+        ("", "is a folder"),
+        ("map.txt", "a map is a .toml file"),
+    ],
+)
 def test_bad_output_is_refused_before_any_work(tmp_path, capsys, output, fragment):
     target = tmp_path / output if output else tmp_path
     assert main(["map", str(DATA / "soma_style_apose.bvh"), "-o", str(target)]) == 2

@@ -7,11 +7,11 @@ import re
 
 import numpy as np
 import pytest
+from retarget_cli.main import main
 
 from retarget.io.bvh import load_bvh
 from retarget.io.mcap import load_mcap
 from retarget.result import load_npz
-from retarget_cli.main import main
 
 MIXAMO = "tests/data/mixamo_free_lf.bvh"
 
@@ -28,6 +28,7 @@ def test_run_writes_every_format_and_a_json_summary(repo_dir, tmp_path, capsys):
     assert bvh.skeleton.names[0] == "pelvis" and bvh.motion.num_frames == 69
     # The BVH of the target skeleton reproduces its body positions (cm, Y-up round trip).
     from retarget.kinematics import forward_kinematics
+
     world, _ = forward_kinematics(bvh.motion)
     bodies = [result.body_names.index(n) for n in bvh.skeleton.names]
     np.testing.assert_allclose(world, result.body_pos[:, bodies], atol=1e-6)
@@ -44,11 +45,14 @@ def test_run_without_output_writes_next_to_the_current_folder(repo_dir, tmp_path
     assert "wrote mixamo_free_lf_humanoid.npz" in text and "effector error" in text
 
 
-@pytest.mark.parametrize("args, fragment", [
-    (["-o", "out.txt"], "unknown output format '.txt'; valid: .npz, .bvh, .mcap"),
-    (["--priorities", "hands,feet"], "unknown priority group"),
-    (["--target", "missing.xml"], "no such MJCF file"),
-])
+@pytest.mark.parametrize(
+    "args, fragment",
+    [
+        (["-o", "out.txt"], "unknown output format '.txt'; valid: .npz, .bvh, .mcap"),
+        (["--priorities", "hands,feet"], "unknown priority group"),
+        (["--target", "missing.xml"], "no such MJCF file"),
+    ],
+)
 def test_bad_run_input_is_one_line_and_exit_2(repo_dir, tmp_path, monkeypatch, capsys, args, fragment):
     monkeypatch.chdir(tmp_path)
     assert main(["run", str(repo_dir / MIXAMO)] + args) == 2
@@ -72,6 +76,7 @@ def test_cleanup_cli_prints_skate_before_and_after(repo_dir, tmp_path, capsys):
 
 # --- progress on a terminal, silence elsewhere -------------------------------------------------
 
+
 class FakeTerminal:
     """stderr that says it is a terminal and keeps what was written."""
 
@@ -93,8 +98,9 @@ class FakeTerminal:
 @pytest.fixture(scope="module")
 def long_clip(tmp_path_factory):
     """The bundled sample's first 700 frames: longer than one progress chunk (500 frames)."""
-    from retarget.resources import sample_path
     from test_fuzz_inputs import cut_bvh
+
+    from retarget.resources import sample_path
 
     path = tmp_path_factory.mktemp("long") / "walk700.bvh"
     path.write_text(cut_bvh(sample_path().read_text(), 700))
@@ -115,8 +121,10 @@ def test_run_shows_frames_and_time_left_on_a_terminal(monkeypatch, capsys, tmp_p
     lines = _progress_lines(terminal.buffer.getvalue())
     frames = 699  # the leading T-pose frame is dropped
     assert lines[0] == f"retarget run: solving: 0/{frames} frames (0%)"
-    assert re.fullmatch(rf"retarget run: solving: {frames}/{frames} frames \(100%\), \d+ frames/s, 0:00 left",
-                        lines[lines.index(next(x for x in lines if f"{frames}/{frames}" in x))])
+    assert re.fullmatch(
+        rf"retarget run: solving: {frames}/{frames} frames \(100%\), \d+ frames/s, 0:00 left",
+        lines[lines.index(next(x for x in lines if f"{frames}/{frames}" in x))],
+    )
     assert any(x.startswith(f"retarget run: validating: dynamics: {frames}/{frames} frames (100%)") for x in lines)
     assert terminal.buffer.getvalue().endswith("\r")  # the line is erased before the summary
     assert "solved in" in capsys.readouterr().out

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import json
 
+from retarget_cli.main import main
 from test_cli_run import FakeTerminal, _progress_lines
 from test_fuzz_inputs import cut_bvh
 
 from retarget.resources import sample_path
-from retarget_cli.main import main
 
 
 def test_validate_progress_on_a_terminal_only(monkeypatch, capsys, tmp_path):

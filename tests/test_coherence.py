@@ -5,8 +5,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from retarget.coherence import (joint_step_allowance, largest_joint_turns, leading_reference_frame, leg_bodies,
-                                source_steps, without_first_frame)
+from retarget.coherence import (
+    joint_step_allowance,
+    largest_joint_turns,
+    leading_reference_frame,
+    leg_bodies,
+    source_steps,
+    without_first_frame,
+)
 from retarget.io import load_clip
 from retarget.mjcf import HINGE, SLIDE, compile_mjcf
 from retarget.resources import sample_path, skeleton_path
@@ -52,4 +58,3 @@ def test_leg_bodies_are_the_paths_to_the_feet():
     names = {tree.body_names[b] for b in legs}
     assert {"pelvis", "left_thigh", "left_shin", "left_foot", "right_foot"} <= names
     assert not names & {"head", "left_upper_arm", "left_hand", "chest"}
-

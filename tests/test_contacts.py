@@ -140,8 +140,9 @@ def _feet(path, names):
 def test_cmu_clip_gives_repeated_contact_phases(repo_dir):
     # cmu_01_01 is CMU subject 1 trial 1: forward jumps with turns (not a walk): both feet land
     # and take off together, with a few single-support steps while turning.
-    clip, pos, heel, toe = _feet(repo_dir / "mocap_samples" / "cmu_01_01_walk.bvh",
-                                 ["LeftFoot", "LeftToeBase", "RightFoot", "RightToeBase"])
+    clip, pos, heel, toe = _feet(
+        repo_dir / "mocap_samples" / "cmu_01_01_walk.bvh", ["LeftFoot", "LeftToeBase", "RightFoot", "RightToeBase"]
+    )
     feet = detect_feet_contacts(heel, toe, clip.motion.fps)
     contacts = feet.contacts
     assert contacts.shape == (clip.motion.num_frames, 2) and contacts.dtype == bool
@@ -157,8 +158,9 @@ def test_cmu_clip_gives_repeated_contact_phases(repo_dir):
 
 
 def test_bandai_walk_alternates_feet(shared_dir):
-    clip, _, heel, toe = _feet(shared_dir / "mocap" / "bvh" / "bandai_walk_6ch.bvh",
-                               ["Foot_L", "Toes_L", "Foot_R", "Toes_R"])
+    clip, _, heel, toe = _feet(
+        shared_dir / "mocap" / "bvh" / "bandai_walk_6ch.bvh", ["Foot_L", "Toes_L", "Foot_R", "Toes_R"]
+    )
     feet = detect_feet_contacts(heel, toe, clip.motion.fps)
     left, right = feet.left.phases, feet.right.phases
     assert len(left) >= 5 and len(right) >= 5

@@ -9,8 +9,8 @@ import numpy as np
 from retarget.deliver import ValidateOptions, WriteOptions, run_validate_write
 from retarget.errors import ModelError
 from retarget.pipeline import RunOptions, load_target
-from retarget.result import load_npz
 from retarget.resources import skeleton_path
+from retarget.result import load_npz
 
 
 def test_outputs_and_document_without_validation(repo_dir, tmp_path):
@@ -29,8 +29,13 @@ def test_a_check_that_cannot_run_is_the_verdict_error_and_the_result_is_still_wr
     missing = tmp_path / "gone.xml"  # validation reads the model from options.target: not there
     target = load_target(skeleton_path())
     out = tmp_path / "free.npz"
-    done = run_validate_write(repo_dir / "tests/data/mixamo_free_lf.bvh", RunOptions(target=str(missing)), [out],
-                              ValidateOptions(validate=True), target=target)
+    done = run_validate_write(
+        repo_dir / "tests/data/mixamo_free_lf.bvh",
+        RunOptions(target=str(missing)),
+        [out],
+        ValidateOptions(validate=True),
+        target=target,
+    )
     assert done.verdict == "error" and isinstance(done.validation_error, ModelError)
     assert str(missing) in done.validation["error"]
     assert out.is_file() and done.to_dict()["validation"] == done.validation

@@ -5,12 +5,11 @@ from __future__ import annotations
 import json
 
 import pytest
+from retarget_cli.main import main
+from robot_models import require
 
 from retarget.resources import skeleton_path
 from retarget.roles.describe import describe_target, format_target
-from retarget_cli.main import main
-
-from robot_models import require
 
 
 def test_bundled_humanoid(capsys):
@@ -23,8 +22,11 @@ def test_bundled_humanoid(capsys):
     roles = {row["role"]: row for row in info["roles"]}
     assert roles["left_hip"]["joints"] == ["left_hip_flexion", "left_hip_abduction", "left_hip_rotation"]
     assert roles["left_hip"]["evidence"].startswith("given in")  # the bundled sidecar names it
-    assert info["effectors"]["head"] == {"body": "head", "point_m": [0.0, 0.0, 0.15],
-                                         "evidence": info["effectors"]["head"]["evidence"]}
+    assert info["effectors"]["head"] == {
+        "body": "head",
+        "point_m": [0.0, 0.0, 0.15],
+        "evidence": info["effectors"]["head"]["evidence"],
+    }
     text = format_target(info)
     assert "feet       left_foot (left), right_foot (right)" in text
     assert main(["inspect", str(skeleton_path("humanoid.xml")), "--json"]) == 0

@@ -42,8 +42,13 @@ def test_link_limits_and_reach_on_the_bundled_humanoid():
 
 
 def test_reported_effectors_merge_swing_and_planted_columns():
-    effectors = [Effector("left_foot", "a"), Effector("right_foot", "b"), Effector("pelvis", "c"),
-                 Effector("left_foot_planted", "a"), Effector("right_foot_planted", "b")]
+    effectors = [
+        Effector("left_foot", "a"),
+        Effector("right_foot", "b"),
+        Effector("pelvis", "c"),
+        Effector("left_foot_planted", "a"),
+        Effector("right_foot_planted", "b"),
+    ]
     error = np.array([[0.1, 0.2, 0.3, 0.0, 0.0], [0.0, 0.2, 0.3, 0.4, 0.0]])
     targets = np.arange(30, dtype=float).reshape(2, 5, 3)
     active = np.array([[True, True, True, False, False], [False, True, True, True, False]])
@@ -80,9 +85,12 @@ def test_a_mesh_sole_stands_on_its_lowest_vertex_not_its_bounding_box(tmp_path):
     data = mujoco.MjData(model)
     mujoco.mj_kinematics(model, data)
     start, count = model.mesh_vertadr[0], model.mesh_vertnum[0]
-    world = data.geom_xpos[0] + model.mesh_vert[start:start + count] @ data.geom_xmat[0].reshape(3, 3).T
+    world = data.geom_xpos[0] + model.mesh_vert[start : start + count] @ data.geom_xmat[0].reshape(3, 3).T
     lowest_below_body = data.xpos[1, 2] - world[:, 2].min()
-    corners = model.geom_aabb[0, :3] + model.geom_aabb[0, 3:] * np.array(np.meshgrid([-1, 1], [-1, 1], [-1, 1])).reshape(3, -1).T
+    corners = (
+        model.geom_aabb[0, :3]
+        + model.geom_aabb[0, 3:] * np.array(np.meshgrid([-1, 1], [-1, 1], [-1, 1])).reshape(3, -1).T
+    )
     aabb_below_body = data.xpos[1, 2] - (data.geom_xpos[0] + corners @ data.geom_xmat[0].reshape(3, 3).T)[:, 2].min()
     assert aabb_below_body - lowest_below_body > 0.01  # the box is a poor sole here
     soles = foot_soles(model, tree, [1])

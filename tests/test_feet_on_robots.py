@@ -18,7 +18,6 @@ from retarget.jointmap import load_target_map, resolve_source_map
 from retarget.mjcf import KinematicTree, prepare_target
 from retarget.pipeline import RunOptions, retarget_motion
 from retarget.resources import sample_path
-from retarget.skeleton import Motion
 from retarget.validation.foot_geometry import measure_feet
 
 FRAMES = 240
@@ -34,12 +33,6 @@ TILT_DEG = 5.0
 MODELS = ("h1", "humanoid_CMU", "humanoid_CMU_V2020", "g1", "apollo", "berkeley_humanoid", "op3")
 
 
-def first_frames(motion: Motion, frames: int) -> Motion:
-    lt = None if motion.local_translations is None else motion.local_translations[:frames]
-    return Motion(skeleton=motion.skeleton, fps=motion.fps, root_translation=motion.root_translation[:frames],
-                  local_rotations=motion.local_rotations[:frames], local_translations=lt)
-
-
 @pytest.fixture(scope="module", params=MODELS)
 def walk_on_robot(request):
     path = require(request.param)
@@ -48,8 +41,9 @@ def walk_on_robot(request):
     model, _ = prepare_target(path)
     tree = KinematicTree.from_model(model, str(path), hashlib.sha256(path.read_bytes()).hexdigest())
     target_map = load_target_map(tree, None, model)
-    out = retarget_motion(first_frames(clip.motion, FRAMES), source_map, tree, target_map, model, RunOptions(),
-                          str(sample_path()))
+    out = retarget_motion(
+        clip.motion.frames(slice(0, FRAMES)), source_map, tree, target_map, model, RunOptions(), str(sample_path())
+    )
     return request.param, model, tree, out
 
 

@@ -28,8 +28,11 @@ REPO = Path(__file__).resolve().parents[1]
 CLIPS_DIR = REPO.parent / "shared" / "mocap" / "bvh"
 #: Shared clips that are not humanoids: no joint has two legs and a trunk below it.
 NOT_HUMANOIDS = ("chain_no_endsite.bvh", "tiny_2joint_crlf.bvh")
-CLIPS = (sorted(p.name for p in CLIPS_DIR.glob("*.bvh") if p.name not in NOT_HUMANOIDS) if CLIPS_DIR.is_dir()
-         else ["(no shared clips)"])
+CLIPS = (
+    sorted(p.name for p in CLIPS_DIR.glob("*.bvh") if p.name not in NOT_HUMANOIDS)
+    if CLIPS_DIR.is_dir()
+    else ["(no shared clips)"]
+)
 TARGETS = ("humanoid.xml", "mujoco_humanoid.xml")
 
 SKID_MEAN_CM_S = 1.0
@@ -39,56 +42,80 @@ PENETRATION_MM = 5.0
 HOVER_LIMIT_MM = 10.0  # the summary's hover figure counts feet above 1 cm
 
 #: (clip, target) -> why it misses a tolerance today (see the issue note for the frames).
-BANDAI = ("30 fps walk: at take-offs (frames 26, 59, 75, 91, 140, 188) and heel strikes (8, 75, 107, 139, 171) "
-          "the leg cannot reach the plant or the eased foot target (IK errors 16-130 mm), so the foot drags at "
-          "0.3-4 m/s and dips up to 15 mm into the floor")
-LAFAN = ("60 fps run and jumps: take-offs (frames 287, 346, 373, 524) where the leg cannot reach the plant from "
-         "the pelvis the source dictates, and a flight frame (288) whose foot misses its target by 98 mm "
-         "(22 mm into the floor on the humanoid)")
-ROKOKO = ("video capture: the source's feet sink up to 8 cm below its floor and its pelvis sits 10-14 cm from "
-          "where the target's legs can hold it, so the body jumps at every switch between stance and flight "
-          "(frames 9, 16, 158, 441); a source foot below its floor and never still is not planted (hover)")
-VICON = ("jump landings (frames 285-290): the target's foot reaches the floor before the source's contact while "
-         "the leg cannot reach down from the flight pelvis: skid at touch-down and up to 9 cm of hover")
+BANDAI = (
+    "30 fps walk: at take-offs (frames 26, 59, 75, 91, 140, 188) and heel strikes (8, 75, 107, 139, 171) "
+    "the leg cannot reach the plant or the eased foot target (IK errors 16-130 mm), so the foot drags at "
+    "0.3-4 m/s and dips up to 15 mm into the floor"
+)
+LAFAN = (
+    "60 fps run and jumps: take-offs (frames 287, 346, 373, 524) where the leg cannot reach the plant from "
+    "the pelvis the source dictates, and a flight frame (288) whose foot misses its target by 98 mm "
+    "(22 mm into the floor on the humanoid)"
+)
+ROKOKO = (
+    "video capture: the source's feet sink up to 8 cm below its floor and its pelvis sits 10-14 cm from "
+    "where the target's legs can hold it, so the body jumps at every switch between stance and flight "
+    "(frames 9, 16, 158, 441); a source foot below its floor and never still is not planted (hover)"
+)
+VICON = (
+    "jump landings (frames 285-290): the target's foot reaches the floor before the source's contact while "
+    "the leg cannot reach down from the flight pelvis: skid at touch-down and up to 9 cm of hover"
+)
 #: Several below share one cause: where a plant ends and the pelvis becomes the base (flight), it
 #: is placed at its goal, away from where the held legs kept it, so the foot leaves in one frame.
-CARTWHEEL = ("cartwheel onto the hands (not a support the tool plans): at frame 309 the last foot leaves, the pelvis "
-             "becomes the base at its goal 52-60 mm from the stance pose and the foot jumps 6 cm up in one frame "
-             "while the source's heel is still at its planted level (hover 58-62 mm, frames 310-311); landing "
-             "on the toes (frames 380-383) the target's foot, pitched as the source's, keeps its lowest point "
-             "26-31 mm up while the source's toe joint reaches its floor")
-JACKS = ("30 fps jumping jacks, 125 frames: at frame 122 the right foot takes off from double support, the base "
-         "becomes the left foot and the pelvis (55 mm from its goal while both feet were held) moves at once: "
-         "the foot leaves 11 cm up and 4.5 cm sideways in one frame (skid 59-135 cm/s), one drag foot-frame of "
-         "~125 touching ones (0.8% > 0.5%; on the humanoid also skid mean 1.58 cm/s)")
-KICK = ("kick on one leg: the stance foot pivots on its toe in the source (toe sliding 25-80 cm/s, heel turning "
-        "11 cm over frames 128-141, likewise 51-61); the plan holds it, then releases it when the source's heel "
-        "passes the detector's exit speed (frames 51, 135) while the kicking foot is up, so the pelvis becomes "
-        "the base at its goal 90 mm away and the foot jumps 10 cm (skid up to 19.6 m/s) or is dragged along the "
-        "floor out of reach (IK errors 16-175 mm, frames 52-61, 136-140), hovering up to 84 mm while the "
-        "source's toe is down")
-VIDEO = ("video-estimated (VideoPose3D), 30 fps, no toe joints (the End Site is 0.1 mm below the ankle, so a foot "
-         "is one point): the source's ankles never sit still (its skid mean 27 cm/s, 53% of its touching "
-         "frames drag), contacts are found on 21-25% of frames, and in the flight frames between them swing "
-         "feet cross the floor out of reach from the pelvis base (IK errors 40-300 mm; frames 12, 282, "
-         "427-438, 732; 10-24 mm into the floor at 428-429)")
-WALK_CIRCLE = ("push-offs: the source rolls onto its toe joint (heel 10 cm up, toe at its planted level until frames "
-               "98, 189, 276, 369) and the target's foot, released when the source's heel speeds up (184, 273, "
-               "365), has its lowest point 10-17 mm up for 2-5 frames; skid and penetration pass")
-GENERATED = ("generated walk (MoMask), 60 fps: the source's feet slide (skid mean 25 cm/s, 46% of its touching "
-             "frames drag); plants end with a one-frame jump where the base changes (frames 58, 106-108, 255, "
-             "287-288, 346, 373, 433, 524, 648; up to 8 m/s), and at 288 (humanoid) the released left foot lands 22 mm "
-             "into the floor out of reach (IK error 98 mm)")
-XSENS = ("100STYLE locomotion at 1.9 m/s and 30 fps, 2540 frames: the source's feet never stand still (its skid "
-         "mean 102 cm/s, 80% of its touching frames drag), contacts are found on 10% of frames (two or three "
-         "frames a step), so most steps are flight with the pelvis as base and the swing feet pass through the "
-         "floor out of reach (IK errors 20-110 mm, 13-67 mm deep; frames 29-31, 92-93, 103, 113-115, 133, "
-         "143, 184, 194, 214 and on)")
+CARTWHEEL = (
+    "cartwheel onto the hands (not a support the tool plans): at frame 309 the last foot leaves, the pelvis "
+    "becomes the base at its goal 52-60 mm from the stance pose and the foot jumps 6 cm up in one frame "
+    "while the source's heel is still at its planted level (hover 58-62 mm, frames 310-311); landing "
+    "on the toes (frames 380-383) the target's foot, pitched as the source's, keeps its lowest point "
+    "26-31 mm up while the source's toe joint reaches its floor"
+)
+JACKS = (
+    "30 fps jumping jacks, 125 frames: at frame 122 the right foot takes off from double support, the base "
+    "becomes the left foot and the pelvis (55 mm from its goal while both feet were held) moves at once: "
+    "the foot leaves 11 cm up and 4.5 cm sideways in one frame (skid 59-135 cm/s), one drag foot-frame of "
+    "~125 touching ones (0.8% > 0.5%; on the humanoid also skid mean 1.58 cm/s)"
+)
+KICK = (
+    "kick on one leg: the stance foot pivots on its toe in the source (toe sliding 25-80 cm/s, heel turning "
+    "11 cm over frames 128-141, likewise 51-61); the plan holds it, then releases it when the source's heel "
+    "passes the detector's exit speed (frames 51, 135) while the kicking foot is up, so the pelvis becomes "
+    "the base at its goal 90 mm away and the foot jumps 10 cm (skid up to 19.6 m/s) or is dragged along the "
+    "floor out of reach (IK errors 16-175 mm, frames 52-61, 136-140), hovering up to 84 mm while the "
+    "source's toe is down"
+)
+VIDEO = (
+    "video-estimated (VideoPose3D), 30 fps, no toe joints (the End Site is 0.1 mm below the ankle, so a foot "
+    "is one point): the source's ankles never sit still (its skid mean 27 cm/s, 53% of its touching "
+    "frames drag), contacts are found on 21-25% of frames, and in the flight frames between them swing "
+    "feet cross the floor out of reach from the pelvis base (IK errors 40-300 mm; frames 12, 282, "
+    "427-438, 732; 10-24 mm into the floor at 428-429)"
+)
+WALK_CIRCLE = (
+    "push-offs: the source rolls onto its toe joint (heel 10 cm up, toe at its planted level until frames "
+    "98, 189, 276, 369) and the target's foot, released when the source's heel speeds up (184, 273, "
+    "365), has its lowest point 10-17 mm up for 2-5 frames; skid and penetration pass"
+)
+GENERATED = (
+    "generated walk (MoMask), 60 fps: the source's feet slide (skid mean 25 cm/s, 46% of its touching "
+    "frames drag); plants end with a one-frame jump where the base changes (frames 58, 106-108, 255, "
+    "287-288, 346, 373, 433, 524, 648; up to 8 m/s), and at 288 (humanoid) the released left foot lands 22 mm "
+    "into the floor out of reach (IK error 98 mm)"
+)
+XSENS = (
+    "100STYLE locomotion at 1.9 m/s and 30 fps, 2540 frames: the source's feet never stand still (its skid "
+    "mean 102 cm/s, 80% of its touching frames drag), contacts are found on 10% of frames (two or three "
+    "frames a step), so most steps are flight with the pelvis as base and the swing feet pass through the "
+    "floor out of reach (IK errors 20-110 mm, 13-67 mm deep; frames 29-31, 92-93, 103, 113-115, 133, "
+    "143, 184, 194, 214 and on)"
+)
 KNOWN_FAILURES: dict[tuple[str, str], str] = {
     ("bandai_walk_6ch.bvh", "humanoid.xml"): BANDAI,
     ("bandai_walk_6ch.bvh", "mujoco_humanoid.xml"): BANDAI,
-    ("cmu_01_01_walk.bvh", "humanoid.xml"): ("frame 2016: the right foot lands in double support at full stride "
-                                             "and the held foot misses its plant by 14 mm (18 mm up, one foot-frame)"),
+    ("cmu_01_01_walk.bvh", "humanoid.xml"): (
+        "frame 2016: the right foot lands in double support at full stride "
+        "and the held foot misses its plant by 14 mm (18 mm up, one foot-frame)"
+    ),
     ("lafan_names_metres_momask_template.bvh", "humanoid.xml"): LAFAN,
     ("lafan_names_metres_momask_template.bvh", "mujoco_humanoid.xml"): LAFAN,
     ("mixamo_free_crlf.bvh", "humanoid.xml"): "frame 24: one foot-frame 14 mm up near a plant at 30 fps (IK error)",
@@ -129,13 +156,19 @@ def misses(geometry) -> list[str]:
     """The tolerances a run summary's "foot_geometry" misses, with the worst frames."""
     r, hover = geometry.result, geometry.hover_over_1cm
     out = []
-    for key, limit in (("skid_mean_cm_s", SKID_MEAN_CM_S), ("drag_share", DRAG_SHARE),
-                       ("contact_skid_p95_cm", CONTACT_SKID_P95_CM), ("penetration_max_mm", PENETRATION_MM)):
+    for key, limit in (
+        ("skid_mean_cm_s", SKID_MEAN_CM_S),
+        ("drag_share", DRAG_SHARE),
+        ("contact_skid_p95_cm", CONTACT_SKID_P95_CM),
+        ("penetration_max_mm", PENETRATION_MM),
+    ):
         if not r[key] <= limit:
             out.append(f"{key} {r[key]} > {limit}")
     if hover["frames"]:
-        out.append(f"{hover['frames']} foot-frames above {HOVER_LIMIT_MM} mm while the source's foot is on its floor "
-                   f"(highest {hover['max_mm']} mm, from frame {hover['first_frames'][0]})")
+        out.append(
+            f"{hover['frames']} foot-frames above {HOVER_LIMIT_MM} mm while the source's foot is on its floor "
+            f"(highest {hover['max_mm']} mm, from frame {hover['first_frames'][0]})"
+        )
     if out:
         out.append(f"worst skid frames {r['worst_frames']}")
     return out
@@ -177,8 +210,8 @@ def hop_with_sliding_landing(fps: float = 60.0, speed: float = 2.0) -> tuple[Mot
     stand, flight, slide, after = int(0.5 * fps), int(0.25 * fps), int(0.1 * fps), int(1.0 * fps)
     frames = stand + flight + slide + after
     velocity = np.zeros(frames)
-    velocity[stand:stand + flight] = speed
-    velocity[stand + flight:stand + flight + slide] = speed * (1.0 - np.arange(1, slide + 1) / slide)
+    velocity[stand : stand + flight] = speed
+    velocity[stand + flight : stand + flight + slide] = speed * (1.0 - np.arange(1, slide + 1) / slide)
     x = np.concatenate([[0.0], np.cumsum(velocity[:-1]) / fps])
     t = (np.arange(frames) - stand) / flight
     z = np.where((t > 0) & (t < 1), 0.08 * 4 * t * (1 - t), 0.0)  # an 8 cm hop [m]
@@ -194,8 +227,14 @@ def test_landings_at_2_m_s_do_not_skid():
     motion, source_map = hop_with_sliding_landing()
     target = skeleton_path()
     tree = compile_mjcf(target)
-    run = retarget_motion(motion, source_map, tree, load_target_map(tree, None), load_model(target),
-                          RunOptions(drop_reference_frame=False))
+    run = retarget_motion(
+        motion,
+        source_map,
+        tree,
+        load_target_map(tree, None),
+        load_model(target),
+        RunOptions(drop_reference_frame=False),
+    )
     geometry = run.summary.foot_geometry
     source = geometry.source
     assert source["contact_skid_p95_cm"] > 5.0  # the source's feet do skid on landing

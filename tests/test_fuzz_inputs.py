@@ -24,9 +24,9 @@ import pytest
 from mcap.reader import make_reader
 from mcap.writer import CompressionType
 from mcap.writer import Writer as McapWriter
+from retarget_cli.main import main
 
 from retarget.resources import sample_path
-from retarget_cli.main import main
 
 DATA = Path(__file__).resolve().parent / "data"
 SEED = 20261215
@@ -35,11 +35,12 @@ CASES_PER_GENERATOR = 3
 
 # --- helpers ----------------------------------------------------------------------------------
 
+
 def cut_bvh(text: str, frames: int) -> str:
     """The clip's first `frames` frames (the hierarchy unchanged)."""
     head, motion = re.split(r"^\s*MOTION\s*$", text, maxsplit=1, flags=re.M)
     lines = [line for line in motion.splitlines() if line.strip()]
-    rows = lines[2:2 + frames]
+    rows = lines[2 : 2 + frames]
     return f"{head.rstrip()}\nMOTION\nFrames: {len(rows)}\n{lines[1].strip()}\n" + "\n".join(rows) + "\n"
 
 
@@ -78,18 +79,20 @@ def run_refuses(capsys, tmp_path: Path, path: Path) -> str:
     out_dir = tmp_path / "out"
     out_dir.mkdir(exist_ok=True)
     message = refused(capsys, ["run", str(path), "-o", str(out_dir / "result.npz")], path, out_dir)
-    assert refused(capsys, ["inspect", str(path)], path, out_dir) == message.replace("retarget run:",
-                                                                                    "retarget inspect:")
+    assert refused(capsys, ["inspect", str(path)], path, out_dir) == message.replace(
+        "retarget run:", "retarget inspect:"
+    )
     return message
 
 
 # --- BVH: seeded mutations of real clips --------------------------------------------------------
 
+
 def _replace_nth(rng: random.Random, text: str, pattern: str, make) -> str:
     found = list(re.finditer(pattern, text, flags=re.M))
     assert found, pattern
     match = rng.choice(found)
-    return text[:match.start()] + make(match) + text[match.end():]
+    return text[: match.start()] + make(match) + text[match.end() :]
 
 
 def _motion_span(text: str) -> int:
@@ -126,7 +129,7 @@ def absurd_offset(rng, text):
 
 def truncated(rng, text):
     lines = text.rstrip().splitlines()
-    return "\n".join(lines[:rng.randrange(1, len(lines))]) + "\n", ""
+    return "\n".join(lines[: rng.randrange(1, len(lines))]) + "\n", ""
 
 
 def dropped_brace(rng, text):
@@ -137,13 +140,15 @@ def duplicate_joint(rng, text):
     names = re.findall(r"^\s*(?:ROOT|JOINT)\s+(\S+)", text, flags=re.M)
     other = rng.choice(names[1:])  # a JOINT renamed to another joint's name
     first = rng.choice([n for n in names if n != other])
-    return re.sub(rf"(JOINT\s+){re.escape(other)}(\s)", lambda m: m.group(1) + first + m.group(2), text,
-                  count=1), "duplicate joint name"
+    return re.sub(
+        rf"(JOINT\s+){re.escape(other)}(\s)", lambda m: m.group(1) + first + m.group(2), text, count=1
+    ), "duplicate joint name"
 
 
 def unknown_channel(rng, text):
-    return _replace_nth(rng, text, r"[XYZ]rotation", lambda m: rng.choice(["Wrotation", "Xrot", "rotation"])), \
-        "unknown channel"
+    return _replace_nth(
+        rng, text, r"[XYZ]rotation", lambda m: rng.choice(["Wrotation", "Xrot", "rotation"])
+    ), "unknown channel"
 
 
 def extra_value(rng, text):
@@ -159,9 +164,19 @@ def binary_garbage(rng, text):
     return text[:at] + "\x00\x01\x02" * 40 + text[at:], "binary data"
 
 
-BVH_MUTATIONS = [non_ascii_channel_count, non_ascii_frame_count, absurd_motion_value, absurd_frame_time,
-                 absurd_offset, truncated, dropped_brace, duplicate_joint, unknown_channel, extra_value,
-                 binary_garbage]
+BVH_MUTATIONS = [
+    non_ascii_channel_count,
+    non_ascii_frame_count,
+    absurd_motion_value,
+    absurd_frame_time,
+    absurd_offset,
+    truncated,
+    dropped_brace,
+    duplicate_joint,
+    unknown_channel,
+    extra_value,
+    binary_garbage,
+]
 
 
 @pytest.mark.parametrize("base", sorted(BVH_BASES))
@@ -193,9 +208,11 @@ def test_the_unmutated_bases_and_a_bom_are_accepted(capsys, tmp_path, base):
 def test_a_2000_deep_chain_is_read_without_recursion(capsys, tmp_path):
     depth = 2000
     body = "".join(f"JOINT j{i}\n{{\nOFFSET 0 1 0\nCHANNELS 3 Zrotation Xrotation Yrotation\n" for i in range(depth))
-    text = ("HIERARCHY\nROOT base\n{\nOFFSET 0 0 0\nCHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation "
-            f"Yrotation\n{body}End Site\n{{\nOFFSET 0 1 0\n}}\n" + "}\n" * depth + "}\nMOTION\nFrames: 1\n"
-            "Frame Time: 0.01\n" + " ".join(["0"] * (6 + 3 * depth)) + "\n")
+    text = (
+        "HIERARCHY\nROOT base\n{\nOFFSET 0 0 0\nCHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation "
+        f"Yrotation\n{body}End Site\n{{\nOFFSET 0 1 0\n}}\n" + "}\n" * depth + "}\nMOTION\nFrames: 1\n"
+        "Frame Time: 0.01\n" + " ".join(["0"] * (6 + 3 * depth)) + "\n"
+    )
     path = tmp_path / "deep.bvh"
     path.write_text(text)
     info = json.loads(accepted(capsys, ["inspect", str(path), "--json"]))
@@ -204,6 +221,7 @@ def test_a_2000_deep_chain_is_read_without_recursion(capsys, tmp_path):
 
 
 # --- non-regular files: refused without opening (a FIFO would block forever) ---------------------
+
 
 def _main_in_time(argv: list[str], seconds: float = 30.0) -> int:
     """`main(argv)` in a daemon thread: a hang fails the test instead of stopping the suite."""
@@ -215,8 +233,10 @@ def _main_in_time(argv: list[str], seconds: float = 30.0) -> int:
     return codes[0]
 
 
-@pytest.mark.parametrize("suffix, command", [(".bvh", "inspect"), (".mcap", "inspect"), (".bvh", "run"),
-                                             (".npz", "validate"), (".bvh", "cleanup")])
+@pytest.mark.parametrize(
+    "suffix, command",
+    [(".bvh", "inspect"), (".mcap", "inspect"), (".bvh", "run"), (".npz", "validate"), (".bvh", "cleanup")],
+)
 def test_a_fifo_is_refused_at_once(capsys, tmp_path, suffix, command):
     fifo = tmp_path / f"pipe{suffix}"
     os.mkfifo(fifo)
@@ -239,6 +259,7 @@ def test_a_folder_and_a_device_are_refused(capsys, tmp_path, suffix):
 
 
 # --- MCAP: byte-level damage and message-level mutations of real files ---------------------------
+
 
 @pytest.mark.parametrize("name", MCAP_BASES)
 def test_a_cut_mcap_is_refused_as_truncated(capsys, tmp_path, name):
@@ -345,8 +366,16 @@ def missing_frame_id(rng, messages):
     return "cannot be decoded"
 
 
-MCAP_MUTATIONS = [huge_json_integer, huge_translation, nan_translation, huge_quaternion, one_timestamp,
-                  nanosecond_steps, string_in_translation, missing_frame_id]
+MCAP_MUTATIONS = [
+    huge_json_integer,
+    huge_translation,
+    nan_translation,
+    huge_quaternion,
+    one_timestamp,
+    nanosecond_steps,
+    string_in_translation,
+    missing_frame_id,
+]
 
 
 @pytest.mark.parametrize("mutate", MCAP_MUTATIONS, ids=lambda f: f.__name__)
@@ -382,6 +411,7 @@ def test_inspect_takes_the_topic_like_run(capsys, tmp_path):
 
 
 # --- NPZ files that are not a result ------------------------------------------------------------
+
 
 @pytest.fixture(scope="module")
 def result_npz(tmp_path_factory) -> Path:
@@ -432,8 +462,9 @@ def test_damaged_results_are_refused_naming_the_key(capsys, tmp_path, result_npz
     for k, (label, damaged, key) in enumerate(_npz_cases(random.Random(f"{SEED}-npz-{seed}"), arrays)):
         path = tmp_path / f"damaged_{k}.npz"
         np.savez(path, **damaged)
-        message = refused(capsys, ["validate", str(path), "--no-rollout", "-o", str(tmp_path / "r.json")],
-                          path, tmp_path)
+        message = refused(
+            capsys, ["validate", str(path), "--no-rollout", "-o", str(tmp_path / "r.json")], path, tmp_path
+        )
         assert f"'{key}'" in message, (label, message)
 
 
@@ -441,7 +472,7 @@ def test_files_that_are_no_npz_archive_are_refused(capsys, tmp_path, result_npz)
     data = result_npz.read_bytes()
     rng = random.Random(f"{SEED}-zip")
     cases = {"empty.npz": b"", "npy.npz": None, "text.npz": b"qpos = 1\n"}
-    cases.update({f"cut_{k}.npz": data[:rng.randrange(1, len(data))] for k in range(4)})
+    cases.update({f"cut_{k}.npz": data[: rng.randrange(1, len(data))] for k in range(4)})
     for name, raw in cases.items():
         path = tmp_path / name
         if raw is None:
@@ -463,6 +494,7 @@ def test_the_unmutated_result_validates(capsys, result_npz):
 
 # --- outputs: checked before any work -----------------------------------------------------------
 
+
 @pytest.fixture
 def clip(tmp_path) -> Path:
     path = tmp_path / "clip.bvh"
@@ -479,8 +511,11 @@ def test_outputs_that_cannot_be_written_are_refused_before_work(capsys, tmp_path
     cases = [
         (["run", str(clip), "-o", str(folder)], folder, "is an existing folder"),
         (["run", str(clip), "-o", str(plain / "out.npz")], plain / "out.npz", f"{plain} is a file"),
-        (["run", str(clip), "-o", str(tmp_path / "a.npz"), "-o", str(tmp_path / "." / "a.npz")],
-         tmp_path / "a.npz", "given twice"),
+        (
+            ["run", str(clip), "-o", str(tmp_path / "a.npz"), "-o", str(tmp_path / "." / "a.npz")],
+            tmp_path / "a.npz",
+            "given twice",
+        ),
         (["run", str(clip), "-o", str(clip)], clip, "is the input"),
         (["cleanup", str(clip), "-o", str(clip)], clip, "is the input"),
         (["cleanup", str(clip), "-o", str(tmp_path / "out.npz")], tmp_path / "out.npz", "expected a .bvh output"),
@@ -497,8 +532,12 @@ def test_validate_checks_its_outputs_before_work(capsys, tmp_path, result_npz):
     message = refused(capsys, ["validate", str(result_npz), "-o", str(result_npz)], result_npz, result_npz.parent)
     assert "is the input" in message
     (tmp_path / "a.npz").write_bytes(b"")
-    message = refused(capsys, ["validate", str(result_npz), "--plot", str(tmp_path / "a.npz" / "x.png"), "-o",
-                               str(tmp_path / "r.json")], tmp_path / "a.npz" / "x.png", tmp_path)
+    message = refused(
+        capsys,
+        ["validate", str(result_npz), "--plot", str(tmp_path / "a.npz" / "x.png"), "-o", str(tmp_path / "r.json")],
+        tmp_path / "a.npz" / "x.png",
+        tmp_path,
+    )
     assert "is a file, not a folder" in message
     assert result_npz.read_bytes() == original
 
@@ -509,8 +548,9 @@ def test_an_unwritable_folder_is_refused_before_work(capsys, tmp_path, clip):
     folder.mkdir()
     folder.chmod(0o500)
     try:
-        assert "cannot write in" in refused(capsys, ["run", str(clip), "-o", str(folder / "o.npz")],
-                                            folder / "o.npz", folder)
+        assert "cannot write in" in refused(
+            capsys, ["run", str(clip), "-o", str(folder / "o.npz")], folder / "o.npz", folder
+        )
     finally:
         folder.chmod(0o700)
 

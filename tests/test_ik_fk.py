@@ -2,9 +2,9 @@
 
 import mujoco
 import numpy as np
+from ik_models import HUMANOID
 from scipy.spatial.transform import Rotation
 
-from ik_models import HUMANOID
 from retarget.conventions import quat_to_matrix
 from retarget.ik import Effector, SolverOptions
 from retarget.ik.fk import body_poses, forward, place_base
@@ -25,7 +25,7 @@ def _random_qpos(model, rng):
     for j in range(1, model.njnt):
         adr = model.jnt_qposadr[j]
         if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_BALL:
-            q[adr:adr + 4] = Rotation.from_rotvec(rng.normal(size=3) * 0.5).as_quat(scalar_first=True)
+            q[adr : adr + 4] = Rotation.from_rotvec(rng.normal(size=3) * 0.5).as_quat(scalar_first=True)
         else:
             q[adr] = rng.uniform(*model.jnt_range[j])
     return q
@@ -33,8 +33,14 @@ def _random_qpos(model, rng):
 
 def _state(tree):
     nb, nj = tree.num_bodies, len(tree.jnt_type)
-    return (np.zeros((nb, 3)), np.zeros((nb, 3, 3)), np.zeros((nj, 3)), np.zeros((nj, 3)),
-            np.zeros((nj, 3, 3)), np.zeros((3, 3, 3)))
+    return (
+        np.zeros((nb, 3)),
+        np.zeros((nb, 3, 3)),
+        np.zeros((nj, 3)),
+        np.zeros((nj, 3)),
+        np.zeros((nj, 3, 3)),
+        np.zeros((3, 3, 3)),
+    )
 
 
 def _fk_args(m):
@@ -70,8 +76,25 @@ def test_place_base_moves_the_tree_so_the_base_keeps_its_pose_and_qpos_reproduce
     want_mat = Rotation.random(random_state=5).as_matrix()
     xpos, xmat, janchor, jaxis, jframe, scratch = _state(tree)
     forward(*_fk_args(m), q, xpos, xmat, janchor, jaxis, jframe, scratch)
-    place_base(m.free_jnt, m.free_body, m.free_sub, m.b_jntadr, m.b_jntnum, m.j_type, m.j_qadr, base, want_pos, want_mat,
-               q, xpos, xmat, janchor, jaxis, jframe, scratch)
+    place_base(
+        m.free_jnt,
+        m.free_body,
+        m.free_sub,
+        m.b_jntadr,
+        m.b_jntnum,
+        m.j_type,
+        m.j_qadr,
+        base,
+        want_pos,
+        want_mat,
+        q,
+        xpos,
+        xmat,
+        janchor,
+        jaxis,
+        jframe,
+        scratch,
+    )
     np.testing.assert_allclose(xpos[base], want_pos, atol=1e-12)
     np.testing.assert_allclose(xmat[base], want_mat, atol=1e-12)
     out_pos, out_mat = np.zeros((1, 3)), np.zeros((1, 3, 3))

@@ -1,8 +1,8 @@
 """Per-frame driver: analytic two-bone initialisation, warm start vs per-frame init."""
 
 import numpy as np
-
 from ik_models import HUMANOID, effector_positions, humanoid_effectors, random_qpos
+
 from retarget.ik import Effector, SolverOptions, solve
 from retarget.mjcf import compile_mjcf
 
@@ -39,5 +39,5 @@ def test_without_warm_start_each_frame_starts_from_its_init():
     init[:, :7] = truth[:, :7]
     init[1, :7] = truth[0, :7]
     res = solve(tree, effs, targets, qpos_init=init, options=SolverOptions(warm_start=False))
-    np.testing.assert_allclose(res.qpos[1], truth[0], atol=1e-12)   # nothing to do: untouched
+    np.testing.assert_allclose(res.qpos[1], truth[0], atol=1e-12)  # nothing to do: untouched
     assert res.iterations[1] == 0

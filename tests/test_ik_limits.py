@@ -19,7 +19,7 @@ def test_wrap_angle_range():
 
 def test_best_hinge_step_inside_outside_and_alias():
     assert best_hinge_step(0.3, -1.0, 1.0) == pytest.approx(0.3)
-    assert best_hinge_step(1.5, -1.0, 1.0) == pytest.approx(1.0)      # clamp to the nearer end
+    assert best_hinge_step(1.5, -1.0, 1.0) == pytest.approx(1.0)  # clamp to the nearer end
     # 3.0 rad is outside; around the circle -1.0 is closer to it than +1.0 is? cos(-1-3) vs cos(1-3)
     assert best_hinge_step(3.0, -1.0, 1.0) == pytest.approx(1.0)
     # An alias 2*pi away that lies inside the range is used: target -3 rad == +3.28 rad.
@@ -35,11 +35,10 @@ def test_swing_twist_recomposes_and_twist_is_about_axis():
         back = np.zeros(4)
         quat_mul(swing, twist, back)
         assert np.allclose(back, q, atol=1e-12) or np.allclose(back, -q, atol=1e-12)
-        assert abs(twist[1]) < 1e-12 and abs(twist[2]) < 1e-12   # Eq. (14): twist = (w, 0, 0, z)
-        assert abs(swing[3]) < 1e-12                             # Eq. (15): swing has no z part
+        assert abs(twist[1]) < 1e-12 and abs(twist[2]) < 1e-12  # Eq. (14): twist = (w, 0, 0, z)
+        assert abs(swing[3]) < 1e-12  # Eq. (15): swing has no z part
         # The swing moves the twist axis exactly as q does.
-        np.testing.assert_allclose(Rotation.from_quat(swing, scalar_first=True).apply(axis), r.apply(axis),
-                                   atol=1e-10)
+        np.testing.assert_allclose(Rotation.from_quat(swing, scalar_first=True).apply(axis), r.apply(axis), atol=1e-10)
 
 
 def test_clamp_ball_respects_swing_twist_and_total_limits():

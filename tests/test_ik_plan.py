@@ -1,8 +1,8 @@
 """Planning tables: two-bone detection, windows, names."""
 
 import pytest
-
 from ik_models import HUMANOID, chain_tip, chain_tree, humanoid_effectors
+
 from retarget.errors import InvariantError, UnknownNameError
 from retarget.ik import SolverOptions
 from retarget.ik.plan import build_plan, model_arrays

@@ -2,8 +2,8 @@
 
 import mujoco
 import numpy as np
-
 from ik_models import HUMANOID, effector_positions, humanoid_effectors, random_qpos
+
 from retarget.ik import SolverOptions, solve
 from retarget.ik.polish import cholesky_solve
 from retarget.mjcf import KinematicTree, compile_mjcf
@@ -30,13 +30,16 @@ def test_polish_finishes_what_the_sweeps_started():
     init[:, 7:] += rng.normal(scale=0.1, size=init[:, 7:].shape)
     common = dict(max_sweeps=1, restarts=0, warm_start=False)
     plain = solve(tree, effs, targets, qpos_init=init, options=SolverOptions(polish=False, **common))
-    hybrid = solve(tree, effs, targets, qpos_init=init, options=SolverOptions(polish=True, polish_iterations=6, **common))
+    hybrid = solve(
+        tree, effs, targets, qpos_init=init, options=SolverOptions(polish=True, polish_iterations=6, **common)
+    )
     assert np.median(hybrid.error_m) < 0.2 * np.median(plain.error_m)
     assert hybrid.success.mean() > plain.success.mean()
     assert np.all(hybrid.iterations <= 1 + 6)
 
 
 # ---------------------------------------------------------------- Jacobian vs finite differences
+
 
 def _jacobian_and_fd(tree, effectors, base_body, qpos, step=1e-6):
     """The polish Jacobian at qpos (all scalar/ball columns, position and orientation rows) and
@@ -51,8 +54,9 @@ def _jacobian_and_fd(tree, effectors, base_body, qpos, step=1e-6):
     frames = 1
     target_pos = np.zeros((frames, len(effectors), 3))
     target_quat = np.tile([1.0, 0.0, 0.0, 0.0], (frames, len(effectors), 1))
-    problem = _Problem(tree, effectors, target_pos, target_quat, None, np.array([base_body]), qpos[None],
-                       SolverOptions())
+    problem = _Problem(
+        tree, effectors, target_pos, target_quat, None, np.array([base_body]), qpos[None], SolverOptions()
+    )
     m, pl, _, _, _, slots, base_pos, base_mat, tp, tmats, act, _ = problem.kernel_args
     st, slot = problem.state, int(slots[0])
     base = pl.base_body[slot]
@@ -74,8 +78,28 @@ def _jacobian_and_fd(tree, effectors, base_body, qpos, step=1e-6):
     nc, nr = len(col_j), len(rows_e)
     jac = np.zeros((nr, nc))
     effector_poses(qpos)
-    fill_jacobian(m.j_type, pl.side[slot], pl.moves[slot], m.e_level, m.e_weight, m.e_ow, st.jaxis, st.jframe,
-                  st.janchor, st.pe, np.array(col_j), np.array(col_c), nc, rows_e, rows_kind, nr, 0, False, 0.1, jac)
+    fill_jacobian(
+        m.j_type,
+        pl.side[slot],
+        pl.moves[slot],
+        m.e_level,
+        m.e_weight,
+        m.e_ow,
+        st.jaxis,
+        st.jframe,
+        st.janchor,
+        st.pe,
+        np.array(col_j),
+        np.array(col_c),
+        nc,
+        rows_e,
+        rows_kind,
+        nr,
+        0,
+        False,
+        0.1,
+        jac,
+    )
 
     fd = np.zeros_like(jac)
     for col, (j, c) in enumerate(zip(col_j, col_c)):
@@ -88,8 +112,8 @@ def _jacobian_and_fd(tree, effectors, base_body, qpos, step=1e-6):
                 axis[c] = sign * step
                 dq, qn = np.zeros(4), np.zeros(4)
                 rotvec_to_quat(axis, dq)
-                quat_mul(dq, q[adr:adr + 4].copy(), qn)
-                q[adr:adr + 4] = qn
+                quat_mul(dq, q[adr : adr + 4].copy(), qn)
+                q[adr : adr + 4] = qn
             else:
                 q[adr] += sign * step
             poses.append(effector_poses(q))
@@ -97,10 +121,10 @@ def _jacobian_and_fd(tree, effectors, base_body, qpos, step=1e-6):
         for e in range(ne):
             w_pos = np.sqrt(m.e_weight[e])
             w_rot = np.sqrt(m.e_weight[e] * m.e_ow[e])
-            fd[6 * e:6 * e + 3, col] = w_pos * (p_plus[e] - p_minus[e]) / (2 * step)
+            fd[6 * e : 6 * e + 3, col] = w_pos * (p_plus[e] - p_minus[e]) / (2 * step)
             turn = np.zeros(3)
             matrix_to_rotvec(r_plus[e] @ r_minus[e].T, turn)
-            fd[6 * e + 3:6 * e + 6, col] = w_rot * turn / (2 * step)
+            fd[6 * e + 3 : 6 * e + 6, col] = w_rot * turn / (2 * step)
     return jac, fd
 
 
@@ -110,9 +134,15 @@ def test_polish_jacobian_matches_finite_differences_on_the_humanoid_rooted_on_a_
     from retarget.ik import Effector
 
     tree = compile_mjcf(HUMANOID)
-    effectors = [Effector(name, body, (0.02, 0.01, -0.03), weight=w, orientation_weight=ow)
-                 for name, body, w, ow in (("rf", "right_foot", 2.0, 0.3), ("lh", "left_hand", 1.0, 0.0),
-                                           ("rh", "right_hand", 0.5, 0.1), ("head", "head", 1.0, 0.2))]
+    effectors = [
+        Effector(name, body, (0.02, 0.01, -0.03), weight=w, orientation_weight=ow)
+        for name, body, w, ow in (
+            ("rf", "right_foot", 2.0, 0.3),
+            ("lh", "left_hand", 1.0, 0.0),
+            ("rh", "right_hand", 0.5, 0.1),
+            ("head", "head", 1.0, 0.2),
+        )
+    ]
     qpos = random_qpos(tree, np.random.default_rng(7), frac=0.6)[0]
     jac, fd = _jacobian_and_fd(tree, effectors, tree.body("left_foot"), qpos)
     assert np.abs(jac).max() > 0.1  # the check is not vacuous

@@ -2,8 +2,8 @@
 
 import numpy as np
 import pytest
-
 from ik_models import HUMANOID, effector_positions, humanoid_effectors, random_qpos
+
 from retarget.conventions import quat_angle
 from retarget.ik import SolverOptions, solve
 from retarget.ik.reroot import dof_path
@@ -43,8 +43,14 @@ def test_planted_foot_stays_fixed_while_the_rest_reaches(humanoid):
     init_pos, init_quat = forward_kinematics(humanoid, init)
     # Give qpos_init the foot pose of the truth (that is what a planted foot means).
     bases = np.full(nf, foot)
-    res = solve(humanoid, effs, targets, base_body=bases, qpos_init=truth,
-                options=SolverOptions(warm_start=False, max_sweeps=20, restarts=2))
+    res = solve(
+        humanoid,
+        effs,
+        targets,
+        base_body=bases,
+        qpos_init=truth,
+        options=SolverOptions(warm_start=False, max_sweeps=20, restarts=2),
+    )
     xpos, xquat = forward_kinematics(humanoid, res.qpos)
     np.testing.assert_allclose(xpos[:, foot], xpos0[:, foot], atol=1e-9)
     assert np.max(quat_angle(xquat[:, foot], xquat0[:, foot])) < 1e-9
@@ -63,10 +69,18 @@ def test_reroot_from_a_bad_start_moves_the_pelvis(humanoid):
     targets = effector_positions(humanoid, effs, truth)
     init = truth.copy()
     init[:, 7:] = humanoid.qpos0[7:]
-    init[:, humanoid.jnt_qposadr[humanoid.joint("left_knee")]] = truth[0, humanoid.jnt_qposadr[humanoid.joint("left_knee")]]
+    init[:, humanoid.jnt_qposadr[humanoid.joint("left_knee")]] = truth[
+        0, humanoid.jnt_qposadr[humanoid.joint("left_knee")]
+    ]
     foot = humanoid.body("left_foot")
-    res = solve(humanoid, effs, targets, base_body=np.array([foot]), qpos_init=init,
-                options=SolverOptions(max_sweeps=30, restarts=3))
+    res = solve(
+        humanoid,
+        effs,
+        targets,
+        base_body=np.array([foot]),
+        qpos_init=init,
+        options=SolverOptions(max_sweeps=30, restarts=3),
+    )
     x_init, _ = forward_kinematics(humanoid, init)
     x_res, _ = forward_kinematics(humanoid, res.qpos)
     np.testing.assert_allclose(x_res[0, foot], x_init[0, foot], atol=1e-9)

@@ -4,8 +4,14 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from retarget.ik.rotmath import (axis_angle_matrix, corrective_rotation, matrix_to_quat, matrix_to_rotvec,
-                                 quat_to_matrix, rotvec_to_quat)
+from retarget.ik.rotmath import (
+    axis_angle_matrix,
+    corrective_rotation,
+    matrix_to_quat,
+    matrix_to_rotvec,
+    quat_to_matrix,
+    rotvec_to_quat,
+)
 
 
 def test_corrective_rotation_turns_u_onto_v():
@@ -18,12 +24,15 @@ def test_corrective_rotation_turns_u_onto_v():
         np.testing.assert_allclose(rotated / np.linalg.norm(rotated), v / np.linalg.norm(v), atol=1e-12)
 
 
-@pytest.mark.parametrize("u,v,angle", [
-    ((1, 0, 0), (1, 0, 0), 0.0),                 # parallel: zero cross product, not normalised
-    ((1, 0, 0), (1, 1e-17, 0), 0.0),             # near-parallel: dot slightly above 1 after rounding
-    ((1, 0, 0), (-1, 0, 0), np.pi),              # opposite: pi about a perpendicular axis
-    ((0, 0, 2), (0, 0, -3), np.pi),
-])
+@pytest.mark.parametrize(
+    "u,v,angle",
+    [
+        ((1, 0, 0), (1, 0, 0), 0.0),  # parallel: zero cross product, not normalised
+        ((1, 0, 0), (1, 1e-17, 0), 0.0),  # near-parallel: dot slightly above 1 after rounding
+        ((1, 0, 0), (-1, 0, 0), np.pi),  # opposite: pi about a perpendicular axis
+        ((0, 0, 2), (0, 0, -3), np.pi),
+    ],
+)
 def test_corrective_rotation_degenerate_pairs_are_finite(u, v, angle):
     out = np.zeros(3)
     corrective_rotation(np.array(u, float), np.array(v, float), out)

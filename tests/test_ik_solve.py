@@ -5,9 +5,20 @@ import sys
 
 import numpy as np
 import pytest
+from ik_models import (
+    HUMANOID,
+    _wrap,
+    branching_tree,
+    chain_tip,
+    chain_tree,
+    chain_xml,
+    effector_positions,
+    hinge_values,
+    humanoid_effectors,
+    random_qpos,
+    tree_from_xml,
+)
 
-from ik_models import (HUMANOID, branching_tree, chain_tip, chain_tree, effector_positions, hinge_values,
-                       humanoid_effectors, random_qpos, tree_from_xml, _wrap, chain_xml)
 from retarget.errors import SolverInputError, UnknownNameError
 from retarget.ik import Bounce, Effector, Order, PriorityMode, SolverOptions, solve, solve_step_limited
 from retarget.mjcf import compile_mjcf
@@ -21,6 +32,7 @@ def _in_range(tree, qpos, tol=1e-9):
 
 
 # ---- the paper's cases -------------------------------------------------------------------
+
 
 def test_three_link_planar_chain_figure3():
     tree = chain_tree(3, length=3.0)
@@ -84,6 +96,7 @@ def test_humanoid_five_effectors_smooth_clip(humanoid):
 
 # ---- orders, bounce ------------------------------------------------------------------------
 
+
 def _motion_profile(options, n=5):
     tree = chain_tree(n, length=1.0)
     tip = chain_tip(n, length=1.0)
@@ -95,7 +108,7 @@ def _motion_profile(options, n=5):
 def test_backward_puts_motion_near_the_leaf_forward_near_the_root():
     back = _motion_profile(SolverOptions(order=Order.BACKWARD, max_sweeps=300, **PURE))
     fwd = _motion_profile(SolverOptions(order=Order.FORWARD, max_sweeps=300, **PURE))
-    assert back[0] < 0.1 * fwd[0]      # backward barely turns the root joint, forward turns it most
+    assert back[0] < 0.1 * fwd[0]  # backward barely turns the root joint, forward turns it most
     assert back[-1] > back[0] and fwd[0] > fwd[1]
     assert back[-1] < fwd[-1]
 
@@ -124,6 +137,7 @@ def test_bounce_and_smart_bounce_spare_the_far_end():
 
 
 # ---- step shaping: bias, damping, max step ---------------------------------------------------
+
 
 def test_bias_with_feedback_and_clamp_change_the_step():
     tree = chain_tree(3)
@@ -163,6 +177,7 @@ def test_max_step_limits_each_update():
 
 # ---- link limit, priorities --------------------------------------------------------------------
 
+
 def test_link_limit_moves_only_the_last_joints():
     tree = chain_tree(5)
     target = np.array([[[0.7, 0.4, 0.0]]])
@@ -197,13 +212,14 @@ def test_equal_priority_shares_the_links_by_weight():
     tree, effs, targets = _conflict()
     res = solve(tree, effs, targets, options=SolverOptions(priority_mode=PriorityMode.EQUAL, max_sweeps=100))
     ea, eb = res.error_m[0]
-    assert ea > 0.02 and eb > 0.02 and 0.3 < ea / eb < 3.0    # a compromise, not a winner
+    assert ea > 0.02 and eb > 0.02 and 0.3 < ea / eb < 3.0  # a compromise, not a winner
     heavy = [Effector("a", "l3", (0.25, 0, 0), weight=10.0), effs[1]]
     res_w = solve(tree, heavy, targets, options=SolverOptions(priority_mode=PriorityMode.EQUAL, max_sweeps=100))
     assert res_w.error_m[0, 0] < ea and res_w.error_m[0, 1] > eb
 
 
 # ---- reach windows, comfort regions, restarts ---------------------------------------------
+
 
 def test_reach_window_stops_straightening_and_passes_motion_on():
     tree = chain_tree(3, length=1.0)
@@ -215,7 +231,7 @@ def test_reach_window_stops_straightening_and_passes_motion_on():
     res = solve(tree, [tip], target, options=SolverOptions(max_sweeps=60, reach_windows={"lj2": (lo, hi)}))
     assert not (lo <= plain.qpos[0, 2] <= hi)
     assert lo - 1e-12 <= res.qpos[0, 2] <= hi + 1e-12
-    assert abs(res.qpos[0, 1] - plain.qpos[0, 1]) > 0.05   # the motion went to the next joint
+    assert abs(res.qpos[0, 1] - plain.qpos[0, 1]) > 0.05  # the motion went to the next joint
     assert res.error_m[0, 0] < 1e-3
 
 
@@ -243,7 +259,9 @@ def test_restarts_escape_a_limit_trap_deterministically():
     tree = tree_from_xml(xml)
     tip = chain_tip(2, length=1.0)
     target = np.array([[[0.6, 0.0, 0.0]]])
-    stuck = solve(tree, [tip], target, options=SolverOptions(max_sweeps=20, polish=False, two_bone_init=False, restarts=0))
+    stuck = solve(
+        tree, [tip], target, options=SolverOptions(max_sweeps=20, polish=False, two_bone_init=False, restarts=0)
+    )
     assert not stuck.success[0]
     opts = SolverOptions(max_sweeps=20, polish=False, two_bone_init=False, restarts=5, seed=7)
     freed = solve(tree, [tip], target, options=opts)
@@ -254,6 +272,7 @@ def test_restarts_escape_a_limit_trap_deterministically():
 
 
 # ---- tolerance, iteration cap, result consistency ---------------------------------------------
+
 
 def test_tolerance_and_iteration_cap():
     tree = chain_tree(6)
@@ -282,16 +301,28 @@ def test_active_mask_and_orientation_target(humanoid):
     assert res.error_m[0, 0] == 0.0 and res.success[0]
     # Orientation: the hand frame follows the target only with orientation_weight > 0.
     from retarget.mjcf import forward_kinematics
+
     _, xq = forward_kinematics(humanoid, truth)
     quats = np.tile(xq[:, None, 1], (1, 5, 1))
     hand = humanoid.body("left_hand")
     quats[0, 2] = xq[0, hand]
     hand_eff = [effs[2]]
-    pos_only = solve(humanoid, hand_eff, targets[:, 2:3], target_quat=quats[:, 2:3], qpos_init=init,
-                     options=SolverOptions(max_sweeps=30, polish_iterations=10))
-    with_ori = solve(humanoid, [Effector("left_hand_site", effs[2].body, effs[2].point, orientation_weight=0.05)],
-                     targets[:, 2:3], target_quat=quats[:, 2:3], qpos_init=init,
-                     options=SolverOptions(max_sweeps=30, polish_iterations=10))
+    pos_only = solve(
+        humanoid,
+        hand_eff,
+        targets[:, 2:3],
+        target_quat=quats[:, 2:3],
+        qpos_init=init,
+        options=SolverOptions(max_sweeps=30, polish_iterations=10),
+    )
+    with_ori = solve(
+        humanoid,
+        [Effector("left_hand_site", effs[2].body, effs[2].point, orientation_weight=0.05)],
+        targets[:, 2:3],
+        target_quat=quats[:, 2:3],
+        qpos_init=init,
+        options=SolverOptions(max_sweeps=30, polish_iterations=10),
+    )
     assert with_ori.orientation_error_rad[0, 0] < 0.02 < pos_only.orientation_error_rad[0, 0]
     assert with_ori.error_m[0, 0] < 1e-3
 
@@ -312,23 +343,25 @@ def test_warm_start_is_coherent(humanoid):
 
 # ---- ball joints --------------------------------------------------------------------------
 
+
 def test_ball_joint_chain_reaches_and_stays_in_its_cone():
     tree = tree_from_xml(_wrap(chain_xml(3, length=1.0, joint="ball", range_deg=50)))
     tip = chain_tip(3, length=1.0)
     from scipy.spatial.transform import Rotation
+
     rng = np.random.default_rng(8)
     truth = np.tile(tree.qpos0, (6, 1))
     for j in range(3):
         rv = rng.normal(size=(6, 3))
         rv *= (rng.uniform(0.2, 0.8, 6) * math.radians(50) / np.linalg.norm(rv, axis=1))[:, None]
-        truth[:, 4 * j:4 * j + 4] = Rotation.from_rotvec(rv).as_quat(scalar_first=True)
+        truth[:, 4 * j : 4 * j + 4] = Rotation.from_rotvec(rv).as_quat(scalar_first=True)
     targets = effector_positions(tree, [tip], truth)
     targets[-1, 0] = [0.0, 3.0, 0.0]  # out of reach and outside the cones
     res = solve(tree, [tip], targets, options=SolverOptions(max_sweeps=40, warm_start=False, restarts=3))
     angles = []
     for j in range(3):
         adr = tree.jnt_qposadr[j]
-        qj = res.qpos[:, adr:adr + 4]
+        qj = res.qpos[:, adr : adr + 4]
         angles.append(2 * np.arctan2(np.linalg.norm(qj[:, 1:], axis=1), np.abs(qj[:, 0])))
     assert np.max(angles) <= math.radians(50) + 1e-9
     assert np.median(res.error_m[:-1, 0]) < 1e-3 and np.all(res.error_m[:-1, 0] < 5e-3)
@@ -345,6 +378,7 @@ def test_ball_joint_limit_binds_when_the_target_needs_more():
 
 # ---- robustness ---------------------------------------------------------------------------
 
+
 def test_fuzz_degenerate_problems_stay_finite_and_in_range():
     rng = np.random.default_rng(9)
     zero_bone = tree_from_xml(_wrap(chain_xml(4, length=1.0).replace('pos="0.25 0 0"', 'pos="0 0 0"', 1)))
@@ -353,11 +387,14 @@ def test_fuzz_degenerate_problems_stay_finite_and_in_range():
         effs = [Effector("tip", tree.body_names[-1]), Effector("mid", tree.body_names[2], (0.0, 0.0, 0.0))]
         nf = 12
         targets = rng.normal(size=(nf, 2, 3)) * rng.choice([1e-9, 1.0, 1e3], size=(nf, 1, 1))
-        targets[0] = 0.0                         # at the base joint centre
+        targets[0] = 0.0  # at the base joint centre
         targets[1, :, :] = [[2.0, 0, 0], [4.0, 0, 0]]  # collinear with the straight chain, too far
         qinit = np.tile(tree.qpos0, (nf, 1))
-        for opts in (SolverOptions(), SolverOptions(bounce=Bounce.SMART, order=Order.FORWARD, max_sweeps=5),
-                     SolverOptions(priority_mode=PriorityMode.EQUAL, bias=1.5, restarts=3)):
+        for opts in (
+            SolverOptions(),
+            SolverOptions(bounce=Bounce.SMART, order=Order.FORWARD, max_sweeps=5),
+            SolverOptions(priority_mode=PriorityMode.EQUAL, bias=1.5, restarts=3),
+        ):
             res = solve(tree, effs, targets, qpos_init=qinit, options=opts)
             for arr in res[:4]:
                 assert np.all(np.isfinite(arr))
@@ -385,8 +422,8 @@ def test_input_validation(humanoid):
         solve(humanoid, effs, good, options=SolverOptions(reach_windows={"nope": (0, 1)}))
 
 
-
 # ---- step-limited re-solve ---------------------------------------------------------------
+
 
 def test_step_limited_solve_spreads_a_jump_over_frames_and_rejoins_the_goal():
     tree = chain_tree(3, length=3.0)
@@ -417,6 +454,7 @@ def test_step_limited_solve_checks_the_allowance_shape():
 
 
 # ---- progress on a terminal ---------------------------------------------------------------
+
 
 @pytest.mark.parametrize("warm_start", [True, False])
 def test_solving_in_chunks_for_progress_gives_the_same_result(humanoid, monkeypatch, warm_start):

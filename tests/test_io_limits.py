@@ -7,7 +7,7 @@ import socket
 
 import pytest
 
-from retarget.io.limits import (MAX_FPS, MIN_FPS, fps_problem, frame_time_problem, regular_file_problem)
+from retarget.io.limits import MAX_FPS, MIN_FPS, fps_problem, frame_time_problem, regular_file_problem
 
 
 def test_the_frame_rate_range_is_the_inverse_of_the_frame_time_range():
@@ -31,8 +31,9 @@ def test_unusable_frame_rates(fps):
 
 
 def test_frame_time_messages_quote_the_file_text():
-    assert frame_time_problem(1e-12, "1e-12") == ("1e-12 s is 1e+12 fps; expected 1e-05 to 60 s per frame "
-                                                  "(0.0167 to 100000 fps)")
+    assert frame_time_problem(1e-12, "1e-12") == (
+        "1e-12 s is 1e+12 fps; expected 1e-05 to 60 s per frame (0.0167 to 100000 fps)"
+    )
     assert frame_time_problem(0.0, "0") == "must be a positive number of seconds, got 0"
 
 

@@ -8,9 +8,20 @@ from pathlib import Path
 import pytest
 
 from retarget.errors import JointMapError
-from retarget.jointmap import (EFFECTORS, REQUIRED_ROLES, ROLES, SourceMap, TargetMap,
-                               builtin_conventions, detect_source_map, effector_anchor,
-                               _guess_by_names, guess_target_roles, load_target_map, resolve_source_map)
+from retarget.jointmap import (
+    EFFECTORS,
+    REQUIRED_ROLES,
+    ROLES,
+    SourceMap,
+    TargetMap,
+    _guess_by_names,
+    builtin_conventions,
+    detect_source_map,
+    effector_anchor,
+    guess_target_roles,
+    load_target_map,
+    resolve_source_map,
+)
 from retarget.mjcf import compile_mjcf, default_target_path
 from retarget.resources import skeleton_path
 
@@ -36,14 +47,55 @@ EXPECTED_CONVENTION = {
 }
 
 # LAFAN1's hierarchy (ubisoft-laforge-animation-dataset, e.g. walk1_subject1.bvh).
-LAFAN_NAMES = ["Hips", "LeftUpLeg", "LeftLeg", "LeftFoot", "LeftToe", "RightUpLeg", "RightLeg",
-               "RightFoot", "RightToe", "Spine", "Spine1", "Spine2", "Neck", "Head", "LeftShoulder",
-               "LeftArm", "LeftForeArm", "LeftHand", "RightShoulder", "RightArm", "RightForeArm",
-               "RightHand"]
-MIXAMO_BASE = ["Hips", "Spine", "Spine1", "Spine2", "Neck", "Head", "HeadTop_End", "LeftShoulder",
-               "LeftArm", "LeftForeArm", "LeftHand", "RightShoulder", "RightArm", "RightForeArm",
-               "RightHand", "LeftUpLeg", "LeftLeg", "LeftFoot", "LeftToeBase", "RightUpLeg",
-               "RightLeg", "RightFoot", "RightToeBase"]
+LAFAN_NAMES = [
+    "Hips",
+    "LeftUpLeg",
+    "LeftLeg",
+    "LeftFoot",
+    "LeftToe",
+    "RightUpLeg",
+    "RightLeg",
+    "RightFoot",
+    "RightToe",
+    "Spine",
+    "Spine1",
+    "Spine2",
+    "Neck",
+    "Head",
+    "LeftShoulder",
+    "LeftArm",
+    "LeftForeArm",
+    "LeftHand",
+    "RightShoulder",
+    "RightArm",
+    "RightForeArm",
+    "RightHand",
+]
+MIXAMO_BASE = [
+    "Hips",
+    "Spine",
+    "Spine1",
+    "Spine2",
+    "Neck",
+    "Head",
+    "HeadTop_End",
+    "LeftShoulder",
+    "LeftArm",
+    "LeftForeArm",
+    "LeftHand",
+    "RightShoulder",
+    "RightArm",
+    "RightForeArm",
+    "RightHand",
+    "LeftUpLeg",
+    "LeftLeg",
+    "LeftFoot",
+    "LeftToeBase",
+    "RightUpLeg",
+    "RightLeg",
+    "RightFoot",
+    "RightToeBase",
+]
 
 
 @pytest.mark.parametrize("clip", sorted(EXPECTED_CONVENTION))
@@ -110,9 +162,27 @@ def test_matching_ignores_case_and_foreign_namespaces():
 
 
 def test_biovision_split_chest():
-    names = ["Hips", "Chest", "Chest2", "Neck", "Head", "LeftCollar", "LeftUpArm", "LeftLowArm",
-             "LeftHand", "RightCollar", "RightUpArm", "RightLowArm", "RightHand", "LeftUpLeg",
-             "LeftLowLeg", "LeftFoot", "RightUpLeg", "RightLowLeg", "RightFoot"]
+    names = [
+        "Hips",
+        "Chest",
+        "Chest2",
+        "Neck",
+        "Head",
+        "LeftCollar",
+        "LeftUpArm",
+        "LeftLowArm",
+        "LeftHand",
+        "RightCollar",
+        "RightUpArm",
+        "RightLowArm",
+        "RightHand",
+        "LeftUpLeg",
+        "LeftLowLeg",
+        "LeftFoot",
+        "RightUpLeg",
+        "RightLowLeg",
+        "RightFoot",
+    ]
     found = detect_source_map(names)
     assert found.name == "biovision"
     assert found.roles["chest"] == "Chest2" and found.roles["spine"] == "Chest"
@@ -128,8 +198,24 @@ def test_builtin_maps_use_known_roles_and_cover_the_required_ones():
 
 
 def test_user_map_file_overrides_names(tmp_path):
-    names = ["Root", "Pelvis", "Torso", "Skull", "L_Thigh", "L_Calf", "L_Ankle", "R_Thigh",
-             "R_Calf", "R_Ankle", "L_Arm", "L_Elbow", "L_Wrist", "R_Arm", "R_Elbow", "R_Wrist"]
+    names = [
+        "Root",
+        "Pelvis",
+        "Torso",
+        "Skull",
+        "L_Thigh",
+        "L_Calf",
+        "L_Ankle",
+        "R_Thigh",
+        "R_Calf",
+        "R_Ankle",
+        "L_Arm",
+        "L_Elbow",
+        "L_Wrist",
+        "R_Arm",
+        "R_Elbow",
+        "R_Wrist",
+    ]
     assert detect_source_map(names) is None
     user = tmp_path / "studio.toml"
     user.write_text("""
@@ -187,12 +273,15 @@ def test_missing_required_role_in_a_user_map_names_the_role(tmp_path):
     assert "left_hip" in str(info.value) and "joint names found: Hips" in str(info.value)
 
 
-@pytest.mark.parametrize("text, fragment", [
-    ("[roles\npelvis = 1", "not a valid TOML"),
-    ('[roles]\nbelly_button = "Hips"\n', "unknown role"),
-    ('[roles]\npelvis = 3\n', "expected a joint name"),
-    ('extends = "nope"\n', "extends unknown map"),
-])
+@pytest.mark.parametrize(
+    "text, fragment",
+    [
+        ("[roles\npelvis = 1", "not a valid TOML"),
+        ('[roles]\nbelly_button = "Hips"\n', "unknown role"),
+        ("[roles]\npelvis = 3\n", "expected a joint name"),
+        ('extends = "nope"\n', "extends unknown map"),
+    ],
+)
 def test_bad_user_map_file(tmp_path, text, fragment):
     user = tmp_path / "bad.toml"
     user.write_text(text)
@@ -207,6 +296,7 @@ def test_missing_user_map_file(tmp_path):
 
 
 # ------------------------------------------------------------------------- targets
+
 
 @pytest.fixture(scope="module")
 def humanoid():
@@ -242,11 +332,22 @@ def test_effector_anchor_on_the_sole(humanoid):
 
 
 MUJOCO_HUMANOID_ROLES = {
-    "pelvis": "pelvis", "spine": "waist_lower", "chest": "torso", "head": "head",
-    "left_hip": "thigh_left", "left_knee": "shin_left", "left_ankle": "foot_left",
-    "right_hip": "thigh_right", "right_knee": "shin_right", "right_ankle": "foot_right",
-    "left_shoulder": "upper_arm_left", "left_elbow": "lower_arm_left", "left_wrist": "hand_left",
-    "right_shoulder": "upper_arm_right", "right_elbow": "lower_arm_right", "right_wrist": "hand_right",
+    "pelvis": "pelvis",
+    "spine": "waist_lower",
+    "chest": "torso",
+    "head": "head",
+    "left_hip": "thigh_left",
+    "left_knee": "shin_left",
+    "left_ankle": "foot_left",
+    "right_hip": "thigh_right",
+    "right_knee": "shin_right",
+    "right_ankle": "foot_right",
+    "left_shoulder": "upper_arm_left",
+    "left_elbow": "lower_arm_left",
+    "left_wrist": "hand_left",
+    "right_shoulder": "upper_arm_right",
+    "right_elbow": "lower_arm_right",
+    "right_wrist": "hand_right",
 }
 
 
@@ -272,11 +373,13 @@ def write_model(folder: Path, name: str, body_xml: str) -> Path:
 
 
 # A robot in the Unitree style: several hinge links per hip, no spine, no neck, fingers.
-ROBOT_XML = "".join([
-    '<body name="pelvis" pos="0 0 0.8"><freejoint/><geom size="0.1"/>',
-    '<body name="torso_link" pos="0 0 0.1"><joint axis="0 0 1"/><geom size="0.1"/>',
-    '<body name="head_link" pos="0 0 0.4"><geom size="0.1"/></body>',
-    *[f'''<body name="{s}_shoulder_pitch_link" pos="0 {y * 0.2} 0.3"><joint axis="0 1 0"/><geom size="0.05"/>
+ROBOT_XML = "".join(
+    [
+        '<body name="pelvis" pos="0 0 0.8"><freejoint/><geom size="0.1"/>',
+        '<body name="torso_link" pos="0 0 0.1"><joint axis="0 0 1"/><geom size="0.1"/>',
+        '<body name="head_link" pos="0 0 0.4"><geom size="0.1"/></body>',
+        *[
+            f'''<body name="{s}_shoulder_pitch_link" pos="0 {y * 0.2} 0.3"><joint axis="0 1 0"/><geom size="0.05"/>
           <body name="{s}_shoulder_roll_link"><joint axis="1 0 0"/><geom size="0.05"/>
            <body name="{s}_shoulder_yaw_link"><joint axis="0 0 1"/><geom size="0.05"/>
             <body name="{s}_elbow_link" pos="0 0 -0.3"><joint axis="0 1 0"/><geom size="0.05"/>
@@ -284,17 +387,23 @@ ROBOT_XML = "".join([
               <body name="{s}_hand_palm"><geom size="0.03"/>
                <body name="{s}_hand_index"><joint axis="0 1 0"/><geom size="0.01"/></body>
                <body name="{s}_hand_thumb"><joint axis="0 1 0"/><geom size="0.01"/></body>
-              </body></body></body></body></body></body>''' for s, y in (("left", 1), ("right", -1))],
-    '</body>',
-    *[f'''<body name="{s}_hip_pitch_link" pos="0 {y * 0.1} -0.1"><joint axis="0 1 0"/><geom size="0.05"/>
+              </body></body></body></body></body></body>'''
+            for s, y in (("left", 1), ("right", -1))
+        ],
+        "</body>",
+        *[
+            f'''<body name="{s}_hip_pitch_link" pos="0 {y * 0.1} -0.1"><joint axis="0 1 0"/><geom size="0.05"/>
           <body name="{s}_hip_roll_link"><joint axis="1 0 0"/><geom size="0.05"/>
            <body name="{s}_hip_yaw_link"><joint axis="0 0 1"/><geom size="0.05"/>
             <body name="{s}_knee_link" pos="0 0 -0.3"><joint axis="0 1 0"/><geom size="0.05"/>
              <body name="{s}_ankle_pitch_link" pos="0 0 -0.3"><joint axis="0 1 0"/><geom size="0.05"/>
               <body name="{s}_ankle_roll_link"><joint axis="1 0 0"/><geom size="0.05"/>
-              </body></body></body></body></body></body>''' for s, y in (("left", 1), ("right", -1))],
-    '</body>',
-])
+              </body></body></body></body></body></body>'''
+            for s, y in (("left", 1), ("right", -1))
+        ],
+        "</body>",
+    ]
+)
 
 
 def test_guess_a_robot_without_spine(tmp_path):
@@ -314,28 +423,71 @@ def test_guess_a_robot_without_spine(tmp_path):
     assert target.points["left_hand"] == ("left_wrist_link", (0.0, 0.0, 0.0))
 
 
-@pytest.mark.parametrize("names", [
-    ("LThigh", "LShin", "LFoot", "RThigh", "RShin", "RFoot", "LUpperArm", "LForeArm", "LHand",
-     "RUpperArm", "RForeArm", "RHand"),
-    ("thigh_l", "calf_l", "foot_l", "thigh_r", "calf_r", "foot_r", "upperarm_l", "lowerarm_l",
-     "hand_l", "upperarm_r", "lowerarm_r", "hand_r"),
-    ("lthigh", "lshin", "lfoot", "rthigh", "rshin", "rfoot", "luparm", "lforearm", "lhand",
-     "ruparm", "rforearm", "rhand"),
-], ids=["camel_prefix", "suffix", "glued_lower_case"])
+@pytest.mark.parametrize(
+    "names",
+    [
+        (
+            "LThigh",
+            "LShin",
+            "LFoot",
+            "RThigh",
+            "RShin",
+            "RFoot",
+            "LUpperArm",
+            "LForeArm",
+            "LHand",
+            "RUpperArm",
+            "RForeArm",
+            "RHand",
+        ),
+        (
+            "thigh_l",
+            "calf_l",
+            "foot_l",
+            "thigh_r",
+            "calf_r",
+            "foot_r",
+            "upperarm_l",
+            "lowerarm_l",
+            "hand_l",
+            "upperarm_r",
+            "lowerarm_r",
+            "hand_r",
+        ),
+        (
+            "lthigh",
+            "lshin",
+            "lfoot",
+            "rthigh",
+            "rshin",
+            "rfoot",
+            "luparm",
+            "lforearm",
+            "lhand",
+            "ruparm",
+            "rforearm",
+            "rhand",
+        ),
+    ],
+    ids=["camel_prefix", "suffix", "glued_lower_case"],
+)
 def test_guess_side_prefixes_and_suffixes(tmp_path, names):
     leg_l, shin_l, foot_l, leg_r, shin_r, foot_r, arm_l, fore_l, hand_l, arm_r, fore_r, hand_r = names
 
     def chain(step, *links):
-        return "".join(f'<body name="{n}" pos="{step}"><joint axis="0 1 0"/><geom size="0.03"/>'
-                       for n in links) + "</body>" * len(links)
+        return "".join(
+            f'<body name="{n}" pos="{step}"><joint axis="0 1 0"/><geom size="0.03"/>' for n in links
+        ) + "</body>" * len(links)
 
     # Legs hang 0.1 m to each side of the hips; arms reach sideways at shoulder height.
-    xml = (f'<body name="hips" pos="0 0 1"><freejoint/><geom size="0.1"/>'
-           f'<body name="legs_l" pos="0 0.1 0">{chain("0 0 -0.3", leg_l, shin_l, foot_l)}</body>'
-           f'<body name="legs_r" pos="0 -0.1 0">{chain("0 0 -0.3", leg_r, shin_r, foot_r)}</body>'
-           f'<body name="head" pos="0 0 0.6"><geom size="0.1"/></body>'
-           f'<body name="arms_l" pos="0 0 0.45">{chain("0 0.2 0", arm_l, fore_l, hand_l)}</body>'
-           f'<body name="arms_r" pos="0 0 0.45">{chain("0 -0.2 0", arm_r, fore_r, hand_r)}</body></body>')
+    xml = (
+        f'<body name="hips" pos="0 0 1"><freejoint/><geom size="0.1"/>'
+        f'<body name="legs_l" pos="0 0.1 0">{chain("0 0 -0.3", leg_l, shin_l, foot_l)}</body>'
+        f'<body name="legs_r" pos="0 -0.1 0">{chain("0 0 -0.3", leg_r, shin_r, foot_r)}</body>'
+        f'<body name="head" pos="0 0 0.6"><geom size="0.1"/></body>'
+        f'<body name="arms_l" pos="0 0 0.45">{chain("0 0.2 0", arm_l, fore_l, hand_l)}</body>'
+        f'<body name="arms_r" pos="0 0 0.45">{chain("0 -0.2 0", arm_r, fore_r, hand_r)}</body></body>'
+    )
     tree = compile_mjcf(write_model(tmp_path, "m.xml", xml))
     # From the model (structure and geometry), and from the body names alone: the same table.
     for roles in (guess_target_roles(tree), _guess_by_names(tree)):
@@ -345,17 +497,21 @@ def test_guess_side_prefixes_and_suffixes(tmp_path, names):
 
 
 def test_guess_fills_a_chain_by_structure(tmp_path):
-    xml = ('<body name="base" pos="0 0 1"><freejoint/><geom size="0.1"/>'
-           '<body name="head" pos="0 0 0.5"><geom size="0.1"/></body>'
-           + "".join(f'''<body name="{s}_thigh" pos="0 {y * 0.1} 0"><joint axis="0 1 0"/><geom size="0.03"/>
+    xml = (
+        '<body name="base" pos="0 0 1"><freejoint/><geom size="0.1"/>'
+        '<body name="head" pos="0 0 0.5"><geom size="0.1"/></body>'
+        + "".join(
+            f'''<body name="{s}_thigh" pos="0 {y * 0.1} 0"><joint axis="0 1 0"/><geom size="0.03"/>
                  <body name="{s}_segment2" pos="0 0 -0.4"><joint axis="0 1 0"/><geom size="0.03"/>
                   <body name="{s}_foot" pos="0 0 -0.4"><joint axis="0 1 0"/><geom size="0.03"/>
                  </body></body></body>
                  <body name="{s}_upper_arm" pos="0 {y * 0.2} 0.4"><joint axis="1 0 0"/><geom size="0.03"/>
                   <body name="{s}_forearm" pos="0 {y * 0.3} 0"><joint axis="0 0 1"/><geom size="0.03"/>
                    <body name="{s}_link7" pos="0 {y * 0.25} 0"><geom size="0.03"/></body></body></body>'''
-                 for s, y in (("left", 1), ("right", -1)))
-           + "</body>")
+            for s, y in (("left", 1), ("right", -1))
+        )
+        + "</body>"
+    )
     roles = guess_target_roles(compile_mjcf(write_model(tmp_path, "m.xml", xml)))
     assert roles["pelvis"] == "base"  # the free-joint body
     assert roles["left_knee"] == "left_segment2"  # between thigh and foot
@@ -363,8 +519,10 @@ def test_guess_fills_a_chain_by_structure(tmp_path):
 
 
 def test_target_missing_required_roles_lists_the_bodies(tmp_path):
-    xml = ('<body name="base" pos="0 0 1"><freejoint/><geom size="0.1"/>'
-           '<body name="arm"><joint axis="0 1 0"/><geom size="0.03"/></body></body>')
+    xml = (
+        '<body name="base" pos="0 0 1"><freejoint/><geom size="0.1"/>'
+        '<body name="arm"><joint axis="0 1 0"/><geom size="0.03"/></body></body>'
+    )
     tree = compile_mjcf(write_model(tmp_path, "stick.xml", xml))
     with pytest.raises(JointMapError) as info:
         load_target_map(tree)
@@ -391,7 +549,9 @@ def test_user_map_without_target_table_falls_back_to_the_sidecar(tmp_path, human
 
 
 def test_sidecar_beside_the_model_is_authoritative(tmp_path):
-    model = write_model(tmp_path, "humanoid.xml", '<body name="torso" pos="0 0 1"><freejoint/><geom size="0.1"/></body>')
+    model = write_model(
+        tmp_path, "humanoid.xml", '<body name="torso" pos="0 0 1"><freejoint/><geom size="0.1"/></body>'
+    )
     tree = compile_mjcf(model)
     # Same stem as the bundled humanoid, other bodies: the bundled sidecar is ignored.
     with pytest.raises(JointMapError, match="roles inferred from the model"):
@@ -401,15 +561,21 @@ def test_sidecar_beside_the_model_is_authoritative(tmp_path):
         load_target_map(tree)
 
 
-@pytest.mark.parametrize("solver, fragment", [
-    ('[solver.joints]\nleft_knee = { reach_deg = [-5, 140] }\n', "inside"),
-    ('[solver.joints]\nleft_knee = { comfort_deg = [5, 140] }\n', "unknown key.*comfort_deg; valid: reach_deg, comfort_m"),
-    ('[solver.joints]\nleft_knee = { comfort_m = -1 }\n', "comfort_m must be a distance"),
-    ('[solver.joints]\nleft_knee = { reach_deg = [10, 5] }\n', "lo <= hi"),
-    ('[solver.joints]\nknee = { reach_deg = [0, 5] }\n', "unknown joint 'knee'"),
-    ('[effectors]\nleft_hand = "nowhere"\n', "neither a site nor a body"),
-    ('[effectors]\nleft_elbow = "left_forearm"\n', "unknown effector"),
-])
+@pytest.mark.parametrize(
+    "solver, fragment",
+    [
+        ("[solver.joints]\nleft_knee = { reach_deg = [-5, 140] }\n", "inside"),
+        (
+            "[solver.joints]\nleft_knee = { comfort_deg = [5, 140] }\n",
+            "unknown key.*comfort_deg; valid: reach_deg, comfort_m",
+        ),
+        ("[solver.joints]\nleft_knee = { comfort_m = -1 }\n", "comfort_m must be a distance"),
+        ("[solver.joints]\nleft_knee = { reach_deg = [10, 5] }\n", "lo <= hi"),
+        ("[solver.joints]\nknee = { reach_deg = [0, 5] }\n", "unknown joint 'knee'"),
+        ('[effectors]\nleft_hand = "nowhere"\n', "neither a site nor a body"),
+        ('[effectors]\nleft_elbow = "left_forearm"\n', "unknown effector"),
+    ],
+)
 def test_bad_sidecar_tables(tmp_path, solver, fragment):
     model = tmp_path / "copy.xml"
     model.write_bytes(default_target_path().read_bytes())
@@ -433,6 +599,7 @@ DATA = Path(__file__).resolve().parent / "data"
 
 def _mixamo():
     from retarget.io import load_clip
+
     return load_clip(DATA / "mixamo_free_lf.bvh").motion
 
 
@@ -448,8 +615,9 @@ def test_map_file_amends_only_what_it_states(tmp_path):
     user.write_text('[roles]\nleft_wrist = "mixamorig:LeftHandMiddle1"\n')
     base, found = resolve_source_map(_mixamo()), resolve_source_map(_mixamo(), user)
     assert found.roles["left_wrist"] == "mixamorig:LeftHandMiddle1"
-    assert {r: j for r, j in found.roles.items() if r != "left_wrist"} == \
-        {r: j for r, j in base.roles.items() if r != "left_wrist"}
+    assert {r: j for r, j in found.roles.items() if r != "left_wrist"} == {
+        r: j for r, j in base.roles.items() if r != "left_wrist"
+    }
     assert found.evidence["left_wrist"] == f"map file {user}" and found.name == "wrists"
 
 
@@ -498,10 +666,13 @@ def test_missing_required_role_lists_candidates_and_toml_lines(tmp_path):
 def test_a_role_the_tree_cannot_give_is_an_error_with_the_lines_to_add():
     """A body without a head chain: the head role has no joint; the message says what to write."""
     import sys
+
     sys.path.insert(0, str(Path(__file__).parent))
-    from test_roles_source import synthetic
-    from retarget.skeleton import Skeleton
     import numpy as np
+    from test_roles_source import synthetic
+
+    from retarget.skeleton import Skeleton
+
     names, parents, positions, end_site, keys = synthetic({}, drop={"neck", "head", "head_top"})
     offsets = positions - positions[np.maximum(parents, 0)]
     skeleton = Skeleton(tuple(names), np.array(parents), offsets, np.array(end_site))

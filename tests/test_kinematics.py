@@ -12,7 +12,6 @@ from retarget.io.bvh import load_bvh
 from retarget.kinematics import forward_kinematics, forward_kinematics_matrices
 from retarget.skeleton import Motion, Skeleton
 
-
 DATA = Path(__file__).resolve().parent / "data"
 
 
@@ -97,7 +96,8 @@ def test_quat_angle_of_one_rotation_and_between_two():
     quat = rot.as_quat(scalar_first=True) * rng.uniform(0.5, 2.0, (200, 1))  # any length
     np.testing.assert_allclose(quat_angle(quat), rot.magnitude(), atol=1e-7)
     other = Rotation.random(200, random_state=rng)
-    np.testing.assert_allclose(quat_angle(quat, other.as_quat(scalar_first=True)),
-                               (other.inv() * rot).magnitude(), atol=1e-7)
+    np.testing.assert_allclose(
+        quat_angle(quat, other.as_quat(scalar_first=True)), (other.inv() * rot).magnitude(), atol=1e-7
+    )
     assert quat_angle(np.array([0.0, 0.0, 1.0, 0.0])) == pytest.approx(np.pi)  # a half turn
     assert quat_angle(np.zeros(4)) == pytest.approx(np.pi)  # degenerate, but never NaN

@@ -48,10 +48,13 @@ def test_bandai_frametransforms_match_the_bvh(shared_dir):
     assert np.abs(pos_mcap - pos_bvh[:, order]).max() < 1e-6  # [m]; measured 2.6e-10
 
 
-@pytest.mark.parametrize("mcap_name, bvh_name, encoding", [
-    ("mixamo_free_frametransforms.mcap", "mixamo_free_lf.bvh", "protobuf"),
-    ("tiny_2joint_frametransforms_json.mcap", "tiny_2joint_crlf.bvh", "json"),
-])
+@pytest.mark.parametrize(
+    "mcap_name, bvh_name, encoding",
+    [
+        ("mixamo_free_frametransforms.mcap", "mixamo_free_lf.bvh", "protobuf"),
+        ("tiny_2joint_frametransforms_json.mcap", "tiny_2joint_crlf.bvh", "json"),
+    ],
+)
 def test_bundled_fixtures_match_their_bvh(repo_dir, mcap_name, bvh_name, encoding):
     """Files written by other MCAP writers (see tests/data/make_mcap_fixtures.py), on fresh clones."""
     from retarget.io.bvh import load_bvh
@@ -77,8 +80,10 @@ def test_own_output_reads_back(tmp_path, encoding):
     assert clip.motion.fps == pytest.approx(24.0, rel=1e-9)
     pos, quat = forward_kinematics(clip.motion)
     assert np.abs(pos - result.body_pos[:, 1:]).max() < 1e-9  # [m]
-    angle = (Rotation.from_quat(quat.reshape(-1, 4), scalar_first=True).inv()
-             * Rotation.from_quat(result.body_quat[:, 1:].reshape(-1, 4), scalar_first=True)).magnitude()
+    angle = (
+        Rotation.from_quat(quat.reshape(-1, 4), scalar_first=True).inv()
+        * Rotation.from_quat(result.body_quat[:, 1:].reshape(-1, 4), scalar_first=True)
+    ).magnitude()
     assert angle.max() < 1e-9  # [rad]
 
 
@@ -133,8 +138,13 @@ def _quat(angle_rad: float, axis: str) -> np.ndarray:
     return Rotation.from_euler(axis, angle_rad).as_quat(scalar_first=True)
 
 
-def _write_protobuf(path: Path, frames: list[tuple[int, list[tuple[str, str, list, np.ndarray]]]],
-                    singular: bool = False, topic: str = "/tf", encoding: str = "protobuf") -> None:
+def _write_protobuf(
+    path: Path,
+    frames: list[tuple[int, list[tuple[str, str, list, np.ndarray]]]],
+    singular: bool = False,
+    topic: str = "/tf",
+    encoding: str = "protobuf",
+) -> None:
     """frames: (log time ns, [(parent, child, translation, quat wxyz)]) per message."""
     with open(path, "wb") as handle:
         writer = RawWriter(handle, compression=CompressionType.ZSTD)
@@ -166,11 +176,16 @@ def _chain_frames(n: int, step_ns: int = 10_000_000):
     """A 3-joint chain (world -> base -> arm -> hand) bending over n frames at 100 fps."""
     out = []
     for k in range(n):
-        out.append((k * step_ns, [
-            ("world", "base", [0.1 * k, 0.0, 1.0], _quat(0.1 * k, "z")),
-            ("base", "arm", [0.0, 0.0, 0.5], _quat(0.2 * k, "x")),
-            ("arm", "hand", [0.0, 0.3, 0.0], np.array([1.0, 0.0, 0.0, 0.0])),
-        ]))
+        out.append(
+            (
+                k * step_ns,
+                [
+                    ("world", "base", [0.1 * k, 0.0, 1.0], _quat(0.1 * k, "z")),
+                    ("base", "arm", [0.0, 0.0, 0.5], _quat(0.2 * k, "x")),
+                    ("arm", "hand", [0.0, 0.3, 0.0], np.array([1.0, 0.0, 0.0, 0.0])),
+                ],
+            )
+        )
     return out
 
 
@@ -190,9 +205,16 @@ def test_singular_frametransform_messages_grouped_by_time(tmp_path):
 
 def test_json_input_with_missing_transforms_keeps_last_values(tmp_path):
     path = tmp_path / "sparse.mcap"
+
     def tf(parent, child, x, w=1.0):
-        return {"parent_frame_id": parent, "child_frame_id": child, "timestamp": {"sec": 0, "nsec": 0},
-                "translation": {"x": x, "y": 0.0, "z": 0.0}, "rotation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": w}}
+        return {
+            "parent_frame_id": parent,
+            "child_frame_id": child,
+            "timestamp": {"sec": 0, "nsec": 0},
+            "translation": {"x": x, "y": 0.0, "z": 0.0},
+            "rotation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": w},
+        }
+
     messages = [
         (0, {"transforms": [tf("world", "root", 0.0)]}),
         (10_000_000, {"transforms": [tf("world", "root", 1.0), tf("root", "tip", 0.5)]}),
@@ -208,8 +230,9 @@ def test_json_input_with_missing_transforms_keeps_last_values(tmp_path):
 def test_top_frame_with_several_children_becomes_the_root(tmp_path):
     path = tmp_path / "two.mcap"
     identity = np.array([1.0, 0.0, 0.0, 0.0])
-    frames = [(k * 10_000_000, [("map", "a", [k, 0, 0], identity), ("map", "b", [0, k, 0], identity)])
-              for k in range(3)]
+    frames = [
+        (k * 10_000_000, [("map", "a", [k, 0, 0], identity), ("map", "b", [0, k, 0], identity)]) for k in range(3)
+    ]
     _write_protobuf(path, frames)
     clip = load_mcap(path)
     assert clip.skeleton.names == ("map", "a", "b")
@@ -228,7 +251,9 @@ def test_topic_chosen_by_message_count_and_by_name(tmp_path):
         many = writer.register_channel(topic="/many", message_encoding="protobuf", schema_id=schema)
         for k, (time_ns, transforms) in enumerate(_chain_frames(6)):
             parents, children, t, q = zip(*transforms)
-            data = frame_transforms(time_ns, parents, children, np.array(t, float), np.array(q, float)).SerializeToString()
+            data = frame_transforms(
+                time_ns, parents, children, np.array(t, float), np.array(q, float)
+            ).SerializeToString()
             writer.add_message(many, log_time=time_ns, publish_time=time_ns, data=data)
             if k < 3:
                 writer.add_message(few, log_time=time_ns, publish_time=time_ns, data=data)
@@ -289,11 +314,14 @@ def test_non_transform_topic_is_refused(tmp_path):
         load_mcap(path, topic="/skeleton")
 
 
-@pytest.mark.parametrize("content, match", [
-    (b"", "empty file"),
-    (b"HIERARCHY\nROOT Hips\n{\n", "not an MCAP file"),
-    (bytes(range(256)) * 4, "not an MCAP file"),
-])
+@pytest.mark.parametrize(
+    "content, match",
+    [
+        (b"", "empty file"),
+        (b"HIERARCHY\nROOT Hips\n{\n", "not an MCAP file"),
+        (bytes(range(256)) * 4, "not an MCAP file"),
+    ],
+)
 def test_not_mcap(tmp_path, content, match):
     path = tmp_path / "clip.mcap"
     path.write_bytes(content)
@@ -318,8 +346,19 @@ def test_bad_trees_are_refused(tmp_path):
     _write_json(path, [(0, {"transforms": [{"parent_frame_id": "w", "child_frame_id": 3}]})])
     with pytest.raises(McapReadError, match="message 0 .* cannot be decoded"):
         load_mcap(path)
-    _write_json(path, [(0, {"transforms": [{"parent_frame_id": "w", "child_frame_id": "a",
-                                            "translation": {"x": "1", "y": 0, "z": 0}}]})])
+    _write_json(
+        path,
+        [
+            (
+                0,
+                {
+                    "transforms": [
+                        {"parent_frame_id": "w", "child_frame_id": "a", "translation": {"x": "1", "y": 0, "z": 0}}
+                    ]
+                },
+            )
+        ],
+    )
     with pytest.raises(McapReadError, match="non-numeric"):
         load_mcap(path)
 
@@ -369,13 +408,20 @@ def test_flipped_bits_are_refused_or_harmless(tmp_path, small_mcap):
 
 # --- the fuzz's findings (see also tests/test_fuzz_inputs.py) ----------------------------------
 
+
 def _json_chain(n: int, step_ns: int = 10_000_000, start_ns: int = 0) -> list[tuple[int, dict]]:
     def tf(parent, child, t, q):
-        return {"parent_frame_id": parent, "child_frame_id": child,
-                "translation": dict(zip("xyz", map(float, t))),
-                "rotation": dict(zip("xyzw", map(float, [q[1], q[2], q[3], q[0]])))}
-    return [(start_ns + t - _chain_frames(n, step_ns)[0][0], {"transforms": [tf(*x) for x in transforms]})
-            for t, transforms in _chain_frames(n, step_ns)]
+        return {
+            "parent_frame_id": parent,
+            "child_frame_id": child,
+            "translation": dict(zip("xyz", map(float, t))),
+            "rotation": dict(zip("xyzw", map(float, [q[1], q[2], q[3], q[0]]))),
+        }
+
+    return [
+        (start_ns + t - _chain_frames(n, step_ns)[0][0], {"transforms": [tf(*x) for x in transforms]})
+        for t, transforms in _chain_frames(n, step_ns)
+    ]
 
 
 def test_a_400_digit_json_integer_is_one_line_naming_the_message(tmp_path):
@@ -432,8 +478,9 @@ def test_a_quaternion_off_unit_by_rounding_is_normalised(tmp_path):
     _write_json(path, messages)
     reference = tmp_path / "exact.mcap"
     _write_json(reference, _json_chain(3))
-    np.testing.assert_allclose(load_mcap(path).motion.local_rotations, load_mcap(reference).motion.local_rotations,
-                               atol=1e-15)
+    np.testing.assert_allclose(
+        load_mcap(path).motion.local_rotations, load_mcap(reference).motion.local_rotations, atol=1e-15
+    )
 
 
 @pytest.mark.parametrize("value", [1e300, -2e9, float("inf"), float("nan")])
@@ -444,8 +491,10 @@ def test_an_absurd_root_translation_is_refused_by_the_reader(tmp_path, value):
     _write_json(path, messages)
     with pytest.raises(McapReadError) as info:
         load_mcap(path)
-    assert str(info.value) == (f"{path}: topic '/tf': frame 'base' at log time +0.010000 s: translation y = "
-                               f"{value!r} is not a finite number within +-1e+09")
+    assert str(info.value) == (
+        f"{path}: topic '/tf': frame 'base' at log time +0.010000 s: translation y = "
+        f"{value!r} is not a finite number within +-1e+09"
+    )
 
 
 def test_frames_without_timestamps_are_refused(tmp_path):
@@ -453,9 +502,11 @@ def test_frames_without_timestamps_are_refused(tmp_path):
     _write_json(path, [(5, message) for _, message in _json_chain(4)])
     with pytest.raises(McapReadError) as info:
         load_mcap(path)
-    assert str(info.value) == (f"{path}: topic '/tf': all 4 messages share one log time (5 ns) but give frame "
-                               "'base' different transforms: several frames without timestamps cannot be told "
-                               "apart (expected one log time per frame)")
+    assert str(info.value) == (
+        f"{path}: topic '/tf': all 4 messages share one log time (5 ns) but give frame "
+        "'base' different transforms: several frames without timestamps cannot be told "
+        "apart (expected one log time per frame)"
+    )
 
 
 def test_one_frame_split_over_messages_of_one_time_is_a_one_frame_clip(tmp_path):
@@ -482,8 +533,9 @@ def test_a_file_cut_near_its_footer_says_so(tmp_path):
         path.write_bytes(data[:-missing])
         with pytest.raises(McapReadError) as info:
             load_mcap(path)
-        assert str(info.value).startswith(f"{path}: truncated MCAP: the file ends at byte {len(data) - missing} "
-                                          "inside a record")
+        assert str(info.value).startswith(
+            f"{path}: truncated MCAP: the file ends at byte {len(data) - missing} inside a record"
+        )
         assert "cut short by an interrupted copy or recording?" in str(info.value)
 
 

@@ -86,8 +86,13 @@ def result() -> RetargetResult:
 @pytest.fixture(scope="module")
 def protobuf_file(tmp_path_factory, result) -> Path:
     path = tmp_path_factory.mktemp("pb") / "out.mcap"
-    rmcap.write_result_mcap(path, result, include_source=True, start_time_ns=5_000_000_000,
-                            validation={"foot_skate_m": np.linspace(0, 1, result.num_frames)})
+    rmcap.write_result_mcap(
+        path,
+        result,
+        include_source=True,
+        start_time_ns=5_000_000_000,
+        validation={"foot_skate_m": np.linspace(0, 1, result.num_frames)},
+    )
     return path
 
 
@@ -151,7 +156,9 @@ def test_every_protobuf_message_decodes_with_foxglove_classes(protobuf_file, res
         tf = FrameTransforms.FromString(m.data)
         assert [t.child_frame_id for t in tf.transforms] == names
         assert tf.transforms[0].parent_frame_id == "world"
-        assert [t.parent_frame_id for t in tf.transforms] == ["world"] + [result.body_names[p] for p in BODY_PARENTS[2:]]
+        assert [t.parent_frame_id for t in tf.transforms] == ["world"] + [
+            result.body_names[p] for p in BODY_PARENTS[2:]
+        ]
     for _, _, m in by_topic(messages, "/source/tf"):
         tf = FrameTransforms.FromString(m.data)
         assert [t.child_frame_id for t in tf.transforms] == ["source/" + n for n in result.source_names]
@@ -171,8 +178,10 @@ def test_transforms_compose_to_the_world_poses(protobuf_file, result):
         for t in FrameTransforms.FromString(m.data).transforms:
             p_parent, r_parent = world[t.parent_frame_id]
             r_local = Rotation.from_quat([t.rotation.x, t.rotation.y, t.rotation.z, t.rotation.w])
-            world[t.child_frame_id] = (p_parent + r_parent.apply([t.translation.x, t.translation.y, t.translation.z]),
-                                       r_parent * r_local)
+            world[t.child_frame_id] = (
+                p_parent + r_parent.apply([t.translation.x, t.translation.y, t.translation.z]),
+                r_parent * r_local,
+            )
         for name, (p, r) in world.items():
             if name == "world":
                 continue
@@ -223,7 +232,11 @@ def test_metrics_and_info_contents(protobuf_file, result):
     jsonschema.validate(info, info_schema)
     assert info["tool_version"] == __version__
     assert (info["source_path"], info["target_model"], info["target_sha256"], info["joint_map"]) == (
-        result.source_path, result.target_model, result.target_sha256, result.joint_map)
+        result.source_path,
+        result.target_model,
+        result.target_sha256,
+        result.joint_map,
+    )
     assert info["options"]["options"] == {"iterations": 20, "tolerance_m": 1e-4}
     assert info["options"]["summary"]["max_error_m"] is None  # NaN is not JSON
 
@@ -232,7 +245,7 @@ def test_json_encoding_validates_against_official_schemas(json_file):
     _, messages = read_all(json_file)
     validators = {}
     checked = 0
-    for schema, channel, m in messages:
+    for schema, _channel, m in messages:
         if schema.name not in validators:
             validators[schema.name] = jsonschema.Draft202012Validator(json.loads(schema.data))
         validators[schema.name].validate(json.loads(m.data))
@@ -254,7 +267,10 @@ def test_json_and_protobuf_carry_the_same_transforms(protobuf_file, json_file, r
 
 def test_vendored_schemas_equal_the_official_files(shared_dir):
     official = shared_dir / "mocap" / "mcap" / "foxglove_jsonschema"
-    for name, file in (("foxglove.FrameTransforms", "FrameTransforms.json"), ("foxglove.SceneUpdate", "SceneUpdate.json")):
+    for name, file in (
+        ("foxglove.FrameTransforms", "FrameTransforms.json"),
+        ("foxglove.SceneUpdate", "SceneUpdate.json"),
+    ):
         assert json_schema_bytes(name) == (official / file).read_bytes()
 
 
@@ -282,11 +298,14 @@ def test_clean_exit_leaves_only_the_file(tmp_path):
     assert [p.name for p in path.parent.iterdir()] == ["out.mcap"]
 
 
-@pytest.mark.parametrize("kwargs, match", [
-    ({"encoding": "cbor"}, "protobuf, json"),
-    ({"start_time_ns": -1}, "start_time_ns"),
-    ({"include_source": True}, "source_pos"),
-])
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"encoding": "cbor"}, "protobuf, json"),
+        ({"start_time_ns": -1}, "start_time_ns"),
+        ({"include_source": True}, "source_pos"),
+    ],
+)
 def test_bad_options_raise(tmp_path, kwargs, match):
     with pytest.raises(InvariantError, match=match):
         rmcap.write_result_mcap(tmp_path / "out.mcap", make_result(frames=2), **kwargs)
@@ -309,7 +328,8 @@ def test_local_from_world_inverts_composition():
 
 def test_metrics_carry_the_feet_measured_on_the_target_geometry(tmp_path, repo_dir):
     """A standing result on the bundled humanoid: both feet on the floor, still, flat."""
-    from validation_cases import load, make_result as model_result, planted, standing
+    from validation_cases import load, planted, standing
+    from validation_cases import make_result as model_result
 
     model = load("humanoid")
     qpos = standing(model, 10)

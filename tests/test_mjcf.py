@@ -9,8 +9,7 @@ import numpy as np
 import pytest
 
 from retarget.errors import ModelError, UnknownNameError
-from retarget.mjcf import (BALL, FREE, HINGE, SLIDE, compile_mjcf, default_target_path,
-                           forward_kinematics, load_model)
+from retarget.mjcf import BALL, FREE, HINGE, SLIDE, compile_mjcf, default_target_path, forward_kinematics, load_model
 from retarget.resources import skeleton_path
 
 HUMANOID = default_target_path()
@@ -46,12 +45,12 @@ def random_qpos(model: mujoco.MjModel, frames: int, rng: np.random.Generator) ->
         adr = model.jnt_qposadr[j]
         jtype = model.jnt_type[j]
         if jtype == FREE:
-            qpos[:, adr:adr + 3] = rng.uniform(-2.0, 2.0, (frames, 3))
+            qpos[:, adr : adr + 3] = rng.uniform(-2.0, 2.0, (frames, 3))
             quat = rng.normal(size=(frames, 4))
-            qpos[:, adr + 3:adr + 7] = quat / np.linalg.norm(quat, axis=1, keepdims=True)
+            qpos[:, adr + 3 : adr + 7] = quat / np.linalg.norm(quat, axis=1, keepdims=True)
         elif jtype == BALL:
             quat = rng.normal(size=(frames, 4))
-            qpos[:, adr:adr + 4] = quat / np.linalg.norm(quat, axis=1, keepdims=True)
+            qpos[:, adr : adr + 4] = quat / np.linalg.norm(quat, axis=1, keepdims=True)
         else:
             low, high = model.jnt_range[j] if model.jnt_limited[j] else (-np.pi, np.pi)
             qpos[:, adr] = rng.uniform(low, high, frames)
@@ -102,8 +101,7 @@ def test_tree_mirrors_mjmodel(path: Path):
     np.testing.assert_array_equal(tree.body_parent[1:], model.body_parentid[1:])
     np.testing.assert_array_equal(tree.body_pos, model.body_pos)
     np.testing.assert_array_equal(tree.body_quat, model.body_quat)
-    assert list(tree.joint_names) == [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, j)
-                                      for j in range(model.njnt)]
+    assert list(tree.joint_names) == [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, j) for j in range(model.njnt)]
     np.testing.assert_array_equal(tree.jnt_type, model.jnt_type)
     np.testing.assert_array_equal(tree.jnt_body, model.jnt_bodyid)
     np.testing.assert_array_equal(tree.jnt_axis, model.jnt_axis)
@@ -111,8 +109,7 @@ def test_tree_mirrors_mjmodel(path: Path):
     np.testing.assert_array_equal(tree.jnt_limited, model.jnt_limited.astype(bool))
     np.testing.assert_array_equal(tree.qpos0, model.qpos0)
     assert tree.nq == model.nq
-    assert list(tree.site_names) == [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_SITE, s)
-                                     for s in range(model.nsite)]
+    assert list(tree.site_names) == [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_SITE, s) for s in range(model.nsite)]
     np.testing.assert_array_equal(tree.site_body, model.site_bodyid)
     np.testing.assert_array_equal(tree.site_pos, model.site_pos)
 
@@ -146,11 +143,15 @@ def test_missing_file_is_a_model_error(tmp_path: Path):
     assert str(missing) in str(info.value) and "\n" not in str(info.value)
 
 
-@pytest.mark.parametrize("text", [
-    "<mujoco>\n<worldbody>\n<body name='a'>\n</worldbody>\n</mujoco>\n",
-    "<mujoco><worldbody><body><joint type='hinge' range='1'/></body></worldbody></mujoco>",
-    "not xml at all",
-], ids=["mismatched_tags", "bad_attribute", "not_xml"])
+@pytest.mark.parametrize(
+    "text",
+    [
+        "<mujoco>\n<worldbody>\n<body name='a'>\n</worldbody>\n</mujoco>\n",
+        "<mujoco><worldbody><body><joint type='hinge' range='1'/></body></worldbody></mujoco>",
+        "not xml at all",
+    ],
+    ids=["mismatched_tags", "bad_attribute", "not_xml"],
+)
 def test_broken_xml_is_a_one_line_model_error(tmp_path: Path, text: str):
     path = tmp_path / "broken.xml"
     path.write_text(text)
@@ -163,14 +164,32 @@ def test_broken_xml_is_a_one_line_model_error(tmp_path: Path, text: str):
 # ---------------------------------------------------------------- the bundled humanoid (physics)
 
 HINGE_DOF = [
-    "lumbar_flexion", "lumbar_lateral", "lumbar_rotation",
-    "chest_flexion", "chest_lateral", "chest_rotation",
-    "neck_flexion", "neck_lateral", "neck_rotation",
-    *[f"{side}_{name}" for side in ("left", "right") for name in (
-        "shoulder_abduction", "shoulder_flexion", "shoulder_rotation", "elbow",
-        "wrist_flexion", "wrist_deviation")],
-    *[f"{side}_{name}" for side in ("left", "right") for name in (
-        "hip_flexion", "hip_abduction", "hip_rotation", "knee", "ankle_flexion", "ankle_inversion")],
+    "lumbar_flexion",
+    "lumbar_lateral",
+    "lumbar_rotation",
+    "chest_flexion",
+    "chest_lateral",
+    "chest_rotation",
+    "neck_flexion",
+    "neck_lateral",
+    "neck_rotation",
+    *[
+        f"{side}_{name}"
+        for side in ("left", "right")
+        for name in (
+            "shoulder_abduction",
+            "shoulder_flexion",
+            "shoulder_rotation",
+            "elbow",
+            "wrist_flexion",
+            "wrist_deviation",
+        )
+    ],
+    *[
+        f"{side}_{name}"
+        for side in ("left", "right")
+        for name in ("hip_flexion", "hip_abduction", "hip_rotation", "knee", "ankle_flexion", "ankle_inversion")
+    ],
 ]
 
 
@@ -180,8 +199,11 @@ def humanoid() -> mujoco.MjModel:
 
 
 def test_humanoid_degrees_of_freedom(humanoid):
-    hinges = [mujoco.mj_id2name(humanoid, mujoco.mjtObj.mjOBJ_JOINT, j)
-              for j in range(humanoid.njnt) if humanoid.jnt_type[j] == HINGE]
+    hinges = [
+        mujoco.mj_id2name(humanoid, mujoco.mjtObj.mjOBJ_JOINT, j)
+        for j in range(humanoid.njnt)
+        if humanoid.jnt_type[j] == HINGE
+    ]
     assert sorted(hinges) == sorted(HINGE_DOF)
     assert humanoid.jnt_type[0] == FREE and humanoid.jnt_bodyid[0] == humanoid.body("pelvis").id
     assert humanoid.njnt == len(HINGE_DOF) + 1 and humanoid.nq == 7 + len(HINGE_DOF)
@@ -210,11 +232,11 @@ def test_humanoid_rest_pose_stands_on_the_floor(humanoid):
     data = mujoco.MjData(humanoid)
     mujoco.mj_forward(humanoid, data)
     feet = {humanoid.body(f"{side}_foot").id for side in ("left", "right")}
-    foot_bottoms = [lowest_point_z(humanoid, data, g) for g in range(humanoid.ngeom)
-                    if humanoid.geom_bodyid[g] in feet]
+    foot_bottoms = [lowest_point_z(humanoid, data, g) for g in range(humanoid.ngeom) if humanoid.geom_bodyid[g] in feet]
     assert foot_bottoms and max(abs(z) for z in foot_bottoms) < 2e-3  # [m]
-    others = [lowest_point_z(humanoid, data, g) for g in range(humanoid.ngeom)
-              if humanoid.geom_bodyid[g] not in feet | {0}]
+    others = [
+        lowest_point_z(humanoid, data, g) for g in range(humanoid.ngeom) if humanoid.geom_bodyid[g] not in feet | {0}
+    ]
     assert min(others) > 0.05  # [m] only the feet touch the floor
     for site in ("left_heel", "left_toe", "right_heel", "right_toe"):
         assert abs(data.site(site).xpos[2]) < 1e-9

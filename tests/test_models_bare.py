@@ -8,23 +8,15 @@ import hashlib
 
 import numpy as np
 import pytest
+from robot_models import BUNDLED, ROBOTS, require
 
 from retarget.errors import JointMapError
 from retarget.io import load_clip
 from retarget.jointmap import load_target_map, resolve_source_map
 from retarget.mjcf import KinematicTree, joint_limit_excess, prepare_target
 from retarget.pipeline import RunOptions, retarget_motion
-from retarget.skeleton import Motion
-
-from robot_models import BUNDLED, ROBOTS, require
 
 FRAMES = 40
-
-
-def first_frames(motion: Motion, frames: int) -> Motion:
-    lt = None if motion.local_translations is None else motion.local_translations[:frames]
-    return Motion(skeleton=motion.skeleton, fps=motion.fps, root_translation=motion.root_translation[:frames],
-                  local_rotations=motion.local_rotations[:frames], local_translations=lt)
 
 
 @pytest.mark.parametrize("name", [*BUNDLED, *ROBOTS])
@@ -40,8 +32,9 @@ def test_every_mapped_clip_onto_the_model(name, shared_dir):
             source_map = resolve_source_map(clip.motion)
         except JointMapError:
             continue  # not a humanoid (the two toy files)
-        out = retarget_motion(first_frames(clip.motion, FRAMES), source_map, tree, target_map, model,
-                              RunOptions(), str(clip_path))
+        out = retarget_motion(
+            clip.motion.frames(slice(0, FRAMES)), source_map, tree, target_map, model, RunOptions(), str(clip_path)
+        )
         qpos = out.result.qpos
         assert np.all(np.isfinite(qpos)), clip_path.name
         excess = joint_limit_excess(tree, qpos)
@@ -50,8 +43,9 @@ def test_every_mapped_clip_onto_the_model(name, shared_dir):
     assert ran >= 21  # every humanoid clip of ../shared/mocap/bvh (21 of its 23 files today)
 
 
-@pytest.mark.parametrize("name, level", [("humanoid", True), ("g1", True), ("op3", True),
-                                         ("h1", False), ("humanoid_CMU", False)])
+@pytest.mark.parametrize(
+    "name, level", [("humanoid", True), ("g1", True), ("op3", True), ("h1", False), ("humanoid_CMU", False)]
+)
 def test_which_ankles_can_hold_a_sole_flat(name, level):
     # From the model files: H1's ankle is one pitch hinge; humanoid_CMU's lfoot turns about its
     # z and x axes (a yaw and a pitch); G1 and OP3 chain a pitch link and a roll link.
@@ -83,9 +77,12 @@ def test_h1_stands_on_the_cmu_rest_pose(shared_dir):
     assert feet["touching_share"] == 1.0
 
 
-@pytest.mark.xfail(strict=True, reason="H1 on the 1-frame CMU rest pose: with both feet moved under the hips "
-                   "(legs vertical) the pelvis goal is reachable, yet the solve leaves it 19.9 mm off "
-                   "(max over the frame); cause not found")
+@pytest.mark.xfail(
+    strict=True,
+    reason="H1 on the 1-frame CMU rest pose: with both feet moved under the hips "
+    "(legs vertical) the pelvis goal is reachable, yet the solve leaves it 19.9 mm off "
+    "(max over the frame); cause not found",
+)
 def test_h1_reaches_the_rest_pelvis(shared_dir):
     # Feet under the hips with straight legs reach the standing pelvis: the solver's 1 mm tolerance.
     run = _h1_rest(shared_dir)

@@ -7,8 +7,7 @@ import io
 import pytest
 
 from retarget import progress
-from retarget.progress import (TerminalProgress, format_duration, format_progress, progress_reporting,
-                               wants_progress)
+from retarget.progress import TerminalProgress, format_duration, format_progress, progress_reporting, wants_progress
 
 
 class FakeTerminal(io.StringIO):
@@ -16,8 +15,19 @@ class FakeTerminal(io.StringIO):
         return True
 
 
-@pytest.mark.parametrize("seconds, text", [(0, "0:00"), (4.4, "0:04"), (59.6, "1:00"), (61, "1:01"),
-                                           (3599, "59:59"), (3600, "1:00:00"), (36_061, "10:01:01"), (-3, "0:00")])
+@pytest.mark.parametrize(
+    "seconds, text",
+    [
+        (0, "0:00"),
+        (4.4, "0:04"),
+        (59.6, "1:00"),
+        (61, "1:01"),
+        (3599, "59:59"),
+        (3600, "1:00:00"),
+        (36_061, "10:01:01"),
+        (-3, "0:00"),
+    ],
+)
 def test_format_duration(seconds, text):
     assert format_duration(seconds) == text
 
@@ -33,10 +43,10 @@ def test_a_terminal_line_is_rewritten_in_place_throttled_and_erased():
     clock = iter([0.0, 0.1, 0.2, 0.6, 0.7]).__next__
     stream = FakeTerminal()
     bar = TerminalProgress(stream, "retarget run", interval_s=0.25, clock=clock)
-    bar.update("solving", 0, 100)    # t=0: shown
-    bar.update("solving", 10, 100)   # t=0.1: too soon, skipped
-    bar.update("solving", 20, 100)   # t=0.2: skipped
-    bar.update("solving", 60, 100)   # t=0.6: shown, 100 frames/s
+    bar.update("solving", 0, 100)  # t=0: shown
+    bar.update("solving", 10, 100)  # t=0.1: too soon, skipped
+    bar.update("solving", 20, 100)  # t=0.2: skipped
+    bar.update("solving", 60, 100)  # t=0.6: shown, 100 frames/s
     bar.update("solving", 100, 100)  # t=0.7: the end is always shown
     bar.close()
     parts = stream.getvalue().split("\r")

@@ -84,6 +84,7 @@ def test_load_rejects_a_non_npz_file(tmp_path):
 
 # --- NPZ files that are not a result: one ParseError naming the file and the key ----------------
 
+
 def _saved_arrays(tmp_path, **changes):
     path = tmp_path / "good.npz"
     save_npz(path, make_result())
@@ -132,8 +133,10 @@ def test_an_absurd_fps_is_refused(tmp_path, fps):
     assert _refusal(path).startswith("key 'fps': ")
 
 
-@pytest.mark.parametrize("text, reason", [("{oops", "key 'info_json': not JSON"),
-                                          ("[1]", "key 'info_json': expected a JSON object, got list")])
+@pytest.mark.parametrize(
+    "text, reason",
+    [("{oops", "key 'info_json': not JSON"), ("[1]", "key 'info_json': expected a JSON object, got list")],
+)
 def test_bad_info_json_is_refused(tmp_path, text, reason):
     path, _ = _saved_arrays(tmp_path, info_json=np.array(text))
     assert _refusal(path).startswith(reason)
@@ -154,8 +157,10 @@ def test_an_empty_file_a_cut_archive_and_a_renamed_npy_are_refused(tmp_path):
         np.save(handle, np.zeros(3))
     assert _refusal(empty) == "empty file (0 bytes), expected an NPZ result"
     assert _refusal(cut).startswith("not a readable NPZ file (")
-    assert _refusal(npy) == ("holds a single array (a 1-d float64 array of shape (3,)), not an NPZ archive of named "
-                             "arrays (a .npy file renamed .npz?)")
+    assert _refusal(npy) == (
+        "holds a single array (a 1-d float64 array of shape (3,)), not an NPZ archive of named "
+        "arrays (a .npy file renamed .npz?)"
+    )
 
 
 def test_nan_com_margin_is_kept_as_flight(tmp_path):

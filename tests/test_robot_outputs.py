@@ -45,8 +45,10 @@ def test_csv_rows_follow_the_lafan1_layout(tree, tmp_path):
 
 def test_csv_refuses_ball_joints(tmp_path):
     path = tmp_path / "ball.xml"
-    path.write_text('<mujoco><worldbody><body name="b" pos="0 0 1"><freejoint/><geom size="0.1"/>'
-                    '<body name="c"><joint name="neck" type="ball"/><geom size="0.05"/></body></body></worldbody></mujoco>')
+    path.write_text(
+        '<mujoco><worldbody><body name="b" pos="0 0 1"><freejoint/><geom size="0.1"/>'
+        '<body name="c"><joint name="neck" type="ball"/><geom size="0.05"/></body></body></worldbody></mujoco>'
+    )
     ball = compile_mjcf(path)
     with pytest.raises(RetargetError, match="ball joints: neck"):
         robot_rows(ball, ball.qpos0[None])

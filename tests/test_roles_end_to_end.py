@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from test_roles_source import EXPECTED, synthetic
 
 from retarget.io import load_clip
 from retarget.jointmap import load_target_map, resolve_source_map
@@ -25,12 +26,16 @@ from retarget.pipeline import RunOptions, retarget_motion
 from retarget.resources import skeleton_path
 from retarget.skeleton import Motion, Skeleton
 
-from test_roles_source import EXPECTED, synthetic
-
 FRAMES = 20
-SEGMENTS = tuple((f"{side}_{a}", f"{side}_{b}") for side in ("left", "right")
-                 for a, b in (("shoulder", "elbow"), ("elbow", "wrist"), ("hip", "knee"), ("knee", "ankle"))
-                 ) + (("pelvis", "head"),) + tuple((f"right_{part}", f"left_{part}") for part in ("knee", "ankle", "wrist"))
+SEGMENTS = (
+    tuple(
+        (f"{side}_{a}", f"{side}_{b}")
+        for side in ("left", "right")
+        for a, b in (("shoulder", "elbow"), ("elbow", "wrist"), ("hip", "knee"), ("knee", "ankle"))
+    )
+    + (("pelvis", "head"),)
+    + tuple((f"right_{part}", f"left_{part}") for part in ("knee", "ankle", "wrist"))
+)
 MIN_MEDIAN_COSINE = 0.5  # cos 60 degrees
 
 
@@ -38,7 +43,12 @@ MIN_MEDIAN_COSINE = 0.5  # cos 60 degrees
 def humanoid():
     path = skeleton_path()
     tree = compile_mjcf(path)
-    return tree, load_model(path), load_target_map(tree), tomllib.loads(Path(str(path)[:-4] + ".toml").read_text())["roles"]
+    return (
+        tree,
+        load_model(path),
+        load_target_map(tree),
+        tomllib.loads(Path(str(path)[:-4] + ".toml").read_text())["roles"],
+    )
 
 
 def _first(motion: Motion, frames: int) -> Motion:
@@ -79,8 +89,14 @@ def test_soma_style_clip_retargets(humanoid):
     motion = load_clip(Path(__file__).parent / "data" / "soma_style_apose.bvh").motion
     truth = {"pelvis": "Hips", "head": "Head"}
     for side in ("Left", "Right"):
-        for role, joint in (("shoulder", "Arm"), ("elbow", "ForeArm"), ("wrist", "Hand"), ("hip", "Leg"),
-                            ("knee", "Shin"), ("ankle", "Foot")):
+        for role, joint in (
+            ("shoulder", "Arm"),
+            ("elbow", "ForeArm"),
+            ("wrist", "Hand"),
+            ("hip", "Leg"),
+            ("knee", "Shin"),
+            ("ankle", "Foot"),
+        ):
             truth[f"{side.lower()}_{role}"] = side + joint
     cosines = _run(motion, humanoid, "soma", truth)
     assert min(cosines.values()) >= MIN_MEDIAN_COSINE, cosines
@@ -88,13 +104,29 @@ def test_soma_style_clip_retargets(humanoid):
 
 def test_rigify_like_rig_without_hands_retargets_with_end_site_wrists(humanoid):
     """Rigify names (issue example) and no hand joint: the forearm's End Site is the wrist."""
-    rigify = {"root": "root", "pelvis": "pelvis", "spine": "spine", "chest": "spine.001", "neck": "neck",
-              "head": "face", "head_top": "face_end"}
+    rigify = {
+        "root": "root",
+        "pelvis": "pelvis",
+        "spine": "spine",
+        "chest": "spine.001",
+        "neck": "neck",
+        "head": "face",
+        "head_top": "face_end",
+    }
     for side, s in (("left", "L"), ("right", "R")):
-        rigify.update({f"{side}_collar": f"shoulder.{s}", f"{side}_shoulder": f"upper_arm.{s}",
-                       f"{side}_elbow": f"forearm.{s}", f"{side}_elbow_cut": f"forearm.{s}_end",
-                       f"{side}_hip": f"thigh.{s}", f"{side}_knee": f"shin.{s}", f"{side}_ankle": f"foot.{s}",
-                       f"{side}_toe": f"toe.{s}", f"{side}_toe_tip": f"toe.{s}_end"})
+        rigify.update(
+            {
+                f"{side}_collar": f"shoulder.{s}",
+                f"{side}_shoulder": f"upper_arm.{s}",
+                f"{side}_elbow": f"forearm.{s}",
+                f"{side}_elbow_cut": f"forearm.{s}_end",
+                f"{side}_hip": f"thigh.{s}",
+                f"{side}_knee": f"shin.{s}",
+                f"{side}_ankle": f"foot.{s}",
+                f"{side}_toe": f"toe.{s}",
+                f"{side}_toe_tip": f"toe.{s}_end",
+            }
+        )
     hands = {f"{s}_{p}" for s in ("left", "right") for p in ("wrist", "finger", "finger_tip", "thumb", "thumb_tip")}
     names, parents, positions, end_site, keys = synthetic(rigify, drop=hands)
     offsets = positions - positions[np.maximum(parents, 0)]
@@ -103,6 +135,7 @@ def test_rigify_like_rig_without_hands_retargets_with_end_site_wrists(humanoid):
     rng = np.random.default_rng(3)
     angles = rng.normal(0.0, 0.08, (FRAMES, len(names), 3)) * ~np.array(end_site)[None, :, None]
     from scipy.spatial.transform import Rotation
+
     quats = Rotation.from_rotvec(angles.reshape(-1, 3)).as_quat(scalar_first=True).reshape(FRAMES, len(names), 4)
     root = np.zeros((FRAMES, 3))
     root[:, 0] = np.linspace(0.0, 0.3, FRAMES)
@@ -110,19 +143,42 @@ def test_rigify_like_rig_without_hands_retargets_with_end_site_wrists(humanoid):
     found = resolve_source_map(motion)
     assert found.roles["left_wrist"] == "forearm.L_end" and found.roles["right_wrist"] == "forearm.R_end"
     assert found.roles["left_hip"] == "thigh.L" and found.roles["head"] == "face"
-    cosines = _run(motion, humanoid, "rigify", {k: rigify[k] for k in rigify if k in found.roles}
-                   | {f"{s}_wrist": f"forearm.{c}_end" for s, c in (("left", "L"), ("right", "R"))})
+    cosines = _run(
+        motion,
+        humanoid,
+        "rigify",
+        {k: rigify[k] for k in rigify if k in found.roles}
+        | {f"{s}_wrist": f"forearm.{c}_end" for s, c in (("left", "L"), ("right", "R"))},
+    )
     assert min(cosines.values()) >= MIN_MEDIAN_COSINE, cosines
 
 
 def test_a_wrong_map_fails_this_measure(humanoid, tmp_path):
     """The measure can fail: legs swapped and the left arm shifted by one joint in a --map."""
     shifted = tmp_path / "wrong.toml"
-    shifted.write_text("\n".join(["[roles]"] + [f'{role} = "mixamorig:{joint}"' for role, joint in (
-        ("left_collar", "Spine2"), ("left_shoulder", "LeftShoulder"), ("left_elbow", "LeftArm"),
-        ("left_wrist", "LeftForeArm"), ("right_hip", "LeftUpLeg"), ("right_knee", "LeftLeg"),
-        ("right_ankle", "LeftFoot"), ("right_toe", "LeftToeBase"), ("left_hip", "RightUpLeg"),
-        ("left_knee", "RightLeg"), ("left_ankle", "RightFoot"), ("left_toe", "RightToeBase"))]) + "\n")
+    shifted.write_text(
+        "\n".join(
+            ["[roles]"]
+            + [
+                f'{role} = "mixamorig:{joint}"'
+                for role, joint in (
+                    ("left_collar", "Spine2"),
+                    ("left_shoulder", "LeftShoulder"),
+                    ("left_elbow", "LeftArm"),
+                    ("left_wrist", "LeftForeArm"),
+                    ("right_hip", "LeftUpLeg"),
+                    ("right_knee", "LeftLeg"),
+                    ("right_ankle", "LeftFoot"),
+                    ("right_toe", "LeftToeBase"),
+                    ("left_hip", "RightUpLeg"),
+                    ("left_knee", "RightLeg"),
+                    ("left_ankle", "RightFoot"),
+                    ("left_toe", "RightToeBase"),
+                )
+            ]
+        )
+        + "\n"
+    )
     motion = _first(load_clip(Path(__file__).parent / "data" / "mixamo_free_lf.bvh").motion, FRAMES)
     truth = EXPECTED["mixamo_free_lf.bvh"]
     right = _run(motion, humanoid, "mixamo", truth)

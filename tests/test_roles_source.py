@@ -20,84 +20,149 @@ def _limbs(hip, knee, ankle, toe, collar, shoulder, elbow, wrist, left="Left", r
     """Both sides of a table whose names differ only by a side word (`{}` marks where it goes)."""
     table = {}
     for side, word in (("left", left), ("right", right)):
-        for part, pattern in (("hip", hip), ("knee", knee), ("ankle", ankle), ("toe", toe),
-                              ("collar", collar), ("shoulder", shoulder), ("elbow", elbow), ("wrist", wrist)):
+        for part, pattern in (
+            ("hip", hip),
+            ("knee", knee),
+            ("ankle", ankle),
+            ("toe", toe),
+            ("collar", collar),
+            ("shoulder", shoulder),
+            ("elbow", elbow),
+            ("wrist", wrist),
+        ):
             if pattern is not None:
                 table[f"{side}_{part}"] = pattern.format(word)
     return table
 
 
 def _centre(pelvis, spine, chest, neck, head):
-    return {k: v for k, v in (("pelvis", pelvis), ("spine", spine), ("chest", chest), ("neck", neck),
-                              ("head", head)) if v is not None}
+    return {
+        k: v
+        for k, v in (("pelvis", pelvis), ("spine", spine), ("chest", chest), ("neck", neck), ("head", head))
+        if v is not None
+    }
 
 
-CMU = {**_centre("Hips", "LowerBack", "Spine1", "Neck", "Head"),
-       **_limbs("{}UpLeg", "{}Leg", "{}Foot", "{}ToeBase", "{}Shoulder", "{}Arm", "{}ForeArm", "{}Hand")}
-MIXAMO_LIKE = {**_centre("Hips", "Spine", "Spine2", "Neck", "Head"),
-               **_limbs("{}UpLeg", "{}Leg", "{}Foot", "{}ToeBase", "{}Shoulder", "{}Arm", "{}ForeArm", "{}Hand")}
-VICON_LIKE = {**_centre("Hips", "Spine", "Spine3", "Neck", "Head"),
-              **_limbs("{}UpLeg", "{}Leg", "{}Foot", "{}ToeBase", "{}Shoulder", "{}Arm", "{}ForeArm", "{}Hand")}
+CMU = {
+    **_centre("Hips", "LowerBack", "Spine1", "Neck", "Head"),
+    **_limbs("{}UpLeg", "{}Leg", "{}Foot", "{}ToeBase", "{}Shoulder", "{}Arm", "{}ForeArm", "{}Hand"),
+}
+MIXAMO_LIKE = {
+    **_centre("Hips", "Spine", "Spine2", "Neck", "Head"),
+    **_limbs("{}UpLeg", "{}Leg", "{}Foot", "{}ToeBase", "{}Shoulder", "{}Arm", "{}ForeArm", "{}Hand"),
+}
+VICON_LIKE = {
+    **_centre("Hips", "Spine", "Spine3", "Neck", "Head"),
+    **_limbs("{}UpLeg", "{}Leg", "{}Foot", "{}ToeBase", "{}Shoulder", "{}Arm", "{}ForeArm", "{}Hand"),
+}
 
 EXPECTED = {
     # pelvis -> lfemur.. / lowerback -> upperback -> (lclavicle, rclavicle, LowerNeck -> Neck); no head joint
     "asf_lower_noendsite_cartwheel_zup.bvh": {
         **_centre("pelvis", "lowerback", "upperback", "LowerNeck", "Neck"),
-        **_limbs("{}femur", "{}tibia", "{}foot", "{}toes", "{}clavicle", "{}humerus", "{}radius", "{}hand",
-                 left="l", right="r")},
+        **_limbs(
+            "{}femur",
+            "{}tibia",
+            "{}foot",
+            "{}toes",
+            "{}clavicle",
+            "{}humerus",
+            "{}radius",
+            "{}hand",
+            left="l",
+            right="r",
+        ),
+    },
     # joint_Root above Hips; Hips -> Spine -> Chest -> (Neck, Shoulder_L, Shoulder_R)
     "bandai_walk_6ch.bvh": {
         **_centre("Hips", "Spine", "Chest", "Neck", "Head"),
-        **_limbs("UpperLeg_{}", "LowerLeg_{}", "Foot_{}", "Toes_{}", "Shoulder_{}", "UpperArm_{}",
-                 "LowerArm_{}", "Hand_{}", left="L", right="R")},
+        **_limbs(
+            "UpperLeg_{}",
+            "LowerLeg_{}",
+            "Foot_{}",
+            "Toes_{}",
+            "Shoulder_{}",
+            "UpperArm_{}",
+            "LowerArm_{}",
+            "Hand_{}",
+            left="L",
+            right="R",
+        ),
+    },
     # Hips -> Chest -> (Neck, LeftCollar, RightCollar); no spine joint, no toes
     "biovision_2frames.bvh": {
         **_centre("Hips", None, "Chest", "Neck", "Head"),
-        **_limbs("{}UpLeg", "{}LowLeg", "{}Foot", None, "{}Collar", "{}UpArm", "{}LowArm", "{}Hand")},
+        **_limbs("{}UpLeg", "{}LowLeg", "{}Foot", None, "{}Collar", "{}UpArm", "{}LowArm", "{}Hand"),
+    },
     "cmu_01_01_walk.bvh": CMU,
     "cmu_pfnn_metres_crlf.bvh": CMU,
     "cmu_rest_1frame.bvh": CMU,
     # CMU 3ds Max release: LeftHip is the thigh, LeftShoulder the upper arm, LeftCollar the clavicle
     "cmu_asf_names_units_jumpingjacks.bvh": {
         **_centre("Hips", "lowerback", "Chest2", "lowerneck", "Head"),
-        **_limbs("{}Hip", "{}Knee", "{}Ankle", "{}Toe", "{}Collar", "{}Shoulder", "{}Elbow", "{}Wrist")},
+        **_limbs("{}Hip", "{}Knee", "{}Ankle", "{}Toe", "{}Collar", "{}Shoulder", "{}Elbow", "{}Wrist"),
+    },
     # video2bvh: Spine1 -> (LeftShoulder, Neck -> Neck1 -> End Site, RightShoulder); no toes, no head
     "cmu_like_video_zup_mm_cxk.bvh": {
         **_centre("Hips", "LowerBack", "Spine1", "Neck", "Neck1"),
-        **_limbs("{}UpLeg", "{}Leg", "{}Foot", None, "{}Shoulder", "{}Arm", "{}ForeArm", "{}Hand")},
+        **_limbs("{}UpLeg", "{}Leg", "{}Foot", None, "{}Shoulder", "{}Arm", "{}ForeArm", "{}Hand"),
+    },
     # HumanIK with mesh leaf bones (L_Radius, L_Humerus, Pelvis ...) beside the real ones
     "hik_character1_kick_mass.bvh": {
         **_centre("Character1_Hips", "Character1_Spine", "Character1_Spine1", "Character1_Neck", "Character1_Head"),
-        **_limbs("Character1_{}UpLeg", "Character1_{}Leg", "Character1_{}Foot", "Character1_{}ToeBase",
-                 "Character1_{}Shoulder", "Character1_{}Arm", "Character1_{}ForeArm", "Character1_{}Hand")},
+        **_limbs(
+            "Character1_{}UpLeg",
+            "Character1_{}Leg",
+            "Character1_{}Foot",
+            "Character1_{}ToeBase",
+            "Character1_{}Shoulder",
+            "Character1_{}Arm",
+            "Character1_{}ForeArm",
+            "Character1_{}Hand",
+        ),
+    },
     "lafan_names_metres_momask_template.bvh": {
         **_centre("Hips", "Spine", "Spine2", "Neck", "Head"),
-        **_limbs("{}UpLeg", "{}Leg", "{}Foot", "{}Toe", "{}Shoulder", "{}Arm", "{}ForeArm", "{}Hand")},
+        **_limbs("{}UpLeg", "{}Leg", "{}Foot", "{}Toe", "{}Shoulder", "{}Arm", "{}ForeArm", "{}Hand"),
+    },
     "mixamo_free_lf.bvh": {role: "mixamorig:" + joint for role, joint in MIXAMO_LIKE.items()},
     "mixamo_free_crlf.bvh": {role: "mixamorig:" + joint for role, joint in MIXAMO_LIKE.items()},
     "mixamo_noprefix_flyingkick.bvh": MIXAMO_LIKE,
     # legs first; Spine..Spine3 -> (Neck, RightShoulder, LeftShoulder); feet without toe joints
     "perception_neuron_axis_first1400f.bvh": {
         **_centre("Hips", "Spine", "Spine3", "Neck", "Head"),
-        **_limbs("{}UpLeg", "{}Leg", "{}Foot", None, "{}Shoulder", "{}Arm", "{}ForeArm", "{}Hand")},
+        **_limbs("{}UpLeg", "{}Leg", "{}Foot", None, "{}Shoulder", "{}Arm", "{}ForeArm", "{}Hand"),
+    },
     "rokoko_video_dance_jesse.bvh": MIXAMO_LIKE,
     # root above pelvis; pelvis -> thorax -> (rclavicle, lclavicle, head); no spine, no neck
     "root_above_pelvis_walkcircle_sst.bvh": {
         **_centre("pelvis", None, "thorax", None, "head"),
-        **_limbs("{}femur", "{}tibia", "{}foot", "{}toes", "{}clavicle", "{}humerus", "{}radius", "{}hand",
-                 left="l", right="r")},
+        **_limbs(
+            "{}femur",
+            "{}tibia",
+            "{}foot",
+            "{}toes",
+            "{}clavicle",
+            "{}humerus",
+            "{}radius",
+            "{}hand",
+            left="l",
+            right="r",
+        ),
+    },
     # SMPL: Left_foot is the toe joint (after the ankle), Left_palm follows the wrist
     "smpl_smpl2bvh_names_momask.bvh": {
         **_centre("Pelvis", "Spine1", "Spine3", "Neck", "Head"),
-        **_limbs("{}_hip", "{}_knee", "{}_ankle", "{}_foot", "{}_collar", "{}_shoulder", "{}_elbow",
-                 "{}_wrist")},
+        **_limbs("{}_hip", "{}_knee", "{}_ankle", "{}_foot", "{}_collar", "{}_shoulder", "{}_elbow", "{}_wrist"),
+    },
     # Vicon Blade: Neck -> Neck1 -> Head; RightFoot -> RightForeFoot -> RightToeBase
     "trinity_tcd_vicon_talking.bvh": VICON_LIKE,
     "vicon_handend_child_jump_zup.bvh": VICON_LIKE,
     # Xsens MVN: Hips -> Chest..Chest4 -> (Neck, RightCollar, LeftCollar); LeftHip is the thigh
     "xsens_100style_deg0to360_camdm.bvh": {
         **_centre("Hips", "Chest", "Chest4", "Neck", "Head"),
-        **_limbs("{}Hip", "{}Knee", "{}Ankle", "{}Toe", "{}Collar", "{}Shoulder", "{}Elbow", "{}Wrist")},
+        **_limbs("{}Hip", "{}Knee", "{}Ankle", "{}Toe", "{}Collar", "{}Shoulder", "{}Elbow", "{}Wrist"),
+    },
 }
 EXPECTED["hik_character1_squat_mass.bvh"] = EXPECTED["hik_character1_kick_mass.bvh"]
 NOT_HUMANOID = ("tiny_2joint_crlf.bvh", "chain_no_endsite.bvh")
@@ -152,8 +217,15 @@ for _side, _y in (("left", 1.0), ("right", -1.0)):
         (f"{_side}_thumb", f"{_side}_wrist", (0.03, 0.03 * _y, 0.0)),
         (f"{_side}_thumb_tip", f"{_side}_thumb", (0.03, 0.0, 0.0)),
     ]
-TIPS = {"head_top", "left_toe_tip", "right_toe_tip", "left_finger_tip", "right_finger_tip",
-        "left_thumb_tip", "right_thumb_tip"}
+TIPS = {
+    "head_top",
+    "left_toe_tip",
+    "right_toe_tip",
+    "left_finger_tip",
+    "right_finger_tip",
+    "left_thumb_tip",
+    "right_thumb_tip",
+}
 
 
 def synthetic(names: dict[str, str], drop=(), yaw_deg: float = 0.0, body=None):
@@ -192,6 +264,7 @@ def random_names(seed: int) -> dict[str, str]:
 
 def truth(keys, names) -> dict[str, str]:
     from retarget.jointmap import ROLES
+
     return {key: name for key, name in zip(keys, names) if key in ROLES}
 
 
@@ -232,8 +305,7 @@ def test_missing_hands_the_forearm_end_site_is_the_wrist():
 
 def test_missing_toes_no_toe_role_and_sides_still_from_the_feet():
     drop = {"left_toe_tip", "right_toe_tip"}  # the toe joints become foot End Sites
-    names, parents, positions, end_site, keys = synthetic(random_names(8),
-                                                          drop=drop | {"left_toe", "right_toe"})
+    names, parents, positions, end_site, keys = synthetic(random_names(8), drop=drop | {"left_toe", "right_toe"})
     found = infer_roles(names, parents, positions, end_site)
     assert "left_toe" not in found.roles and "right_toe" not in found.roles
     assert found.roles["left_hip"] == names[keys.index("left_hip")]
@@ -247,8 +319,10 @@ def test_no_feet_and_no_side_names_is_unsure_with_a_warning():
     for side in ("left", "right"):  # legs ending in End Sites straight below the ankles
         positions[keys.index(f"{side}_ankle_cut")] = positions[keys.index(f"{side}_ankle")] - [0, 0, 0.07]
     found = infer_roles(names, parents, positions, end_site)
-    assert {found.roles["left_hip"], found.roles["right_hip"]} == {names[keys.index("left_hip")],
-                                                                   names[keys.index("right_hip")]}
+    assert {found.roles["left_hip"], found.roles["right_hip"]} == {
+        names[keys.index("left_hip")],
+        names[keys.index("right_hip")],
+    }
     assert "left_hip" in found.unsure and any("cannot tell the left leg" in w for w in found.warnings)
 
 
@@ -280,11 +354,13 @@ def test_a_chain_is_not_a_humanoid():
 def test_soma_style_file_maps_by_tree_and_lengths():
     """SOMA: Root above Hips, bones along local X, A-pose, LeftLeg = thigh, LeftShin = shin."""
     from pathlib import Path
+
     clip = load_clip(Path(__file__).parent / "data" / "soma_style_apose.bvh")
     found = resolve_source_map(clip.motion)
     assert dict(found.roles) == {
         **_centre("Hips", "Spine1", "Chest", "Neck1", "Head"),
-        **_limbs("{}Leg", "{}Shin", "{}Foot", "{}ToeBase", "{}Shoulder", "{}Arm", "{}ForeArm", "{}Hand")}
+        **_limbs("{}Leg", "{}Shin", "{}Foot", "{}ToeBase", "{}Shoulder", "{}Arm", "{}ForeArm", "{}Hand"),
+    }
     assert found.name == "inferred" and found.warnings == ()
 
 
@@ -292,16 +368,34 @@ def test_biped_arms_hang_from_the_neck():
     """3ds Max Biped: `Bip01 L Clavicle` is a child of `Bip01 Neck`, the head its sibling."""
     body = [(k, "neck" if k.endswith("collar") else p, o) for k, p, o in BODY]
     body = [(k, p, (0.0, 0.0, 0.08) if k == "head" else o) for k, p, o in body]
-    names = {"root": "Bip01", "pelvis": "Bip01 Pelvis", "spine": "Bip01 Spine", "chest": "Bip01 Spine1",
-             "neck": "Bip01 Neck", "head": "Bip01 Head", "head_top": "Bip01 HeadNub"}
+    names = {
+        "root": "Bip01",
+        "pelvis": "Bip01 Pelvis",
+        "spine": "Bip01 Spine",
+        "chest": "Bip01 Spine1",
+        "neck": "Bip01 Neck",
+        "head": "Bip01 Head",
+        "head_top": "Bip01 HeadNub",
+    }
     for side, s in (("left", "L"), ("right", "R")):
-        names.update({f"{side}_collar": f"Bip01 {s} Clavicle", f"{side}_shoulder": f"Bip01 {s} UpperArm",
-                      f"{side}_elbow": f"Bip01 {s} Forearm", f"{side}_wrist": f"Bip01 {s} Hand",
-                      f"{side}_hip": f"Bip01 {s} Thigh", f"{side}_knee": f"Bip01 {s} Calf",
-                      f"{side}_ankle": f"Bip01 {s} Foot", f"{side}_toe": f"Bip01 {s} Toe0"})
+        names.update(
+            {
+                f"{side}_collar": f"Bip01 {s} Clavicle",
+                f"{side}_shoulder": f"Bip01 {s} UpperArm",
+                f"{side}_elbow": f"Bip01 {s} Forearm",
+                f"{side}_wrist": f"Bip01 {s} Hand",
+                f"{side}_hip": f"Bip01 {s} Thigh",
+                f"{side}_knee": f"Bip01 {s} Calf",
+                f"{side}_ankle": f"Bip01 {s} Foot",
+                f"{side}_toe": f"Bip01 {s} Toe0",
+            }
+        )
     keys, parents, positions = [], [], []
-    ordered = [e for e in body if not e[0].endswith(("collar", "shoulder", "elbow", "wrist", "finger", "thumb",
-                                                      "finger_tip", "thumb_tip"))]
+    ordered = [
+        e
+        for e in body
+        if not e[0].endswith(("collar", "shoulder", "elbow", "wrist", "finger", "thumb", "finger_tip", "thumb_tip"))
+    ]
     ordered += [e for e in body if e not in ordered]  # parents first: the arms after the neck
     for key, parent, offset in ordered:
         keys.append(key)
@@ -334,6 +428,7 @@ except ImportError:  # pragma: no cover - hypothesis comes with the test extra
     given = None
 
 if given is not None:
+
     @settings(max_examples=40, deadline=None)
     @given(seed=st.integers(0, 10**6), yaw=st.floats(-180.0, 180.0), tilt=st.floats(-0.3, 0.3))
     def test_any_names_any_heading_same_roles(seed, yaw, tilt):

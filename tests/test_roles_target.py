@@ -7,12 +7,11 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 import pytest
+from robot_models import require
 
 from retarget.jointmap import load_target_map
 from retarget.mjcf import compile_mjcf, prepare_target
 from retarget.roles.target import infer_target_roles
-
-from robot_models import require
 
 
 def sided(left: dict[str, str], mirror) -> dict[str, str]:
@@ -21,44 +20,121 @@ def sided(left: dict[str, str], mirror) -> dict[str, str]:
     return out
 
 
-G1_LIMBS = sided({"hip": "left_hip_pitch_link", "knee": "left_knee_link", "ankle": "left_ankle_pitch_link",
-                  "shoulder": "left_shoulder_pitch_link", "elbow": "left_elbow_link", "wrist": "left_wrist_roll_link"},
-                 lambda n: n.replace("left", "right"))
+G1_LIMBS = sided(
+    {
+        "hip": "left_hip_pitch_link",
+        "knee": "left_knee_link",
+        "ankle": "left_ankle_pitch_link",
+        "shoulder": "left_shoulder_pitch_link",
+        "elbow": "left_elbow_link",
+        "wrist": "left_wrist_roll_link",
+    },
+    lambda n: n.replace("left", "right"),
+)
 
 EXPECTED = {
     # skeletons/humanoid.xml: lumbar and chest carry 3 hinges each, clavicles and head no joint.
-    "humanoid": {"pelvis": "pelvis", "spine": "lumbar", "chest": "chest", "neck": "neck", "head": "head",
-                 **sided({"hip": "left_thigh", "knee": "left_shin", "ankle": "left_foot", "collar": "left_clavicle",
-                          "shoulder": "left_upper_arm", "elbow": "left_forearm", "wrist": "left_hand"},
-                         lambda n: n.replace("left", "right"))},
+    "humanoid": {
+        "pelvis": "pelvis",
+        "spine": "lumbar",
+        "chest": "chest",
+        "neck": "neck",
+        "head": "head",
+        **sided(
+            {
+                "hip": "left_thigh",
+                "knee": "left_shin",
+                "ankle": "left_foot",
+                "collar": "left_clavicle",
+                "shoulder": "left_upper_arm",
+                "elbow": "left_forearm",
+                "wrist": "left_hand",
+            },
+            lambda n: n.replace("left", "right"),
+        ),
+    },
     # The classic MuJoCo humanoid is rooted at its torso; the pelvis hangs below waist_lower.
-    "mujoco_humanoid": {"pelvis": "pelvis", "spine": "waist_lower", "chest": "torso", "head": "head",
-                        **sided({"hip": "thigh_left", "knee": "shin_left", "ankle": "foot_left",
-                                 "shoulder": "upper_arm_left", "elbow": "lower_arm_left", "wrist": "hand_left"},
-                                lambda n: n.replace("left", "right"))},
+    "mujoco_humanoid": {
+        "pelvis": "pelvis",
+        "spine": "waist_lower",
+        "chest": "torso",
+        "head": "head",
+        **sided(
+            {
+                "hip": "thigh_left",
+                "knee": "shin_left",
+                "ankle": "foot_left",
+                "shoulder": "upper_arm_left",
+                "elbow": "lower_arm_left",
+                "wrist": "hand_left",
+            },
+            lambda n: n.replace("left", "right"),
+        ),
+    },
     # humanoid_CMU: glued side letters (lfemur), lhipjoint has no joint, l bodies at +x facing -y;
     # lowerback's origin is the root's (0 0 1), upperback 0.1 m above it is the spine.
-    "humanoid_CMU": {"pelvis": "root", "spine": "upperback", "chest": "thorax", "neck": "lowerneck", "head": "head",
-                     **sided({"hip": "lfemur", "knee": "ltibia", "ankle": "lfoot", "toe": "ltoes", "collar": "lclavicle",
-                              "shoulder": "lhumerus", "elbow": "lradius", "wrist": "lwrist"},
-                             lambda n: "r" + n[1:])},
+    "humanoid_CMU": {
+        "pelvis": "root",
+        "spine": "upperback",
+        "chest": "thorax",
+        "neck": "lowerneck",
+        "head": "head",
+        **sided(
+            {
+                "hip": "lfemur",
+                "knee": "ltibia",
+                "ankle": "lfoot",
+                "toe": "ltoes",
+                "collar": "lclavicle",
+                "shoulder": "lhumerus",
+                "elbow": "lradius",
+                "wrist": "lwrist",
+            },
+            lambda n: "r" + n[1:],
+        ),
+    },
     # G1: hips, shoulders, waist and wrists are serial chains of one-hinge links; no head body.
     # The waist chain starts at the pelvis origin: no trunk role (it turns between pelvis and arms).
     "g1": {"pelvis": "pelvis", **G1_LIMBS},
     "g1_with_hands": {"pelvis": "pelvis", **G1_LIMBS},
     # Apollo: torso yaw/roll/pitch at one point, neck chain carrying the head mesh, wrist roll at
     # the top of the forearm.
-    "apollo": {"pelvis": "base_link", "spine": "torso_roll_link", "neck": "neck_yaw_link",
-               **sided({"hip": "l_hip_ie_link", "knee": "l_knee_fe_link", "ankle": "l_ankle_ie_link",
-                        "shoulder": "l_shoulder_aa_link", "elbow": "l_elbow_fe_link", "wrist": "l_wrist_roll_link"},
-                       lambda n: "r" + n[1:])},
+    "apollo": {
+        "pelvis": "base_link",
+        "spine": "torso_roll_link",
+        "neck": "neck_yaw_link",
+        **sided(
+            {
+                "hip": "l_hip_ie_link",
+                "knee": "l_knee_fe_link",
+                "ankle": "l_ankle_ie_link",
+                "shoulder": "l_shoulder_aa_link",
+                "elbow": "l_elbow_fe_link",
+                "wrist": "l_wrist_roll_link",
+            },
+            lambda n: "r" + n[1:],
+        ),
+    },
     # Berkeley Humanoid: legs and a trunk only; ll_* at +y (left of a robot facing +x).
-    "berkeley_humanoid": {"pelvis": "torso",
-                          **sided({"hip": "ll_hr", "knee": "ll_kfe", "ankle": "ll_ffe"}, lambda n: "lr" + n[2:])},
+    "berkeley_humanoid": {
+        "pelvis": "torso",
+        **sided({"hip": "ll_hr", "knee": "ll_kfe", "ankle": "ll_ffe"}, lambda n: "lr" + n[2:]),
+    },
     # OP3: arms end at the elbow link (no wrist), the head pans and tilts.
-    "op3": {"pelvis": "body_link", "head": "head_pan_link",
-            **sided({"hip": "l_hip_yaw_link", "knee": "l_knee_link", "ankle": "l_ank_pitch_link",
-                     "shoulder": "l_sho_pitch_link", "elbow": "l_el_link"}, lambda n: "r" + n[1:])},
+    "op3": {
+        "pelvis": "body_link",
+        "head": "head_pan_link",
+        **sided(
+            {
+                "hip": "l_hip_yaw_link",
+                "knee": "l_knee_link",
+                "ankle": "l_ank_pitch_link",
+                "shoulder": "l_sho_pitch_link",
+                "elbow": "l_el_link",
+            },
+            lambda n: "r" + n[1:],
+        ),
+    },
 }
 
 
@@ -114,13 +190,18 @@ def test_op3_hands_at_the_end_of_the_elbow_links():
 
 def test_sides_from_geometry_when_names_say_nothing(tmp_path):
     # Legs named by number only: the side comes from where the toes point (forward +X here).
-    legs = "".join(f'''<body name="leg{i}" pos="0 {y} 0"><joint axis="0 1 0"/><geom type="capsule" size="0.03" fromto="0 0 0 0 0 -0.4"/>
+    legs = "".join(
+        f"""<body name="leg{i}" pos="0 {y} 0"><joint axis="0 1 0"/><geom type="capsule" size="0.03" fromto="0 0 0 0 0 -0.4"/>
         <body name="shin{i}" pos="0 0 -0.4"><joint axis="0 1 0"/><geom type="capsule" size="0.03" fromto="0 0 0 0 0 -0.4"/>
         <body name="end{i}" pos="0 0 -0.4"><joint axis="0 1 0"/><geom type="box" size="0.1 0.04 0.02" pos="0.07 0 -0.03"/>
-        </body></body></body>''' for i, y in ((1, -0.1), (2, 0.1)))
+        </body></body></body>"""
+        for i, y in ((1, -0.1), (2, 0.1))
+    )
     path = tmp_path / "m.xml"
-    path.write_text(f'<mujoco><worldbody><body name="base" pos="0 0 0.9"><freejoint/><geom size="0.1"/>{legs}'
-                    '</body></worldbody></mujoco>')
+    path.write_text(
+        f'<mujoco><worldbody><body name="base" pos="0 0 0.9"><freejoint/><geom size="0.1"/>{legs}'
+        "</body></worldbody></mujoco>"
+    )
     model, _ = prepare_target(path)
     roles = infer_target_roles(model).roles
     assert roles["left_hip"] == "leg2" and roles["right_hip"] == "leg1"  # +y is left when facing +x

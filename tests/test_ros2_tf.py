@@ -26,12 +26,17 @@ START_NS = 1_700_000_000_123_456_789
 
 
 def _transform(stamp_ns: int, parent: str, child: str, t, q_wxyz) -> dict:
-    return {"header": {"stamp": {"sec": stamp_ns // 1_000_000_000, "nanosec": stamp_ns % 1_000_000_000},
-                       "frame_id": parent},
-            "child_frame_id": child,
-            "transform": {"translation": {"x": float(t[0]), "y": float(t[1]), "z": float(t[2])},
-                          "rotation": {"x": float(q_wxyz[1]), "y": float(q_wxyz[2]), "z": float(q_wxyz[3]),
-                                       "w": float(q_wxyz[0])}}}
+    return {
+        "header": {
+            "stamp": {"sec": stamp_ns // 1_000_000_000, "nanosec": stamp_ns % 1_000_000_000},
+            "frame_id": parent,
+        },
+        "child_frame_id": child,
+        "transform": {
+            "translation": {"x": float(t[0]), "y": float(t[1]), "z": float(t[2])},
+            "rotation": {"x": float(q_wxyz[1]), "y": float(q_wxyz[2]), "z": float(q_wxyz[3]), "w": float(q_wxyz[0])},
+        },
+    }
 
 
 def write_bag(path: Path, motion, static_end_sites: bool = True, log_skew_ns: int = 0, stamps: bool = True) -> None:
@@ -42,8 +47,11 @@ def write_bag(path: Path, motion, static_end_sites: bool = True, log_skew_ns: in
         writer = Writer(stream)
         schema = writer.register_msgdef(TF_SCHEMA, TF_MSGDEF)
         if static_end_sites:
-            statics = [_transform(0, skel.names[skel.parents[j]], skel.names[j], skel.offsets[j], (1, 0, 0, 0))
-                       for j in range(skel.num_joints) if skel.end_site[j]]
+            statics = [
+                _transform(0, skel.names[skel.parents[j]], skel.names[j], skel.offsets[j], (1, 0, 0, 0))
+                for j in range(skel.num_joints)
+                if skel.end_site[j]
+            ]
             writer.write_message("/tf_static", schema, {"transforms": statics}, log_time=START_NS - 5)
         for f in range(motion.num_frames):
             when = START_NS + int(round(f * step))

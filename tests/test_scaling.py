@@ -18,8 +18,11 @@ from retarget.scaling import scale_source, stance_height_offset
 from retarget.selfmodel import skeleton_tree
 from retarget.skeleton import Motion, Skeleton
 
-LIMB_SEGMENTS = [f"{s}_{a}->{s}_{b}" for s in ("left", "right")
-                 for a, b in (("hip", "knee"), ("knee", "ankle"), ("shoulder", "elbow"), ("elbow", "wrist"))]
+LIMB_SEGMENTS = [
+    f"{s}_{a}->{s}_{b}"
+    for s in ("left", "right")
+    for a, b in (("hip", "knee"), ("knee", "ankle"), ("shoulder", "elbow"), ("elbow", "wrist"))
+]
 
 
 @pytest.fixture(scope="module")
@@ -36,7 +39,9 @@ def target(request, repo_dir):
 
 def _distance(pos, skeleton, smap, key):
     a, b = key.split("->")
-    return np.linalg.norm(pos[..., skeleton.index(smap.roles[b]), :] - pos[..., skeleton.index(smap.roles[a]), :], axis=-1)
+    return np.linalg.norm(
+        pos[..., skeleton.index(smap.roles[b]), :] - pos[..., skeleton.index(smap.roles[a]), :], axis=-1
+    )
 
 
 def test_segment_lengths_equal_the_targets(cmu, target):
@@ -49,18 +54,35 @@ def test_segment_lengths_equal_the_targets(cmu, target):
         assert _distance(rest, clip.skeleton, smap, key) == pytest.approx(target_len, abs=1e-9), key
     pos, _ = forward_kinematics(scaled.motion)
     for key in LIMB_SEGMENTS:  # one bone each: the length holds in every frame
-        np.testing.assert_allclose(_distance(pos, clip.skeleton, smap, key), scaled.segment_lengths_m[key][1],
-                                   atol=1e-9, err_msg=key)
+        np.testing.assert_allclose(
+            _distance(pos, clip.skeleton, smap, key), scaled.segment_lengths_m[key][1], atol=1e-9, err_msg=key
+        )
     assert 0.8 < scaled.leg_ratio < 1.2
 
 
 def _self_map(skeleton):
-    return SimpleNamespace(roles={"pelvis": "Hips", "left_hip": "LeftUpLeg", "left_knee": "LeftLeg",
-                                  "left_ankle": "LeftFoot", "left_toe": "LeftToeBase", "right_hip": "RightUpLeg",
-                                  "right_knee": "RightLeg", "right_ankle": "RightFoot", "right_toe": "RightToeBase",
-                                  "spine": "Spine", "chest": "Spine1", "head": "Head", "left_shoulder": "LeftArm",
-                                  "left_elbow": "LeftForeArm", "left_wrist": "LeftHand", "right_shoulder": "RightArm",
-                                  "right_elbow": "RightForeArm", "right_wrist": "RightHand"})
+    return SimpleNamespace(
+        roles={
+            "pelvis": "Hips",
+            "left_hip": "LeftUpLeg",
+            "left_knee": "LeftLeg",
+            "left_ankle": "LeftFoot",
+            "left_toe": "LeftToeBase",
+            "right_hip": "RightUpLeg",
+            "right_knee": "RightLeg",
+            "right_ankle": "RightFoot",
+            "right_toe": "RightToeBase",
+            "spine": "Spine",
+            "chest": "Spine1",
+            "head": "Head",
+            "left_shoulder": "LeftArm",
+            "left_elbow": "LeftForeArm",
+            "left_wrist": "LeftHand",
+            "right_shoulder": "RightArm",
+            "right_elbow": "RightForeArm",
+            "right_wrist": "RightHand",
+        }
+    )
 
 
 def test_scaling_onto_itself_changes_nothing_but_the_ground(cmu):
@@ -81,8 +103,9 @@ def test_scaling_onto_itself_changes_nothing_but_the_ground(cmu):
 
 def test_uniformly_larger_target_scales_the_whole_clip(cmu):
     clip, _ = cmu
-    motion = Motion(clip.skeleton, clip.motion.fps, clip.motion.root_translation[:200],
-                    clip.motion.local_rotations[:200])
+    motion = Motion(
+        clip.skeleton, clip.motion.fps, clip.motion.root_translation[:200], clip.motion.local_rotations[:200]
+    )
     bigger = Skeleton(clip.skeleton.names, clip.skeleton.parents, 1.2 * clip.skeleton.offsets, clip.skeleton.end_site)
     _, tree = skeleton_tree(bigger)
     roles = _self_map(clip.skeleton)
@@ -101,16 +124,20 @@ def test_feet_at_contacts_stay_on_the_ground(cmu, repo_dir):
     skel = clip.skeleton
     heel_toe = [skel.index(n) for n in ("LeftFoot", "LeftToeBase", "RightFoot", "RightToeBase")]
     # Ankle, toe and toe tip of each foot.
-    feet = [[j for j in range(skel.num_joints) if skel.names[j].startswith((f"{s}Foot", f"{s}Toe"))]
-            for s in ("Left", "Right")]
+    feet = [
+        [j for j in range(skel.num_joints) if skel.names[j].startswith((f"{s}Foot", f"{s}Toe"))]
+        for s in ("Left", "Right")
+    ]
     heights = {}
     for label, motion, ground in (("source", clip.motion, scaled.source_ground_height), ("scaled", scaled.motion, 0.0)):
         pos, _ = forward_kinematics(motion)
         assert estimate_ground_height(pos[:, feet[0] + feet[1]]) == pytest.approx(ground, abs=1e-9)
-        contacts = detect_feet_contacts(pos[:, heel_toe[0::2]], pos[:, heel_toe[1::2]], motion.fps,
-                                        ground_height=ground).contacts
-        heights[label] = [np.percentile(pos[contacts[:, s]][:, feet[s], 2].min(axis=1) - ground, [5, 50, 95])
-                          for s in (0, 1)]
+        contacts = detect_feet_contacts(
+            pos[:, heel_toe[0::2]], pos[:, heel_toe[1::2]], motion.fps, ground_height=ground
+        ).contacts
+        heights[label] = [
+            np.percentile(pos[contacts[:, s]][:, feet[s], 2].min(axis=1) - ground, [5, 50, 95]) for s in (0, 1)
+        ]
     for side in (0, 1):
         low, median, high = heights["scaled"][side]
         # Lowest foot point (a toe tip) during contact: within -5 mm .. +5 cm of the floor, its

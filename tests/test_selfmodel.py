@@ -7,7 +7,8 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from retarget.kinematics import forward_kinematics
-from retarget.mjcf import BALL, FREE, forward_kinematics as tree_fk
+from retarget.mjcf import BALL, FREE
+from retarget.mjcf import forward_kinematics as tree_fk
 from retarget.selfmodel import motion_to_qpos, qpos_to_motion, skeleton_tree
 from retarget.skeleton import Motion, Skeleton
 

@@ -145,3 +145,21 @@ def test_motion_arrays_are_read_only_copies():
     assert motion.root_translation[0, 0] == 0.0
     with pytest.raises(ValueError):
         motion.local_rotations[0, 0, 0] = 0.5
+
+
+@pytest.mark.parametrize("with_offsets", [False, True])
+def test_frames_cuts_every_per_frame_array_and_keeps_the_rest(with_offsets):
+    rng = np.random.default_rng(7)
+    quats = rng.normal(size=(10, 3, 4))
+    quats /= np.linalg.norm(quats, axis=-1, keepdims=True)
+    offsets = rng.normal(size=(10, 3, 3)) if with_offsets else None
+    motion = Motion(chain(), 120, rng.normal(size=(10, 3)), quats, offsets)
+    first = motion.frames(slice(0, 4))
+    picked = motion.frames(np.array([9, 2]))
+    assert first.num_frames == 4 and first.fps == 120 and first.skeleton is motion.skeleton
+    np.testing.assert_array_equal(first.root_translation, motion.root_translation[:4])
+    np.testing.assert_array_equal(picked.local_rotations, motion.local_rotations[[9, 2]])
+    if with_offsets:
+        np.testing.assert_array_equal(picked.local_translations, offsets[[9, 2]])
+    else:
+        assert picked.local_translations is None

@@ -7,8 +7,8 @@ from dataclasses import fields, replace
 
 import numpy as np
 import pytest
-
 from ik_models import chain_tip, chain_tree
+
 from retarget.errors import InvariantError, SolverInputError
 from retarget.ik import IKProblem, IKResult, SolverOptions
 from retarget.io import load_clip
@@ -28,11 +28,18 @@ def chain_problem(goals_xy: np.ndarray) -> IKProblem:
     frames = goals_xy.shape[0]
     target_pos = np.zeros((frames, 1, 3))
     target_pos[:, 0, :2] = goals_xy
-    return IKProblem(tree=tree, effectors=(chain_tip(2),), target_pos=target_pos,
-                     target_quat=np.tile([1.0, 0.0, 0.0, 0.0], (frames, 1, 1)), active=np.ones((frames, 1), bool),
-                     base_body=np.zeros(frames, np.int64), base_pos=np.zeros((frames, 3)),
-                     base_quat=np.tile([1.0, 0.0, 0.0, 0.0], (frames, 1)),
-                     qpos_init=np.tile(tree.qpos0, (frames, 1)), options=ALONE)
+    return IKProblem(
+        tree=tree,
+        effectors=(chain_tip(2),),
+        target_pos=target_pos,
+        target_quat=np.tile([1.0, 0.0, 0.0, 0.0], (frames, 1, 1)),
+        active=np.ones((frames, 1), bool),
+        base_body=np.zeros(frames, np.int64),
+        base_pos=np.zeros((frames, 3)),
+        base_quat=np.tile([1.0, 0.0, 0.0, 0.0], (frames, 1)),
+        qpos_init=np.tile(tree.qpos0, (frames, 1)),
+        options=ALONE,
+    )
 
 
 def goals_on_arc(frames: int) -> np.ndarray:
@@ -66,10 +73,13 @@ def test_resolve_outliers_alone_repairs_a_bad_frame_and_leaves_the_others():
     folded = np.array([0.0, np.radians(160.0)])
     tip = np.array([0.5 + 0.5 * np.cos(folded[1]), 0.5 * np.sin(folded[1])])
     miss = float(np.linalg.norm(tip - problem.target_pos[1, 0, :2]))  # 0.72 m
-    solved = IKResult(qpos=np.stack([good.qpos[0], folded, good.qpos[1]]),
-                      error_m=np.array([good.error_m[0], [miss], good.error_m[1]]),
-                      orientation_error_rad=np.zeros((3, 1)), iterations=np.zeros(3, np.int64),
-                      success=np.array([True, False, True]))
+    solved = IKResult(
+        qpos=np.stack([good.qpos[0], folded, good.qpos[1]]),
+        error_m=np.array([good.error_m[0], [miss], good.error_m[1]]),
+        orientation_error_rad=np.zeros((3, 1)),
+        iterations=np.zeros(3, np.int64),
+        success=np.array([True, False, True]),
+    )
     state = coherence.resolve_outliers(None, RunState(problem=problem, solved=solved))
     tip = state.solved
     assert tip.error_m[1, 0] < 1e-3 and tip.success[1]  # within the effector's 1 mm tolerance
@@ -89,8 +99,13 @@ def staged(repo_dir):
     """The small Mixamo clip through every stage one at a time, and each state."""
     clip = load_clip(repo_dir / "tests/data/mixamo_free_lf.bvh")
     target = load_target(skeleton_path())
-    run = RunContext(source_map=resolve_source_map(clip.motion), tree=target.tree, target_map=target.target_map,
-                     model=target.model, source_path=str(clip.path))
+    run = RunContext(
+        source_map=resolve_source_map(clip.motion),
+        tree=target.tree,
+        target_map=target.target_map,
+        model=target.model,
+        source_path=str(clip.path),
+    )
     states = [RunState(motion=clip.motion)]
     for stage in STAGES:
         states.append(stage(run, states[-1]))
@@ -104,9 +119,21 @@ def changed(before: RunState, after: RunState) -> set[str]:
 def test_each_stage_fills_in_its_part_in_the_order_of_the_data_flow(staged):
     _, states = staged
     names = [stage.__name__ for stage in STAGES]
-    assert names == ["drop_reference_frame", "scale_to_target", "transfer_pose", "find_target_feet",
-                     "detect_contacts", "plan_support", "set_goals", "solve_clip", "ease_take_offs", "ease_pelvis_conflicts",
-                     "resolve_outliers", "keep_balance", "limit_joint_steps"]
+    assert names == [
+        "drop_reference_frame",
+        "scale_to_target",
+        "transfer_pose",
+        "find_target_feet",
+        "detect_contacts",
+        "plan_support",
+        "set_goals",
+        "solve_clip",
+        "ease_take_offs",
+        "ease_pelvis_conflicts",
+        "resolve_outliers",
+        "keep_balance",
+        "limit_joint_steps",
+    ]
     filled = {name: changed(a, b) for name, a, b in zip(names, states, states[1:])}
     # Mixamo's clip has no reference pose at frame 0 and the balance goal is off by default.
     assert filled["drop_reference_frame"] == set() and filled["keep_balance"] == set()
@@ -124,8 +151,9 @@ def test_each_stage_fills_in_its_part_in_the_order_of_the_data_flow(staged):
 
 def test_the_stages_are_the_run_and_one_can_be_left_out(staged):
     run, states = staged
-    out = retarget_motion(states[0].motion, run.source_map, run.tree, run.target_map, run.model,
-                          source_path=run.source_path)
+    out = retarget_motion(
+        states[0].motion, run.source_map, run.tree, run.target_map, run.model, source_path=run.source_path
+    )
     np.testing.assert_array_equal(out.result.qpos, states[-1].solved.qpos)
     # Without the balance goal, leaving its stage out changes nothing.
     without = run_stages(run, states[0], tuple(s for s in STAGES if s is not balance.keep_balance))
@@ -135,9 +163,31 @@ def test_the_stages_are_the_run_and_one_can_be_left_out(staged):
     assert summary.to_dict()["effector_error"] == out.summary.to_dict()["effector_error"]
     # The typed summary's document keeps the keys (and their order) of `retarget run --json`.
     assert list(out.summary.to_dict()) == [
-        "frames", "fps", "duration_s", "time_s", "frames_per_s", "feet", "support_frames", "effector_error",
-        "solved_fraction", "joint_limit_violations", "joint_limit_worst_excess", "max_joint_step_rad",
-        "max_joint_step_transfer_rad", "joint_jumps", "foot_geometry", "hinge_jumps", "dropped_reference_frame",
-        "flat_feet", "planted_soles", "balance"]
+        "frames",
+        "fps",
+        "duration_s",
+        "time_s",
+        "frames_per_s",
+        "feet",
+        "support_frames",
+        "effector_error",
+        "solved_fraction",
+        "joint_limit_violations",
+        "joint_limit_worst_excess",
+        "max_joint_step_rad",
+        "max_joint_step_transfer_rad",
+        "joint_jumps",
+        "foot_geometry",
+        "hinge_jumps",
+        "dropped_reference_frame",
+        "flat_feet",
+        "planted_soles",
+        "balance",
+    ]
     assert list(out.summary.to_dict()["feet"]["left"]) == [
-        "contact_phases", "contact_fraction", "skate_source_cm_s", "skate_result_cm_s", "contact_height_error_max_mm"]
+        "contact_phases",
+        "contact_fraction",
+        "skate_source_cm_s",
+        "skate_result_cm_s",
+        "contact_height_error_max_mm",
+    ]

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from validation_cases import FPS, FRAMES, load, standing
 
 from retarget.batch.summary import FOOT_GEOMETRY_COLUMNS, columns, foot_geometry_fields
 from retarget.summary import HingeJumps, foot_geometry_summary, format_foot_geometry
 from retarget.validation.foot_geometry import measure_feet, measure_source_feet
-from validation_cases import FPS, FRAMES, load, standing
 
 
 @pytest.fixture(scope="module")

@@ -47,8 +47,9 @@ def test_the_free_joint_model_retargets(tmp_path):
 def y_up_copy(tmp_path):
     # The same humanoid built standing along +Y: its root turned -90 deg about X.
     path = tmp_path / "yup.xml"
-    text = HUMANOID.read_text().replace('<body name="pelvis" pos="0 0 0.97">',
-                                        '<body name="pelvis" pos="0 0.97 0" quat="0.70710678 -0.70710678 0 0">')
+    text = HUMANOID.read_text().replace(
+        '<body name="pelvis" pos="0 0 0.97">', '<body name="pelvis" pos="0 0.97 0" quat="0.70710678 -0.70710678 0 0">'
+    )
     path.write_text(text)
     return path
 
@@ -91,8 +92,20 @@ def binary_stl(path, size):
     """A box of the given half sizes [m] as binary STL (12 triangles)."""
     x, y, z = size
     v = np.array([[sx * x, sy * y, sz * z] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
-    faces = [(0, 1, 3), (0, 3, 2), (4, 6, 7), (4, 7, 5), (0, 4, 5), (0, 5, 1),
-             (2, 3, 7), (2, 7, 6), (0, 2, 6), (0, 6, 4), (1, 5, 7), (1, 7, 3)]
+    faces = [
+        (0, 1, 3),
+        (0, 3, 2),
+        (4, 6, 7),
+        (4, 7, 5),
+        (0, 4, 5),
+        (0, 5, 1),
+        (2, 3, 7),
+        (2, 7, 6),
+        (0, 2, 6),
+        (0, 6, 4),
+        (1, 5, 7),
+        (1, 7, 3),
+    ]
     data = bytearray(80) + struct.pack("<I", len(faces))
     for a, b, c in faces:
         normal = np.cross(v[b] - v[a], v[c] - v[a])
@@ -105,21 +118,30 @@ def test_urdf_target_with_meshes_in_a_subfolder(tmp_path):
     binary_stl(tmp_path / "robot" / "meshes" / "foot.stl", (0.1, 0.05, 0.02))
 
     def link(name, mass=1.0, mesh=False):
-        shape = ('<mesh filename="package://robot/meshes/foot.stl"/>' if mesh
-                 else '<cylinder radius="0.04" length="0.3"/>')
-        return (f'<link name="{name}"><inertial><mass value="{mass}"/><inertia ixx="0.01" iyy="0.01" izz="0.01" '
-                f'ixy="0" ixz="0" iyz="0"/></inertial><collision><geometry>{shape}</geometry></collision></link>')
+        shape = (
+            '<mesh filename="package://robot/meshes/foot.stl"/>' if mesh else '<cylinder radius="0.04" length="0.3"/>'
+        )
+        return (
+            f'<link name="{name}"><inertial><mass value="{mass}"/><inertia ixx="0.01" iyy="0.01" izz="0.01" '
+            f'ixy="0" ixz="0" iyz="0"/></inertial><collision><geometry>{shape}</geometry></collision></link>'
+        )
 
     def joint(name, parent, child, xyz):
-        return (f'<joint name="{name}" type="revolute"><parent link="{parent}"/><child link="{child}"/>'
-                f'<origin xyz="{xyz}"/><axis xyz="0 1 0"/><limit lower="-1" upper="1" effort="10" velocity="1"/></joint>')
+        return (
+            f'<joint name="{name}" type="revolute"><parent link="{parent}"/><child link="{child}"/>'
+            f'<origin xyz="{xyz}"/><axis xyz="0 1 0"/><limit lower="-1" upper="1" effort="10" velocity="1"/></joint>'
+        )
 
     parts = [link("base")]
     for side, y in (("left", 0.1), ("right", -0.1)):
-        parts += [link(f"{side}_thigh"), link(f"{side}_shin"), link(f"{side}_foot", mesh=True),
-                  joint(f"{side}_hip", "base", f"{side}_thigh", f"0 {y} 0"),
-                  joint(f"{side}_knee", f"{side}_thigh", f"{side}_shin", "0 0 -0.4"),
-                  joint(f"{side}_ankle", f"{side}_shin", f"{side}_foot", "0 0 -0.4")]
+        parts += [
+            link(f"{side}_thigh"),
+            link(f"{side}_shin"),
+            link(f"{side}_foot", mesh=True),
+            joint(f"{side}_hip", "base", f"{side}_thigh", f"0 {y} 0"),
+            joint(f"{side}_knee", f"{side}_thigh", f"{side}_shin", "0 0 -0.4"),
+            joint(f"{side}_ankle", f"{side}_shin", f"{side}_foot", "0 0 -0.4"),
+        ]
     urdf = tmp_path / "robot" / "robot.urdf"
     urdf.write_text('<robot name="walker">' + "".join(parts) + "</robot>")
     model, prep = prepare_target(urdf)

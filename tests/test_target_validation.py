@@ -5,9 +5,9 @@ from __future__ import annotations
 import json
 
 import pytest
+from retarget_cli.main import main
 
 from retarget.resources import skeleton_path
-from retarget_cli.main import main
 
 FLOOR = '<geom name="floor" type="plane" size="0 0 0.05" material="grid" contype="1" conaffinity="2"/>'
 
@@ -60,4 +60,7 @@ def test_a_validation_that_cannot_run_keeps_the_result(repo_dir, tmp_path, bare_
     code = main(["run", str(clip), "--target", str(bare_model), "-o", str(out), "--validate", "--json"])
     summary = json.loads(capsys.readouterr().out)
     assert out.is_file() and code == 1  # the finished result is written, the failure reported
-    assert summary["validation"] == {"verdict": "error", "error": "no feet found (stand-in for any validation input error)"}
+    assert summary["validation"] == {
+        "verdict": "error",
+        "error": "no feet found (stand-in for any validation input error)",
+    }

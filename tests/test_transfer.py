@@ -13,14 +13,18 @@ from retarget.conventions import matrix_to_quat, quat_to_matrix
 from retarget.io.bvh import load_bvh
 from retarget.jointmap import load_target_map, resolve_source_map
 from retarget.kinematics import forward_kinematics
-from retarget.mjcf import HINGE, compile_mjcf, forward_kinematics as tree_fk
+from retarget.mjcf import HINGE, compile_mjcf
+from retarget.mjcf import forward_kinematics as tree_fk
 from retarget.scaling import scale_source
 from retarget.selfmodel import skeleton_tree
 from retarget.skeleton import Motion, Skeleton
 from retarget.transfer import align_rest_poses, transfer_rotations
 
-LIMBS = [(f"{s}_{a}", f"{s}_{b}") for s in ("left", "right")
-         for a, b in (("hip", "knee"), ("knee", "ankle"), ("shoulder", "elbow"), ("elbow", "wrist"))]
+LIMBS = [
+    (f"{s}_{a}", f"{s}_{b}")
+    for s in ("left", "right")
+    for a, b in (("hip", "knee"), ("knee", "ankle"), ("shoulder", "elbow"), ("elbow", "wrist"))
+]
 
 
 @pytest.fixture(scope="module")
@@ -73,9 +77,9 @@ def random_qpos(tree, frames, seed):
         qpos[:, tree.jnt_qposadr[j]] = rng.uniform(lo, hi, frames)
     free = tree.root_free_joint()
     adr = tree.jnt_qposadr[free]
-    qpos[:, adr:adr + 3] = rng.normal(0.0, 1.0, (frames, 3))
+    qpos[:, adr : adr + 3] = rng.normal(0.0, 1.0, (frames, 3))
     quat = rng.normal(size=(frames, 4))
-    qpos[:, adr + 3:adr + 7] = quat / np.linalg.norm(quat, axis=1, keepdims=True)
+    qpos[:, adr + 3 : adr + 7] = quat / np.linalg.norm(quat, axis=1, keepdims=True)
     return qpos
 
 
@@ -143,7 +147,9 @@ def test_cmu_onto_humanoid_keeps_limb_directions(cmu, humanoid):
     assert np.all(values >= tree.jnt_range[hinges, 0] - 1e-12) and np.all(values <= tree.jnt_range[hinges, 1] + 1e-12)
     for roles in LIMBS:
         angle = _bone_angles_deg(clip, smap, scaled.motion, tree, tmap, qpos, roles)
-        chain = [tmap.roles[r] for r in roles] + ([tmap.roles[roles[0].replace("elbow", "shoulder")]] if "elbow" in roles[0] else [])
+        chain = [tmap.roles[r] for r in roles] + (
+            [tmap.roles[roles[0].replace("elbow", "shoulder")]] if "elbow" in roles[0] else []
+        )
         free = ~_at_limit(tree, qpos, chain)
         # 3-DoF hips/shoulders are exact; the 1-hinge knee/elbow after the bend-plane twist of the
         # parent is exact unless the limb is nearly straight (plane undefined): max 4 deg.
@@ -198,11 +204,20 @@ def test_a_pose_source_drives_a_t_pose_target_to_arms_45_degrees_down(humanoid):
 def test_ball_joints_take_the_rotation(cmu):
     clip, _ = cmu
     _, tree = skeleton_tree(clip.skeleton)
-    motion = Motion(clip.skeleton, clip.motion.fps, clip.motion.root_translation[:300],
-                    clip.motion.local_rotations[:300])
+    motion = Motion(
+        clip.skeleton, clip.motion.fps, clip.motion.root_translation[:300], clip.motion.local_rotations[:300]
+    )
     names = {n: n for n, end in zip(clip.skeleton.names, clip.skeleton.end_site) if not end}
-    names.update(pelvis="Hips", left_hip="LeftUpLeg", right_hip="RightUpLeg", left_knee="LeftLeg",
-                 left_ankle="LeftFoot", chest="Spine1", left_shoulder="LeftArm", left_elbow="LeftForeArm")
+    names.update(
+        pelvis="Hips",
+        left_hip="LeftUpLeg",
+        right_hip="RightUpLeg",
+        left_knee="LeftLeg",
+        left_ankle="LeftFoot",
+        chest="Spine1",
+        left_shoulder="LeftArm",
+        left_elbow="LeftForeArm",
+    )
     roles = SimpleNamespace(roles=names)
     qpos = transfer_rotations(motion, align_rest_poses(clip.skeleton, roles, tree, roles), tree)
     src, _ = forward_kinematics(motion)

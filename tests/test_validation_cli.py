@@ -6,9 +6,8 @@ import json
 
 import numpy as np
 import pytest
-from validation_cases import load, standing, write_result
-
 from retarget_cli.main import main
+from validation_cases import load, standing, write_result
 
 
 def test_standing_result_passes(tmp_path, capsys):
@@ -44,12 +43,18 @@ def test_target_override_with_same_model(tmp_path, repo_dir):
     assert main(["validate", str(path), "--target", str(repo_dir / "skeletons" / "humanoid.xml"), "--no-rollout"]) == 0
 
 
-@pytest.mark.parametrize("make, words", [
-    (lambda d: d / "missing.npz", "no such result file"),
-    (lambda d: (np.savez(d / "other.npz", a=np.zeros(3)), d / "other.npz")[1], "not a retarget result"),
-    (lambda d: ((d / "clip.mcap").write_bytes(b"\x89MCAP0\r\n"), d / "clip.mcap")[1], "MCAP result is not supported"),
-    (lambda d: ((d / "clip.bvh").write_text("HIERARCHY"), d / "clip.bvh")[1], "expected a retarget result"),
-])
+@pytest.mark.parametrize(
+    "make, words",
+    [
+        (lambda d: d / "missing.npz", "no such result file"),
+        (lambda d: (np.savez(d / "other.npz", a=np.zeros(3)), d / "other.npz")[1], "not a retarget result"),
+        (
+            lambda d: ((d / "clip.mcap").write_bytes(b"\x89MCAP0\r\n"), d / "clip.mcap")[1],
+            "MCAP result is not supported",
+        ),
+        (lambda d: ((d / "clip.bvh").write_text("HIERARCHY"), d / "clip.bvh")[1], "expected a retarget result"),
+    ],
+)
 def test_bad_inputs_are_one_line_exit_2(tmp_path, capsys, make, words):
     assert main(["validate", str(make(tmp_path))]) == 2
     err = capsys.readouterr().err
@@ -65,8 +70,9 @@ def test_bad_config_is_exit_2(tmp_path, capsys):
 
 
 def test_missing_target_model_names_the_option(tmp_path, capsys):
-    from retarget.result import load_npz, save_npz
     from dataclasses import replace
+
+    from retarget.result import load_npz, save_npz
 
     path = write_result(tmp_path, "humanoid")
     save_npz(path, replace(load_npz(path), target_model="/nowhere/robot.xml"))

@@ -30,24 +30,30 @@ def test_integer_for_a_float_setting_is_accepted():
     assert config_from_dict({"kinematic": {"max_body_speed_m_s": 20}}).kinematic.max_body_speed_m_s == 20.0
 
 
-@pytest.mark.parametrize("table, words", [
-    ({"kinematics": {}}, "unknown section"),
-    ({"kinematic": {"max_depth": 1.0}}, "valid: ["),
-    ({"rollout": 3}, "must be a table"),
-])
+@pytest.mark.parametrize(
+    "table, words",
+    [
+        ({"kinematics": {}}, "unknown section"),
+        ({"kinematic": {"max_depth": 1.0}}, "valid: ["),
+        ({"rollout": 3}, "must be a table"),
+    ],
+)
 def test_unknown_names_list_the_valid_ones(table, words):
     with pytest.raises(ParseError, match=words.replace("[", r"\[")):
         config_from_dict(table)
 
 
-@pytest.mark.parametrize("table", [
-    {"kinematic": {"max_penetration_m": -1.0}},
-    {"kinematic": {"max_floating_fraction": 1.5}},
-    {"dynamic": {"cone_edges": 2}},
-    {"rollout": {"enabled": "yes"}},
-    {"rollout": {"control_every": 0}},
-    {"rollout": {"control_every": 1.5}},
-])
+@pytest.mark.parametrize(
+    "table",
+    [
+        {"kinematic": {"max_penetration_m": -1.0}},
+        {"kinematic": {"max_floating_fraction": 1.5}},
+        {"dynamic": {"cone_edges": 2}},
+        {"rollout": {"enabled": "yes"}},
+        {"rollout": {"control_every": 0}},
+        {"rollout": {"control_every": 1.5}},
+    ],
+)
 def test_bad_values_are_rejected(table):
     with pytest.raises(InvariantError):
         config_from_dict(table)

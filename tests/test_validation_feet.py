@@ -13,17 +13,20 @@ from retarget.validation.feet import find_feet, foot_by_name, roles_from_sidecar
 from retarget.validation.inputs import target_roles
 
 
-@pytest.mark.parametrize("names, left, right", [
-    (("pelvis", "left_foot", "right_foot"), 1, 2),
-    (("pelvis", "foot_left", "foot_right"), 1, 2),
-    (("Hips", "LeftFoot", "RightFoot"), 1, 2),
-    (("Hips", "Foot_L", "Foot_R", "Toes_L"), 1, 2),
-    (("Hips", "l_ankle", "r_ankle"), 1, 2),
-    (("Hips", "mixamorig:LeftToeBase", "R_Toe"), 1, 2),
-    (("root", "lfoot", "rfoot"), 1, 2),  # a side letter glued to the part (CMU ASF)
-    (("Hips", "LeftLeg", "Spine", "pelvis", "Spine1"), None, None),  # no foot part named
-    (("Hips", "foot", "toe"), None, None),  # no side
-])
+@pytest.mark.parametrize(
+    "names, left, right",
+    [
+        (("pelvis", "left_foot", "right_foot"), 1, 2),
+        (("pelvis", "foot_left", "foot_right"), 1, 2),
+        (("Hips", "LeftFoot", "RightFoot"), 1, 2),
+        (("Hips", "Foot_L", "Foot_R", "Toes_L"), 1, 2),
+        (("Hips", "l_ankle", "r_ankle"), 1, 2),
+        (("Hips", "mixamorig:LeftToeBase", "R_Toe"), 1, 2),
+        (("root", "lfoot", "rfoot"), 1, 2),  # a side letter glued to the part (CMU ASF)
+        (("Hips", "LeftLeg", "Spine", "pelvis", "Spine1"), None, None),  # no foot part named
+        (("Hips", "foot", "toe"), None, None),  # no side
+    ],
+)
 def test_foot_by_name(names, left, right):
     assert foot_by_name(names, "left") == left
     assert foot_by_name(names, "right") == right
@@ -73,7 +76,8 @@ def test_unnamed_legs_found_by_geometry_left_is_plus_y():
 
 def test_no_feet_is_a_model_error():
     model = mujoco.MjModel.from_xml_string(
-        '<mujoco><worldbody><body name="a"><freejoint/><geom size=".1"/></body></worldbody></mujoco>')
+        '<mujoco><worldbody><body name="a"><freejoint/><geom size=".1"/></body></worldbody></mujoco>'
+    )
     with pytest.raises(ModelError, match="no feet"):
         find_feet(model)
 

@@ -5,11 +5,18 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 import pytest
+from validation_cases import FPS, FRAMES, MODELS, load, standing
 
 from retarget.errors import InvariantError
-from retarget.validation.foot_geometry import (DRAG_CM_S, JUMP_RAD, TOUCH_M, hinge_jumps, hover, measure_feet,
-                                               measure_source_feet)
-from validation_cases import FPS, FRAMES, MODELS, load, standing
+from retarget.validation.foot_geometry import (
+    DRAG_CM_S,
+    JUMP_RAD,
+    TOUCH_M,
+    hinge_jumps,
+    hover,
+    measure_feet,
+    measure_source_feet,
+)
 
 
 @pytest.fixture(params=sorted(MODELS))

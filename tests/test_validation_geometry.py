@@ -33,11 +33,12 @@ def test_lowest_point_matches_mj_collision_depth(shape):
         mujoco.mj_collision(model, data)
         lowest = points.world_points(model, data.geom_xpos[None], data.geom_xmat.reshape(1, -1, 3, 3))[0, :, 2].min()
         assert data.ncon >= 1
-        depth = -data.contact.dist[:data.ncon].min()
+        depth = -data.contact.dist[: data.ncon].min()
         assert -lowest == pytest.approx(depth, abs=1e-5)  # 10 um: ellipsoids go through MuJoCo's convex solver
 
 
 def test_world_geoms_have_no_points():
     model = mujoco.MjModel.from_xml_string(
-        '<mujoco><worldbody><geom type="plane" size="1 1 .1"/><geom type="box" size=".1 .1 .1"/></worldbody></mujoco>')
+        '<mujoco><worldbody><geom type="plane" size="1 1 .1"/><geom type="box" size=".1 .1 .1"/></worldbody></mujoco>'
+    )
     assert GeomPoints.from_model(model).point_geom.size == 0

@@ -157,9 +157,12 @@ def bundled_sample_run():
     return result, report, facts
 
 
-@pytest.mark.xfail(strict=True, reason="root_residual p95 0.76 m g > 0.3 at the sample's jumps (frames 221-233, "
-                   "422-434, 590-603, 778-790): the take-off push-off happens after the source's contact ends; "
-                   "feet there used to brush the floor (geometric skid) and so carried the body")
+@pytest.mark.xfail(
+    strict=True,
+    reason="root_residual p95 0.76 m g > 0.3 at the sample's jumps (frames 221-233, "
+    "422-434, 590-603, 778-790): the take-off push-off happens after the source's contact ends; "
+    "feet there used to brush the floor (geometric skid) and so carried the body",
+)
 def test_the_retargeted_bundled_sample_passes_the_root_residual(bundled_sample_run):
     _, report, _ = bundled_sample_run
     assert "root_residual" not in report.failed
@@ -167,8 +170,15 @@ def test_the_retargeted_bundled_sample_passes_the_root_residual(bundled_sample_r
 
 def test_the_retargeted_bundled_sample_passes_the_pose_checks_and_falls_after_its_first_jump(bundled_sample_run):
     result, report, facts = bundled_sample_run
-    pose_checks = {"floor_penetration", "self_penetration", "floating", "foot_skate", "joint_limits",
-                   "speeds", "torque_limits"}
+    pose_checks = {
+        "floor_penetration",
+        "self_penetration",
+        "floating",
+        "foot_skate",
+        "joint_limits",
+        "speeds",
+        "torque_limits",
+    }
     assert not pose_checks & set(report.failed), [c.reason for c in report.checks if not c.passed]
     assert facts["sha256_matches_result"]
     assert report.kinematic.joint_speed_rad_s.max() <= 36.0 + 1e-6  # rad/s: the run's own step limit

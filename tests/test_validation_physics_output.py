@@ -6,10 +6,10 @@ import json
 
 import numpy as np
 import pytest
+from retarget_cli.main import main
 from validation_cases import FPS, MODELS, load, make_result, planted, standing, write_result
 
 from retarget.result import Support, load_npz, save_npz
-from retarget_cli.main import main
 
 
 def test_standing_result_comes_back_as_the_same_motion_on_the_floor(tmp_path):
@@ -46,10 +46,13 @@ def test_unsupported_motion_is_cut_at_the_fall(tmp_path):
     assert sim.qpos[fall, 2] < qpos[fall, 2] - 0.1  # m: far below the flying reference
 
 
-@pytest.mark.parametrize("args, words", [
-    (["--physics-output", "out.bvh"], "expected a .npz"),
-    (["--physics-output", "out.npz", "--no-rollout"], "drop --no-rollout"),
-])
+@pytest.mark.parametrize(
+    "args, words",
+    [
+        (["--physics-output", "out.bvh"], "expected a .npz"),
+        (["--physics-output", "out.npz", "--no-rollout"], "drop --no-rollout"),
+    ],
+)
 def test_bad_physics_output_options_are_one_line_exit_2(tmp_path, capsys, monkeypatch, args, words):
     path = write_result(tmp_path, "humanoid")
     monkeypatch.chdir(tmp_path)

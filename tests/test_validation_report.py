@@ -2,9 +2,8 @@
 
 from __future__ import annotations
 
-import json
-
 import dataclasses
+import json
 
 import numpy as np
 import pytest
@@ -24,8 +23,19 @@ def test_json_has_verdict_every_check_and_no_nan():
     back = json.loads(text)
     assert back["verdict"] == "fail" and "floor_penetration" in back["failed"]
     assert {c["name"] for c in back["checks"]} == {
-        "floor_penetration", "self_penetration", "floating", "foot_skate", "joint_limits", "speeds",
-        "root_residual", "torque_limits", "rollout", "tracking", "assistance", "actuator_saturation"}
+        "floor_penetration",
+        "self_penetration",
+        "floating",
+        "foot_skate",
+        "joint_limits",
+        "speeds",
+        "root_residual",
+        "torque_limits",
+        "rollout",
+        "tracking",
+        "assistance",
+        "actuator_saturation",
+    }
     assert len(back["kinematic"]["per_frame"]["penetration_m"]) == 30
     assert np.allclose(back["kinematic"]["per_frame"]["penetration_m"], 0.1)
     for section in ("kinematic", "dynamic", "rollout"):

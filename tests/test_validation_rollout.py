@@ -37,7 +37,7 @@ def slow_squat(frames: int = 240, depth_rad: float = 0.5) -> np.ndarray:
         qpos[:, _joint(model, f"{side}_knee")] = 2.0 * angle
         qpos[:, _joint(model, f"{side}_ankle_flexion")] = angle
     moved = kinematic_pass(prep, qpos)
-    qpos[:, :3] -= (moved.xpos[:, feet].mean(axis=1) - rest.xpos[0, feet].mean(axis=0))
+    qpos[:, :3] -= moved.xpos[:, feet].mean(axis=1) - rest.xpos[0, feet].mean(axis=0)
     return qpos
 
 
@@ -208,10 +208,13 @@ def test_a_real_walk_standing_at_its_start_is_held(shared_dir):
     assert roll["joint_error_mean_rad"] < 0.02 and roll["root_error_max_m"] < 0.02  # rad, m
 
 
-@pytest.mark.xfail(strict=True, reason="the retargeted walk is not balanced on one foot (median root residual "
-                   "torque 0.07 m g h over its one-foot frames, bench/bench_tracker.py): the body following its "
-                   "joints tips forward in the first single stance (frames 18-72) and falls at frame 127 "
-                   "(head height); the tracker has no stepping strategy to catch it")
+@pytest.mark.xfail(
+    strict=True,
+    reason="the retargeted walk is not balanced on one foot (median root residual "
+    "torque 0.07 m g h over its one-foot frames, bench/bench_tracker.py): the body following its "
+    "joints tips forward in the first single stance (frames 18-72) and falls at frame 127 "
+    "(head height); the tracker has no stepping strategy to catch it",
+)
 def test_a_real_walk_is_tracked_without_assistance(shared_dir):
     result = _walk_circle(shared_dir)
     report = validate(load("humanoid"), result.qpos, result.fps, np.asarray(result.contacts, bool), CONFIG)

@@ -58,8 +58,10 @@ def test_still_targets_are_the_pose_itself():
     data = mujoco.MjData(model)
     data.qpos[:] = q
     mujoco.mj_kinematics(model, data)
-    feet = (mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "left_foot"),
-            mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "right_foot"))
+    feet = (
+        mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "left_foot"),
+        mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "right_foot"),
+    )
     still = TaskTargets.still(model, q, feet, np.zeros(2))
     assert np.allclose(still.foot_pos, data.xpos[list(feet)])
     assert np.allclose(still.foot_quat, data.xquat[list(feet)])

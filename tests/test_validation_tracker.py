@@ -87,7 +87,7 @@ def test_assistance_on_helps_a_reference_the_feet_cannot_reach():
     mujoco.mj_step1(tracker.model, data)
     step = tracker.control(data, ref, zero, zero)
     assert step.root_wrench[2] > 0.0  # pushes up [N]
-    assert np.array_equal(data.qfrc_applied[prep.root_dof:prep.root_dof + 6], step.root_wrench)
+    assert np.array_equal(data.qfrc_applied[prep.root_dof : prep.root_dof + 6], step.root_wrench)
 
 
 def test_pyramid_edges_lie_on_the_cone():
@@ -191,7 +191,7 @@ def test_qp_equals_the_explicit_elimination_of_the_accelerations(name, assist):
     reg = 2.0 * settings.force_weight / prep.mass_kg
     E = np.zeros((3 * nc, nl))
     for k in range(nc):
-        E[3 * k:3 * k + 3, 4 * k:4 * k + 4] = edges[k]
+        E[3 * k : 3 * k + 3, 4 * k : 4 * k + 4] = edges[k]
     H[:nl, :nl] += reg * E.T @ E
     diag = np.full(G.shape[1], reg)
     if assist:
@@ -202,5 +202,5 @@ def test_qp_equals_the_explicit_elimination_of_the_accelerations(name, assist):
     assert np.allclose(qp.H, H, rtol=1e-9, atol=1e-9 * np.abs(H).max())
     assert np.allclose(qp.f, f, rtol=1e-9, atol=1e-9 * np.abs(f).max())
     assert np.array_equal(qp.lower[:nl], np.zeros(nl))  # lambda >= 0
-    assert np.array_equal(qp.lower[nl:nl + act.size], prep.torque_lo[act])
-    assert np.array_equal(qp.upper[nl:nl + act.size], prep.torque_hi[act])
+    assert np.array_equal(qp.lower[nl : nl + act.size], prep.torque_lo[act])
+    assert np.array_equal(qp.upper[nl : nl + act.size], prep.torque_hi[act])

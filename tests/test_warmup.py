@@ -6,17 +6,21 @@ import io
 import time
 
 import pytest
+from test_fuzz_inputs import cut_bvh
 
 import retarget.warmup as warmup
 from retarget.ik import ccd, fk, kernel, limits, polish
 from retarget.resources import sample_path
-from test_fuzz_inputs import cut_bvh
 
 
 def _signatures() -> dict[str, int]:
     """Compiled specialisations of every kernel entry point called from Python."""
-    return {f"{m.__name__}.{name}": len(obj.signatures) for m in (kernel, ccd, fk, limits, polish)
-            for name, obj in vars(m).items() if hasattr(obj, "signatures")}
+    return {
+        f"{m.__name__}.{name}": len(obj.signatures)
+        for m in (kernel, ccd, fk, limits, polish)
+        for name, obj in vars(m).items()
+        if hasattr(obj, "signatures")
+    }
 
 
 @pytest.fixture(scope="module")
@@ -43,7 +47,9 @@ def test_the_compile_line_is_printed_only_when_compiling(monkeypatch, cached):
     monkeypatch.setattr(warmup, "kernels_cached", lambda: cached)
     stream = io.StringIO()
     assert warmup.warm_up_solver(stream, prog="retarget run") is (not cached)
-    expected = "" if cached else "retarget run: compiling the CCD solver (first run on this machine only, about 40 s)...\n"
+    expected = (
+        "" if cached else "retarget run: compiling the CCD solver (first run on this machine only, about 40 s)...\n"
+    )
     assert stream.getvalue() == expected
 
 

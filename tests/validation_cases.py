@@ -40,20 +40,37 @@ def planted(frames: int = FRAMES) -> np.ndarray:
     return np.ones((frames, 2), bool)
 
 
-def make_result(model: mujoco.MjModel, model_path: Path | str, qpos: np.ndarray,
-                contacts: np.ndarray, fps: float = FPS) -> RetargetResult:
+def make_result(
+    model: mujoco.MjModel, model_path: Path | str, qpos: np.ndarray, contacts: np.ndarray, fps: float = FPS
+) -> RetargetResult:
     f = qpos.shape[0]
     names = tuple(mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, i) or f"body{i}" for i in range(model.nbody))
     joints = tuple(mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, i) or f"joint{i}" for i in range(model.njnt))
     return RetargetResult(
-        fps=fps, qpos=qpos, joint_names=joints, body_names=names, body_parents=model.body_parentid,
-        body_pos=np.zeros((f, model.nbody, 3)), body_quat=np.tile([1.0, 0, 0, 0], (f, model.nbody, 1)),
-        contacts=contacts, support=np.full(f, 3), effector_names=(), effector_error=np.zeros((f, 0)),
-        effector_targets=np.zeros((f, 0, 3)), target_model=str(model_path), target_sha256="")
+        fps=fps,
+        qpos=qpos,
+        joint_names=joints,
+        body_names=names,
+        body_parents=model.body_parentid,
+        body_pos=np.zeros((f, model.nbody, 3)),
+        body_quat=np.tile([1.0, 0, 0, 0], (f, model.nbody, 1)),
+        contacts=contacts,
+        support=np.full(f, 3),
+        effector_names=(),
+        effector_error=np.zeros((f, 0)),
+        effector_targets=np.zeros((f, 0, 3)),
+        target_model=str(model_path),
+        target_sha256="",
+    )
 
 
-def write_result(tmp_path: Path, name: str, qpos: np.ndarray | None = None,
-                 contacts: np.ndarray | None = None, file: str = "result.npz") -> Path:
+def write_result(
+    tmp_path: Path,
+    name: str,
+    qpos: np.ndarray | None = None,
+    contacts: np.ndarray | None = None,
+    file: str = "result.npz",
+) -> Path:
     model = load(name)
     qpos = standing(model) if qpos is None else qpos
     contacts = planted(qpos.shape[0]) if contacts is None else contacts

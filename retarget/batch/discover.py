@@ -66,8 +66,9 @@ def _expand(item: str, exclude: Path | None) -> list[tuple[Path, str]]:
         return [(p.resolve(), p.relative_to(root).with_suffix("").as_posix()) for p in found]
     if path.is_file():
         if path.suffix.lower() not in CLIP_SUFFIXES:
-            raise RetargetError(f"{item}: not a clip (expected {', '.join(CLIP_SUFFIXES)}), "
-                                f"got {path.suffix or 'no extension'}")
+            raise RetargetError(
+                f"{item}: not a clip (expected {', '.join(CLIP_SUFFIXES)}), got {path.suffix or 'no extension'}"
+            )
         return [(path.resolve(), path.stem)]
     if GLOB_CHARS & set(item):
         root = _fixed_prefix(item).resolve()

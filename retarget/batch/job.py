@@ -17,15 +17,15 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..errors import RetargetError
 from ..deliver import ValidateOptions, WriteOptions, run_validate_write
+from ..errors import RetargetError
 from ..options import RunOptions
 from ..resources import skeleton_path
 from ..summary import RunSummary
+from ..validation.verdict import Verdict
 from .manifest import file_sha256
 from .summary import Status, foot_geometry_fields
 from .targets import target_for
-from ..validation.verdict import Verdict
 
 
 @dataclass(frozen=True)
@@ -117,9 +117,14 @@ def process_clip(job: ClipJob) -> dict:
         Path(job.staging).mkdir(parents=True, exist_ok=True)
         physics = Path(staged[-1]) if job.physics_output else None  # the last staged path (`staged_paths`)
         checks = ValidateOptions(validate=job.validate, assist=job.assist, physics_output=physics)
-        done = run_validate_write(job.source, job.options, staged[:len(staged) - int(job.physics_output)], checks,
-                                  WriteOptions(mcap_encoding=job.mcap_encoding, mcap_source=job.mcap_source),
-                                  target=target)
+        done = run_validate_write(
+            job.source,
+            job.options,
+            staged[: len(staged) - int(job.physics_output)],
+            checks,
+            WriteOptions(mcap_encoding=job.mcap_encoding, mcap_source=job.mcap_source),
+            target=target,
+        )
         record.update(summary_fields(done.summary))
         if done.validation_error is not None:  # a clip whose check cannot run is an error of the batch
             raise done.validation_error
@@ -127,8 +132,9 @@ def process_clip(job: ClipJob) -> dict:
             record["validation"] = done.verdict
             record["validation_failed"] = list(done.validation.get("failed", []))
         out_dir = Path(job.out_dir)
-        record["outputs"] = {Path(final).relative_to(out_dir).as_posix(): file_sha256(tmp)
-                             for tmp, final in zip(staged, job.outputs)}
+        record["outputs"] = {
+            Path(final).relative_to(out_dir).as_posix(): file_sha256(tmp) for tmp, final in zip(staged, job.outputs)
+        }
         failed = job.validate and record["validation"] != Verdict.PASS
         record["status"] = Status.FAILED_VALIDATION if failed else Status.OK
         if failed:

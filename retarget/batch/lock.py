@@ -16,7 +16,7 @@ import json
 import os
 import socket
 import time
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 from types import ModuleType
 
@@ -65,8 +65,10 @@ class OutputLock:
                 fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
             except BlockingIOError:
                 os.close(fd)
-                raise OutputLockedError(f"{self.path.parent}: another retarget batch is writing into this folder "
-                                        f"({_holder_text(self.path)}); wait for it or choose another -o") from None
+                raise OutputLockedError(
+                    f"{self.path.parent}: another retarget batch is writing into this folder "
+                    f"({_holder_text(self.path)}); wait for it or choose another -o"
+                ) from None
             except BaseException:
                 os.close(fd)
                 raise
@@ -77,8 +79,11 @@ class OutputLock:
             if same_file:
                 break
             os.close(fd)  # locked a file its holder unlinked while releasing: try the new one
-        holder = {"pid": os.getpid(), "host": socket.gethostname(),
-                  "started": datetime.now(timezone.utc).isoformat(timespec="seconds")}
+        holder = {
+            "pid": os.getpid(),
+            "host": socket.gethostname(),
+            "started": datetime.now(UTC).isoformat(timespec="seconds"),
+        }
         os.ftruncate(fd, 0)
         os.write(fd, (json.dumps(holder) + "\n").encode())
         self._fd = fd

@@ -74,8 +74,12 @@ class Manifest:
     def current_record(self, name: str, input_sha256: str, settings_sha256: str) -> dict | None:
         """The stored record of `name` if its outputs are up to date, else None."""
         entry = self.entries.get(name)
-        if (not entry or entry.get("input_sha256") != input_sha256
-                or entry.get("settings_sha256") != settings_sha256 or not entry.get("outputs")):
+        if (
+            not entry
+            or entry.get("input_sha256") != input_sha256
+            or entry.get("settings_sha256") != settings_sha256
+            or not entry.get("outputs")
+        ):
             return None
         for relative, digest in entry["outputs"].items():
             path = self.out_dir / relative
@@ -83,10 +87,16 @@ class Manifest:
                 return None
         return entry.get("record")
 
-    def record(self, name: str, source: str, input_sha256: str, settings_sha256: str,
-               outputs: dict[str, str], record: dict) -> None:
-        self.entries[name] = {"source": source, "input_sha256": input_sha256,
-                              "settings_sha256": settings_sha256, "outputs": dict(outputs), "record": record}
+    def record(
+        self, name: str, source: str, input_sha256: str, settings_sha256: str, outputs: dict[str, str], record: dict
+    ) -> None:
+        self.entries[name] = {
+            "source": source,
+            "input_sha256": input_sha256,
+            "settings_sha256": settings_sha256,
+            "outputs": dict(outputs),
+            "record": record,
+        }
 
     def forget(self, name: str) -> None:
         self.entries.pop(name, None)

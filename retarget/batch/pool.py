@@ -90,8 +90,9 @@ def worker_main(conn: Connection, work: Work, parent_pid: int) -> None:
         except (EOFError, OSError):
             return
         except Exception as exc:  # the record could not be pickled
-            conn.send(("done", key, failure_record(job, f"the clip's record could not be sent back: "
-                                                         f"{error_message(exc)}")))
+            conn.send(
+                ("done", key, failure_record(job, f"the clip's record could not be sent back: {error_message(exc)}"))
+            )
 
 
 def death_message(exitcode: int | None) -> str:
@@ -126,8 +127,9 @@ class WorkerPool:
 
     def _start_worker(self) -> _Worker:
         parent_conn, child_conn = self.context.Pipe(duplex=True)
-        process = self.context.Process(target=worker_main, args=(child_conn, self.work, os.getpid()),
-                                       name="retarget-batch-worker", daemon=True)
+        process = self.context.Process(
+            target=worker_main, args=(child_conn, self.work, os.getpid()), name="retarget-batch-worker", daemon=True
+        )
         process.start()
         child_conn.close()  # only the worker holds its end: its death closes the pipe
         worker = _Worker(process, parent_conn)
@@ -157,7 +159,7 @@ class WorkerPool:
                 idle = [w for w in self.workers if w.task is None]
                 while len(self.workers) < self.size and len(queue) > len(idle):
                     idle.append(self._start_worker())
-                for worker in idle[:len(queue)]:
+                for worker in idle[: len(queue)]:
                     worker.task = queue.popleft()
                     try:
                         worker.conn.send(worker.task)
@@ -197,8 +199,14 @@ class WorkerPool:
         if attempts[key] <= RETRIES:
             queue.append((key, job))
         else:
-            on_done(job, failure_record(job, f"{death_message(worker.process.exitcode)} on each of {RETRIES + 1} "
-                                             "attempts (out of memory or a crash in a native library?)"))
+            on_done(
+                job,
+                failure_record(
+                    job,
+                    f"{death_message(worker.process.exitcode)} on each of {RETRIES + 1} "
+                    "attempts (out of memory or a crash in a native library?)",
+                ),
+            )
 
     def close(self) -> None:
         """Let idle workers exit on their own."""

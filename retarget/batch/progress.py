@@ -87,8 +87,12 @@ class LineProgress(_Rates):
             what += f", {record['frames']} frames in {record.get('time_s', 0):.2f} s"
         if record.get("message") and record.get("status") != "ok":
             what += f": {record['message']}"
-        print(f"[{self.done}/{self.clips}] {record.get('clip', '')}: {what} | "
-              f"{self.frames_per_s:.0f} frames/s | ETA {format_eta(self.eta_s)}", file=self.stream, flush=True)
+        print(
+            f"[{self.done}/{self.clips}] {record.get('clip', '')}: {what} | "
+            f"{self.frames_per_s:.0f} frames/s | ETA {format_eta(self.eta_s)}",
+            file=self.stream,
+            flush=True,
+        )
 
     def close(self) -> None:
         pass
@@ -102,10 +106,16 @@ class RichProgress(_Rates):
         from rich.console import Console
         from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
-        self._bar = Progress(TextColumn("[bold]retarget batch"), BarColumn(),
-                             TextColumn("{task.fields[clips]}"), TextColumn("{task.fields[rate]}"),
-                             TimeElapsedColumn(), TextColumn("ETA {task.fields[eta]}"),
-                             console=Console(file=stream), transient=False)
+        self._bar = Progress(
+            TextColumn("[bold]retarget batch"),
+            BarColumn(),
+            TextColumn("{task.fields[clips]}"),
+            TextColumn("{task.fields[rate]}"),
+            TimeElapsedColumn(),
+            TextColumn("ETA {task.fields[eta]}"),
+            console=Console(file=stream),
+            transient=False,
+        )
         self._task = None
         self._stream = stream
 
@@ -113,8 +123,11 @@ class RichProgress(_Rates):
         print(f"retarget batch: {text}", file=self._stream, flush=True)
 
     def _fields(self) -> dict:
-        return {"clips": f"{self.done}/{self.clips} clips", "rate": f"{self.frames_per_s:.0f} frames/s",
-                "eta": format_eta(self.eta_s)}
+        return {
+            "clips": f"{self.done}/{self.clips} clips",
+            "rate": f"{self.frames_per_s:.0f} frames/s",
+            "eta": format_eta(self.eta_s),
+        }
 
     def start(self, clips: int, work_bytes: int) -> None:
         super().start(clips, work_bytes)
@@ -124,8 +137,9 @@ class RichProgress(_Rates):
     def advance(self, record: dict, work_bytes: int) -> None:
         super().advance(record, work_bytes)
         if record.get("status") == "error":
-            self._bar.console.print(f"{record.get('clip', '')}: error: {record.get('message', '')}",
-                                    markup=False, highlight=False)
+            self._bar.console.print(
+                f"{record.get('clip', '')}: error: {record.get('message', '')}", markup=False, highlight=False
+            )
         self._bar.update(self._task, completed=self.done_bytes, **self._fields())
 
     def close(self) -> None:

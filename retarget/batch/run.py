@@ -13,8 +13,8 @@ import os
 import shutil
 import time
 import uuid
-from dataclasses import dataclass, field, replace
 from collections.abc import Sequence
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from .. import __version__
@@ -36,7 +36,7 @@ STAGING_PREFIX = ".retarget-partial"
 
 
 def parse_formats(text: str) -> tuple[str, ...]:
-    """"npz,bvh" -> ("npz", "bvh"); each once, in the order given."""
+    """ "npz,bvh" -> ("npz", "bvh"); each once, in the order given."""
     formats = []
     for item in text.split(","):
         fmt = item.strip().lower().lstrip(".")
@@ -114,10 +114,18 @@ def batch_settings(options: BatchOptions) -> dict:
     target = options.run.target or skeleton_path()
     if not Path(target).is_file():
         raise RetargetError(f"{target}: target model not found")
-    return {"tool": f"retarget {__version__}", "run": options.run.describe(), "formats": list(options.formats),
-            "validate": options.validate, "mcap_encoding": options.mcap_encoding, "mcap_source": options.mcap_source,
-            "physics_output": options.physics_output, "assist": options.assist,
-            "target_sha256": file_sha256(target), "map_sha256": _optional_sha256(options.run.map_path)}
+    return {
+        "tool": f"retarget {__version__}",
+        "run": options.run.describe(),
+        "formats": list(options.formats),
+        "validate": options.validate,
+        "mcap_encoding": options.mcap_encoding,
+        "mcap_source": options.mcap_source,
+        "physics_output": options.physics_output,
+        "assist": options.assist,
+        "target_sha256": file_sha256(target),
+        "map_sha256": _optional_sha256(options.run.map_path),
+    }
 
 
 def _absolute_paths(run: RunOptions) -> RunOptions:
@@ -128,8 +136,13 @@ def _absolute_paths(run: RunOptions) -> RunOptions:
 
 
 def _skipped(previous: dict, clip: Clip) -> dict:
-    return {**previous, "clip": clip.name, "source": str(clip.source), "status": Status.SKIPPED,
-            "previous_status": previous.get("status", Status.OK)}
+    return {
+        **previous,
+        "clip": clip.name,
+        "source": str(clip.source),
+        "status": Status.SKIPPED,
+        "previous_status": previous.get("status", Status.OK),
+    }
 
 
 def remove_stale_staging(out_dir: Path) -> None:
@@ -162,8 +175,9 @@ def run_batch(inputs: Sequence[str | Path], options: BatchOptions, progress: Pro
     return BatchReport(ordered, elapsed, csv_path, json_path)
 
 
-def _run_locked(clips: list[Clip], options: BatchOptions, out_dir: Path, staging: Path, settings_sha256: str,
-                progress: ProgressSink) -> dict[str, dict]:
+def _run_locked(
+    clips: list[Clip], options: BatchOptions, out_dir: Path, staging: Path, settings_sha256: str, progress: ProgressSink
+) -> dict[str, dict]:
     """The records of every clip by name: skipped ones from the manifest, the others run."""
     manifest = Manifest.load(out_dir)
     records: dict[str, dict] = {}
@@ -175,11 +189,19 @@ def _run_locked(clips: list[Clip], options: BatchOptions, out_dir: Path, staging
             records[clip.name] = _skipped(previous, clip)
             continue
         formats = options.formats + ((PHYSICS_SUFFIX,) if options.physics_output else ())
-        job = ClipJob(name=clip.name, source=str(clip.source),
-                      outputs=tuple(str(clip.output(out_dir, fmt)) for fmt in formats),
-                      out_dir=str(out_dir), staging=str(staging / f"{index:06d}"), options=options.run,
-                      validate=options.validate, mcap_encoding=options.mcap_encoding, mcap_source=options.mcap_source,
-                      physics_output=options.physics_output, assist=options.assist)
+        job = ClipJob(
+            name=clip.name,
+            source=str(clip.source),
+            outputs=tuple(str(clip.output(out_dir, fmt)) for fmt in formats),
+            out_dir=str(out_dir),
+            staging=str(staging / f"{index:06d}"),
+            options=options.run,
+            validate=options.validate,
+            mcap_encoding=options.mcap_encoding,
+            mcap_source=options.mcap_source,
+            physics_output=options.physics_output,
+            assist=options.assist,
+        )
         pending.append((job, input_sha256, clip.source.stat().st_size))
     # Longest clips first: the pool then ends with short ones and its workers finish together.
     pending.sort(key=lambda item: -item[2])
@@ -188,14 +210,19 @@ def _run_locked(clips: list[Clip], options: BatchOptions, out_dir: Path, staging
     def on_done(job: ClipJob, record: dict) -> None:
         if record["status"] in (Status.OK, Status.FAILED_VALIDATION):
             # Listed first, renamed into place second: no moment has an output the manifest lacks.
-            manifest.record(job.name, job.source, facts[job.name][0], settings_sha256,
-                            record.get("outputs", {}), record)
+            manifest.record(
+                job.name, job.source, facts[job.name][0], settings_sha256, record.get("outputs", {}), record
+            )
             manifest.save()
             try:
                 publish(job)
             except OSError as exc:
-                record = {**record, "status": Status.ERROR, "outputs": {},
-                          "message": f"could not move the outputs into place: {error_message(exc)}"}
+                record = {
+                    **record,
+                    "status": Status.ERROR,
+                    "outputs": {},
+                    "message": f"could not move the outputs into place: {error_message(exc)}",
+                }
                 manifest.forget(job.name)
                 manifest.save()
         else:

@@ -23,17 +23,39 @@ class Status:
     SKIPPED = "skipped"
 
 
-LEADING_COLUMNS: tuple[str, ...] = ("clip", "status", "previous_status", "frames", "fps", "time_s", "frames_per_s",
-                   "skate_left_source_cm_s", "skate_left_result_cm_s",
-                   "skate_right_source_cm_s", "skate_right_result_cm_s")
+LEADING_COLUMNS: tuple[str, ...] = (
+    "clip",
+    "status",
+    "previous_status",
+    "frames",
+    "fps",
+    "time_s",
+    "frames_per_s",
+    "skate_left_source_cm_s",
+    "skate_left_result_cm_s",
+    "skate_right_source_cm_s",
+    "skate_right_result_cm_s",
+)
 #: Foot figures from the result's geometry (`validation.foot_geometry`), the tool's beside the
 #: source's ("source_" prefix), and hinge jumps; filled by `foot_geometry_fields`.
-FOOT_GEOMETRY_FIGURES = ("touching_share", "skid_mean_cm_s", "skid_p95_cm_s", "drag_share",
-                         "contact_skid_median_cm", "contact_skid_p95_cm", "penetration_max_mm",
-                         "tilt_median_deg", "tilt_p95_deg")
-FOOT_GEOMETRY_COLUMNS = (*(f"feet_{k}" for k in FOOT_GEOMETRY_FIGURES),
-                         *(f"source_feet_{k}" for k in FOOT_GEOMETRY_FIGURES),
-                         "feet_hover_over_1cm_share", "hinge_jumps", "hinge_jumps_source_still")
+FOOT_GEOMETRY_FIGURES = (
+    "touching_share",
+    "skid_mean_cm_s",
+    "skid_p95_cm_s",
+    "drag_share",
+    "contact_skid_median_cm",
+    "contact_skid_p95_cm",
+    "penetration_max_mm",
+    "tilt_median_deg",
+    "tilt_p95_deg",
+)
+FOOT_GEOMETRY_COLUMNS = (
+    *(f"feet_{k}" for k in FOOT_GEOMETRY_FIGURES),
+    *(f"source_feet_{k}" for k in FOOT_GEOMETRY_FIGURES),
+    "feet_hover_over_1cm_share",
+    "hinge_jumps",
+    "hinge_jumps_source_still",
+)
 LEADING_COLUMNS = (*LEADING_COLUMNS, *FOOT_GEOMETRY_COLUMNS)
 TRAILING_COLUMNS = ("solved_fraction", "validation", "validation_failed", "message", "source", "outputs")
 
@@ -79,8 +101,9 @@ def columns(records: Sequence[dict]) -> list[str]:
 
 def counts(records: Sequence[dict]) -> dict[str, int]:
     tally = Counter(r.get("status") for r in records)
-    return {status: tally.get(status, 0) for status in
-            (Status.OK, Status.FAILED_VALIDATION, Status.ERROR, Status.SKIPPED)}
+    return {
+        status: tally.get(status, 0) for status in (Status.OK, Status.FAILED_VALIDATION, Status.ERROR, Status.SKIPPED)
+    }
 
 
 def _cell(value) -> str:
@@ -105,9 +128,14 @@ def to_csv(records: Sequence[dict]) -> str:
 
 def to_json(records: Sequence[dict], elapsed_s: float | None = None) -> dict:
     frames = sum(r.get("frames") or 0 for r in records if r.get("status") != Status.SKIPPED)
-    return {"tool": f"retarget {__version__}", "counts": counts(records), "exit_code": exit_code(records),
-            "elapsed_s": None if elapsed_s is None else round(elapsed_s, 3), "frames_processed": frames,
-            "clips": list(records)}
+    return {
+        "tool": f"retarget {__version__}",
+        "counts": counts(records),
+        "exit_code": exit_code(records),
+        "elapsed_s": None if elapsed_s is None else round(elapsed_s, 3),
+        "frames_processed": frames,
+        "clips": list(records),
+    }
 
 
 def write_summary(out_dir: str | Path, records: Sequence[dict], elapsed_s: float | None = None) -> tuple[Path, Path]:
@@ -133,8 +161,18 @@ def _worst_error(record: dict, stat: str) -> float | None:
     return max(values) if values else None
 
 
-TABLE_HEADER = ("clip", "status", "frames", "time s", "frames/s", "skate L src->res cm/s", "skate R src->res cm/s",
-                "err med mm", "err p95 mm", "validation")
+TABLE_HEADER = (
+    "clip",
+    "status",
+    "frames",
+    "time s",
+    "frames/s",
+    "skate L src->res cm/s",
+    "skate R src->res cm/s",
+    "err med mm",
+    "err p95 mm",
+    "validation",
+)
 
 
 def table_rows(records: Sequence[dict]) -> list[tuple[str, ...]]:
@@ -145,22 +183,37 @@ def table_rows(records: Sequence[dict]) -> list[tuple[str, ...]]:
         status = r.get("status", "")
         if status == Status.SKIPPED:
             status = f"skipped ({r.get('previous_status', Status.OK)})"
-        rows.append((r.get("clip", ""), status, _cell(r.get("frames")), _number(r.get("time_s")),
-                     _number(r.get("frames_per_s"), 0), _skate(r, "left"), _skate(r, "right"),
-                     _number(_worst_error(r, "median"), 1), _number(_worst_error(r, "p95"), 1),
-                     r.get("validation", "")))
+        rows.append(
+            (
+                r.get("clip", ""),
+                status,
+                _cell(r.get("frames")),
+                _number(r.get("time_s")),
+                _number(r.get("frames_per_s"), 0),
+                _skate(r, "left"),
+                _skate(r, "right"),
+                _number(_worst_error(r, "median"), 1),
+                _number(_worst_error(r, "p95"), 1),
+                r.get("validation", ""),
+            )
+        )
     return rows
 
 
 def failure_lines(records: Sequence[dict]) -> list[str]:
-    return [f"{r['clip']}: {effective_status(r)}: {r.get('message', '')}" for r in records
-            if effective_status(r) in (Status.ERROR, Status.FAILED_VALIDATION)]
+    return [
+        f"{r['clip']}: {effective_status(r)}: {r.get('message', '')}"
+        for r in records
+        if effective_status(r) in (Status.ERROR, Status.FAILED_VALIDATION)
+    ]
 
 
 def totals_line(records: Sequence[dict], elapsed_s: float | None) -> str:
     c = counts(records)
-    line = (f"{len(records)} clips: {c[Status.OK]} ok, {c[Status.FAILED_VALIDATION]} failed validation, "
-            f"{c[Status.ERROR]} errors, {c[Status.SKIPPED]} skipped")
+    line = (
+        f"{len(records)} clips: {c[Status.OK]} ok, {c[Status.FAILED_VALIDATION]} failed validation, "
+        f"{c[Status.ERROR]} errors, {c[Status.SKIPPED]} skipped"
+    )
     if elapsed_s is not None:
         frames = to_json(records)["frames_processed"]
         line += f" in {elapsed_s:.1f} s ({frames / max(elapsed_s, 1e-9):.0f} frames/s)"

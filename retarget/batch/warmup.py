@@ -14,6 +14,7 @@ import time
 from ..ik import kernels_cached
 from .job import error_message
 
+
 def compile_solver() -> None:
     """Compile (and cache) every kernel of the pipeline: `retarget.warmup.warm_up_solver`."""
     from ..warmup import warm_up_solver

@@ -6,8 +6,18 @@ from .clip_problem import IKProblem
 from .problem import Bounce, Effector, IKResult, Order, PriorityMode, SolverOptions
 from .solve import solve, solve_step_limited
 
-__all__ = ["Bounce", "Effector", "IKProblem", "IKResult", "Order", "PriorityMode", "SolverOptions", "kernels_cached", "solve",
-           "solve_step_limited"]
+__all__ = [
+    "Bounce",
+    "Effector",
+    "IKProblem",
+    "IKResult",
+    "Order",
+    "PriorityMode",
+    "SolverOptions",
+    "kernels_cached",
+    "solve",
+    "solve_step_limited",
+]
 
 
 def kernels_cached() -> bool:

@@ -67,8 +67,9 @@ def orientation_error(re, rt, e, rel, q4):
 
 
 @no_refcount
-def ball_step(j, side, omega, q, j_qadr, j_limited, j_twist_axis, j_swing_max, j_twist_max, j_total_max,
-              jframe, rot, qn, vec, mat):
+def ball_step(
+    j, side, omega, q, j_qadr, j_limited, j_twist_axis, j_swing_max, j_twist_max, j_total_max, jframe, rot, qn, vec, mat
+):
     """Ball joint: world rotation vector omega of the moved set -> clamped local quaternion qn and the
     world rotation rot that the moved set actually undergoes; returns its angle [rad].
     vec (>= 12, 4), mat (>= 4, 3, 3): scratch (rows 7-11 and 2-3 are used here)."""
@@ -134,11 +135,48 @@ def reached(e, act, err, oerr, e_tol, e_ow, has_quat, otol):
 
 
 @no_refcount
-def run_level(level, order, n, mode, infl, moves, side, mdof, mdof_len,
-              e_level, e_weight, e_ow, e_tol,
-              j_type, j_qadr, j_lo, j_hi, j_comfort, j_limited, j_twist_axis, j_swing_max, j_twist_max, j_total_max,
-              q, pe, re, err, oerr, janchor, jaxis, jframe,
-              pt, rt, act, has_quat, opt, guard, update_axes, vec, mat):
+def run_level(
+    level,
+    order,
+    n,
+    mode,
+    infl,
+    moves,
+    side,
+    mdof,
+    mdof_len,
+    e_level,
+    e_weight,
+    e_ow,
+    e_tol,
+    j_type,
+    j_qadr,
+    j_lo,
+    j_hi,
+    j_comfort,
+    j_limited,
+    j_twist_axis,
+    j_swing_max,
+    j_twist_max,
+    j_total_max,
+    q,
+    pe,
+    re,
+    err,
+    oerr,
+    janchor,
+    jaxis,
+    jframe,
+    pt,
+    rt,
+    act,
+    has_quat,
+    opt,
+    guard,
+    update_axes,
+    vec,
+    mat,
+):
     """One pass over the `n` joints `order` of priority `level` (tables already sliced per base).
 
     Bounce modes: NONE visits 0..n-1; BOUNCE visits prefixes of growing length (0; 0,1; 0,1,2;
@@ -214,8 +252,7 @@ def run_level(level, order, n, mode, infl, moves, side, mdof, mdof_len,
                             ux, uy, uz = ux - ua * ax, uy - ua * ay, uz - ua * az
                             vx, vy, vz = vx - va * ax, vy - va * ay, vz - va * az
                             sc += wo * (ux * vx + uy * vy + uz * vz)
-                            ss += wo * (ax * (uy * vz - uz * vy) + ay * (uz * vx - ux * vz)
-                                        + az * (ux * vy - uy * vx))
+                            ss += wo * (ax * (uy * vz - uz * vy) + ay * (uz * vx - ux * vz) + az * (ux * vy - uy * vx))
                 if ss * ss + sc * sc > 1e-24:
                     cur = q[qa]
                     if s > 0:
@@ -258,8 +295,9 @@ def run_level(level, order, n, mode, infl, moves, side, mdof, mdof_len,
                 for e in range(ne):
                     if act[e] and e_level[e] == level and infl[j, e]:
                         w = e_weight[e]
-                        num += w * ((pt[e, 0] - pe[e, 0]) * ax + (pt[e, 1] - pe[e, 1]) * ay
-                                    + (pt[e, 2] - pe[e, 2]) * az)
+                        num += w * (
+                            (pt[e, 0] - pe[e, 0]) * ax + (pt[e, 1] - pe[e, 1]) * ay + (pt[e, 2] - pe[e, 2]) * az
+                        )
                         den += w
                 if den > 0.0:
                     cur = q[qa]
@@ -331,11 +369,27 @@ def run_level(level, order, n, mode, infl, moves, side, mdof, mdof_len,
                             omega[c] *= opt.max_step_rad / norm
                     ok = False
                     angle = 0.0
-                    for attempt in range(GUARD_TRIES + 1):
-                        angle = ball_step(j, s, omega, q, j_qadr, j_limited, j_twist_axis, j_swing_max,
-                                          j_twist_max, j_total_max, jframe, rot, qn, vec, mat)
-                        ok = not guard or rotation_keeps_higher_levels(level, j, rot, px, py, pz, act, e_level,
-                                                                       moves, pe, pt, e_tol, err)
+                    for _attempt in range(GUARD_TRIES + 1):
+                        angle = ball_step(
+                            j,
+                            s,
+                            omega,
+                            q,
+                            j_qadr,
+                            j_limited,
+                            j_twist_axis,
+                            j_swing_max,
+                            j_twist_max,
+                            j_total_max,
+                            jframe,
+                            rot,
+                            qn,
+                            vec,
+                            mat,
+                        )
+                        ok = not guard or rotation_keeps_higher_levels(
+                            level, j, rot, px, py, pz, act, e_level, moves, pe, pt, e_tol, err
+                        )
                         if ok:
                             break
                         for c in range(3):
@@ -436,10 +490,45 @@ def sweep(m, pl, slot, st, pt, rt, act, has_quat, opt, guard, update_axes, explo
         for k in range(m.nlevels):
             level = m.nlevels - 1 - k if p == 0 else k
             guarded = guard and p == 1
-            run_level(level, pl.lev_order[slot, level], pl.lev_len[slot, level], opt.bounce, infl, moves, side,
-                      mdof, mdof_len, m.e_level, m.e_weight, m.e_ow, m.e_tol,
-                      m.j_type, m.j_qadr, m.j_lo, m.j_hi, m.j_comfort, m.j_limited, m.j_twist_axis, m.j_swing_max,
-                      m.j_twist_max, m.j_total_max,
-                      st.q, st.pe, st.re, st.err, st.oerr, st.janchor, st.jaxis, st.jframe,
-                      pt, rt, act, has_quat, opt, guarded, update_axes, st.ccd_vec, st.ccd_mat)
-
+            run_level(
+                level,
+                pl.lev_order[slot, level],
+                pl.lev_len[slot, level],
+                opt.bounce,
+                infl,
+                moves,
+                side,
+                mdof,
+                mdof_len,
+                m.e_level,
+                m.e_weight,
+                m.e_ow,
+                m.e_tol,
+                m.j_type,
+                m.j_qadr,
+                m.j_lo,
+                m.j_hi,
+                m.j_comfort,
+                m.j_limited,
+                m.j_twist_axis,
+                m.j_swing_max,
+                m.j_twist_max,
+                m.j_total_max,
+                st.q,
+                st.pe,
+                st.re,
+                st.err,
+                st.oerr,
+                st.janchor,
+                st.jaxis,
+                st.jframe,
+                pt,
+                rt,
+                act,
+                has_quat,
+                opt,
+                guarded,
+                update_axes,
+                st.ccd_vec,
+                st.ccd_mat,
+            )

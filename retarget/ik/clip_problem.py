@@ -52,14 +52,21 @@ class IKProblem:
     def __post_init__(self) -> None:
         object.__setattr__(self, "effectors", tuple(self.effectors))
         frames, count = self.target_pos.shape[0], len(self.effectors)
-        expected = {"target_pos": (frames, count, 3), "target_quat": (frames, count, 4), "active": (frames, count),
-                    "base_body": (frames,), "base_pos": (frames, 3), "base_quat": (frames, 4),
-                    "qpos_init": (frames, self.tree.nq)}
+        expected = {
+            "target_pos": (frames, count, 3),
+            "target_quat": (frames, count, 4),
+            "active": (frames, count),
+            "base_body": (frames,),
+            "base_pos": (frames, 3),
+            "base_quat": (frames, 4),
+            "qpos_init": (frames, self.tree.nq),
+        }
         for name, shape in expected.items():
             actual = np.shape(getattr(self, name))
             if actual != shape:
-                raise SolverInputError(name, f"shape {shape} (F = {frames} frames, E = {count} effectors)",
-                                       f"shape {actual}")
+                raise SolverInputError(
+                    name, f"shape {shape} (F = {frames} frames, E = {count} effectors)", f"shape {actual}"
+                )
 
     @property
     def num_frames(self) -> int:
@@ -76,9 +83,16 @@ class IKProblem:
 
     def frames(self, idx: np.ndarray | Sequence[int] | slice) -> IKProblem:
         """The sub-problem of the frames `idx` (indices, a bool mask or a slice), in that order."""
-        return replace(self, target_pos=self.target_pos[idx], target_quat=self.target_quat[idx],
-                       active=self.active[idx], base_body=self.base_body[idx], base_pos=self.base_pos[idx],
-                       base_quat=self.base_quat[idx], qpos_init=self.qpos_init[idx])
+        return replace(
+            self,
+            target_pos=self.target_pos[idx],
+            target_quat=self.target_quat[idx],
+            active=self.active[idx],
+            base_body=self.base_body[idx],
+            base_pos=self.base_pos[idx],
+            base_quat=self.base_quat[idx],
+            qpos_init=self.qpos_init[idx],
+        )
 
     def with_goals(self, target_pos: np.ndarray) -> IKProblem:
         """The same problem with other position goals (F, E, 3) world [m]."""
@@ -86,11 +100,29 @@ class IKProblem:
 
     def solve(self) -> IKResult:
         """`ik.solve` of this problem."""
-        return solve(self.tree, self.effectors, self.target_pos, self.target_quat, self.active, self.base_body,
-                     self.qpos_init, self.options)
+        return solve(
+            self.tree,
+            self.effectors,
+            self.target_pos,
+            self.target_quat,
+            self.active,
+            self.base_body,
+            self.qpos_init,
+            self.options,
+        )
 
     def solve_step_limited(self, solved: IKResult, allowed: np.ndarray) -> tuple[IKResult, int]:
         """`ik.solve_step_limited` of this problem: `solved` with its joint steps within `allowed`
         ((F-1, C) [rad or m] per hinge/slide column)."""
-        return solve_step_limited(self.tree, self.effectors, self.target_pos, self.target_quat, self.active,
-                                  self.base_body, self.qpos_init, solved, allowed, self.options)
+        return solve_step_limited(
+            self.tree,
+            self.effectors,
+            self.target_pos,
+            self.target_quat,
+            self.active,
+            self.base_body,
+            self.qpos_init,
+            solved,
+            allowed,
+            self.options,
+        )

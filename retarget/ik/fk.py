@@ -23,16 +23,69 @@ _FREE, _BALL, _SLIDE, _HINGE = FREE, BALL, SLIDE, HINGE
 
 
 @no_refcount
-def forward(b_parent, b_pos, b_mat, b_jntadr, b_jntnum, j_type, j_qadr, j_pos, j_axis, j_q0,
-            qpos, xpos, xmat, janchor, jaxis, jframe, scratch):
+def forward(
+    b_parent,
+    b_pos,
+    b_mat,
+    b_jntadr,
+    b_jntnum,
+    j_type,
+    j_qadr,
+    j_pos,
+    j_axis,
+    j_q0,
+    qpos,
+    xpos,
+    xmat,
+    janchor,
+    jaxis,
+    jframe,
+    scratch,
+):
     """World poses for qpos (model arrays as in `ModelArrays`). scratch: (3, 3, 3) work matrices."""
-    forward_upto(b_parent, b_pos, b_mat, b_jntadr, b_jntnum, j_type, j_qadr, j_pos, j_axis, j_q0, qpos, xpos, xmat,
-                 janchor, jaxis, jframe, scratch, b_parent.shape[0])
+    forward_upto(
+        b_parent,
+        b_pos,
+        b_mat,
+        b_jntadr,
+        b_jntnum,
+        j_type,
+        j_qadr,
+        j_pos,
+        j_axis,
+        j_q0,
+        qpos,
+        xpos,
+        xmat,
+        janchor,
+        jaxis,
+        jframe,
+        scratch,
+        b_parent.shape[0],
+    )
 
 
 @no_refcount
-def forward_upto(b_parent, b_pos, b_mat, b_jntadr, b_jntnum, j_type, j_qadr, j_pos, j_axis, j_q0,
-                 qpos, xpos, xmat, janchor, jaxis, jframe, scratch, nb):
+def forward_upto(
+    b_parent,
+    b_pos,
+    b_mat,
+    b_jntadr,
+    b_jntnum,
+    j_type,
+    j_qadr,
+    j_pos,
+    j_axis,
+    j_q0,
+    qpos,
+    xpos,
+    xmat,
+    janchor,
+    jaxis,
+    jframe,
+    scratch,
+    nb,
+):
     """`forward` for bodies 0..nb-1 only (parents precede children; the rest are left as they were)."""
     for i in range(3):
         xpos[0, i] = 0.0
@@ -49,7 +102,9 @@ def forward_upto(b_parent, b_pos, b_mat, b_jntadr, b_jntnum, j_type, j_qadr, j_p
         # Scalar indexing throughout (no row views): every view costs an atomic incref/decref pair.
         for i in range(3):
             for k in range(3):
-                mat[i, k] = xmat[p, i, 0] * b_mat[b, 0, k] + xmat[p, i, 1] * b_mat[b, 1, k] + xmat[p, i, 2] * b_mat[b, 2, k]
+                mat[i, k] = (
+                    xmat[p, i, 0] * b_mat[b, 0, k] + xmat[p, i, 1] * b_mat[b, 1, k] + xmat[p, i, 2] * b_mat[b, 2, k]
+                )
         start = b_jntadr[b]
         for j in range(start, start + b_jntnum[b]):
             t = j_type[j]
@@ -99,8 +154,25 @@ def forward_upto(b_parent, b_pos, b_mat, b_jntadr, b_jntnum, j_type, j_qadr, j_p
 
 
 @no_refcount
-def place_base(free_jnt, free_body, free_sub, b_jntadr, b_jntnum, j_type, j_qadr, base, base_pos, base_mat, qpos,
-               xpos, xmat, janchor, jaxis, jframe, scratch):
+def place_base(
+    free_jnt,
+    free_body,
+    free_sub,
+    b_jntadr,
+    b_jntnum,
+    j_type,
+    j_qadr,
+    base,
+    base_pos,
+    base_mat,
+    qpos,
+    xpos,
+    xmat,
+    janchor,
+    jaxis,
+    jframe,
+    scratch,
+):
     """Move the free-joint subtree rigidly so body `base` has world pose (base_pos, base_mat).
 
     Updates qpos's free joint accordingly. No-op for a fixed-base model (base is the world).
@@ -112,8 +184,11 @@ def place_base(free_jnt, free_body, free_sub, b_jntadr, b_jntnum, j_type, j_qadr
     rc = scratch[0]
     for i in range(3):
         for k in range(3):
-            rc[i, k] = base_mat[i, 0] * xmat[base, k, 0] + base_mat[i, 1] * xmat[base, k, 1] + \
-                base_mat[i, 2] * xmat[base, k, 2]
+            rc[i, k] = (
+                base_mat[i, 0] * xmat[base, k, 0]
+                + base_mat[i, 1] * xmat[base, k, 1]
+                + base_mat[i, 2] * xmat[base, k, 2]
+            )
     bx, by, bz = xpos[base, 0], xpos[base, 1], xpos[base, 2]
     pc0 = base_pos[0] - (rc[0, 0] * bx + rc[0, 1] * by + rc[0, 2] * bz)
     pc1 = base_pos[1] - (rc[1, 0] * bx + rc[1, 1] * by + rc[1, 2] * bz)
@@ -193,21 +268,73 @@ def refresh(m, st, base, bpos, bmat, pt, rt, act, has_quat):
         a = m.j_qadr[m.free_jnt]
         for i in range(3):
             st.q[a + i] = bpos[i]
-        matrix_to_quat(bmat, st.q[a + 3:a + 7])
-        forward(m.b_parent, m.b_pos, m.b_mat, m.b_jntadr, m.b_jntnum, m.j_type, m.j_qadr, m.j_pos, m.j_axis,
-                m.j_q0, st.q, st.xpos, st.xmat, st.janchor, st.jaxis, st.jframe, st.fk_scratch)
+        matrix_to_quat(bmat, st.q[a + 3 : a + 7])
+        forward(
+            m.b_parent,
+            m.b_pos,
+            m.b_mat,
+            m.b_jntadr,
+            m.b_jntnum,
+            m.j_type,
+            m.j_qadr,
+            m.j_pos,
+            m.j_axis,
+            m.j_q0,
+            st.q,
+            st.xpos,
+            st.xmat,
+            st.janchor,
+            st.jaxis,
+            st.jframe,
+            st.fk_scratch,
+        )
     else:
-        forward(m.b_parent, m.b_pos, m.b_mat, m.b_jntadr, m.b_jntnum, m.j_type, m.j_qadr, m.j_pos, m.j_axis,
-                m.j_q0, st.q, st.xpos, st.xmat, st.janchor, st.jaxis, st.jframe, st.fk_scratch)
-        place_base(m.free_jnt, m.free_body, m.free_sub, m.b_jntadr, m.b_jntnum, m.j_type, m.j_qadr, base, bpos, bmat,
-                   st.q, st.xpos, st.xmat, st.janchor, st.jaxis, st.jframe, st.fk_scratch)
+        forward(
+            m.b_parent,
+            m.b_pos,
+            m.b_mat,
+            m.b_jntadr,
+            m.b_jntnum,
+            m.j_type,
+            m.j_qadr,
+            m.j_pos,
+            m.j_axis,
+            m.j_q0,
+            st.q,
+            st.xpos,
+            st.xmat,
+            st.janchor,
+            st.jaxis,
+            st.jframe,
+            st.fk_scratch,
+        )
+        place_base(
+            m.free_jnt,
+            m.free_body,
+            m.free_sub,
+            m.b_jntadr,
+            m.b_jntnum,
+            m.j_type,
+            m.j_qadr,
+            base,
+            bpos,
+            bmat,
+            st.q,
+            st.xpos,
+            st.xmat,
+            st.janchor,
+            st.jaxis,
+            st.jframe,
+            st.fk_scratch,
+        )
     effector_state(m.e_body, m.e_point, st.xpos, st.xmat, st.pe, st.re)
     effector_errors(st.pe, st.re, pt, rt, act, has_quat, st.err, st.oerr, st.fk_scratch)
 
 
 @njit(cache=True)
-def body_poses(b_parent, b_pos, b_mat, b_jntadr, b_jntnum, j_type, j_qadr, j_pos, j_axis, j_q0, qpos, bodies,
-               out_pos, out_mat):
+def body_poses(
+    b_parent, b_pos, b_mat, b_jntadr, b_jntnum, j_type, j_qadr, j_pos, j_axis, j_q0, qpos, bodies, out_pos, out_mat
+):
     """World pose of body bodies[f] for each frame qpos[f]: out_pos (F, 3), out_mat (F, 3, 3)."""
     nb = b_parent.shape[0]
     nj = j_type.shape[0]
@@ -221,7 +348,25 @@ def body_poses(b_parent, b_pos, b_mat, b_jntadr, b_jntnum, j_type, j_qadr, j_pos
     for f in range(bodies.shape[0]):
         upto = max(upto, bodies[f] + 1)
     for f in range(qpos.shape[0]):
-        forward_upto(b_parent, b_pos, b_mat, b_jntadr, b_jntnum, j_type, j_qadr, j_pos, j_axis, j_q0, qpos[f], xpos,
-                     xmat, janchor, jaxis, jframe, scratch, upto)
+        forward_upto(
+            b_parent,
+            b_pos,
+            b_mat,
+            b_jntadr,
+            b_jntnum,
+            j_type,
+            j_qadr,
+            j_pos,
+            j_axis,
+            j_q0,
+            qpos[f],
+            xpos,
+            xmat,
+            janchor,
+            jaxis,
+            jframe,
+            scratch,
+            upto,
+        )
         out_pos[f] = xpos[bodies[f]]
         out_mat[f] = xmat[bodies[f]]

@@ -42,23 +42,64 @@ STEP_MARGIN = 0.98
 #: effector frames; err (E,) position errors [m]; oerr (E,) orientation errors [rad];
 #: fk_scratch (3, 3, 3) temporaries of the forward-kinematics pass; ccd_vec (12, 4) and ccd_mat
 #: (4, 3, 3) temporaries of the CCD joint updates (`ccd.run_level`, `ccd.ball_step`).
-State = namedtuple("State", [
-    "q", "xpos", "xmat", "janchor", "jaxis", "jframe", "pe", "re", "err", "oerr", "fk_scratch", "ccd_vec",
-    "ccd_mat",
-])
+State = namedtuple(
+    "State",
+    [
+        "q",
+        "xpos",
+        "xmat",
+        "janchor",
+        "jaxis",
+        "jframe",
+        "pe",
+        "re",
+        "err",
+        "oerr",
+        "fk_scratch",
+        "ccd_vec",
+        "ccd_mat",
+    ],
+)
 
-Opts = namedtuple("Opts", [
-    "max_sweeps", "orientation_tolerance_rad", "bounce", "smart_threshold_rad", "bias", "bias_feedback_m",
-    "bias_min", "bias_max", "max_step_rad", "max_step_m", "restarts", "restart_spread", "seed", "polish",
-    "polish_iterations", "polish_damping", "two_bone_init", "warm_start",
-])
+Opts = namedtuple(
+    "Opts",
+    [
+        "max_sweeps",
+        "orientation_tolerance_rad",
+        "bounce",
+        "smart_threshold_rad",
+        "bias",
+        "bias_feedback_m",
+        "bias_min",
+        "bias_max",
+        "max_step_rad",
+        "max_step_m",
+        "restarts",
+        "restart_spread",
+        "seed",
+        "polish",
+        "polish_iterations",
+        "polish_damping",
+        "two_bone_init",
+        "warm_start",
+    ],
+)
 
 
 def make_state(nq: int, nb: int, nj: int, ne: int) -> State:
     return State(
-        q=np.zeros(nq), xpos=np.zeros((nb, 3)), xmat=np.zeros((nb, 3, 3)), janchor=np.zeros((nj, 3)),
-        jaxis=np.zeros((nj, 3)), jframe=np.zeros((nj, 3, 3)), pe=np.zeros((ne, 3)), re=np.zeros((ne, 3, 3)),
-        err=np.zeros(ne), oerr=np.zeros(ne), fk_scratch=np.zeros((3, 3, 3)), ccd_vec=np.zeros((12, 4)),
+        q=np.zeros(nq),
+        xpos=np.zeros((nb, 3)),
+        xmat=np.zeros((nb, 3, 3)),
+        janchor=np.zeros((nj, 3)),
+        jaxis=np.zeros((nj, 3)),
+        jframe=np.zeros((nj, 3, 3)),
+        pe=np.zeros((ne, 3)),
+        re=np.zeros((ne, 3, 3)),
+        err=np.zeros(ne),
+        oerr=np.zeros(ne),
+        fk_scratch=np.zeros((3, 3, 3)),
+        ccd_vec=np.zeros((12, 4)),
         ccd_mat=np.zeros((4, 3, 3)),
     )
 
@@ -71,9 +112,9 @@ def clamp_into_range(m, q):
         if t == _HINGE or t == _SLIDE:
             q[a] = clamp(q[a], m.j_lo[j], m.j_hi[j])
         elif t == _BALL:
-            quat_normalize(q[a:a + 4])
+            quat_normalize(q[a : a + 4])
             if m.j_limited[j]:
-                clamp_ball(q[a:a + 4], m.j_twist_axis[j], m.j_swing_max[j], m.j_twist_max[j], m.j_total_max[j])
+                clamp_ball(q[a : a + 4], m.j_twist_axis[j], m.j_swing_max[j], m.j_twist_max[j], m.j_total_max[j])
 
 
 @njit(cache=True)
@@ -119,10 +160,14 @@ def two_bone(m, pl, slot, st, pt, act):
         c = (nh * nh + npp * npp + (ha - pa) ** 2 - d2) / (2.0 * nh * npp)
         c = clamp(c, -1.0, 1.0)
         g_des = math.atan2(math.sqrt(max(0.0, 1.0 - c * c)), c)
-        cr = hperp[1] * pperp[2] - hperp[2] * pperp[1], hperp[2] * pperp[0] - hperp[0] * pperp[2], \
-            hperp[0] * pperp[1] - hperp[1] * pperp[0]
-        g_cur = math.atan2(cr[0] * a0 + cr[1] * a1 + cr[2] * a2,
-                           hperp[0] * pperp[0] + hperp[1] * pperp[1] + hperp[2] * pperp[2])
+        cr = (
+            hperp[1] * pperp[2] - hperp[2] * pperp[1],
+            hperp[2] * pperp[0] - hperp[0] * pperp[2],
+            hperp[0] * pperp[1] - hperp[1] * pperp[0],
+        )
+        g_cur = math.atan2(
+            cr[0] * a0 + cr[1] * a1 + cr[2] * a2, hperp[0] * pperp[0] + hperp[1] * pperp[1] + hperp[2] * pperp[2]
+        )
         qa = m.j_qadr[kj]
         cur = st.q[qa]
         best = 0.0
@@ -182,7 +227,7 @@ def stuck_at_limit(m, pl, slot, st, act, has_quat, otol):
                 if st.q[a] <= m.j_lo[j] + 1e-6 or st.q[a] >= m.j_hi[j] - 1e-6:
                     return True
             elif t == _BALL and m.j_limited[j]:
-                if quat_angle(st.q[a:a + 4]) >= m.j_total_max[j] - 1e-6:
+                if quat_angle(st.q[a : a + 4]) >= m.j_total_max[j] - 1e-6:
                     return True
     return False
 
@@ -210,8 +255,8 @@ def perturb(m, pl, slot, st, act, has_quat, otol, spread):
             for i in range(3):
                 rv[i] = spread * m.j_total_max[j] * (2.0 * np.random.random() - 1.0)
             rotvec_to_quat(rv, dq)
-            quat_mul(dq, st.q[a:a + 4], qn)
-            st.q[a:a + 4] = qn
+            quat_mul(dq, st.q[a : a + 4], qn)
+            st.q[a : a + 4] = qn
     clamp_into_range(m, st.q)
 
 
@@ -234,15 +279,38 @@ def attempt(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard
 
 
 @njit(cache=True)
-def solve_loaded_frame(m, pl, opt, guard, update_axes, f, slot, bpos, bmat, pt, rt, act, has_quat, st, best_q,
-                       qout, err_out, oerr_out, iters_out, succ_out):
+def solve_loaded_frame(
+    m,
+    pl,
+    opt,
+    guard,
+    update_axes,
+    f,
+    slot,
+    bpos,
+    bmat,
+    pt,
+    rt,
+    act,
+    has_quat,
+    st,
+    best_q,
+    qout,
+    err_out,
+    oerr_out,
+    iters_out,
+    succ_out,
+):
     """Solve frame f from the pose already in st.q; write its row of the outputs."""
     otol = opt.orientation_tolerance_rad
     base = pl.base_body[slot]
     clamp_into_range(m, st.q)
     iters = attempt(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard, update_axes)
-    if opt.restarts > 0 and not all_done(m, st, act, has_quat, otol) and \
-            stuck_at_limit(m, pl, slot, st, act, has_quat, otol):
+    if (
+        opt.restarts > 0
+        and not all_done(m, st, act, has_quat, otol)
+        and stuck_at_limit(m, pl, slot, st, act, has_quat, otol)
+    ):
         np.random.seed((opt.seed * 1000003 + f) % 2147483647)
         best_cost = frame_cost(m, st, act, has_quat, otol, guard)
         best_q[:] = st.q
@@ -269,20 +337,79 @@ def solve_loaded_frame(m, pl, opt, guard, update_axes, f, slot, bpos, bmat, pt, 
 
 
 @njit(cache=True)
-def solve_frames(m, pl, opt, guard, update_axes, slots, base_pos, base_mat, targets, tmats, active, has_quat,
-                 qinit, st, qout, err_out, oerr_out, iters_out, succ_out):
+def solve_frames(
+    m,
+    pl,
+    opt,
+    guard,
+    update_axes,
+    slots,
+    base_pos,
+    base_mat,
+    targets,
+    tmats,
+    active,
+    has_quat,
+    qinit,
+    st,
+    qout,
+    err_out,
+    oerr_out,
+    iters_out,
+    succ_out,
+):
     """Solve frames in order; outputs qout (F, nq), err_out/oerr_out (F, E), iters_out, succ_out (F,)."""
     best_q = np.empty(qinit.shape[1])
     for f in range(targets.shape[0]):
         src = qout[f - 1] if (opt.warm_start and f > 0) else qinit[f]
         st.q[:] = src
-        solve_loaded_frame(m, pl, opt, guard, update_axes, f, slots[f], base_pos[f], base_mat[f], targets[f],
-                           tmats[f], active[f], has_quat, st, best_q, qout, err_out, oerr_out, iters_out, succ_out)
+        solve_loaded_frame(
+            m,
+            pl,
+            opt,
+            guard,
+            update_axes,
+            f,
+            slots[f],
+            base_pos[f],
+            base_mat[f],
+            targets[f],
+            tmats[f],
+            active[f],
+            has_quat,
+            st,
+            best_q,
+            qout,
+            err_out,
+            oerr_out,
+            iters_out,
+            succ_out,
+        )
 
 
 @njit(cache=True)
-def limit_steps(m, pl, opt, guard, update_axes, slots, base_pos, base_mat, targets, tmats, active, has_quat,
-                joints, allowed, st, qout, err_out, oerr_out, iters_out, succ_out):
+def limit_steps(
+    m,
+    pl,
+    opt,
+    guard,
+    update_axes,
+    slots,
+    base_pos,
+    base_mat,
+    targets,
+    tmats,
+    active,
+    has_quat,
+    joints,
+    allowed,
+    st,
+    qout,
+    err_out,
+    oerr_out,
+    iters_out,
+    succ_out,
+):
     """Re-solve, in order, the frames of the solved clip (qout...) whose hinge/slide `joints` step
     from the previous frame by more than `allowed` (F-1, C): from that frame's own pose moved
     within the allowance, every such joint bounded to the previous frame's value +- its
@@ -313,8 +440,28 @@ def limit_steps(m, pl, opt, guard, update_axes, slots, base_pos, base_mat, targe
             m.j_lo[j] = lo
             m.j_hi[j] = hi
             st.q[a] = clamp(st.q[a], lo, hi)
-        solve_loaded_frame(m, pl, opt, guard, update_axes, f, slots[f], base_pos[f], base_mat[f], targets[f],
-                           tmats[f], active[f], has_quat, st, best_q, qout, err_out, oerr_out, iters_out, succ_out)
+        solve_loaded_frame(
+            m,
+            pl,
+            opt,
+            guard,
+            update_axes,
+            f,
+            slots[f],
+            base_pos[f],
+            base_mat[f],
+            targets[f],
+            tmats[f],
+            active[f],
+            has_quat,
+            st,
+            best_q,
+            qout,
+            err_out,
+            oerr_out,
+            iters_out,
+            succ_out,
+        )
         m.j_lo[:] = lo0
         m.j_hi[:] = hi0
         count += 1

@@ -108,15 +108,21 @@ def cap_angle(q: np.ndarray, max_angle: float) -> None:
 
 
 @njit(cache=True)
-def clamp_ball(q: np.ndarray, twist_axis: np.ndarray, swing_max: float, twist_max: float,
-               total_max: float) -> None:
+def clamp_ball(q: np.ndarray, twist_axis: np.ndarray, swing_max: float, twist_max: float, total_max: float) -> None:
     """Clamp unit quaternion q in place: swing cone, twist range, then total angle (MuJoCo)."""
     clamp_ball_into(q, twist_axis, swing_max, twist_max, total_max, np.empty(4), np.empty(4))
 
 
 @no_refcount
-def clamp_ball_into(q: np.ndarray, twist_axis: np.ndarray, swing_max: float, twist_max: float,
-                    total_max: float, swing: np.ndarray, twist: np.ndarray) -> None:
+def clamp_ball_into(
+    q: np.ndarray,
+    twist_axis: np.ndarray,
+    swing_max: float,
+    twist_max: float,
+    total_max: float,
+    swing: np.ndarray,
+    twist: np.ndarray,
+) -> None:
     """`clamp_ball` with its scratch (swing, twist (4,)) from the caller."""
     swing_twist(q, twist_axis, swing, twist)
     cap_angle(swing, swing_max)

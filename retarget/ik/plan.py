@@ -45,13 +45,42 @@ UNLIMITED = 1e9
 #:   relative weight; e_level (E,) int priority level, 0 first (all 0 for equal priorities);
 #:   e_ow (E,) orientation weight (0: position only); e_tol (E,) position tolerance [m].
 #: nlevels: int number of priority levels (>= 1).
-ModelArrays = namedtuple("ModelArrays", [
-    "b_parent", "b_pos", "b_mat", "b_jntadr", "b_jntnum",
-    "free_jnt", "free_body", "free_sub",
-    "j_type", "j_body", "j_qadr", "j_axis", "j_pos", "j_q0", "j_lo", "j_hi", "j_mlo", "j_mhi",
-    "j_limited", "j_twist_axis", "j_swing_max", "j_twist_max", "j_total_max", "j_comfort",
-    "e_body", "e_point", "e_weight", "e_level", "e_ow", "e_tol", "nlevels",
-])
+ModelArrays = namedtuple(
+    "ModelArrays",
+    [
+        "b_parent",
+        "b_pos",
+        "b_mat",
+        "b_jntadr",
+        "b_jntnum",
+        "free_jnt",
+        "free_body",
+        "free_sub",
+        "j_type",
+        "j_body",
+        "j_qadr",
+        "j_axis",
+        "j_pos",
+        "j_q0",
+        "j_lo",
+        "j_hi",
+        "j_mlo",
+        "j_mhi",
+        "j_limited",
+        "j_twist_axis",
+        "j_swing_max",
+        "j_twist_max",
+        "j_total_max",
+        "j_comfort",
+        "e_body",
+        "e_point",
+        "e_weight",
+        "e_level",
+        "e_ow",
+        "e_tol",
+        "nlevels",
+    ],
+)
 
 #: Re-rooting tables for the S distinct base bodies of a clip (slot s solves with bases[s] fixed;
 #: see `reroot.base_tables`; J joints, E effectors, L priority levels).
@@ -65,9 +94,21 @@ ModelArrays = namedtuple("ModelArrays", [
 #:   entries valid); mdof_len (S, J) int.
 #: knee, hip (E,) int the knee-like hinge and the joint before it of each effector's chain for the
 #:   two-bone initialisation, -1 when none (or two_bone_init is off).
-Plan = namedtuple("Plan", [
-    "base_body", "side", "moves", "infl", "lev_order", "lev_len", "mdof", "mdof_len", "knee", "hip",
-])
+Plan = namedtuple(
+    "Plan",
+    [
+        "base_body",
+        "side",
+        "moves",
+        "infl",
+        "lev_order",
+        "lev_len",
+        "mdof",
+        "mdof_len",
+        "knee",
+        "hip",
+    ],
+)
 
 
 def _bone_axis(tree: KinematicTree, joint: int) -> np.ndarray:
@@ -122,8 +163,9 @@ def model_arrays(tree: KinematicTree, effectors: Sequence[Effector], options: So
         lo[j] = max(lo[j], wlo)
         hi[j] = min(hi[j], whi)
         if lo[j] > hi[j]:
-            raise ValidationError(f"reach_windows[{name!r}]", f"overlapping the joint range {tree.jnt_range[j]}",
-                                  repr((wlo, whi)))
+            raise ValidationError(
+                f"reach_windows[{name!r}]", f"overlapping the joint range {tree.jnt_range[j]}", repr((wlo, whi))
+            )
     comfort = np.zeros(nj)
     for name, dist in cast(tuple[tuple[str, float], ...], options.comfort_regions):
         comfort[joint_index(name, (HINGE, SLIDE, BALL), "comfort-region")] = dist
@@ -150,10 +192,17 @@ def model_arrays(tree: KinematicTree, effectors: Sequence[Effector], options: So
         j_qadr=np.ascontiguousarray(tree.jnt_qposadr, dtype=np.int64),
         j_axis=np.ascontiguousarray(tree.jnt_axis, dtype=float),
         j_pos=np.ascontiguousarray(tree.jnt_pos, dtype=float),
-        j_q0=j_q0, j_lo=lo, j_hi=hi, j_mlo=mlo, j_mhi=mhi,
+        j_q0=j_q0,
+        j_lo=lo,
+        j_hi=hi,
+        j_mlo=mlo,
+        j_mhi=mhi,
         j_limited=np.ascontiguousarray(tree.jnt_limited, dtype=np.bool_),
-        j_twist_axis=np.ascontiguousarray(twist_axis), j_swing_max=swing_max, j_twist_max=twist_max,
-        j_total_max=total_max, j_comfort=comfort,
+        j_twist_axis=np.ascontiguousarray(twist_axis),
+        j_swing_max=swing_max,
+        j_twist_max=twist_max,
+        j_total_max=total_max,
+        j_comfort=comfort,
         e_body=np.array([tree.body(e.body) for e in effectors], dtype=np.int64),
         e_point=np.array([e.point for e in effectors], dtype=float).reshape(len(effectors), 3),
         e_weight=np.array([e.weight for e in effectors], dtype=float),
@@ -176,9 +225,25 @@ def _two_bone_pairs(tree: KinematicTree, m: ModelArrays, root: int) -> tuple[np.
     hip = np.full(ne, -1, dtype=np.int64)
     nb, nj = tree.num_bodies, len(m.j_type)
     xpos, xmat = np.zeros((nb, 3)), np.zeros((nb, 3, 3))
-    forward(m.b_parent, m.b_pos, m.b_mat, m.b_jntadr, m.b_jntnum, m.j_type, m.j_qadr, m.j_pos, m.j_axis, m.j_q0,
-            np.ascontiguousarray(tree.qpos0, dtype=float), xpos, xmat, np.zeros((nj, 3)), np.zeros((nj, 3)),
-            np.zeros((nj, 3, 3)), np.zeros((3, 3, 3)))
+    forward(
+        m.b_parent,
+        m.b_pos,
+        m.b_mat,
+        m.b_jntadr,
+        m.b_jntnum,
+        m.j_type,
+        m.j_qadr,
+        m.j_pos,
+        m.j_axis,
+        m.j_q0,
+        np.ascontiguousarray(tree.qpos0, dtype=float),
+        xpos,
+        xmat,
+        np.zeros((nj, 3)),
+        np.zeros((nj, 3)),
+        np.zeros((nj, 3, 3)),
+        np.zeros((3, 3, 3)),
+    )
     for e in range(ne):
         chain = [j for j, s in dof_path(tree, root, int(m.e_body[e])) if s > 0]
         p_eff = xpos[m.e_body[e]] + xmat[m.e_body[e]] @ m.e_point[e]
@@ -208,8 +273,9 @@ def _two_bone_pairs(tree: KinematicTree, m: ModelArrays, root: int) -> tuple[np.
     return knee, hip
 
 
-def build_plan(tree: KinematicTree, m: ModelArrays, effectors: Sequence[Effector], options: SolverOptions,
-               bases: Sequence[int]) -> Plan:
+def build_plan(
+    tree: KinematicTree, m: ModelArrays, effectors: Sequence[Effector], options: SolverOptions, bases: Sequence[int]
+) -> Plan:
     """Per-base tables for the distinct base bodies `bases` (slot s <-> bases[s])."""
     nj = len(m.j_type)
     ne = len(m.e_body)
@@ -232,14 +298,14 @@ def build_plan(tree: KinematicTree, m: ModelArrays, effectors: Sequence[Effector
         side[s], moves[s], infl[s] = t["side"], t["moves"], t["influence"]
         for j in range(nj):
             ks = np.flatnonzero(t["moved_joints"][j])
-            mdof[s, j, :len(ks)] = ks
+            mdof[s, j, : len(ks)] = ks
             mdof_len[s, j] = len(ks)
         for lvl in range(nl):
             effs = m.e_level == lvl
             joints = [j for j in range(nj) if m.j_type[j] != FREE and infl[s, j, effs].any()]
             # Backward: far from the base first (leaf to base); ties by joint index, distal first.
             joints.sort(key=lambda j: (t["depth"][j], j), reverse=options.order is Order.BACKWARD)
-            lev_order[s, lvl, :len(joints)] = joints
+            lev_order[s, lvl, : len(joints)] = joints
             lev_len[s, lvl] = len(joints)
     root = m.free_body if m.free_jnt >= 0 else 0
     if options.two_bone_init and ne:
@@ -247,8 +313,18 @@ def build_plan(tree: KinematicTree, m: ModelArrays, effectors: Sequence[Effector
     else:
         knee = np.full(ne, -1, dtype=np.int64)
         hip = np.full(ne, -1, dtype=np.int64)
-    return Plan(base_body=np.asarray(bases, dtype=np.int64), side=side, moves=moves, infl=infl,
-                lev_order=lev_order, lev_len=lev_len, mdof=mdof, mdof_len=mdof_len, knee=knee, hip=hip)
+    return Plan(
+        base_body=np.asarray(bases, dtype=np.int64),
+        side=side,
+        moves=moves,
+        infl=infl,
+        lev_order=lev_order,
+        lev_len=lev_len,
+        mdof=mdof,
+        mdof_len=mdof_len,
+        knee=knee,
+        hip=hip,
+    )
 
 
 def free_subtree_bodies(tree: KinematicTree) -> set[int]:

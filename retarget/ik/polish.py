@@ -134,8 +134,28 @@ def _residual(m, st, pt, rt, act, has_quat, guard, rows_e, rows_kind, r, focus, 
 
 
 @no_refcount
-def fill_jacobian(j_type, side, moves, e_level, e_weight, e_ow, jaxis, jframe, janchor, pe,
-                  col_j, col_c, nc, rows_e, rows_kind, nr, focus, guard, lower, jac):
+def fill_jacobian(
+    j_type,
+    side,
+    moves,
+    e_level,
+    e_weight,
+    e_ow,
+    jaxis,
+    jframe,
+    janchor,
+    pe,
+    col_j,
+    col_c,
+    nc,
+    rows_e,
+    rows_kind,
+    nr,
+    focus,
+    guard,
+    lower,
+    jac,
+):
     """jac (nr, nc): the weighted effector motion per unit joint coordinate, d(row) / d(col).
 
     Column col is joint col_j[col] (for a ball joint, its col_c[col]-th pre-joint frame axis);
@@ -185,8 +205,7 @@ def fill_jacobian(j_type, side, moves, e_level, e_weight, e_ow, jaxis, jframe, j
 
 
 @no_refcount
-def level_costs(e_level, e_weight, e_ow, e_tol, err, oerr, act, has_quat, otol, cost, satisfied,
-                slack=SATISFIED_SLACK):
+def level_costs(e_level, e_weight, e_ow, e_tol, err, oerr, act, has_quat, otol, cost, satisfied, slack=SATISFIED_SLACK):
     """Per priority level: weighted squared error of its active effectors, and whether all of
     them are within `slack` times their tolerance."""
     for level in range(cost.shape[0]):
@@ -228,7 +247,10 @@ def lexicographic_better(old, new, satisfied_old, satisfied_new, focus, fallback
     for level in range(old.shape[0]):
         eps = 1e-9 * max(old[level], 1e-12)
         if level < focus:
-            if not (satisfied_old[level] and satisfied_new[level]) and new[level] > old[level] * (1.0 + HELD_SLACK) + HELD_SLACK_M2:
+            if (
+                not (satisfied_old[level] and satisfied_new[level])
+                and new[level] > old[level] * (1.0 + HELD_SLACK) + HELD_SLACK_M2
+            ):
                 return False
             continue
         if level > focus and satisfied_old[level] and satisfied_new[level]:
@@ -264,8 +286,11 @@ def polish(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard)
             continue
         serve = False
         for e in range(ne):
-            if act[e] and infl_s[j, e] and (guard or err[e] > e_tol[e] or (
-                    has_quat and e_ow[e] > 0.0 and oerr[e] > otol)):
+            if (
+                act[e]
+                and infl_s[j, e]
+                and (guard or err[e] > e_tol[e] or (has_quat and e_ow[e] > 0.0 and oerr[e] > otol))
+            ):
                 serve = True
         if not serve:
             continue
@@ -287,11 +312,11 @@ def polish(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard)
     k = 0
     for e in range(ne):
         if row_on[e]:
-            for i in range(3):
+            for _ in range(3):
                 rows_e[k], rows_kind[k] = e, 0
                 k += 1
             if has_quat and e_ow[e] > 0.0:
-                for i in range(3):
+                for _ in range(3):
                     rows_e[k], rows_kind[k] = e, 1
                     k += 1
     # Row blocks (an effector's 3 position or 3 orientation rows) and, per block, the columns
@@ -352,8 +377,28 @@ def polish(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard)
 
         build = need_jac or guard
         if build:
-            fill_jacobian(j_type, side_s, moves_s, e_level, e_weight, e_ow, jaxis, jframe, st.janchor, pe,
-                          col_j, col_c, nc, rows_e, rows_kind, nr, focus, guard, lower, jac)
+            fill_jacobian(
+                j_type,
+                side_s,
+                moves_s,
+                e_level,
+                e_weight,
+                e_ow,
+                jaxis,
+                jframe,
+                st.janchor,
+                pe,
+                col_j,
+                col_c,
+                nc,
+                rows_e,
+                rows_kind,
+                nr,
+                focus,
+                guard,
+                lower,
+                jac,
+            )
         if dual and build:
             for i in range(nr):
                 for i2 in range(i, nr):
@@ -490,8 +535,9 @@ def polish(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard)
             if guard:
                 lc_old[:] = lc_new
                 lsat_old[:] = lsat_new
-                level_costs(e_level, e_weight, e_ow, e_tol, err, oerr, act, has_quat, otol, lc_new, settled,
-                            SETTLED_FRACTION)
+                level_costs(
+                    e_level, e_weight, e_ow, e_tol, err, oerr, act, has_quat, otol, lc_new, settled, SETTLED_FRACTION
+                )
                 next_focus = first_unsatisfied(settled)
                 if next_focus != focus:
                     focus = next_focus

@@ -70,19 +70,38 @@ class Effector:
 
     def __post_init__(self) -> None:
         point = np.asarray(self.point, dtype=float)
-        _check(f"effector {self.name!r} point", point.shape == (3,) and bool(np.all(np.isfinite(point))),
-               "3 finite numbers [m]", self.point)
+        _check(
+            f"effector {self.name!r} point",
+            point.shape == (3,) and bool(np.all(np.isfinite(point))),
+            "3 finite numbers [m]",
+            self.point,
+        )
         object.__setattr__(self, "point", tuple(float(x) for x in point))
         _check(f"effector {self.name!r} weight", math.isfinite(self.weight) and self.weight > 0, "> 0", self.weight)
-        _check(f"effector {self.name!r} priority", int(self.priority) == self.priority and self.priority >= 0,
-               "integer >= 0", self.priority)
-        _check(f"effector {self.name!r} orientation_weight",
-               math.isfinite(self.orientation_weight) and self.orientation_weight >= 0, ">= 0",
-               self.orientation_weight)
-        _check(f"effector {self.name!r} tolerance_m", math.isfinite(self.tolerance_m) and self.tolerance_m > 0,
-               "> 0 [m]", self.tolerance_m)
-        _check(f"effector {self.name!r} link_limit", self.link_limit is None or int(self.link_limit) >= 1,
-               "None or an integer >= 1", self.link_limit)
+        _check(
+            f"effector {self.name!r} priority",
+            int(self.priority) == self.priority and self.priority >= 0,
+            "integer >= 0",
+            self.priority,
+        )
+        _check(
+            f"effector {self.name!r} orientation_weight",
+            math.isfinite(self.orientation_weight) and self.orientation_weight >= 0,
+            ">= 0",
+            self.orientation_weight,
+        )
+        _check(
+            f"effector {self.name!r} tolerance_m",
+            math.isfinite(self.tolerance_m) and self.tolerance_m > 0,
+            "> 0 [m]",
+            self.tolerance_m,
+        )
+        _check(
+            f"effector {self.name!r} link_limit",
+            self.link_limit is None or int(self.link_limit) >= 1,
+            "None or an integer >= 1",
+            self.link_limit,
+        )
 
 
 def _frozen_mapping(value: Mapping | tuple | None, what: str, pair: bool) -> tuple:
@@ -92,8 +111,12 @@ def _frozen_mapping(value: Mapping | tuple | None, what: str, pair: bool) -> tup
     for name, v in dict(value).items():
         if pair:
             lo, hi = (float(x) for x in v)
-            _check(f"{what}[{name!r}]", math.isfinite(lo) and math.isfinite(hi) and lo <= hi,
-                   "(lo, hi) finite with lo <= hi", v)
+            _check(
+                f"{what}[{name!r}]",
+                math.isfinite(lo) and math.isfinite(hi) and lo <= hi,
+                "(lo, hi) finite with lo <= hi",
+                v,
+            )
             items.append((str(name), (lo, hi)))
         else:
             r = float(v)
@@ -172,24 +195,47 @@ class SolverOptions:
                     object.__setattr__(self, name, enum_type(value))
                 except ValueError:
                     raise ValidationError(name, f"one of {[m.value for m in enum_type]}", repr(value)) from None
-        _check("max_sweeps", int(self.max_sweeps) == self.max_sweeps and self.max_sweeps >= 0, "integer >= 0",
-               self.max_sweeps)
-        _check("tolerance", self.tolerance is None or (math.isfinite(self.tolerance) and self.tolerance > 0),
-               "None or > 0 [m]", self.tolerance)
-        for name in ("orientation_tolerance_rad", "smart_threshold_rad", "bias", "bias_feedback_m", "bias_min",
-                     "bias_max", "max_step_rad", "max_step_m", "polish_damping"):
+        _check(
+            "max_sweeps",
+            int(self.max_sweeps) == self.max_sweeps and self.max_sweeps >= 0,
+            "integer >= 0",
+            self.max_sweeps,
+        )
+        _check(
+            "tolerance",
+            self.tolerance is None or (math.isfinite(self.tolerance) and self.tolerance > 0),
+            "None or > 0 [m]",
+            self.tolerance,
+        )
+        for name in (
+            "orientation_tolerance_rad",
+            "smart_threshold_rad",
+            "bias",
+            "bias_feedback_m",
+            "bias_min",
+            "bias_max",
+            "max_step_rad",
+            "max_step_m",
+            "polish_damping",
+        ):
             value = getattr(self, name)
             _check(name, isinstance(value, (int, float)) and math.isfinite(value) and value > 0, "> 0", value)
-        _check("bias_min/bias_max", self.bias_min <= self.bias_max, "bias_min <= bias_max",
-               (self.bias_min, self.bias_max))
+        _check(
+            "bias_min/bias_max", self.bias_min <= self.bias_max, "bias_min <= bias_max", (self.bias_min, self.bias_max)
+        )
         _check("restarts", int(self.restarts) == self.restarts and self.restarts >= 0, "integer >= 0", self.restarts)
         _check("restart_spread", 0 <= self.restart_spread <= 1, "in [0, 1]", self.restart_spread)
-        _check("polish_iterations", int(self.polish_iterations) == self.polish_iterations
-               and self.polish_iterations >= 0, "integer >= 0", self.polish_iterations)
+        _check(
+            "polish_iterations",
+            int(self.polish_iterations) == self.polish_iterations and self.polish_iterations >= 0,
+            "integer >= 0",
+            self.polish_iterations,
+        )
         object.__setattr__(self, "reach_windows", _frozen_mapping(self.reach_windows, "reach_windows", True))
         object.__setattr__(self, "comfort_regions", _frozen_mapping(self.comfort_regions, "comfort_regions", False))
-        object.__setattr__(self, "ball_twist_limits",
-                           _frozen_mapping(self.ball_twist_limits, "ball_twist_limits", False))
+        object.__setattr__(
+            self, "ball_twist_limits", _frozen_mapping(self.ball_twist_limits, "ball_twist_limits", False)
+        )
 
 
 class IKResult(NamedTuple):

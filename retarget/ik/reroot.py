@@ -21,8 +21,9 @@ from ..mjcf import FREE, KinematicTree
 
 def body_joints(tree: KinematicTree, body: int) -> list[int]:
     start = int(tree.body_jntadr[body])
-    return [j for j in range(start, start + int(tree.body_jntnum[body])) if tree.jnt_type[j] != FREE] \
-        if start >= 0 else []
+    return (
+        [j for j in range(start, start + int(tree.body_jntnum[body])) if tree.jnt_type[j] != FREE] if start >= 0 else []
+    )
 
 
 def dof_path(tree: KinematicTree, base: int, body: int) -> list[tuple[int, int]]:
@@ -37,15 +38,16 @@ def dof_path(tree: KinematicTree, base: int, body: int) -> list[tuple[int, int]]
     down_set = set(down)
     lca = next(b for b in up if b in down_set)
     path: list[tuple[int, int]] = []
-    for b in up[:up.index(lca)]:
+    for b in up[: up.index(lca)]:
         path.extend((j, -1) for j in reversed(body_joints(tree, b)))
-    for b in reversed(down[:down.index(lca)]):
+    for b in reversed(down[: down.index(lca)]):
         path.extend((j, +1) for j in body_joints(tree, b))
     return path
 
 
-def base_tables(tree: KinematicTree, base: int, eff_bodies: np.ndarray, link_limits: np.ndarray,
-                free_subtree: np.ndarray) -> dict[str, np.ndarray]:
+def base_tables(
+    tree: KinematicTree, base: int, eff_bodies: np.ndarray, link_limits: np.ndarray, free_subtree: np.ndarray
+) -> dict[str, np.ndarray]:
     """Tables for one base body.
 
     eff_bodies: (E,) body of each effector; link_limits: (E,) max joints per effector (0 = all).

@@ -160,8 +160,17 @@ def _shepperd(m00, m01, m02, m10, m11, m12, m20, m21, m22):
 @no_refcount
 def matrix_to_quat_at(mats: np.ndarray, b: int, out: np.ndarray, o: int) -> None:
     """`matrix_to_quat` of mats[b] (3, 3) into out[o:o + 4] (no views)."""
-    w, x, y, z = _shepperd(mats[b, 0, 0], mats[b, 0, 1], mats[b, 0, 2], mats[b, 1, 0], mats[b, 1, 1],
-                           mats[b, 1, 2], mats[b, 2, 0], mats[b, 2, 1], mats[b, 2, 2])
+    w, x, y, z = _shepperd(
+        mats[b, 0, 0],
+        mats[b, 0, 1],
+        mats[b, 0, 2],
+        mats[b, 1, 0],
+        mats[b, 1, 1],
+        mats[b, 1, 2],
+        mats[b, 2, 0],
+        mats[b, 2, 1],
+        mats[b, 2, 2],
+    )
     n = math.sqrt(w * w + x * x + y * y + z * z)
     sign = 1.0 if w >= 0.0 else -1.0
     out[o] = sign * w / n

@@ -37,19 +37,37 @@ def _array(name: str, value, shape: tuple[int, ...], shape_text: str) -> np.ndar
 
 def _opts(options: SolverOptions) -> Opts:
     return Opts(
-        max_sweeps=int(options.max_sweeps), orientation_tolerance_rad=float(options.orientation_tolerance_rad),
-        bounce=_BOUNCE_CODE[options.bounce], smart_threshold_rad=float(options.smart_threshold_rad),
-        bias=float(options.bias), bias_feedback_m=float(options.bias_feedback_m), bias_min=float(options.bias_min),
-        bias_max=float(options.bias_max), max_step_rad=float(options.max_step_rad),
-        max_step_m=float(options.max_step_m), restarts=int(options.restarts),
-        restart_spread=float(options.restart_spread), seed=int(options.seed), polish=bool(options.polish),
-        polish_iterations=int(options.polish_iterations), polish_damping=float(options.polish_damping),
-        two_bone_init=bool(options.two_bone_init), warm_start=bool(options.warm_start),
+        max_sweeps=int(options.max_sweeps),
+        orientation_tolerance_rad=float(options.orientation_tolerance_rad),
+        bounce=_BOUNCE_CODE[options.bounce],
+        smart_threshold_rad=float(options.smart_threshold_rad),
+        bias=float(options.bias),
+        bias_feedback_m=float(options.bias_feedback_m),
+        bias_min=float(options.bias_min),
+        bias_max=float(options.bias_max),
+        max_step_rad=float(options.max_step_rad),
+        max_step_m=float(options.max_step_m),
+        restarts=int(options.restarts),
+        restart_spread=float(options.restart_spread),
+        seed=int(options.seed),
+        polish=bool(options.polish),
+        polish_iterations=int(options.polish_iterations),
+        polish_damping=float(options.polish_damping),
+        two_bone_init=bool(options.two_bone_init),
+        warm_start=bool(options.warm_start),
     )
 
 
-def solve(tree: KinematicTree, effectors: Sequence[Effector], target_pos, target_quat=None, active=None,
-          base_body=None, qpos_init=None, options: SolverOptions = SolverOptions()) -> IKResult:
+def solve(
+    tree: KinematicTree,
+    effectors: Sequence[Effector],
+    target_pos,
+    target_quat=None,
+    active=None,
+    base_body=None,
+    qpos_init=None,
+    options: SolverOptions = SolverOptions(),
+) -> IKResult:
     """Solve a clip's IK with CCD, frames in order.
 
     tree: the target model. effectors: E effectors (names unique).
@@ -78,16 +96,35 @@ def solve(tree: KinematicTree, effectors: Sequence[Effector], target_pos, target
             if options.warm_start and a > 0:  # the chunk's first frame starts where the last ended
                 qinit = qinit.copy()
                 qinit[0] = qout[a - 1]
-            solve_frames(*head, *(x[a:b] for x in per_frame), *tail, qinit, p.state, qout[a:b], err[a:b],
-                         oerr[a:b], iters[a:b], succ[a:b])  # type: ignore[call-arg]  # numba Dispatcher stub
+            solve_frames(
+                *head,
+                *(x[a:b] for x in per_frame),
+                *tail,
+                qinit,
+                p.state,
+                qout[a:b],
+                err[a:b],
+                oerr[a:b],
+                iters[a:b],
+                succ[a:b],
+            )  # type: ignore[call-arg]  # numba Dispatcher stub
     else:
         solve_frames(*p.kernel_args, p.qinit, p.state, qout, err, oerr, iters, succ)
     return _checked(qout, err, oerr, iters, succ)
 
 
-def solve_step_limited(tree: KinematicTree, effectors: Sequence[Effector], target_pos, target_quat, active,
-                       base_body, qpos_init, solved: IKResult, allowed, options: SolverOptions = SolverOptions()
-                       ) -> tuple[IKResult, int]:
+def solve_step_limited(
+    tree: KinematicTree,
+    effectors: Sequence[Effector],
+    target_pos,
+    target_quat,
+    active,
+    base_body,
+    qpos_init,
+    solved: IKResult,
+    allowed,
+    options: SolverOptions = SolverOptions(),
+) -> tuple[IKResult, int]:
     """`solved` (a `solve` of the same problem) with its joint jumps spread over frames.
 
     allowed: (F-1, C) [rad or m] the largest step of each hinge/slide joint, in joint order,
@@ -152,8 +189,9 @@ class _Problem:
         else:
             act = np.asarray(active)
             if act.shape != (nf, ne) or act.dtype != np.bool_:
-                raise SolverInputError("active", f"bool array of shape (F, E) = {(nf, ne)}",
-                                       f"{act.dtype} array of shape {act.shape}")
+                raise SolverInputError(
+                    "active", f"bool array of shape (F, E) = {(nf, ne)}", f"{act.dtype} array of shape {act.shape}"
+                )
             act = np.ascontiguousarray(act)
         nq = tree.nq
         if qpos_init is None:
@@ -167,14 +205,18 @@ class _Problem:
         else:
             bases = np.asarray(base_body)
             if bases.shape != (nf,) or not np.issubdtype(bases.dtype, np.integer):
-                raise SolverInputError("base_body", f"integer array of shape (F,) = ({nf},)",
-                                       f"{bases.dtype} array of shape {bases.shape}")
+                raise SolverInputError(
+                    "base_body", f"integer array of shape (F,) = ({nf},)", f"{bases.dtype} array of shape {bases.shape}"
+                )
             movable = free_subtree_bodies(tree) if free is not None else {0}
             for b in np.unique(bases):
                 if int(b) not in movable:
                     valid = [tree.body_names[i] for i in sorted(movable)]
-                    raise UnknownNameError("base body (index %d)" % int(b), tree.body_names[int(b)]
-                                           if 0 <= b < tree.num_bodies else str(int(b)), valid)
+                    raise UnknownNameError(
+                        f"base body (index {int(b)})",
+                        tree.body_names[int(b)] if 0 <= b < tree.num_bodies else str(int(b)),
+                        valid,
+                    )
         uniq = [int(b) for b in np.unique(bases)]
         slots = np.ascontiguousarray(np.searchsorted(uniq, bases), dtype=np.int64)
 
@@ -182,12 +224,38 @@ class _Problem:
         pl = build_plan(tree, m, effectors, options, uniq)
         base_pos = np.zeros((nf, 3))
         base_mat = np.zeros((nf, 3, 3))
-        body_poses(m.b_parent, m.b_pos, m.b_mat, m.b_jntadr, m.b_jntnum, m.j_type, m.j_qadr, m.j_pos, m.j_axis,
-                   m.j_q0, qinit, bases, base_pos, base_mat)
+        body_poses(
+            m.b_parent,
+            m.b_pos,
+            m.b_mat,
+            m.b_jntadr,
+            m.b_jntnum,
+            m.j_type,
+            m.j_qadr,
+            m.j_pos,
+            m.j_axis,
+            m.j_q0,
+            qinit,
+            bases,
+            base_pos,
+            base_mat,
+        )
 
         guard = options.priority_mode is PriorityMode.ORDERED and m.nlevels > 1
         update_axes = options.order is Order.FORWARD or options.bounce is not Bounce.NONE or m.nlevels > 1
         self.targets, self.qinit = tp, qinit
         self.state = make_state(nq, tree.num_bodies, len(tree.jnt_type), ne)
-        self.kernel_args = (m, pl, _opts(options), guard, update_axes, slots, base_pos, base_mat, tp, tmats, act,
-                            has_quat)
+        self.kernel_args = (
+            m,
+            pl,
+            _opts(options),
+            guard,
+            update_axes,
+            slots,
+            base_pos,
+            base_mat,
+            tp,
+            tmats,
+            act,
+            has_quat,
+        )

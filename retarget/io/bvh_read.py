@@ -235,7 +235,7 @@ def _is_number(token: str) -> bool:
 
 def _decode(path: str, data: bytes) -> str:
     if data.startswith(_UTF8_BOM):
-        data = data[len(_UTF8_BOM):]  # Windows editors write it; it is not part of the text
+        data = data[len(_UTF8_BOM) :]  # Windows editors write it; it is not part of the text
     if not data.strip():
         raise BvhParseError(path, "empty file (expected a BVH HIERARCHY)", 1)
     head = data[:4096]
@@ -317,8 +317,12 @@ def _raise_bad_value(path: str, rows: list[tuple[int, str]]) -> NoReturn:
             if not ok:
                 raise BvhParseError(path, f"motion value {tok!r} is not finite (NaN or infinite)", number)
             if abs(float(tok)) > MAX_ABS_VALUE:
-                raise BvhParseError(path, f"motion value {tok} is beyond +-{MAX_ABS_VALUE:g} "
-                                          "(no capture's length or angle in degrees comes near it)", number)
+                raise BvhParseError(
+                    path,
+                    f"motion value {tok} is beyond +-{MAX_ABS_VALUE:g} "
+                    "(no capture's length or angle in degrees comes near it)",
+                    number,
+                )
     raise AssertionError("unreachable: a bad value was detected but not located")
 
 

@@ -145,18 +145,24 @@ def save_bvh(
     frame_time: seconds per frame written; None uses 1 / motion.fps.
     """
     if motion.skeleton.num_joints != skeleton.num_joints:
-        raise InvariantError("motion", f"{skeleton.num_joints} joints like the skeleton", str(motion.skeleton.num_joints))
+        raise InvariantError(
+            "motion", f"{skeleton.num_joints} joints like the skeleton", str(motion.skeleton.num_joints)
+        )
     if not (math.isfinite(scale_m) and scale_m > 0):
         raise InvariantError("scale_m", "a positive number of metres per file unit", repr(scale_m))
     frame_time = 1.0 / motion.fps if frame_time is None else float(frame_time)
     if not (math.isfinite(frame_time) and frame_time > 0):
         raise InvariantError("frame_time", "a positive number of seconds", repr(frame_time))
     basis = basis_to_zup(up.upper())
-    layout = default_channels(skeleton, motion, rotation_order) if channels is None else _check_layout(skeleton, channels)
+    layout = (
+        default_channels(skeleton, motion, rotation_order) if channels is None else _check_layout(skeleton, channels)
+    )
     digits = max(0, math.ceil(-math.log10(POSITION_RESOLUTION_M / scale_m)))
     offsets_file = skeleton.offsets @ basis / scale_m
     lines, order = _hierarchy(skeleton, layout, offsets_file, digits)
-    values = np.concatenate(_columns(motion, layout, order, basis, scale_m) + [np.empty((motion.num_frames, 0))], axis=1)
+    values = np.concatenate(
+        _columns(motion, layout, order, basis, scale_m) + [np.empty((motion.num_frames, 0))], axis=1
+    )
     if values.shape[1] == 0:
         raise InvariantError("channels", "at least one channel in the clip", "none")
     formats = [f"%.{ANGLE_DECIMALS if c.endswith('rotation') else digits}f" for j in order for c in layout[j]]

@@ -39,8 +39,10 @@ def frame_time_problem(frame_time_s: float, text: str | None = None) -> str | No
     if not np.isfinite(frame_time_s) or frame_time_s <= 0:
         return f"must be a positive number of seconds, got {shown}"
     if not MIN_FRAME_TIME_S <= frame_time_s <= MAX_FRAME_TIME_S:
-        return (f"{shown} s is {1.0 / frame_time_s:.6g} fps; expected {MIN_FRAME_TIME_S:g} to "
-                f"{MAX_FRAME_TIME_S:g} s per frame ({MIN_FPS:.3g} to {MAX_FPS:g} fps)")
+        return (
+            f"{shown} s is {1.0 / frame_time_s:.6g} fps; expected {MIN_FRAME_TIME_S:g} to "
+            f"{MAX_FRAME_TIME_S:g} s per frame ({MIN_FPS:.3g} to {MAX_FPS:g} fps)"
+        )
     return None
 
 
@@ -62,7 +64,15 @@ def regular_file_problem(path: str | Path) -> str | None:
         return f"cannot read: {exc.strerror or exc}"
     if stat.S_ISREG(mode):
         return None
-    kind = ("a folder" if stat.S_ISDIR(mode) else "a FIFO (named pipe)" if stat.S_ISFIFO(mode)
-            else "a socket" if stat.S_ISSOCK(mode) else "a device" if stat.S_ISCHR(mode) or stat.S_ISBLK(mode)
-            else "not a regular file")
+    kind = (
+        "a folder"
+        if stat.S_ISDIR(mode)
+        else "a FIFO (named pipe)"
+        if stat.S_ISFIFO(mode)
+        else "a socket"
+        if stat.S_ISSOCK(mode)
+        else "a device"
+        if stat.S_ISCHR(mode) or stat.S_ISBLK(mode)
+        else "not a regular file"
+    )
     return f"{kind}, expected a regular file"

@@ -45,10 +45,10 @@ from mcap.stream_reader import CRCValidationError, StreamReader, breakup_chunk
 from mcap_protobuf.decoder import DecoderFactory
 
 from ..errors import McapReadError, RetargetError
-from .limits import MAX_ABS_VALUE, fps_problem, regular_file_problem
 from ..skeleton import Motion, Skeleton
 from ..units import basis_to_zup, conjugate_quats
 from . import ros2_tf
+from .limits import MAX_ABS_VALUE, fps_problem, regular_file_problem
 
 FRAME_TRANSFORMS = "foxglove.FrameTransforms"
 FRAME_TRANSFORM = "foxglove.FrameTransform"
@@ -68,16 +68,27 @@ try:  # mcap decompresses chunks with zstandard when it is installed
     from zstandard import ZstdError as _ZstdError
     from zstandard import frame_content_size
 except ImportError:  # pragma: no cover - without zstandard, mcap refuses zstd chunks itself
+
     class _ZstdError(Exception):  # type: ignore[no-redef]
         pass
 
     def frame_content_size(data: bytes) -> int:  # type: ignore[misc]
         return -1
 
+
 #: What the mcap library and its decompressors raise on damaged bytes (lz4 raises RuntimeError,
 #: bad UTF-8 strings UnicodeDecodeError, a ValueError).
-_DAMAGE_ERRORS = (McapError, _ZstdError, struct.error, ValueError, KeyError, IndexError, OverflowError,
-                  MemoryError, RuntimeError)
+_DAMAGE_ERRORS = (
+    McapError,
+    _ZstdError,
+    struct.error,
+    ValueError,
+    KeyError,
+    IndexError,
+    OverflowError,
+    MemoryError,
+    RuntimeError,
+)
 _MAX_CHUNK_BYTES = 4 * 2**30
 
 
@@ -148,17 +159,21 @@ def _check_chunk_size(path: str, chunk: Chunk) -> None:
         except _ZstdError as exc:
             raise McapReadError(path, f"corrupted MCAP: a zstd chunk has a bad frame header ({exc})") from None
         if in_frame >= 0 and in_frame != declared:
-            raise McapReadError(path, f"corrupted MCAP: a chunk declares {declared} uncompressed bytes, "
-                                      f"its zstd frame {in_frame}")
+            raise McapReadError(
+                path, f"corrupted MCAP: a chunk declares {declared} uncompressed bytes, its zstd frame {in_frame}"
+            )
     if declared > _MAX_CHUNK_BYTES:
         raise McapReadError(path, f"corrupted MCAP: a chunk declares {declared} uncompressed bytes")
 
 
 def _truncated(path: str, at: int, size: int, complete_end: bool) -> McapReadError:
     if not complete_end:
-        return McapReadError(path, f"truncated MCAP: the file ends at byte {size} inside a record (read up to byte "
-                                   f"{at}) and lacks the closing footer and magic: cut short by an "
-                                   f"interrupted copy or recording?")
+        return McapReadError(
+            path,
+            f"truncated MCAP: the file ends at byte {size} inside a record (read up to byte "
+            f"{at}) and lacks the closing footer and magic: cut short by an "
+            f"interrupted copy or recording?",
+        )
     return McapReadError(path, f"corrupted MCAP: a record runs past its space (at byte {at} of {size})")
 
 
@@ -170,8 +185,12 @@ def _scan(path: str, stream: BinaryIO, size: int, topic: str | None, complete_en
     scan = _Scan()
     clamped = _ClampedReader(stream, size)
     # _ClampedReader is a file as far as StreamReader goes (read, tell).
-    reader = StreamReader(clamped, emit_chunks=True, validate_crcs=True,  # type: ignore[arg-type]
-                          record_size_limit=size)
+    reader = StreamReader(
+        clamped,  # type: ignore[arg-type]
+        emit_chunks=True,
+        validate_crcs=True,
+        record_size_limit=size,
+    )
     data_ended = False
 
     def take(record) -> None:
@@ -195,8 +214,9 @@ def _scan(path: str, stream: BinaryIO, size: int, topic: str | None, complete_en
                 continue  # summary records repeat the data section's; they are not CRC-checked
             elif isinstance(record, Chunk):
                 if record.compression not in ("", "zstd", "lz4"):
-                    raise McapReadError(path, f"unsupported chunk compression {record.compression!r} "
-                                              "(readable: none, zstd, lz4)")
+                    raise McapReadError(
+                        path, f"unsupported chunk compression {record.compression!r} (readable: none, zstd, lz4)"
+                    )
                 _check_chunk_size(path, record)
                 for inner in breakup_chunk(record, validate_crc=True):
                     take(inner)
@@ -225,8 +245,10 @@ def _describe_topics(scan: _Scan) -> str:
         schema = scan.schemas.get(channel.schema_id)
         schema_text = f"{schema.name} ({schema.encoding or 'no'} schema)" if schema else "no schema"
         known = "" if channel.message_encoding in _KNOWN_ENCODINGS else "unknown "
-        parts.append(f"{channel.topic} [{schema_text}, {known}message encoding {channel.message_encoding!r}, "
-                     f"{scan.counts[channel.id]} messages]")
+        parts.append(
+            f"{channel.topic} [{schema_text}, {known}message encoding {channel.message_encoding!r}, "
+            f"{scan.counts[channel.id]} messages]"
+        )
     return "; ".join(parts) if parts else "none"
 
 
@@ -241,22 +263,32 @@ def _select_channels(path: str, scan: _Scan, topic: str | None) -> list[Channel]
             if _is_candidate(scan, channel, None):
                 by_topic.setdefault(channel.topic, []).append(channel)
         if not by_topic:
-            raise McapReadError(path, f"no {FRAME_TRANSFORMS}, {FRAME_TRANSFORM} or {ros2_tf.TF_SCHEMA} topic; "
-                                      f"topics found: {_describe_topics(scan)}")
-        best = max(by_topic, key=lambda t: (t != ros2_tf.STATIC_TOPIC, sum(scan.counts[c.id] for c in by_topic[t]),
-                                            t == "/tf"))
+            raise McapReadError(
+                path,
+                f"no {FRAME_TRANSFORMS}, {FRAME_TRANSFORM} or {ros2_tf.TF_SCHEMA} topic; "
+                f"topics found: {_describe_topics(scan)}",
+            )
+        best = max(
+            by_topic, key=lambda t: (t != ros2_tf.STATIC_TOPIC, sum(scan.counts[c.id] for c in by_topic[t]), t == "/tf")
+        )
         chosen = by_topic[best]
     for channel in chosen:
         schema = scan.schemas.get(channel.schema_id)
         name = schema.name if schema else "no schema"
         if name not in TRANSFORM_SCHEMAS:
-            raise McapReadError(path, f"topic {channel.topic!r} carries {name}, expected {FRAME_TRANSFORMS}, "
-                                      f"{FRAME_TRANSFORM} or {ros2_tf.TF_SCHEMA}; topics found: {_describe_topics(scan)}")
+            raise McapReadError(
+                path,
+                f"topic {channel.topic!r} carries {name}, expected {FRAME_TRANSFORMS}, "
+                f"{FRAME_TRANSFORM} or {ros2_tf.TF_SCHEMA}; topics found: {_describe_topics(scan)}",
+            )
         if channel.message_encoding not in READABLE_ENCODINGS:
             known = "" if channel.message_encoding in _KNOWN_ENCODINGS else "unknown "
-            raise McapReadError(path, f"topic {channel.topic!r}: {known}message encoding "
-                                      f"{channel.message_encoding!r} cannot be read (readable: "
-                                      f"{', '.join(READABLE_ENCODINGS)})")
+            raise McapReadError(
+                path,
+                f"topic {channel.topic!r}: {known}message encoding "
+                f"{channel.message_encoding!r} cannot be read (readable: "
+                f"{', '.join(READABLE_ENCODINGS)})",
+            )
     if sum(scan.counts[c.id] for c in chosen) == 0:
         raise McapReadError(path, f"topic {chosen[0].topic!r} holds no messages")
     return chosen
@@ -269,8 +301,12 @@ _Transform = tuple[str, str, tuple[float, float, float], tuple[float, float, flo
 def _protobuf_transforms(message: Any) -> list[_Transform]:
     items = message.transforms if hasattr(message, "transforms") else [message]
     return [
-        (t.parent_frame_id, t.child_frame_id, (t.translation.x, t.translation.y, t.translation.z),
-         (t.rotation.x, t.rotation.y, t.rotation.z, t.rotation.w))
+        (
+            t.parent_frame_id,
+            t.child_frame_id,
+            (t.translation.x, t.translation.y, t.translation.z),
+            (t.rotation.x, t.rotation.y, t.rotation.z, t.rotation.w),
+        )
         for t in items
     ]
 
@@ -286,8 +322,9 @@ def _xyz(obj: Any, keys: str, default: tuple) -> tuple:
         try:
             out.append(float(value))
         except OverflowError:  # a JSON integer of hundreds of digits
-            raise ValueError(f"{keys} component {str(value)[:20]}... ({len(str(value))} digits) is beyond "
-                             f"+-{MAX_ABS_VALUE:g}") from None
+            raise ValueError(
+                f"{keys} component {str(value)[:20]}... ({len(str(value))} digits) is beyond +-{MAX_ABS_VALUE:g}"
+            ) from None
     return tuple(out)
 
 
@@ -298,8 +335,14 @@ def _json_transforms(message: Any) -> list[_Transform]:
         parent, child = t["parent_frame_id"], t["child_frame_id"]
         if not (isinstance(parent, str) and isinstance(child, str)):
             raise TypeError("frame ids must be strings")
-        out.append((parent, child, _xyz(t.get("translation"), "xyz", (0.0, 0.0, 0.0)),
-                    _xyz(t.get("rotation"), "xyzw", (0.0, 0.0, 0.0, 1.0))))
+        out.append(
+            (
+                parent,
+                child,
+                _xyz(t.get("translation"), "xyz", (0.0, 0.0, 0.0)),
+                _xyz(t.get("rotation"), "xyzw", (0.0, 0.0, 0.0, 1.0)),
+            )
+        )
     return out
 
 
@@ -308,12 +351,17 @@ def _decoder(path: str, scan: _Scan, channel: Channel) -> Callable[[bytes], list
     if channel.message_encoding == "json":
         return lambda data: _json_transforms(json.loads(data))
     if schema.encoding != "protobuf":
-        raise McapReadError(path, f"topic {channel.topic!r}: protobuf messages need a protobuf schema, "
-                                  f"got schema encoding {schema.encoding!r}")
+        raise McapReadError(
+            path,
+            f"topic {channel.topic!r}: protobuf messages need a protobuf schema, "
+            f"got schema encoding {schema.encoding!r}",
+        )
     try:
         decode = DecoderFactory().decoder_for(channel.message_encoding, schema)
     except (McapError, DecodeError, TypeError, ValueError, KeyError) as exc:
-        raise McapReadError(path, f"topic {channel.topic!r}: unreadable protobuf schema {schema.name} ({exc})") from None
+        raise McapReadError(
+            path, f"topic {channel.topic!r}: unreadable protobuf schema {schema.name} ({exc})"
+        ) from None
     if decode is None:
         raise McapReadError(path, f"topic {channel.topic!r}: no protobuf decoder for schema {schema.name}")
     return lambda data: _protobuf_transforms(decode(data))
@@ -327,11 +375,22 @@ def _frames(path: str, scan: _Scan, channels: list[Channel]) -> tuple[np.ndarray
         for index, (log_time, data) in enumerate(scan.messages.get(channel.id, [])):
             try:
                 transforms = decode(data)
-            except (DecodeError, McapError, ValueError, TypeError, KeyError, AttributeError,
-                    RecursionError, UnicodeDecodeError) as exc:
-                raise McapReadError(path, f"topic {channel.topic!r}: message {index} (log time {log_time} ns) "
-                                          f"cannot be decoded as {scan.schemas[channel.schema_id].name}: "
-                                          f"{type(exc).__name__}: {exc}") from None
+            except (
+                DecodeError,
+                McapError,
+                ValueError,
+                TypeError,
+                KeyError,
+                AttributeError,
+                RecursionError,
+                UnicodeDecodeError,
+            ) as exc:
+                raise McapReadError(
+                    path,
+                    f"topic {channel.topic!r}: message {index} (log time {log_time} ns) "
+                    f"cannot be decoded as {scan.schemas[channel.schema_id].name}: "
+                    f"{type(exc).__name__}: {exc}",
+                ) from None
             timed.append((log_time, index, transforms))
     timed.sort(key=lambda item: (item[0], item[1]))
     _check_distinct_times(path, channels[0].topic, timed)
@@ -354,17 +413,21 @@ def _check_distinct_times(path: str, topic: str, timed: list[tuple[int, int, lis
     different transforms: frames without timestamps, which would collapse into one frame."""
     if len(timed) < 2 or timed[0][0] != timed[-1][0]:
         if timed and timed[-1][0] - timed[0][0] >= 2**63:
-            raise McapReadError(path, f"topic {topic!r}: the log times span {timed[-1][0] - timed[0][0]} ns, "
-                                      "beyond 2^63 ns (292 years)")
+            raise McapReadError(
+                path, f"topic {topic!r}: the log times span {timed[-1][0] - timed[0][0]} ns, beyond 2^63 ns (292 years)"
+            )
         return
     seen: dict[str, tuple] = {}
     for _, _, transforms in timed:
         for parent, child, t, q in transforms:
             if seen.setdefault(child, (parent, t, q)) != (parent, t, q):
-                raise McapReadError(path, f"topic {topic!r}: all {len(timed)} messages share one log time "
-                                          f"({timed[0][0]} ns) but give frame {child!r} different transforms: "
-                                          "several frames without timestamps cannot be told apart "
-                                          "(expected one log time per frame)")
+                raise McapReadError(
+                    path,
+                    f"topic {topic!r}: all {len(timed)} messages share one log time "
+                    f"({timed[0][0]} ns) but give frame {child!r} different transforms: "
+                    "several frames without timestamps cannot be told apart "
+                    "(expected one log time per frame)",
+                )
 
 
 def _hierarchy(path: str, topic: str, frames: list[dict[str, tuple]]) -> tuple[str, list[str], dict[str, str]]:
@@ -374,8 +437,7 @@ def _hierarchy(path: str, topic: str, frames: list[dict[str, tuple]]) -> tuple[s
         for child, (parent, _, _) in frame.items():
             known = parent_of.setdefault(child, parent)
             if known != parent:
-                raise McapReadError(path, f"topic {topic!r}: frame {child!r} has two parents, "
-                                          f"{known!r} and {parent!r}")
+                raise McapReadError(path, f"topic {topic!r}: frame {child!r} has two parents, {known!r} and {parent!r}")
             if child == parent:
                 raise McapReadError(path, f"topic {topic!r}: frame {child!r} is its own parent")
     children: dict[str, list[str]] = {}
@@ -423,8 +485,9 @@ def _fps(path: str, topic: str, times: np.ndarray) -> float:
     fps = (len(times) - 1) * 1e9 / float(times[-1] - times[0])
     problem = fps_problem(fps)
     if problem is not None:
-        raise McapReadError(path, f"topic {topic!r}: the log times give a frame rate of {problem} "
-                                  f"(median step {median:.6g} ns)")
+        raise McapReadError(
+            path, f"topic {topic!r}: the log times give a frame rate of {problem} (median step {median:.6g} ns)"
+        )
     return fps
 
 
@@ -468,19 +531,30 @@ def _motion(path: str, topic: str, times: np.ndarray, frames: list[dict[str, tup
 QUAT_NORM_RANGE = (0.5, 2.0)
 
 
-def _check_values(path: str, topic: str, names: list[str], times: np.ndarray, trans: np.ndarray,
-                  quat_xyzw: np.ndarray, present: np.ndarray) -> None:
+def _check_values(
+    path: str,
+    topic: str,
+    names: list[str],
+    times: np.ndarray,
+    trans: np.ndarray,
+    quat_xyzw: np.ndarray,
+    present: np.ndarray,
+) -> None:
     """Refuse non-finite or absurd numbers as read: translations (F, J, 3) [file units] beyond
     `MAX_ABS_VALUE`, rotations (F, J, 4) whose norm is outside `QUAT_NORM_RANGE` (all-zero
     rotations are unset fields, read as identity)."""
+
     def where(k: int, j: int) -> str:
         return f"topic {topic!r}: frame {names[j]!r} at log time +{times[k] / 1e9:.6f} s"
 
     bad = ~(np.abs(trans) <= MAX_ABS_VALUE) & present[..., None]  # NaN compares False
     if bad.any():
         k, j, c = np.argwhere(bad)[0]
-        raise McapReadError(path, f"{where(k, j)}: translation {'xyz'[c]} = {float(trans[k, j, c])!r} is not a finite "
-                                  f"number within +-{MAX_ABS_VALUE:g}")
+        raise McapReadError(
+            path,
+            f"{where(k, j)}: translation {'xyz'[c]} = {float(trans[k, j, c])!r} is not a finite "
+            f"number within +-{MAX_ABS_VALUE:g}",
+        )
     biggest = np.max(np.abs(quat_xyzw), axis=-1)
     finite = np.all(np.isfinite(quat_xyzw), axis=-1)
     safe = np.where(finite & (biggest > 0), biggest, 1.0)
@@ -489,8 +563,11 @@ def _check_values(path: str, topic: str, names: list[str], times: np.ndarray, tr
     bad = present & (biggest > 0) & ~((norms >= lo) & (norms <= hi))
     if bad.any():
         k, j = np.argwhere(bad)[0]
-        raise McapReadError(path, f"{where(k, j)}: rotation (x, y, z, w) = {tuple(quat_xyzw[k, j].tolist())} has "
-                                  f"norm {norms[k, j]:.6g}; expected a unit quaternion (norm {lo:g} to {hi:g})")
+        raise McapReadError(
+            path,
+            f"{where(k, j)}: rotation (x, y, z, w) = {tuple(quat_xyzw[k, j].tolist())} has "
+            f"norm {norms[k, j]:.6g}; expected a unit quaternion (norm {lo:g} to {hi:g})",
+        )
 
 
 def _to_zup(motion: Motion, basis: np.ndarray) -> Motion:
@@ -506,8 +583,9 @@ def _to_zup(motion: Motion, basis: np.ndarray) -> Motion:
     )
 
 
-def load_mcap(path: str | Path, topic: str | None = None, scale: float | None = None,
-              up: str | None = None) -> McapClip:
+def load_mcap(
+    path: str | Path, topic: str | None = None, scale: float | None = None, up: str | None = None
+) -> McapClip:
     """Read skeletal motion from the `foxglove.FrameTransforms` topic of an MCAP file.
 
     topic: the topic to read; None picks the transform topic with the most messages.
@@ -537,19 +615,26 @@ def load_mcap(path: str | Path, topic: str | None = None, scale: float | None = 
         if size == 0:
             raise McapReadError(path_text, "empty file, not an MCAP file")
         if head != _MAGIC:
-            raise McapReadError(path_text, f"not an MCAP file (starts with {head!r}, expected the MCAP magic "
-                                           f"{_MAGIC!r})")
+            raise McapReadError(
+                path_text, f"not an MCAP file (starts with {head!r}, expected the MCAP magic {_MAGIC!r})"
+            )
         scan = _scan(path_text, handle, size, topic, complete_end)
     channels = _select_channels(path_text, scan, topic)
     schema_name = scan.schemas[channels[0].schema_id].name
     if ros2_tf.is_tf(scan.schemas[channels[0].schema_id]):
-        static = [c for c in scan.channels.values() if c.topic == ros2_tf.STATIC_TOPIC and c not in channels
-                  and ros2_tf.is_tf(scan.schemas.get(c.schema_id))]
+        static = [
+            c
+            for c in scan.channels.values()
+            if c.topic == ros2_tf.STATIC_TOPIC and c not in channels and ros2_tf.is_tf(scan.schemas.get(c.schema_id))
+        ]
         try:
             times, frames = ros2_tf.tf_frames(path_text, scan.schemas, channels, static, scan.messages)
         except OverflowError:  # frame times past 2^63 ns do not fit its int64 array
-            raise McapReadError(path_text, f"topic {channels[0].topic!r}: frame times at or past 2^63 ns "
-                                           "(year 2262) cannot be read from a ROS 2 bag") from None
+            raise McapReadError(
+                path_text,
+                f"topic {channels[0].topic!r}: frame times at or past 2^63 ns "
+                "(year 2262) cannot be read from a ROS 2 bag",
+            ) from None
         times = times - times[0]  # relative, as for Foxglove transforms
     else:
         times, frames = _frames(path_text, scan, channels)

@@ -27,7 +27,7 @@ import json
 import math
 import os
 import tempfile
-from enum import Enum
+from enum import StrEnum
 from functools import cache
 from importlib import resources
 from pathlib import Path
@@ -56,7 +56,7 @@ METRICS_SCHEMA = "retarget.Metrics"
 INFO_SCHEMA = "retarget.Info"
 
 
-class McapEncoding(str, Enum):
+class McapEncoding(StrEnum):
     """Message encoding of the Foxglove topics (`/tf`, `/skeleton`, `/source/tf`)."""
 
     PROTOBUF = "protobuf"
@@ -95,8 +95,9 @@ class McapMotionWriter:
     (`write_json`) are always JSON with a JSON schema.
     """
 
-    def __init__(self, path: str | Path, encoding: McapEncoding | str = McapEncoding.PROTOBUF,
-                 chunk_size: int = 1024 * 1024):
+    def __init__(
+        self, path: str | Path, encoding: McapEncoding | str = McapEncoding.PROTOBUF, chunk_size: int = 1024 * 1024
+    ):
         self.path = Path(path)
         self.encoding = _encoding(encoding)
         self._chunk_size = chunk_size
@@ -124,8 +125,9 @@ class McapMotionWriter:
             raise
         return self
 
-    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
-                 tb: TracebackType | None) -> None:
+    def __exit__(
+        self, exc_type: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
+    ) -> None:
         if exc_type is not None:
             self._discard()
             return
@@ -157,14 +159,16 @@ class McapMotionWriter:
             message_encoding = MessageEncoding.Protobuf
         else:
             if schema_name not in _JSON_SCHEMA_FILES:
-                raise InvariantError(f"MCAP topic {topic} (JSON)", f"a message with a bundled JSON schema "
-                                      f"({', '.join(_JSON_SCHEMA_FILES)})", schema_name)
+                raise InvariantError(
+                    f"MCAP topic {topic} (JSON)",
+                    f"a message with a bundled JSON schema ({', '.join(_JSON_SCHEMA_FILES)})",
+                    schema_name,
+                )
             schema_id = writer.register_schema(
                 name=schema_name, encoding=SchemaEncoding.JSONSchema, data=json_schema_bytes(schema_name)
             )
             message_encoding = MessageEncoding.JSON
-        channel_id = writer.register_channel(topic=topic, message_encoding=message_encoding,
-                                                   schema_id=schema_id)
+        channel_id = writer.register_channel(topic=topic, message_encoding=message_encoding, schema_id=schema_id)
         self._channels[topic] = (channel_id, schema_name)
         return channel_id
 
@@ -181,8 +185,9 @@ class McapMotionWriter:
     def write_json(self, topic: str, schema_name: str, payload: dict, time_ns: int) -> None:
         """Write `payload` as JSON on `topic` with the bundled JSON schema `schema_name`."""
         channel_id = self._channel(topic, schema_name, McapEncoding.JSON)
-        self._live().add_message(channel_id=channel_id, log_time=time_ns, publish_time=time_ns,
-                                 data=_json_bytes(payload))
+        self._live().add_message(
+            channel_id=channel_id, log_time=time_ns, publish_time=time_ns, data=_json_bytes(payload)
+        )
 
     def _live(self) -> RawMcapWriter:
         """The open writer; raises `UsageError` outside the `with` block."""
@@ -275,12 +280,16 @@ def _measured_feet(result: RetargetResult):
 
 
 def _feet_payload(feet, frame: int) -> dict:
-    return {side: {"touching": int(feet.touching[frame, k]),
-                   "clearance_mm": _number(feet.clearance_m[frame, k] * 1e3),
-                   "skid_cm_s": _number(feet.skid_cm_s[frame, k]),
-                   "tilt_deg": _number(feet.tilt_deg[frame, k]),
-                   "planted_flat": int(feet.flat[frame, k])}
-            for k, side in enumerate(("left", "right"))}
+    return {
+        side: {
+            "touching": int(feet.touching[frame, k]),
+            "clearance_mm": _number(feet.clearance_m[frame, k] * 1e3),
+            "skid_cm_s": _number(feet.skid_cm_s[frame, k]),
+            "tilt_deg": _number(feet.tilt_deg[frame, k]),
+            "planted_flat": int(feet.flat[frame, k]),
+        }
+        for k, side in enumerate(("left", "right"))
+    }
 
 
 def _metrics(result: RetargetResult, frame: int, time_s: float, validation: dict[str, list], feet=None) -> dict:
@@ -396,21 +405,30 @@ def write_result_mcap(
     with McapMotionWriter(path, encoding) as writer:
         writer.write_json(INFO_TOPIC, INFO_SCHEMA, _info(result), times[0])
         for k, time_ns in enumerate(times):
-            writer.write(TF_TOPIC, fg.frame_transforms(time_ns, parent_ids, child_ids, translations[k],
-                                                       rotations[k]), time_ns)
+            writer.write(
+                TF_TOPIC, fg.frame_transforms(time_ns, parent_ids, child_ids, translations[k], rotations[k]), time_ns
+            )
             planted = np.zeros(len(bodies), bool)
             for side, body in enumerate(feet):
                 if body is not None and result.contacts[k, side]:
                     planted[body] = True
             scene = fg.skeleton_scene(
-                time_ns, world_pos[k], parents_in_list, planted, result.effector_targets[k],
+                time_ns,
+                world_pos[k],
+                parents_in_list,
+                planted,
+                result.effector_targets[k],
                 source_pos=None if source_pos is None else source_pos[k],
                 source_parents=None if source is None else source[3],
             )
             writer.write(SKELETON_TOPIC, scene, time_ns)
-            writer.write_json(METRICS_TOPIC, METRICS_SCHEMA,
-                              _metrics(result, k, (time_ns - times[0]) / 1e9, checked_validation, foot_measure),
-                              time_ns)
+            writer.write_json(
+                METRICS_TOPIC,
+                METRICS_SCHEMA,
+                _metrics(result, k, (time_ns - times[0]) / 1e9, checked_validation, foot_measure),
+                time_ns,
+            )
             if source is not None:
-                writer.write(SOURCE_TF_TOPIC, fg.frame_transforms(time_ns, source[0], source[1],
-                                                                  source[2][k], identity), time_ns)
+                writer.write(
+                    SOURCE_TF_TOPIC, fg.frame_transforms(time_ns, source[0], source[1], source[2][k], identity), time_ns
+                )

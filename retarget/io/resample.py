@@ -34,6 +34,6 @@ def resample_qpos(tree: KinematicTree, qpos: np.ndarray, fps_in: float, fps_out:
             adr += 3
         elif jtype != BALL:
             continue
-        rotations = Rotation.from_quat(qpos[:, adr:adr + 4], scalar_first=True)
-        out[:, adr:adr + 4] = Slerp(t_in, rotations)(t_out).as_quat(scalar_first=True)
+        rotations = Rotation.from_quat(qpos[:, adr : adr + 4], scalar_first=True)
+        out[:, adr : adr + 4] = Slerp(t_in, rotations)(t_out).as_quat(scalar_first=True)
     return out

@@ -27,8 +27,9 @@ def robot_columns(tree: KinematicTree) -> tuple[int, list[int]]:
         raise RetargetError(f"the robot CSV layout holds hinges only; the model has ball joints: {', '.join(balls)}")
     extra = [tree.joint_names[j] for j in range(len(tree.jnt_type)) if tree.jnt_type[j] == FREE and j != free]
     if extra:
-        raise RetargetError(f"the robot CSV layout holds one floating base; the model has more free joints: "
-                            f"{', '.join(extra)}")
+        raise RetargetError(
+            f"the robot CSV layout holds one floating base; the model has more free joints: {', '.join(extra)}"
+        )
     scalars = [int(tree.jnt_qposadr[j]) for j in range(len(tree.jnt_type)) if tree.jnt_type[j] in (HINGE, SLIDE)]
     return int(tree.jnt_qposadr[free]), sorted(scalars)
 
@@ -37,9 +38,9 @@ def robot_rows(tree: KinematicTree, qpos: np.ndarray) -> np.ndarray:
     """(F, 7 + H) rows: root xyz, root quaternion xyzw, the H scalar joints in qpos order."""
     root, scalars = robot_columns(tree)
     qpos = np.asarray(qpos, float)
-    quat = qpos[:, root + 3:root + 7]
+    quat = qpos[:, root + 3 : root + 7]
     quat = quat / np.linalg.norm(quat, axis=1, keepdims=True)
-    return np.concatenate([qpos[:, root:root + 3], quat[:, [1, 2, 3, 0]], qpos[:, scalars]], axis=1)
+    return np.concatenate([qpos[:, root : root + 3], quat[:, [1, 2, 3, 0]], qpos[:, scalars]], axis=1)
 
 
 def save_robot_csv(path: str | Path, tree: KinematicTree, qpos: np.ndarray) -> None:

@@ -74,15 +74,21 @@ def _transforms(message: Any) -> list[_Stamped]:
     return out
 
 
-def _decoded(path: str, schema: Schema, channel: Channel, messages: Sequence[tuple[int, bytes]]) -> list[tuple[int, list[_Stamped]]]:
+def _decoded(
+    path: str, schema: Schema, channel: Channel, messages: Sequence[tuple[int, bytes]]
+) -> list[tuple[int, list[_Stamped]]]:
     if channel.message_encoding != TF_ENCODING:
-        raise McapReadError(path, f"topic {channel.topic!r}: {TF_SCHEMA} in message encoding "
-                                  f"{channel.message_encoding!r} cannot be read (readable: {TF_ENCODING})")
+        raise McapReadError(
+            path,
+            f"topic {channel.topic!r}: {TF_SCHEMA} in message encoding "
+            f"{channel.message_encoding!r} cannot be read (readable: {TF_ENCODING})",
+        )
     try:
         decode = DecoderFactory().decoder_for(channel.message_encoding, schema)
     except Exception as exc:  # the package raises its own and plain errors on a bad definition
-        raise McapReadError(path, f"topic {channel.topic!r}: unreadable {TF_SCHEMA} definition "
-                                  f"({type(exc).__name__}: {exc})") from None
+        raise McapReadError(
+            path, f"topic {channel.topic!r}: unreadable {TF_SCHEMA} definition ({type(exc).__name__}: {exc})"
+        ) from None
     if decode is None:
         raise McapReadError(path, f"topic {channel.topic!r}: schema encoding {schema.encoding!r} is not ros2msg")
     out = []
@@ -90,14 +96,21 @@ def _decoded(path: str, schema: Schema, channel: Channel, messages: Sequence[tup
         try:
             out.append((log_time, _transforms(decode(data))))
         except Exception as exc:  # CDR decoding raises struct, index and value errors
-            raise McapReadError(path, f"topic {channel.topic!r}: message {index} (log time {log_time} ns) "
-                                      f"cannot be decoded as {TF_SCHEMA}: {type(exc).__name__}: {exc}") from None
+            raise McapReadError(
+                path,
+                f"topic {channel.topic!r}: message {index} (log time {log_time} ns) "
+                f"cannot be decoded as {TF_SCHEMA}: {type(exc).__name__}: {exc}",
+            ) from None
     return out
 
 
-def tf_frames(path: str, schemas: dict[int, Schema], channels: Sequence[Channel],
-              static_channels: Sequence[Channel], messages: dict[int, list[tuple[int, bytes]]]
-              ) -> tuple[np.ndarray, list[dict[str, tuple]]]:
+def tf_frames(
+    path: str,
+    schemas: dict[int, Schema],
+    channels: Sequence[Channel],
+    static_channels: Sequence[Channel],
+    messages: dict[int, list[tuple[int, bytes]]],
+) -> tuple[np.ndarray, list[dict[str, tuple]]]:
     """Frame times (F,) [ns] and, per frame, child id -> (parent id, translation, rotation)."""
     dynamic: list[tuple[int, int, _Stamped]] = []
     for channel in channels:

@@ -41,8 +41,12 @@ def tracking_arrays(tree: KinematicTree, qpos: np.ndarray, fps: float) -> dict[s
         joint_vel, lin_vel, ang_vel = np.zeros_like(joint_pos), np.zeros_like(xpos), np.zeros_like(xpos)
     return {
         "fps": np.array([fps], float),
-        "joint_pos": joint_pos, "joint_vel": joint_vel,
-        "body_pos_w": xpos, "body_quat_w": xquat, "body_lin_vel_w": lin_vel, "body_ang_vel_w": ang_vel,
+        "joint_pos": joint_pos,
+        "joint_vel": joint_vel,
+        "body_pos_w": xpos,
+        "body_quat_w": xquat,
+        "body_lin_vel_w": lin_vel,
+        "body_ang_vel_w": ang_vel,
         "joint_names": np.array([tree.joint_names[j] for j in joints], dtype=str),
         "body_names": np.array(tree.body_names[1:], dtype=str),
     }

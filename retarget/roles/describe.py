@@ -36,17 +36,28 @@ def describe_target(path: str | Path, up: str | None = None, map_path: str | Pat
     counts: dict[str, int] = {}
     for jtype in model.jnt_type:
         counts[JOINT_TYPE_NAMES[int(jtype)]] = counts.get(JOINT_TYPE_NAMES[int(jtype)], 0) + 1
-    roles = [{"role": role, "body": body, "joints": list(target.joints.get(role, ())),
-              "evidence": target.evidence.get(role, "")} for role, body in target.roles.items()]
-    points = {name: {"body": body, "point_m": [round(float(v), 4) for v in point],
-                     "evidence": target.evidence.get(name, "")} for name, (body, point) in target.points.items()}
+    roles = [
+        {
+            "role": role,
+            "body": body,
+            "joints": list(target.joints.get(role, ())),
+            "evidence": target.evidence.get(role, ""),
+        }
+        for role, body in target.roles.items()
+    ]
+    points = {
+        name: {"body": body, "point_m": [round(float(v), 4) for v in point], "evidence": target.evidence.get(name, "")}
+        for name, (body, point) in target.points.items()
+    }
     return {
         "model": str(path),
         "format": prep.file_format,
         "bodies": int(model.nbody - 1),
         "joints": counts,
         "dof": int(model.nv - (6 if np.any(model.jnt_type == FREE) else 0)),
-        "nq": int(model.nq), "nv": int(model.nv), "actuators": int(model.nu),
+        "nq": int(model.nq),
+        "nv": int(model.nv),
+        "actuators": int(model.nu),
         "height_m": round(float(height), 4),
         "mass_kg": round(float(model.body_mass.sum()), 3),
         "feet": [target.roles["left_ankle"], target.roles["right_ankle"]],

@@ -84,14 +84,16 @@ def check_map(data: Mapping, where: str, roles: tuple[str, ...], effectors: tupl
         try:
             re.compile(data["namespace"])
         except re.error as exc:
-            raise JointMapError(f"{where}: namespace is not a valid regular expression "
-                                f"({exc}): {data['namespace']!r}") from None
+            raise JointMapError(
+                f"{where}: namespace is not a valid regular expression ({exc}): {data['namespace']!r}"
+            ) from None
     if "known" in data:
         _names(where, "known", data["known"])
     table = _table(where, "[roles]", data.get("roles", {}))
     if set(table) - set(roles):
-        raise JointMapError(f"{where}: unknown role(s) {', '.join(sorted(set(table) - set(roles)))}; "
-                            f"valid roles: {', '.join(roles)}")
+        raise JointMapError(
+            f"{where}: unknown role(s) {', '.join(sorted(set(table) - set(roles)))}; valid roles: {', '.join(roles)}"
+        )
     for role, value in table.items():
         _names(where, f"roles.{role}", value)
     target = _table(where, "[target]", data.get("target", {}))

@@ -38,16 +38,26 @@ def _comment(text: str) -> list[str]:
     return [f"# {line}" if line else "#" for line in text.splitlines()]
 
 
-def render_map(name: str, description: str, roles: Mapping[str, str], evidence: Mapping[str, str],
-               alternatives: Mapping[str, tuple[str, ...]], unsure: tuple[str, ...], warnings: tuple[str, ...],
-               all_roles: tuple[str, ...], missing_candidates: Mapping[str, tuple[str, ...]],
-               target, schema_path: str) -> str:
+def render_map(
+    name: str,
+    description: str,
+    roles: Mapping[str, str],
+    evidence: Mapping[str, str],
+    alternatives: Mapping[str, tuple[str, ...]],
+    unsure: tuple[str, ...],
+    warnings: tuple[str, ...],
+    all_roles: tuple[str, ...],
+    missing_candidates: Mapping[str, tuple[str, ...]],
+    target,
+    schema_path: str,
+) -> str:
     """The TOML text of a complete map (see the module docstring). `target`: a TargetMap or None."""
     lines = _comment(
         f"Joint map written by `retarget map` (retarget {__version__}).\n"
         "Source roles were inferred from the skeleton's tree, first pose and names. Edit what is\n"
         "wrong and pass this file with --map FILE. A map only needs what differs from the\n"
-        "inference: lines you delete are inferred again. Schema: " + schema_path)
+        "inference: lines you delete are inferred again. Schema: " + schema_path
+    )
     for warning in warnings:
         lines.append(f"# WARNING: {warning}")
     lines += [f"name = {toml_string(name)}", f"description = {toml_string(description)}", "", "[roles]"]

@@ -30,7 +30,8 @@ RIGHT_WORDS = frozenset({"right", "r", "rgt", "rt"})
 
 # Words that appear in humanoid bone names across conventions. Glued runs are segmented only into
 # these, so a word that is missing here stays whole (never split into nonsense).
-KNOWN_WORDS = frozenset("""
+KNOWN_WORDS = frozenset(
+    """
     hip hips pelvis root torso trunk waist abdomen abdomenlower abdomenupper belly lumbar back
     lowerback upperback spine chest thorax ribs ribcage sternum neck head skull face jaw eye eyes
     brow nose ear top end site tip nub
@@ -41,7 +42,8 @@ KNOWN_WORDS = frozenset("""
     digit knuckle
     up upper low lower fore in mid base joint bone link roll pitch yaw twist rot helper
     character bip biped def org mch ctrl
-""".split())
+""".split()
+)
 
 _CAMEL = re.compile(r"[A-Z]+(?=[A-Z][a-z])|[A-Z]?[a-z]+|[A-Z]+|\d+")
 

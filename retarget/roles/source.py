@@ -85,8 +85,13 @@ class InferredRoles:
 class _Tree:
     """Parents, children and first-frame geometry of a skeleton (indices in file order)."""
 
-    def __init__(self, names: Sequence[str], parents: Sequence[int] | np.ndarray, positions: np.ndarray,
-                 end_site: Sequence[bool] | np.ndarray):
+    def __init__(
+        self,
+        names: Sequence[str],
+        parents: Sequence[int] | np.ndarray,
+        positions: np.ndarray,
+        end_site: Sequence[bool] | np.ndarray,
+    ):
         self.names = list(names)
         self.parents = [int(p) for p in parents]
         self.pos = np.array(positions, dtype=float)
@@ -179,13 +184,18 @@ def _chain(tree: _Tree, start: int, want: Sequence[str] = ()) -> list[int]:
     chain = [start]
     while tree.children[chain[-1]]:
         options = [c for c in tree.children[chain[-1]] if not is_detail(tree.names[c])] or tree.children[chain[-1]]
-        named = [c for c in options if set(suggested_parts(tree.names[c])) & set(want)
-                 and tree.size(c) >= COINCIDENT_FRACTION * tree.diameter]
+        named = [
+            c
+            for c in options
+            if set(suggested_parts(tree.names[c])) & set(want) and tree.size(c) >= COINCIDENT_FRACTION * tree.diameter
+        ]
         chain.append(max(named or options, key=tree.size))
     return chain
 
 
-def _long_bones(tree: _Tree, chain: list[int], parts: tuple[str, str, str], hand: bool) -> tuple[int, int, int, bool, str]:
+def _long_bones(
+    tree: _Tree, chain: list[int], parts: tuple[str, str, str], hand: bool
+) -> tuple[int, int, int, bool, str]:
     """(start, middle, end) chain positions of the two long bones, whether clearly so, and why.
 
     Pairs of consecutive segments within CLOSE_RATIO of the longest pair compete (CMU clavicles
@@ -200,7 +210,7 @@ def _long_bones(tree: _Tree, chain: list[int], parts: tuple[str, str, str], hand
     eps = COINCIDENT_FRACTION * tree.diameter
 
     def at_hand(k: int) -> bool:
-        for later in chain[points[k]:]:
+        for later in chain[points[k] :]:
             if np.linalg.norm(tree.pos[later] - tree.pos[chain[points[k]]]) > eps:
                 return False
             if sum(1 for c in tree.children[later] if not tree.end_site[c]) >= 2 or later == chain[-1]:
@@ -218,7 +228,8 @@ def _long_bones(tree: _Tree, chain: list[int], parts: tuple[str, str, str], hand
     why = f"long bones {seg[i]:.3g} + {seg[i + 1]:.3g} m"
     if not clear:
         reasons = (["the hand follows"] if hand and at_hand(i + 2) else []) + (
-            [f"{named(i)}/3 names fit"] if named(i) else [])
+            [f"{named(i)}/3 names fit"] if named(i) else []
+        )
         why += f"; a {max(sums[k] for k in close if k != i):.3g} m pair is close, chosen as {' and '.join(reasons) or 'longer'}"
     return points[i], points[i + 1], points[i + 2], clear or (hand and at_hand(i + 2)) or named(i) == 3, why
 
@@ -242,10 +253,12 @@ class _Side:
 def _leg(tree: _Tree, start: int) -> _Side:
     chain = _chain(tree, start, ("hip", "knee", "ankle", "toe"))
     a, b, c, clear, why = _long_bones(tree, chain, ("hip", "knee", "ankle"), hand=False)
-    roles = {"hip": (chain[a], f"thigh start ({why})", clear),
-             "knee": (chain[b], f"shin start ({why})", clear),
-             "ankle": (chain[c], f"shin end ({why})", clear)}
-    after = [j for j in chain[c + 1:] if not tree.end_site[j] and not is_tip(tree.names[j])]
+    roles = {
+        "hip": (chain[a], f"thigh start ({why})", clear),
+        "knee": (chain[b], f"shin start ({why})", clear),
+        "ankle": (chain[c], f"shin end ({why})", clear),
+    }
+    after = [j for j in chain[c + 1 :] if not tree.end_site[j] and not is_tip(tree.names[j])]
     named = [j for j in after if "toe" in suggested_parts(tree.names[j])]
     if named or after:
         toe = (named or after)[0]
@@ -256,10 +269,11 @@ def _leg(tree: _Tree, start: int) -> _Side:
 def _arm(tree: _Tree, start: int) -> _Side:
     chain = _chain(tree, start, ("collar", "shoulder", "elbow", "wrist"))
     a, b, c, clear, why = _long_bones(tree, chain, ("shoulder", "elbow", "wrist"), hand=True)
-    roles = {"shoulder": (chain[a], f"upper arm start ({why})", clear),
-             "elbow": (chain[b], f"forearm start ({why})", clear),
-             "wrist": (chain[c], f"forearm end ({why})" + (", an End Site" if tree.end_site[chain[c]] else ""),
-                       clear)}
+    roles = {
+        "shoulder": (chain[a], f"upper arm start ({why})", clear),
+        "elbow": (chain[b], f"forearm start ({why})", clear),
+        "wrist": (chain[c], f"forearm end ({why})" + (", an End Site" if tree.end_site[chain[c]] else ""), clear),
+    }
     if a > 0:
         roles["collar"] = (chain[a - 1], "joint before the upper arm", True)
     return _Side("arm", chain, roles)
@@ -289,8 +303,9 @@ def _name_side(tree: _Tree, limb: _Side) -> str | None:
     return "left" if left * 2 > len(votes) else "right" if left * 2 < len(votes) else None
 
 
-def _assign_sides(tree: _Tree, pair: list[_Side], anchor: str, lateral: np.ndarray | None,
-                  warnings: list[str]) -> tuple[dict[str, _Side], str, bool]:
+def _assign_sides(
+    tree: _Tree, pair: list[_Side], anchor: str, lateral: np.ndarray | None, warnings: list[str]
+) -> tuple[dict[str, _Side], str, bool]:
     """{"left": limb, "right": limb}, the evidence text and whether it is sure."""
     first, second = pair
     names = (_name_side(tree, first), _name_side(tree, second))
@@ -300,9 +315,11 @@ def _assign_sides(tree: _Tree, pair: list[_Side], anchor: str, lateral: np.ndarr
         first_left = float(offset @ lateral) > 0
         how = "pose"
         if named and (names[0] == "left") != first_left:
-            warnings.append(f"the {first.kind} names say left/right the other way round from the pose; "
-                            f"the pose wins ({tree.names[first.roles[anchor][0]]} is on the "
-                            f"{'left' if first_left else 'right'})")
+            warnings.append(
+                f"the {first.kind} names say left/right the other way round from the pose; "
+                f"the pose wins ({tree.names[first.roles[anchor][0]]} is on the "
+                f"{'left' if first_left else 'right'})"
+            )
             how += " (names disagree)"
         elif named:
             how += " and names"
@@ -316,8 +333,12 @@ def _assign_sides(tree: _Tree, pair: list[_Side], anchor: str, lateral: np.ndarr
     return ordered, how, sure
 
 
-def infer_roles(names: Sequence[str], parents: Sequence[int] | np.ndarray, positions: np.ndarray,
-                end_site: Sequence[bool] | np.ndarray) -> InferredRoles:
+def infer_roles(
+    names: Sequence[str],
+    parents: Sequence[int] | np.ndarray,
+    positions: np.ndarray,
+    end_site: Sequence[bool] | np.ndarray,
+) -> InferredRoles:
     """Roles of a skeleton from its tree and first-frame world positions (J, 3) [m], Z-up.
 
     Raises `InferenceError` when the tree has no pelvis with two legs and a trunk, or no chest
@@ -368,11 +389,17 @@ def infer_roles(names: Sequence[str], parents: Sequence[int] | np.ndarray, posit
         part = role.split("_", 1)[-1]
         name = tree.names[joint]
         agree = _names_agree(name, part)
-        guesses[role] = RoleGuess(role, name, evidence + agree, sure,
-                                  tuple(tree.names[a] for a in alternatives if a != joint))
+        guesses[role] = RoleGuess(
+            role, name, evidence + agree, sure, tuple(tree.names[a] for a in alternatives if a != joint)
+        )
 
-    put("pelvis", pelvis, f"{len(pelvis_limbs)} limb-like branches (two legs and the trunk)"
-        if tree.parents[trunk_start] == pelvis else "the two legs branch here; the trunk hangs from its parent")
+    put(
+        "pelvis",
+        pelvis,
+        f"{len(pelvis_limbs)} limb-like branches (two legs and the trunk)"
+        if tree.parents[trunk_start] == pelvis
+        else "the two legs branch here; the trunk hangs from its parent",
+    )
     # 3ds Max Biped hangs the clavicles from the neck: a branching joint named neck (and not
     # chest or spine) is the neck, the trunk joint below it the chest.
     neck_parts = set(suggested_parts(tree.names[chest]))
@@ -388,13 +415,20 @@ def infer_roles(names: Sequence[str], parents: Sequence[int] | np.ndarray, posit
         put("spine", trunk_start, "trunk joint right above the pelvis", alternatives=trunk[2:])
     if rest:
         head_start = max(rest, key=lambda c: tree.mass[c] + tree.link[c])
-        head_chain = [j for j in _chain(tree, head_start, ("neck", "head"))
-                      if not tree.end_site[j] and not is_tip(tree.names[j]) and not is_detail(tree.names[j])]
+        head_chain = [
+            j
+            for j in _chain(tree, head_start, ("neck", "head"))
+            if not tree.end_site[j] and not is_tip(tree.names[j]) and not is_detail(tree.names[j])
+        ]
         if head_chain:
             named = [j for j in head_chain if "head" in suggested_parts(tree.names[j])]
             head = named[0] if named else head_chain[-1]
-            put("head", head, "named head in the head chain" if named else "top joint of the head chain",
-                alternatives=head_chain)
+            put(
+                "head",
+                head,
+                "named head in the head chain" if named else "top joint of the head chain",
+                alternatives=head_chain,
+            )
             if head_chain[0] != head and not arms_on_neck:
                 put("neck", head_chain[0], "first joint of the head chain", alternatives=head_chain)
     legs = [_leg(tree, s) for s in leg_starts]
@@ -405,6 +439,5 @@ def infer_roles(names: Sequence[str], parents: Sequence[int] | np.ndarray, posit
         sided, how, side_sure = _assign_sides(tree, pair, anchor, lateral, warnings)
         for side, limb in sided.items():
             for part, (joint, evidence, sure) in limb.roles.items():
-                put(f"{side}_{part}", joint, f"{evidence}; side: {how}", sure and side_sure,
-                    alternatives=limb.chain)
+                put(f"{side}_{part}", joint, f"{evidence}; side: {how}", sure and side_sure, alternatives=limb.chain)
     return InferredRoles(guesses, tuple(warnings))

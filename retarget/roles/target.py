@@ -132,8 +132,9 @@ class _Model:
         return list(range(self.m.body_jntadr[b], self.m.body_jntadr[b] + self.m.body_jntnum[b]))
 
     def jointed(self, b: int) -> bool:
-        return int(self.m.body_jntnum[b]) > 0 and not any(self.m.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE
-                                                          for j in self.hinges(b))
+        return int(self.m.body_jntnum[b]) > 0 and not any(
+            self.m.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE for j in self.hinges(b)
+        )
 
     def ancestors(self, b: int) -> list[int]:
         out = []
@@ -195,7 +196,9 @@ def _lca(mm: _Model, a: int, b: int) -> int:
     return 0
 
 
-def _farthest_from_both(mm: _Model, links: list[int], start: np.ndarray, end: np.ndarray, words: set[str]) -> int | None:
+def _farthest_from_both(
+    mm: _Model, links: list[int], start: np.ndarray, end: np.ndarray, words: set[str]
+) -> int | None:
     """The middle joint of a limb (knee, elbow): a link named so, else the one-hinge link whose
     hinge lies across the limb and whose origin is farthest from both ends."""
     named = [b for b in links if mm.has_word(b, words)]
@@ -216,7 +219,7 @@ def _farthest_from_both(mm: _Model, links: list[int], start: np.ndarray, end: np
 
 def _after_longest(mm: _Model, links: list[int], start: int) -> int | None:
     """The link that ends the longest segment between consecutive origins after `start`."""
-    after = links[links.index(start) + 1:]
+    after = links[links.index(start) + 1 :]
     if not after:
         return None
     previous = [start] + after[:-1]
@@ -236,8 +239,16 @@ class _Builder:
         self.evidence[role] = why
 
 
-def _limb(b: _Builder, side: str, links: list[int], end: np.ndarray, parts: tuple[str, str, str],
-          middle_words: set[str], last_words: set[str], first_words: set[str] | None = None) -> dict[str, list[int]]:
+def _limb(
+    b: _Builder,
+    side: str,
+    links: list[int],
+    end: np.ndarray,
+    parts: tuple[str, str, str],
+    middle_words: set[str],
+    last_words: set[str],
+    first_words: set[str] | None = None,
+) -> dict[str, list[int]]:
     """Roles of one limb (hip/knee/ankle or shoulder/elbow/wrist); returns role -> chain links."""
     mm = b.mm
     jointed = [x for x in links if mm.jointed(x)]
@@ -255,8 +266,11 @@ def _limb(b: _Builder, side: str, links: list[int], end: np.ndarray, parts: tupl
         elif lead:
             collar = lead
         if collar:
-            b.put(f"{side}_collar", collar[0], "named " + mm.names[collar[0]] if named else
-                  "link between the trunk and the first arm joint")
+            b.put(
+                f"{side}_collar",
+                collar[0],
+                "named " + mm.names[collar[0]] if named else "link between the trunk and the first arm joint",
+            )
             chains[f"{side}_collar"] = collar
     if not jointed:
         return chains
@@ -265,24 +279,36 @@ def _limb(b: _Builder, side: str, links: list[int], end: np.ndarray, parts: tupl
     middle = _farthest_from_both(mm, candidates, mm.xpos[top], end, middle_words)
     b.put(f"{side}_{first_part}", top, f"first jointed link of the {side} {'leg' if first_part == 'hip' else 'arm'}")
     if middle is None:
-        chains[f"{side}_{first_part}"] = links[links.index(top):]
+        chains[f"{side}_{first_part}"] = links[links.index(top) :]
         return chains
-    why = ("named " + mm.names[middle]) if mm.has_word(middle, middle_words) else \
-        "hinge across the limb farthest from both its ends"
+    why = (
+        ("named " + mm.names[middle])
+        if mm.has_word(middle, middle_words)
+        else "hinge across the limb farthest from both its ends"
+    )
     b.put(f"{side}_{middle_part}", middle, why)
-    chains[f"{side}_{first_part}"] = links[links.index(top):links.index(middle)]
-    fork = next((x for x in links[links.index(middle):] if len([c for c in mm.children.get(x, [])
-                                                                   if any(mm.jointed(y) for y in mm.subtree(c))]) > 1), None)
+    chains[f"{side}_{first_part}"] = links[links.index(top) : links.index(middle)]
+    fork = next(
+        (
+            x
+            for x in links[links.index(middle) :]
+            if len([c for c in mm.children.get(x, []) if any(mm.jointed(y) for y in mm.subtree(c))]) > 1
+        ),
+        None,
+    )
     reach = links[: links.index(fork) + 1] if fork is not None else links
-    named_last = [x for x in reach[reach.index(middle) + 1:] if mm.has_word(x, last_words)]
+    named_last = [x for x in reach[reach.index(middle) + 1 :] if mm.has_word(x, last_words)]
     last = named_last[0] if named_last else _after_longest(mm, reach, middle)
     if last is None:
-        chains[f"{side}_{middle_part}"] = links[links.index(middle):]
+        chains[f"{side}_{middle_part}"] = links[links.index(middle) :]
         return chains
-    b.put(f"{side}_{last_part}", last, f"named {mm.names[last]}" if named_last else
-          f"link ending the longest segment below the {middle_part}")
-    chains[f"{side}_{middle_part}"] = links[links.index(middle):links.index(last)]
-    chains[f"{side}_{last_part}"] = reach[reach.index(last):]  # up to the palm, not down a finger
+    b.put(
+        f"{side}_{last_part}",
+        last,
+        f"named {mm.names[last]}" if named_last else f"link ending the longest segment below the {middle_part}",
+    )
+    chains[f"{side}_{middle_part}"] = links[links.index(middle) : links.index(last)]
+    chains[f"{side}_{last_part}"] = reach[reach.index(last) :]  # up to the palm, not down a finger
     return chains
 
 
@@ -368,21 +394,35 @@ def infer_target_roles(model: mujoco.MjModel) -> TargetRoles:
         far = mm.points(mm.subtree(links[-1]))
         shoulder = mm.xpos[links[0]]
         end = far[np.argmax(np.linalg.norm(far - shoulder, axis=1))] if len(far) else mm.xpos[links[-1]]
-        chains.update(_limb(b, side, links, end, ("shoulder", "elbow", "wrist"), _ELBOW_WORDS, _WRIST_WORDS, _COLLAR_WORDS))
+        chains.update(
+            _limb(b, side, links, end, ("shoulder", "elbow", "wrist"), _ELBOW_WORDS, _WRIST_WORDS, _COLLAR_WORDS)
+        )
     _trunk_roles(b, trunk, pelvis, arms, chains)
     points = _effector_points(b, trunk, arms, chains)
 
     names = mm.names
-    joints = {role: tuple(mm.jnames[j] for x in chains.get(role, [body]) for j in mm.hinges(x))
-              for role, body in b.roles.items()}
+    joints = {
+        role: tuple(mm.jnames[j] for x in chains.get(role, [body]) for j in mm.hinges(x))
+        for role, body in b.roles.items()
+    }
     if "pelvis" in b.roles:
         joints["pelvis"] = tuple(mm.jnames[j] for j in mm.hinges(pelvis))
     order = ("pelvis", "spine", "chest", "neck", "head") + tuple(
-        f"{s}_{p}" for s in ("left", "right") for p in ("hip", "knee", "ankle", "toe", "collar", "shoulder", "elbow", "wrist"))
+        f"{s}_{p}"
+        for s in ("left", "right")
+        for p in ("hip", "knee", "ankle", "toe", "collar", "shoulder", "elbow", "wrist")
+    )
     roles = {r: names[b.roles[r]] for r in order if r in b.roles}
-    return TargetRoles(roles=roles, joints={r: joints[r] for r in roles}, evidence={r: b.evidence[r] for r in roles},
-                       points=points, up=tuple(up), forward=_triple(forward),
-                       left=_triple(left_axis), height_m=float(mm.high[2] - mm.low[2]))
+    return TargetRoles(
+        roles=roles,
+        joints={r: joints[r] for r in roles},
+        evidence={r: b.evidence[r] for r in roles},
+        points=points,
+        up=tuple(up),
+        forward=_triple(forward),
+        left=_triple(left_axis),
+        height_m=float(mm.high[2] - mm.low[2]),
+    )
 
 
 def _trunk(mm: _Model, pelvis: int, leg_bodies: set[int]) -> list[int]:
@@ -400,7 +440,9 @@ def _trunk(mm: _Model, pelvis: int, leg_bodies: set[int]) -> list[int]:
     return rising + mm.path(meet, top)
 
 
-def _arms(mm: _Model, trunk: list[int], leg_bodies: set[int], left_axis: np.ndarray) -> dict[str, tuple[int, list[int]]]:
+def _arms(
+    mm: _Model, trunk: list[int], leg_bodies: set[int], left_axis: np.ndarray
+) -> dict[str, tuple[int, list[int]]]:
     """Per side, (trunk body the arm hangs from, links from the trunk out to the hand): the side
     branches with joints reaching farthest to that side; each ends at the link reaching
     farthest from where the branch starts."""
@@ -440,6 +482,7 @@ def _trunk_roles(b: _Builder, trunk: list[int], pelvis: int, arms: dict, chains:
         # A serial chain of one-hinge links at the waist is one role: its first link.
         chest = trunk[chest_at]
         serial = [x for x in below if len(mm.hinges(x)) == 1]
+
         def at_same_point(a: int, c: int) -> bool:
             return float(np.linalg.norm(mm.xpos[a] - mm.xpos[c])) < SAME_POINT_FRACTION * height
 
@@ -454,7 +497,7 @@ def _trunk_roles(b: _Builder, trunk: list[int], pelvis: int, arms: dict, chains:
             # (arms) rides on its last link. Mapped as the chest, the source's pelvis -> chest
             # span would scale to the waist's few centimetres and fold the source's torso.
             b.put("spine", below[0], "first link of the one-hinge waist chain below the arms")
-            chains["spine"] = trunk[trunk.index(below[0]):chest_at + 1]
+            chains["spine"] = trunk[trunk.index(below[0]) : chest_at + 1]
         else:
             b.put("chest", chest, "trunk body the arms hang from")
             chains["chest"] = [chest]
@@ -463,12 +506,12 @@ def _trunk_roles(b: _Builder, trunk: list[int], pelvis: int, arms: dict, chains:
             lower = [x for x in below if x != chest and not at_same_point(x, pelvis)]
             if lower:
                 b.put("spine", lower[0], "first jointed trunk link below the chest, away from the pelvis")
-                chains["spine"] = trunk[trunk.index(lower[0]):chest_at]
+                chains["spine"] = trunk[trunk.index(lower[0]) : chest_at]
     elif chest_at is None and jointed:
         b.put("spine", jointed[0], "first jointed trunk link (no arms)")
-        chains["spine"] = trunk[trunk.index(jointed[0]):]
+        chains["spine"] = trunk[trunk.index(jointed[0]) :]
         return
-    upper = trunk[chest_at + 1:] if chest_at is not None else []
+    upper = trunk[chest_at + 1 :] if chest_at is not None else []
     if not upper:
         return
     named_head = [x for x in upper if mm.has_word(x, _HEAD_WORDS)]
@@ -486,10 +529,10 @@ def _trunk_roles(b: _Builder, trunk: list[int], pelvis: int, arms: dict, chains:
     neck_links = [x for x in above if head is None or trunk.index(x) < trunk.index(head)]
     if neck_links:
         b.put("neck", neck_links[0], "first jointed trunk link above the chest")
-        chains["neck"] = trunk[trunk.index(neck_links[0]):trunk.index(head) if head is not None else None]
+        chains["neck"] = trunk[trunk.index(neck_links[0]) : trunk.index(head) if head is not None else None]
     if head is not None:
         b.put("head", head, why)
-        chains["head"] = trunk[trunk.index(head):]
+        chains["head"] = trunk[trunk.index(head) :]
 
 
 def _triple(v) -> tuple[float, float, float]:
@@ -515,8 +558,9 @@ def _effector_points(b: _Builder, trunk: list[int], arms: dict, chains: dict) ->
         if len(top):
             crown = top[np.argmax(top[:, 2])].copy()
             crown[:2] = mm.xpos[carrier][:2] if len(trunk) else crown[:2]
-            points["head"] = EffectorPoint(names[carrier], _local(mm, carrier, crown),
-                                           f"top of {names[carrier]}'s geoms (no head body)")
+            points["head"] = EffectorPoint(
+                names[carrier], _local(mm, carrier, crown), f"top of {names[carrier]}'s geoms (no head body)"
+            )
     for side, (_, links) in arms.items():
         role = f"{side}_wrist"
         if role in b.roles:
@@ -532,6 +576,7 @@ def _effector_points(b: _Builder, trunk: list[int], arms: dict, chains: dict) ->
                 axis = tip - start
             axis = axis / max(np.linalg.norm(axis), 1e-9)
             end = start + axis * float(np.max((own - start) @ axis))
-            points[f"{side}_hand"] = EffectorPoint(names[last], _local(mm, last, end),
-                                                   f"far end of {names[last]}'s geoms (no wrist body)")
+            points[f"{side}_hand"] = EffectorPoint(
+                names[last], _local(mm, last, end), f"far end of {names[last]}'s geoms (no wrist body)"
+            )
     return points

@@ -37,8 +37,27 @@ TIP_WORDS = frozenset({"end", "top", "tip", "nub", "site"})
 #: Words of helper joints inside a limb chain that split a bone (`LeftArmTwist`, `UpperArmRoll`).
 HELPER_WORDS = frozenset({"twist", "roll", "helper"})
 #: Words of joints that hang off the head or hands and never take a role.
-DETAIL_WORDS = frozenset({"eye", "eyes", "jaw", "brow", "nose", "ear", "finger", "fingers", "thumb",
-                          "index", "middle", "ring", "pinky", "pinkie", "little", "digit", "knuckle"})
+DETAIL_WORDS = frozenset(
+    {
+        "eye",
+        "eyes",
+        "jaw",
+        "brow",
+        "nose",
+        "ear",
+        "finger",
+        "fingers",
+        "thumb",
+        "index",
+        "middle",
+        "ring",
+        "pinky",
+        "pinkie",
+        "little",
+        "digit",
+        "knuckle",
+    }
+)
 
 
 def _compounds(words: tuple[str, ...]) -> tuple[str, ...]:

@@ -9,5 +9,19 @@ from . import balance, coherence, contacts, goals, report, solve, source
 from .report import RunOutput
 from .state import Contacts, RunContext, RunState, SourcePose, Stage, TargetFeet
 
-__all__ = ["Contacts", "RunContext", "RunOutput", "RunState", "SourcePose", "Stage", "TargetFeet", "balance",
-           "coherence", "contacts", "goals", "report", "solve", "source"]
+__all__ = [
+    "Contacts",
+    "RunContext",
+    "RunOutput",
+    "RunState",
+    "SourcePose",
+    "Stage",
+    "TargetFeet",
+    "balance",
+    "coherence",
+    "contacts",
+    "goals",
+    "report",
+    "solve",
+    "source",
+]

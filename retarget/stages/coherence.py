@@ -16,7 +16,8 @@ from scipy.ndimage import binary_dilation, gaussian_filter1d
 from .. import planting
 from ..coherence import joint_step_allowance, leg_bodies
 from ..ik import IKResult
-from ..mjcf import forward_kinematics as tree_fk, scalar_joint_columns
+from ..mjcf import forward_kinematics as tree_fk
+from ..mjcf import scalar_joint_columns
 from .state import RunContext, RunState, ready
 
 #: Where the pelvis misses its goal by more than this [m] (the planted feet forbid it), the
@@ -57,8 +58,15 @@ def ease_take_offs(run: RunContext, state: RunState) -> RunState:
     pelvis = tree.body(run.target_map.roles["pelvis"])
     blend_frames = max(1, int(round(run.options.blend_s * state.fps)))
     base_pos, base_quat, eased = planting.ease_flight_bases(
-        tree, pelvis, problem.base_body, problem.base_pos, problem.base_quat, pose.body_pos[:, pelvis], solved.qpos,
-        blend_frames)
+        tree,
+        pelvis,
+        problem.base_body,
+        problem.base_pos,
+        problem.base_quat,
+        pose.body_pos[:, pelvis],
+        solved.qpos,
+        blend_frames,
+    )
     if not eased.size:
         return state
     qpos_init = planting.place_bases(tree, problem.qpos_init, problem.base_body, base_pos, base_quat, eased)
@@ -114,16 +122,19 @@ def resolve_outliers(run: RunContext, state: RunState) -> RunState:
         if bad.size == 0:
             break
         sub = problem.frames(bad)
-        start = planting.place_bases(problem.tree, qpos[bad - 1], sub.base_body, sub.base_pos, sub.base_quat,
-                            np.arange(bad.size))
+        start = planting.place_bases(
+            problem.tree, qpos[bad - 1], sub.base_body, sub.base_pos, sub.base_quat, np.arange(bad.size)
+        )
         again = replace(sub, qpos_init=start).solve()
         better = again.error_m.max(axis=1) < worst[bad]
         keep = bad[better]
         qpos[keep], error[keep] = again.qpos[better], again.error_m[better]
         oerr[keep], success[keep] = again.orientation_error_rad[better], again.success[better]
         iters[keep] = iters[keep] + again.iterations[better]
-    return replace(state, solved=solved._replace(qpos=qpos, error_m=error, orientation_error_rad=oerr,
-                                                 iterations=iters, success=success))
+    return replace(
+        state,
+        solved=solved._replace(qpos=qpos, error_m=error, orientation_error_rad=oerr, iterations=iters, success=success),
+    )
 
 
 def limit_joint_steps(run: RunContext, state: RunState) -> RunState:

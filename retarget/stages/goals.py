@@ -39,8 +39,11 @@ def solver_hints(tree: KinematicTree, target_map: TargetMap, options: RunOptions
         if "reach_deg" in spec and options.reach_windows:
             lo, hi = (float(v) for v in np.radians(spec["reach_deg"]))
             windows[name] = (lo, hi)
-    comfort = {name: float(spec["comfort_m"])
-               for name, spec in joints.items() if "comfort_m" in spec and options.comfort_regions}
+    comfort = {
+        name: float(spec["comfort_m"])
+        for name, spec in joints.items()
+        if "comfort_m" in spec and options.comfort_regions
+    }
     return replace(options.solver, reach_windows=windows, comfort_regions=comfort)
 
 
@@ -60,14 +63,30 @@ def set_goals(run: RunContext, state: RunState) -> RunState:
     feet, plan = ready(state.feet, "feet"), ready(state.plan, "plan")
     foot_bodies, frames = list(feet.bodies), src.num_frames
     # A swing foot keeps at least the source's clearance above its floor, and never brushes it.
-    swing_clearance = (np.maximum(ready(state.contacts, "contacts").source_feet.clearance_m, SWING_CLEARANCE_M)
-                       if options.flat_feet else None)
+    swing_clearance = (
+        np.maximum(ready(state.contacts, "contacts").source_feet.clearance_m, SWING_CLEARANCE_M)
+        if options.flat_feet
+        else None
+    )
     toe_points = [toe_point(feet.soles[k], feet.rest_quat[k]) for k in range(2)] if options.flat_feet else None
     effectors = build_effectors(tree, target_map, options)
     target_pos, target_quat, active = effector_targets(
-        effectors, src, pose.positions, pose.body_pos, pose.body_quat, plan, run.source_map, tree, target_map,
-        list(pose.ankles), foot_bodies, max(1, int(round(options.blend_s * src.fps))), list(feet.soles),
-        swing_clearance, toe_points)
+        effectors,
+        src,
+        pose.positions,
+        pose.body_pos,
+        pose.body_quat,
+        plan,
+        run.source_map,
+        tree,
+        target_map,
+        list(pose.ankles),
+        foot_bodies,
+        max(1, int(round(options.blend_s * src.fps))),
+        list(feet.soles),
+        swing_clearance,
+        toe_points,
+    )
 
     pelvis_body = tree.body(target_map.roles["pelvis"])
     base_body = np.full(frames, pelvis_body)
@@ -96,7 +115,16 @@ def set_goals(run: RunContext, state: RunState) -> RunState:
             if effectors[k].body == target_map.roles[roles[2]]:  # a point beyond the end body (a palm site)
                 reach += float(np.linalg.norm(effectors[k].point))
             target_pos[:, k] = clamp_reach(target_pos[:, k], anchor, REACH_MARGIN * reach)
-    problem = IKProblem(tree=tree, effectors=tuple(effectors), target_pos=target_pos, target_quat=target_quat,
-                        active=active, base_body=base_body, base_pos=base_pos, base_quat=base_quat,
-                        qpos_init=qpos_init, options=hints)
+    problem = IKProblem(
+        tree=tree,
+        effectors=tuple(effectors),
+        target_pos=target_pos,
+        target_quat=target_quat,
+        active=active,
+        base_body=base_body,
+        base_pos=base_pos,
+        base_quat=base_quat,
+        qpos_init=qpos_init,
+        options=hints,
+    )
     return replace(state, problem=problem)

@@ -55,6 +55,13 @@ def transfer_pose(run: RunContext, state: RunState) -> RunState:
     body_pos, body_quat = tree_fk(run.tree, qpos)
     ankles = tuple(role_joint(src, run.source_map, r) for r in FOOT_ROLES)
     toes = tuple(toe_joint(src, run.source_map, f, t) for f, t in zip(FOOT_ROLES, TOE_ROLES))
-    pose = SourcePose(positions=positions, ankles=ankles, toes=toes, qpos=qpos, body_pos=body_pos,
-                      body_quat=body_quat, steps=source_steps(run.tree, qpos, src))
+    pose = SourcePose(
+        positions=positions,
+        ankles=ankles,
+        toes=toes,
+        qpos=qpos,
+        body_pos=body_pos,
+        body_quat=body_quat,
+        steps=source_steps(run.tree, qpos, src),
+    )
     return replace(state, source=pose)

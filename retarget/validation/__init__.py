@@ -12,11 +12,21 @@ from importlib import import_module
 #: `validation.foot_geometry` alone, and the rollout stack (scipy.signal, the QP tracker) costs
 #: about a second of start-up that a run without --validate never needs.
 _EXPORTS = {
-    "DynamicThresholds": ".config", "KinematicThresholds": ".config", "RolloutSettings": ".config",
-    "ValidationConfig": ".config", "config_from_dict": ".config", "load_config": ".config",
-    "load_result_file": ".inputs", "resolve_target": ".inputs", "validate_result": ".inputs",
-    "validate": ".pipeline", "ValidationReport": ".report", "per_frame_metrics": ".report",
-    "to_json": ".report", "Check": ".verdict", "Verdict": ".verdict",
+    "DynamicThresholds": ".config",
+    "KinematicThresholds": ".config",
+    "RolloutSettings": ".config",
+    "ValidationConfig": ".config",
+    "config_from_dict": ".config",
+    "load_config": ".config",
+    "load_result_file": ".inputs",
+    "resolve_target": ".inputs",
+    "validate_result": ".inputs",
+    "validate": ".pipeline",
+    "ValidationReport": ".report",
+    "per_frame_metrics": ".report",
+    "to_json": ".report",
+    "Check": ".verdict",
+    "Verdict": ".verdict",
 }
 
 
@@ -29,8 +39,19 @@ def __getattr__(name: str):
 
 
 __all__ = [
-    "Check", "DynamicThresholds", "KinematicThresholds", "RolloutSettings", "ValidationConfig",
-    "ValidationReport", "config_from_dict", "load_config", "load_result_file", "per_frame_metrics",
+    "Check",
+    "DynamicThresholds",
+    "KinematicThresholds",
+    "RolloutSettings",
+    "ValidationConfig",
+    "ValidationReport",
+    "config_from_dict",
+    "load_config",
+    "load_result_file",
+    "per_frame_metrics",
     "resolve_target",
-    "to_json", "validate", "validate_result", "Verdict",
+    "to_json",
+    "validate",
+    "validate_result",
+    "Verdict",
 ]

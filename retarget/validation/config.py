@@ -52,12 +52,25 @@ class KinematicThresholds:
     max_joint_speed_rad_s: float = 40.0
 
     def __post_init__(self) -> None:
-        _check_positive(self, ("penetration_depth_m", "max_penetration_m", "self_penetration_m",
-                               "float_height_m", "max_skate_mean_cm_s", "max_skate_p95_cm_s", "max_contact_skid_p95_cm",
-                               "max_body_speed_m_s", "max_joint_speed_rad_s"))
+        _check_positive(
+            self,
+            (
+                "penetration_depth_m",
+                "max_penetration_m",
+                "self_penetration_m",
+                "float_height_m",
+                "max_skate_mean_cm_s",
+                "max_skate_p95_cm_s",
+                "max_contact_skid_p95_cm",
+                "max_body_speed_m_s",
+                "max_joint_speed_rad_s",
+            ),
+        )
         _check_positive(self, ("joint_limit_tolerance_rad",), allow_zero=True)
-        _check_fraction(self, ("max_penetrating_fraction", "max_self_penetrating_fraction",
-                               "max_floating_fraction", "max_drag_fraction"))
+        _check_fraction(
+            self,
+            ("max_penetrating_fraction", "max_self_penetrating_fraction", "max_floating_fraction", "max_drag_fraction"),
+        )
 
 
 @dataclass(frozen=True)
@@ -77,9 +90,18 @@ class DynamicThresholds:
     max_torque_over_fraction: float = 0.05
 
     def __post_init__(self) -> None:
-        _check_positive(self, ("smoothing_window_s", "friction", "support_height_m",
-                               "max_residual_force_median", "max_residual_force_p95",
-                               "max_residual_torque_median", "max_residual_torque_p95"))
+        _check_positive(
+            self,
+            (
+                "smoothing_window_s",
+                "friction",
+                "support_height_m",
+                "max_residual_force_median",
+                "max_residual_force_p95",
+                "max_residual_torque_median",
+                "max_residual_torque_p95",
+            ),
+        )
         _check_positive(self, ("touch_height_m",), allow_zero=True)
         _check_fraction(self, ("max_torque_over_fraction",))
         for name, low in (("smoothing_polyorder", 1), ("cone_edges", 3)):
@@ -123,15 +145,40 @@ class RolloutSettings:
     max_saturated_fraction: float = 0.05
 
     def __post_init__(self) -> None:
-        _check_positive(self, ("joint_frequency_hz", "root_frequency_hz", "foot_frequency_hz",
-                               "damping_ratio", "root_weight", "foot_weight", "contact_weight", "lift_height_m", "force_weight", "assist_weight",
-                               "max_height_deviation_m", "max_horizontal_deviation_m",
-                               "max_frame_root_error_m", "max_frame_effector_error_m",
-                               "max_joint_error_mean_rad", "max_root_error_mean_m",
-                               "max_effector_error_mean_m"))
-        _check_positive(self, ("contact_damping_hz", "max_assist_force_median", "max_assist_force_peak",
-                               "max_assist_torque_median", "max_assist_torque_peak",
-                               "assist_report_fraction"), allow_zero=True)
+        _check_positive(
+            self,
+            (
+                "joint_frequency_hz",
+                "root_frequency_hz",
+                "foot_frequency_hz",
+                "damping_ratio",
+                "root_weight",
+                "foot_weight",
+                "contact_weight",
+                "lift_height_m",
+                "force_weight",
+                "assist_weight",
+                "max_height_deviation_m",
+                "max_horizontal_deviation_m",
+                "max_frame_root_error_m",
+                "max_frame_effector_error_m",
+                "max_joint_error_mean_rad",
+                "max_root_error_mean_m",
+                "max_effector_error_mean_m",
+            ),
+        )
+        _check_positive(
+            self,
+            (
+                "contact_damping_hz",
+                "max_assist_force_median",
+                "max_assist_force_peak",
+                "max_assist_torque_median",
+                "max_assist_torque_peak",
+                "assist_report_fraction",
+            ),
+            allow_zero=True,
+        )
         _check_fraction(self, ("min_tracked_fraction", "max_saturated_fraction"))
         every = self.control_every
         if not (isinstance(every, int) and not isinstance(every, bool) and every >= 1):
@@ -149,10 +196,10 @@ class ValidationConfig:
     dynamic: DynamicThresholds = field(default_factory=DynamicThresholds)
     rollout: RolloutSettings = field(default_factory=RolloutSettings)
 
-    def without_rollout(self) -> "ValidationConfig":
+    def without_rollout(self) -> ValidationConfig:
         return replace(self, rollout=replace(self.rollout, enabled=False))
 
-    def with_assist(self, assist: bool = True) -> "ValidationConfig":
+    def with_assist(self, assist: bool = True) -> ValidationConfig:
         return replace(self, rollout=replace(self.rollout, assist=assist))
 
 

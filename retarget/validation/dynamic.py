@@ -73,8 +73,11 @@ def smooth_derivatives(dq: np.ndarray, fps: float, window_s: float, polyorder: i
     order = min(polyorder, window - 1)
     dt = 1.0 / fps
     vel = savgol_filter(u, window, order, deriv=1, delta=dt, axis=0, mode="interp")
-    acc = savgol_filter(u, window, order, deriv=2, delta=dt, axis=0, mode="interp") if order >= 2 \
+    acc = (
+        savgol_filter(u, window, order, deriv=2, delta=dt, axis=0, mode="interp")
+        if order >= 2
         else np.gradient(vel, dt, axis=0)
+    )
     return vel, acc
 
 
@@ -85,8 +88,9 @@ def _edges(friction: float, n: int) -> np.ndarray:
     return edges / np.linalg.norm(edges, axis=1, keepdims=True)
 
 
-def dynamic_checks(prep: PreparedModel, kp: KinematicPass, qpos: np.ndarray, fps: float,
-                   planted: np.ndarray, th: DynamicThresholds) -> DynamicReport:
+def dynamic_checks(
+    prep: PreparedModel, kp: KinematicPass, qpos: np.ndarray, fps: float, planted: np.ndarray, th: DynamicThresholds
+) -> DynamicReport:
     model = prep.model_inv
     data = mujoco.MjData(model)
     f = qpos.shape[0]
@@ -101,7 +105,7 @@ def dynamic_checks(prep: PreparedModel, kp: KinematicPass, qpos: np.ndarray, fps
     side = prep.point_side
     foot_ok = np.zeros(heights.shape, bool)
     for s in (0, 1):
-        foot_ok[:, side == s] = planted[:, s:s + 1] & (heights[:, side == s] <= th.support_height_m)
+        foot_ok[:, side == s] = planted[:, s : s + 1] & (heights[:, side == s] <= th.support_height_m)
     support = foot_ok | (heights <= th.touch_height_m)
     point_body = model.geom_bodyid[prep.points.point_geom]
 
@@ -129,7 +133,7 @@ def dynamic_checks(prep: PreparedModel, kp: KinematicPass, qpos: np.ndarray, fps
         torque[i] = qfrc
         if root < 0:
             continue
-        wrench = qfrc[root:root + 6] * row_scale  # torque in the root frame: its norm is frame-free
+        wrench = qfrc[root : root + 6] * row_scale  # torque in the root frame: its norm is frame-free
         raw_f[i] = np.linalg.norm(wrench[:3])
         raw_t[i] = np.linalg.norm(wrench[3:])
         idx = np.flatnonzero(support[i])
@@ -140,8 +144,8 @@ def dynamic_checks(prep: PreparedModel, kp: KinematicPass, qpos: np.ndarray, fps
         cols = np.empty((model.nv, idx.size * n_e))
         for k, p in enumerate(idx):
             mujoco.mj_jac(model, data, jacp, None, kp.points[i, p], int(point_body[p]))
-            cols[:, k * n_e:(k + 1) * n_e] = jacp.T @ edges.T
-        a = np.vstack([cols[root:root + 6] * row_scale[:, None], cols[lim] * lim_scale[:, None]])
+            cols[:, k * n_e : (k + 1) * n_e] = jacp.T @ edges.T
+        a = np.vstack([cols[root : root + 6] * row_scale[:, None], cols[lim] * lim_scale[:, None]])
         b = np.concatenate([wrench, qfrc[lim] * lim_scale])
         lam, _ = nnls(a, b, maxiter=50 * a.shape[1])
         res = wrench - a[:6] @ lam
@@ -199,8 +203,11 @@ def _torque_summary(prep: PreparedModel, torque: np.ndarray, per: np.ndarray) ->
     lim = np.flatnonzero(prep.limited)
     if lim.size:
         worst = int(np.argmax(per.max(axis=0)))
-        out.update(worst_joint=prep.dof_names[lim[worst]], worst_joint_ratio=float(per[:, worst].max()),
-                   worst_joint_over_fraction=float((per[:, worst] > 1.0).mean()))
+        out.update(
+            worst_joint=prep.dof_names[lim[worst]],
+            worst_joint_ratio=float(per[:, worst].max()),
+            worst_joint_over_fraction=float((per[:, worst] > 1.0).mean()),
+        )
     unact = np.flatnonzero(~prep.actuated & ~_free_dofs(prep))
     if unact.size:
         out["unactuated_max_torque"] = {prep.dof_names[d]: float(np.abs(torque[:, d]).max()) for d in unact}
@@ -210,5 +217,5 @@ def _torque_summary(prep: PreparedModel, torque: np.ndarray, per: np.ndarray) ->
 def _free_dofs(prep: PreparedModel) -> np.ndarray:
     mask = np.zeros(prep.model.nv, bool)
     if prep.root_dof >= 0:
-        mask[prep.root_dof:prep.root_dof + 6] = True
+        mask[prep.root_dof : prep.root_dof + 6] = True
     return mask

@@ -96,8 +96,9 @@ def _feet_by_geometry(model: mujoco.MjModel) -> dict[str, int]:
         if cands:
             out[side] = min(cands, key=lambda b: data.xpos[b, 2])
     if len(out) < 2:
-        raise ModelError("no feet found: no body name mentions foot/ankle/toe with a left/right cue, "
-                         "and the rest pose has no low leaf bodies on both sides; name them in the "
-                         "target's [roles] (left_ankle, right_ankle)")
+        raise ModelError(
+            "no feet found: no body name mentions foot/ankle/toe with a left/right cue, "
+            "and the rest pose has no low leaf bodies on both sides; name them in the "
+            "target's [roles] (left_ankle, right_ankle)"
+        )
     return out
-

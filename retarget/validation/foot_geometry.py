@@ -88,8 +88,14 @@ def _pct(values: np.ndarray, q: float) -> float:
     return float(np.percentile(values, q)) if values.size else 0.0
 
 
-def foot_figures(touching: np.ndarray, clearance_m: np.ndarray, skid_m: np.ndarray, tilt_deg: np.ndarray,
-                 flat: np.ndarray, fps: float) -> dict:
+def foot_figures(
+    touching: np.ndarray,
+    clearance_m: np.ndarray,
+    skid_m: np.ndarray,
+    tilt_deg: np.ndarray,
+    flat: np.ndarray,
+    fps: float,
+) -> dict:
     """The figures of the module docstring from per-frame (F, 2) arrays (see `FootMeasure`)."""
     frames = touching.shape[0]
     counted = touching.copy()
@@ -101,10 +107,16 @@ def foot_figures(touching: np.ndarray, clearance_m: np.ndarray, skid_m: np.ndarr
     runs_arr = np.array(runs)
     tilts = tilt_deg[flat]
     worst = np.argsort(np.where(counted, speed, -1.0), axis=None)[::-1][:WORST_LISTED]
-    worst_frames = [{"frame": int(i // 2), "foot": ("left", "right")[int(i % 2)],
-                     "skid_cm_s": round(float(speed.flat[i]), 2),
-                     "clearance_mm": round(float(clearance_m.flat[i]) * 1e3, 2)}
-                    for i in worst if counted.flat[i] and speed.flat[i] > 0.0]
+    worst_frames = [
+        {
+            "frame": int(i // 2),
+            "foot": ("left", "right")[int(i % 2)],
+            "skid_cm_s": round(float(speed.flat[i]), 2),
+            "clearance_mm": round(float(clearance_m.flat[i]) * 1e3, 2),
+        }
+        for i in worst
+        if counted.flat[i] and speed.flat[i] > 0.0
+    ]
     return {
         "touching_share": round(float(touching.mean()) if frames else 0.0, 4),
         "skid_mean_cm_s": round(float(speeds.mean()) if speeds.size else 0.0, 3),
@@ -201,8 +213,13 @@ def _check_motion(qpos: np.ndarray, fps: float, nq: int) -> tuple[np.ndarray, fl
     return qpos, float(fps)
 
 
-def measure_feet(model: mujoco.MjModel, qpos: np.ndarray, fps: float, feet: tuple[int, int] | None = None,
-                 roles: dict[str, str] | None = None) -> FootMeasure:
+def measure_feet(
+    model: mujoco.MjModel,
+    qpos: np.ndarray,
+    fps: float,
+    feet: tuple[int, int] | None = None,
+    roles: dict[str, str] | None = None,
+) -> FootMeasure:
     """Foot contact figures of a motion on `model`, from its geometry alone (module docstring).
 
     qpos: (F, nq) in the model's qpos order; fps [1/s]; feet: body ids (left, right), or roles
@@ -238,12 +255,14 @@ def measure_feet(model: mujoco.MjModel, qpos: np.ndarray, fps: float, feet: tupl
         normals[:, side] = body_mat[:, side] @ up_local
     flat = _planted_flat(touching, skid, normals, fps)
     tilt = _tilt_deg(normals)
-    return FootMeasure(touching, clearance, skid, tilt, flat, fps,
-                       foot_figures(touching, clearance, skid, tilt, flat, fps))
+    return FootMeasure(
+        touching, clearance, skid, tilt, flat, fps, foot_figures(touching, clearance, skid, tilt, flat, fps)
+    )
 
 
-def measure_source_feet(heel_pos: np.ndarray, toe_pos: np.ndarray, fps: float,
-                        planted_percentile: float = 5.0) -> FootMeasure:
+def measure_source_feet(
+    heel_pos: np.ndarray, toe_pos: np.ndarray, fps: float, planted_percentile: float = 5.0
+) -> FootMeasure:
     """The same figures on the scaled source's foot joints (module docstring).
 
     heel_pos, toe_pos: (F, 2, 3) world [m], left / right ankle and toe joints (after scaling and
@@ -277,13 +296,14 @@ def measure_source_feet(heel_pos: np.ndarray, toe_pos: np.ndarray, fps: float,
     # The heel-toe line's pitch away from its planted pitch, as a unit "sole normal".
     along = points[:, :, 1] - points[:, :, 0]
     horizontal = np.maximum(np.linalg.norm(along[..., :2], axis=-1), 1e-9)
-    rise = (dist[:, :, 1] - dist[:, :, 0])
+    rise = dist[:, :, 1] - dist[:, :, 0]
     pitch = np.arctan2(rise, horizontal)
     normals = np.stack([np.sin(pitch), np.zeros_like(pitch), np.cos(pitch)], axis=-1)
     flat = _planted_flat(touching, skid, normals, fps)
     tilt = _tilt_deg(normals)
-    return FootMeasure(touching, clearance, skid, tilt, flat, fps,
-                       foot_figures(touching, clearance, skid, tilt, flat, fps))
+    return FootMeasure(
+        touching, clearance, skid, tilt, flat, fps, foot_figures(touching, clearance, skid, tilt, flat, fps)
+    )
 
 
 def hover(result: FootMeasure, source: FootMeasure, limit_m: float = 0.01) -> dict:
@@ -293,10 +313,12 @@ def hover(result: FootMeasure, source: FootMeasure, limit_m: float = 0.01) -> di
     if result.touching.shape != source.touching.shape:
         raise InvariantError("source measure", f"shape {result.touching.shape}", f"shape {source.touching.shape}")
     high = source.touching & (result.clearance_m > limit_m)
-    return {"frames": int(high.sum()),
-            "share": round(float(high.sum()) / max(int(source.touching.sum()), 1), 4),
-            "max_mm": round(float(result.clearance_m[source.touching].max(initial=0.0)) * 1e3, 3),
-            "first_frames": [int(f) for f in np.flatnonzero(high.any(axis=1))[:WORST_LISTED]]}
+    return {
+        "frames": int(high.sum()),
+        "share": round(float(high.sum()) / max(int(source.touching.sum()), 1), 4),
+        "max_mm": round(float(result.clearance_m[source.touching].max(initial=0.0)) * 1e3, 3),
+        "first_frames": [int(f) for f in np.flatnonzero(high.any(axis=1))[:WORST_LISTED]],
+    }
 
 
 def hinge_columns(model: mujoco.MjModel) -> tuple[np.ndarray, tuple[str, ...]]:
@@ -324,8 +346,19 @@ def hinge_jumps(model: mujoco.MjModel, qpos: np.ndarray, source_step_rad: np.nda
     if source is not None and source.shape != (qpos.shape[0] - 1,):
         raise InvariantError("source_step_rad", f"shape ({qpos.shape[0] - 1},)", f"shape {source.shape}")
     order = np.argsort(steps[frame, joint])[::-1][:WORST_LISTED]
-    largest = [{"frame": int(frame[i]), "joint": names[joint[i]], "step_rad": round(float(steps[frame[i], joint[i]]), 4),
-                "source_step_rad": None if source is None else round(float(source[frame[i]]), 4)} for i in order]
+    largest = [
+        {
+            "frame": int(frame[i]),
+            "joint": names[joint[i]],
+            "step_rad": round(float(steps[frame[i], joint[i]]), 4),
+            "source_step_rad": None if source is None else round(float(source[frame[i]]), 4),
+        }
+        for i in order
+    ]
     still = int(np.count_nonzero(source[frame] < JUMP_RAD)) if source is not None else None
-    return {"count": int(frame.size), "source_still": still, "max_rad": round(float(steps.max()), 4),
-            "largest": largest}
+    return {
+        "count": int(frame.size),
+        "source_still": still,
+        "max_rad": round(float(steps.max()), 4),
+        "largest": largest,
+    }

@@ -30,14 +30,19 @@ class GeomPoints:
     _mesh_local: dict
 
     @classmethod
-    def from_model(cls, model: mujoco.MjModel) -> "GeomPoints":
+    def from_model(cls, model: mujoco.MjModel) -> GeomPoints:
         geoms, point_geom, mesh_local = [], [], {}
         for g in range(model.ngeom):
             if model.geom_bodyid[g] == 0:
                 continue  # static world geoms (the floor) never move
             gtype = int(model.geom_type[g])
-            count = {_T.mjGEOM_SPHERE: 1, _T.mjGEOM_ELLIPSOID: 1, _T.mjGEOM_CAPSULE: 2,
-                     _T.mjGEOM_CYLINDER: 2, _T.mjGEOM_BOX: 8}.get(gtype)
+            count = {
+                _T.mjGEOM_SPHERE: 1,
+                _T.mjGEOM_ELLIPSOID: 1,
+                _T.mjGEOM_CAPSULE: 2,
+                _T.mjGEOM_CYLINDER: 2,
+                _T.mjGEOM_BOX: 8,
+            }.get(gtype)
             if gtype == _T.mjGEOM_MESH:
                 local = _mesh_points(model, g)
                 mesh_local[g] = local
@@ -88,7 +93,7 @@ class GeomPoints:
 def _mesh_points(model: mujoco.MjModel, g: int) -> np.ndarray:
     mesh = int(model.geom_dataid[g])
     start, count = int(model.mesh_vertadr[mesh]), int(model.mesh_vertnum[mesh])
-    verts = np.array(model.mesh_vert[start:start + count], float)
+    verts = np.array(model.mesh_vert[start : start + count], float)
     try:
         verts = verts[ConvexHull(verts).vertices]
     except (QhullError, ValueError):

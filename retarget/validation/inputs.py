@@ -30,8 +30,11 @@ def load_result_file(path: str | Path) -> RetargetResult:
     if suffix == ".mcap":
         # The MCAP a run writes carries body transforms for viewing, not the model's qpos, and
         # retarget.io.mcap offers no reader for results; the NPZ is the exact record.
-        raise ParseError(path, "validating an MCAP result is not supported (it holds body transforms, "
-                               "not the joint trajectory); validate the run's .npz result instead")
+        raise ParseError(
+            path,
+            "validating an MCAP result is not supported (it holds body transforms, "
+            "not the joint trajectory); validate the run's .npz result instead",
+        )
     if suffix != ".npz":
         raise ParseError(path, f"expected a retarget result (.npz), got a {suffix or 'suffix-less'} file")
     return load_npz(path)
@@ -75,9 +78,12 @@ def target_roles(model: mujoco.MjModel, path: Path, map_path: str | Path | None 
         return roles_from_sidecar(path)
 
 
-def validate_result(result: RetargetResult, target: str | Path | None = None,
-                    config: ValidationConfig | None = None,
-                    map_path: str | Path | None = None) -> tuple[ValidationReport, dict]:
+def validate_result(
+    result: RetargetResult,
+    target: str | Path | None = None,
+    config: ValidationConfig | None = None,
+    map_path: str | Path | None = None,
+) -> tuple[ValidationReport, dict]:
     """Validate a `RetargetResult` on its target model (or `target`); returns the report and
     facts about the inputs (model path, whether its SHA-256 matches the one the run stored).
 
@@ -90,12 +96,24 @@ def validate_result(result: RetargetResult, target: str | Path | None = None,
     up = prep_info.get("up_axis") if isinstance(prep_info, dict) and not prep_info.get("up_detected", True) else None
     model, prep = prepare_target(path, up, floor=True)
     if result.qpos.shape[1] != model.nq:
-        raise ModelError(f"{path}: the model has nq={model.nq} but the result's qpos has "
-                         f"{result.qpos.shape[1]} entries per frame (a result for another model?)")
+        raise ModelError(
+            f"{path}: the model has nq={model.nq} but the result's qpos has "
+            f"{result.qpos.shape[1]} entries per frame (a result for another model?)"
+        )
     digest = hashlib.sha256(path.read_bytes()).hexdigest()
-    report = validate(model, result.qpos, result.fps, np.asarray(result.contacts, bool), config,
-                      roles=target_roles(model, path, map_path))
-    facts = {"target_model": str(path), "target_sha256": digest,
-             "sha256_matches_result": bool(result.target_sha256) and digest == result.target_sha256,
-             "floor_added": prep.floor_added, "free_joint_added": prep.free_joint_added}
+    report = validate(
+        model,
+        result.qpos,
+        result.fps,
+        np.asarray(result.contacts, bool),
+        config,
+        roles=target_roles(model, path, map_path),
+    )
+    facts = {
+        "target_model": str(path),
+        "target_sha256": digest,
+        "sha256_matches_result": bool(result.target_sha256) and digest == result.target_sha256,
+        "floor_added": prep.floor_added,
+        "free_joint_added": prep.free_joint_added,
+    }
     return report, facts

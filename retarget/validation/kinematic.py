@@ -21,7 +21,6 @@ from .prepared import PreparedModel
 PROGRESS_EVERY = 256
 
 
-
 @dataclass(frozen=True, eq=False)
 class KinematicPass:
     """Per-frame poses kept for the later passes (not part of the report).
@@ -119,8 +118,9 @@ def foot_lowest(prep: PreparedModel, kp: KinematicPass) -> tuple[np.ndarray, np.
     return heights, lowest
 
 
-def _skate(prep: PreparedModel, kp: KinematicPass, lowest: np.ndarray, contacts: np.ndarray,
-           fps: float) -> tuple[np.ndarray, np.ndarray]:
+def _skate(
+    prep: PreparedModel, kp: KinematicPass, lowest: np.ndarray, contacts: np.ndarray, fps: float
+) -> tuple[np.ndarray, np.ndarray]:
     """Horizontal speed of the foot point touching the floor, moving rigidly with the foot.
 
     Using the material point (not the lowest point itself, which hops between heel and toe as
@@ -154,8 +154,14 @@ def _stat(values: np.ndarray, fn, default: float = 0.0) -> float:
     return float(fn(values)) if values.size else default
 
 
-def kinematic_checks(prep: PreparedModel, kp: KinematicPass, qpos: np.ndarray, fps: float,
-                     contacts: np.ndarray | None, th: KinematicThresholds) -> KinematicReport:
+def kinematic_checks(
+    prep: PreparedModel,
+    kp: KinematicPass,
+    qpos: np.ndarray,
+    fps: float,
+    contacts: np.ndarray | None,
+    th: KinematicThresholds,
+) -> KinematicReport:
     f = qpos.shape[0]
     geom_low = kp.points[:, :, 2].min(axis=1) if kp.points.shape[1] else np.zeros(f)
     penetration = np.maximum(-geom_low, 0.0)
@@ -200,8 +206,17 @@ def kinematic_checks(prep: PreparedModel, kp: KinematicPass, qpos: np.ndarray, f
         "joint_speed_frames_over": int((joint_speed > th.max_joint_speed_rad_s).sum()),
     }
     return KinematicReport(
-        penetration_m=penetration, self_penetration_m=kp.self_depth, foot_height_m=heights,
-        contacts=planted, contacts_given=given, floating=floating, skate_cm_s=skate,
-        skate_evaluated=evaluated, limit_excess_rad=excess, body_speed_m_s=body_speed,
-        joint_speed_rad_s=joint_speed, summary=summary, feet=feet,
+        penetration_m=penetration,
+        self_penetration_m=kp.self_depth,
+        foot_height_m=heights,
+        contacts=planted,
+        contacts_given=given,
+        floating=floating,
+        skate_cm_s=skate,
+        skate_evaluated=evaluated,
+        limit_excess_rad=excess,
+        body_speed_m_s=body_speed,
+        joint_speed_rad_s=joint_speed,
+        summary=summary,
+        feet=feet,
     )

@@ -17,9 +17,16 @@ from .rollout import run_rollout
 from .verdict import Verdict, checks
 
 
-def validate(model: mujoco.MjModel, qpos: np.ndarray, fps: float, contacts: np.ndarray | None = None,
-             config: ValidationConfig | None = None, *, feet: tuple[int, int] | None = None,
-             roles: dict[str, str] | None = None) -> ValidationReport:
+def validate(
+    model: mujoco.MjModel,
+    qpos: np.ndarray,
+    fps: float,
+    contacts: np.ndarray | None = None,
+    config: ValidationConfig | None = None,
+    *,
+    feet: tuple[int, int] | None = None,
+    roles: dict[str, str] | None = None,
+) -> ValidationReport:
     """Validate a motion on `model`.
 
     qpos: (F, nq) generalised positions in the model's qpos order; fps [1/s];
@@ -53,19 +60,40 @@ def validate(model: mujoco.MjModel, qpos: np.ndarray, fps: float, contacts: np.n
         start = time.perf_counter()
         d = config.dynamic
         qvel, qacc = smooth_derivatives(kp.dq, fps, d.smoothing_window_s, d.smoothing_polyorder)
-        roll = run_rollout(prep, kp, qpos, qvel, qacc, fps, config.rollout,
-                           friction=d.friction, cone_edges=d.cone_edges,
-                           smoothing_window_s=d.smoothing_window_s, smoothing_polyorder=d.smoothing_polyorder)
+        roll = run_rollout(
+            prep,
+            kp,
+            qpos,
+            qvel,
+            qacc,
+            fps,
+            config.rollout,
+            friction=d.friction,
+            cone_edges=d.cone_edges,
+            smoothing_window_s=d.smoothing_window_s,
+            smoothing_polyorder=d.smoothing_polyorder,
+        )
         seconds["rollout"] = time.perf_counter() - start
 
     found = checks(kin, dyn, roll, config, free_root=prep.has_free_root)
     failed = tuple(c.name for c in found if not c.passed)
     return ValidationReport(
-        verdict=Verdict.of(found), failed=failed, checks=found,
-        frames=int(qpos.shape[0]), fps=float(fps),
+        verdict=Verdict.of(found),
+        failed=failed,
+        checks=found,
+        frames=int(qpos.shape[0]),
+        fps=float(fps),
         feet=(prep.body_names[prep.feet[0]], prep.body_names[prep.feet[1]]),
-        kinematic=kin, dynamic=dyn, rollout=roll, seconds=seconds,
-        model={"nq": int(model.nq), "nv": int(model.nv), "nu": int(model.nu),
-               "mass_kg": prep.mass_kg, "timestep_s": float(model.opt.timestep),
-               "free_root": prep.has_free_root},
+        kinematic=kin,
+        dynamic=dyn,
+        rollout=roll,
+        seconds=seconds,
+        model={
+            "nq": int(model.nq),
+            "nv": int(model.nv),
+            "nu": int(model.nu),
+            "mass_kg": prep.mass_kg,
+            "timestep_s": float(model.opt.timestep),
+            "free_root": prep.has_free_root,
+        },
     )

@@ -96,7 +96,7 @@ def _rollout_panels(axes, t: np.ndarray, roll, report: ValidationReport) -> None
     ax.set_ylabel("root height [m]")
     ax = axes[1]
     for k, name in enumerate(roll.plot_joints):
-        line, = ax.plot(ts, roll.plot_joint_sim[:, k], lw=1, label=name)
+        (line,) = ax.plot(ts, roll.plot_joint_sim[:, k], lw=1, label=name)
         ax.plot(ts, roll.plot_joint_ref[:, k], "--", lw=0.8, color=line.get_color())
     ax.set_ylabel("joint angle [rad]\n(dashed: reference)")
     ax = axes[2]

@@ -68,8 +68,9 @@ def _name(model: mujoco.MjModel, obj, i: int, prefix: str) -> str:
     return mujoco.mj_id2name(model, obj, i) or f"{prefix}{i}"
 
 
-def prepare(model: mujoco.MjModel, feet: tuple[int, int] | None = None,
-            roles: dict[str, str] | None = None) -> PreparedModel:
+def prepare(
+    model: mujoco.MjModel, feet: tuple[int, int] | None = None, roles: dict[str, str] | None = None
+) -> PreparedModel:
     """Analyse `model` once; `feet` (body ids) or `roles` override the foot search."""
     if model.nbody < 2:
         raise ModelError("the model has no moving body")
@@ -107,15 +108,26 @@ def prepare(model: mujoco.MjModel, feet: tuple[int, int] | None = None,
 
     lo, hi, actuated = actuator_limits(model)
     return PreparedModel(
-        model=model, model_kin=model_kin, model_inv=model_inv,
-        root_joint=root_joint, root_body=root_body, root_dof=root_dof,
+        model=model,
+        model_kin=model_kin,
+        model_inv=model_inv,
+        root_joint=root_joint,
+        root_body=root_body,
+        root_dof=root_dof,
         head_body=_head_body(model, body_names, rest),
-        feet=(int(left), int(right)), points=points, point_side=np.asarray(point_side, int),
+        feet=(int(left), int(right)),
+        points=points,
+        point_side=np.asarray(point_side, int),
         self_pair_allowed=_self_pairs(model, model_kin),
-        mass_kg=float(model.body_mass.sum()), gravity_m_s2=gravity,
+        mass_kg=float(model.body_mass.sum()),
+        gravity_m_s2=gravity,
         com_height_m=com_height if com_height > 0.05 else 1.0,
-        rot_dof=_rotational_dofs(model), dof_names=tuple(dof_names), body_names=body_names,
-        torque_lo=lo, torque_hi=hi, actuated=actuated,
+        rot_dof=_rotational_dofs(model),
+        dof_names=tuple(dof_names),
+        body_names=body_names,
+        torque_lo=lo,
+        torque_hi=hi,
+        actuated=actuated,
         limited=actuated & np.isfinite(lo) & np.isfinite(hi),
     )
 
@@ -134,9 +146,9 @@ def _rotational_dofs(model: mujoco.MjModel) -> np.ndarray:
         if jtype == _J.mjJNT_HINGE:
             rot[adr] = True
         elif jtype == _J.mjJNT_BALL:
-            rot[adr:adr + 3] = True
+            rot[adr : adr + 3] = True
         elif jtype == _J.mjJNT_FREE:
-            rot[adr + 3:adr + 6] = True
+            rot[adr + 3 : adr + 6] = True
     return rot
 
 
@@ -191,9 +203,11 @@ def actuator_limits(model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray, np.n
         gear = float(model.actuator_gear[a, 0])
         if model.actuator_forcelimited[a]:
             force = np.array(model.actuator_forcerange[a], float)
-        elif (int(model.actuator_gaintype[a]) == int(mujoco.mjtGain.mjGAIN_FIXED)
-              and int(model.actuator_biastype[a]) == int(mujoco.mjtBias.mjBIAS_NONE)
-              and model.actuator_ctrllimited[a]):
+        elif (
+            int(model.actuator_gaintype[a]) == int(mujoco.mjtGain.mjGAIN_FIXED)
+            and int(model.actuator_biastype[a]) == int(mujoco.mjtBias.mjBIAS_NONE)
+            and model.actuator_ctrllimited[a]
+        ):
             force = model.actuator_gainprm[a, 0] * np.array(model.actuator_ctrlrange[a], float)
         else:
             force = np.array([-np.inf, np.inf])

@@ -7,10 +7,10 @@ from typing import Any
 
 import numpy as np
 
+from ..errors import InvariantError
 from .dynamic import DynamicReport
 from .kinematic import KinematicReport
 from .rollout import RolloutReport
-from ..errors import InvariantError
 from .verdict import Check, Verdict
 
 REPORT_VERSION = 1
@@ -73,8 +73,9 @@ def to_json(report: ValidationReport, per_frame: bool = True) -> dict:
         "report_version": REPORT_VERSION,
         "verdict": report.verdict.value,
         "failed": list(report.failed),
-        "checks": [{"name": c.name, "passed": c.passed, "skipped": c.skipped, "reason": c.reason}
-                   for c in report.checks],
+        "checks": [
+            {"name": c.name, "passed": c.passed, "skipped": c.skipped, "reason": c.reason} for c in report.checks
+        ],
         "frames": report.frames,
         "fps": report.fps,
         "feet": list(report.feet),
@@ -86,32 +87,45 @@ def to_json(report: ValidationReport, per_frame: bool = True) -> dict:
     }
     if per_frame:
         out["kinematic"]["per_frame"] = {
-            "penetration_m": kin.penetration_m, "self_penetration_m": kin.self_penetration_m,
-            "foot_height_m": kin.foot_height_m, "contacts": kin.contacts, "floating": kin.floating,
-            "skate_cm_s": kin.skate_cm_s, "limit_excess_rad": kin.limit_excess_rad,
-            "body_speed_m_s": kin.body_speed_m_s, "joint_speed_rad_s": kin.joint_speed_rad_s,
+            "penetration_m": kin.penetration_m,
+            "self_penetration_m": kin.self_penetration_m,
+            "foot_height_m": kin.foot_height_m,
+            "contacts": kin.contacts,
+            "floating": kin.floating,
+            "skate_cm_s": kin.skate_cm_s,
+            "limit_excess_rad": kin.limit_excess_rad,
+            "body_speed_m_s": kin.body_speed_m_s,
+            "joint_speed_rad_s": kin.joint_speed_rad_s,
         }
     if report.dynamic is not None:
         dyn = report.dynamic
         out["dynamic"] = {"summary": dyn.summary}
         if per_frame:
             out["dynamic"]["per_frame"] = {
-                "residual_force": dyn.residual_force, "residual_torque": dyn.residual_torque,
-                "residual_force_raw": dyn.residual_force_raw, "residual_torque_raw": dyn.residual_torque_raw,
-                "support_force_n": dyn.support_force_n, "torque_ratio": dyn.torque_ratio,
+                "residual_force": dyn.residual_force,
+                "residual_torque": dyn.residual_torque,
+                "residual_force_raw": dyn.residual_force_raw,
+                "residual_torque_raw": dyn.residual_torque_raw,
+                "support_force_n": dyn.support_force_n,
+                "torque_ratio": dyn.torque_ratio,
             }
     if report.rollout is not None:
         roll = report.rollout
         out["rollout"] = {"summary": roll.summary}
         if per_frame:
             out["rollout"]["per_frame"] = {
-                "joint_error_rad": roll.joint_error_rad, "root_error_m": roll.root_error_m,
+                "joint_error_rad": roll.joint_error_rad,
+                "root_error_m": roll.root_error_m,
                 "root_height_error_m": roll.root_height_error_m,
                 "head_height_error_m": roll.head_height_error_m,
-                "effector_error_m": roll.effector_error_m, "on_track": roll.on_track,
-                "contact_force_n": roll.contact_force_n, "planned_force_n": roll.planned_force_n,
-                "contacts": roll.contacts, "assist_force": roll.assist_force,
-                "assist_torque": roll.assist_torque, "torque_ratio": roll.torque_ratio,
+                "effector_error_m": roll.effector_error_m,
+                "on_track": roll.on_track,
+                "contact_force_n": roll.contact_force_n,
+                "planned_force_n": roll.planned_force_n,
+                "contacts": roll.contacts,
+                "assist_force": roll.assist_force,
+                "assist_torque": roll.assist_torque,
+                "torque_ratio": roll.torque_ratio,
             }
     return _clean(out)
 
@@ -131,7 +145,9 @@ def per_frame_metrics(report: ValidationReport) -> dict[str, np.ndarray]:
         "joint_speed_rad_s": kin.joint_speed_rad_s,
     }
     if report.dynamic is not None:
-        out.update(residual_force=report.dynamic.residual_force,
-                   residual_torque=report.dynamic.residual_torque,
-                   torque_ratio=report.dynamic.torque_ratio)
+        out.update(
+            residual_force=report.dynamic.residual_force,
+            residual_torque=report.dynamic.residual_torque,
+            torque_ratio=report.dynamic.torque_ratio,
+        )
     return out

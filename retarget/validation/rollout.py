@@ -105,10 +105,19 @@ def _interp(qpos: np.ndarray, dq: np.ndarray, model: mujoco.MjModel, s: float, o
     return i, w
 
 
-def run_rollout(prep: PreparedModel, kp: KinematicPass, qpos: np.ndarray, qvel: np.ndarray,
-                qacc: np.ndarray, fps: float, settings: RolloutSettings,
-                friction: float = 0.8, cone_edges: int = 4, smoothing_window_s: float = 0.15,
-                smoothing_polyorder: int = 3) -> RolloutReport:
+def run_rollout(
+    prep: PreparedModel,
+    kp: KinematicPass,
+    qpos: np.ndarray,
+    qvel: np.ndarray,
+    qacc: np.ndarray,
+    fps: float,
+    settings: RolloutSettings,
+    friction: float = 0.8,
+    cone_edges: int = 4,
+    smoothing_window_s: float = 0.15,
+    smoothing_polyorder: int = 3,
+) -> RolloutReport:
     """Track `qpos` (F, nq) at `fps`, velocities / accelerations (F, nv); the feet's targets
     are differentiated with the same smoothing as those (window [s], polynomial order)."""
     tracker = WholeBodyTracker(prep, settings, friction, cone_edges)
@@ -128,8 +137,21 @@ def run_rollout(prep: PreparedModel, kp: KinematicPass, qpos: np.ndarray, qvel: 
     data.qvel[:] = qvel[0]
     q_ref = np.empty(model.nq)
     sim_q = np.empty((f, model.nq))
-    rec = {k: np.zeros(f) for k in ("root_err", "root_z", "root_dz", "head_dz", "eff", "force", "planned",
-                                     "assist_f", "assist_t", "ratio")}
+    rec = {
+        k: np.zeros(f)
+        for k in (
+            "root_err",
+            "root_z",
+            "root_dz",
+            "head_dz",
+            "eff",
+            "force",
+            "planned",
+            "assist_f",
+            "assist_t",
+            "ratio",
+        )
+    }
     sim_contacts = np.zeros((f, 2), bool)
     timer = {"build": 0.0, "solve": 0.0}
     step_s = 0.0
@@ -200,8 +222,11 @@ def run_rollout(prep: PreparedModel, kp: KinematicPass, qpos: np.ndarray, qvel: 
         step_s += time.perf_counter() - t0
         _contact_figures(model, data, record, feet_side, force6, rec, sim_contacts)
         for k in record:
-            rec["planned"][k] = (float(step_out.contact_force[:, 2].sum())
-                                 if step_out is not None and step_out.contact_force.size else 0.0)
+            rec["planned"][k] = (
+                float(step_out.contact_force[:, 2].sum())
+                if step_out is not None and step_out.contact_force.size
+                else 0.0
+            )
             rec["assist_f"][k], rec["assist_t"][k], rec["ratio"][k] = af, at, ratio
         n += 1
     wall = time.perf_counter() - wall_start
@@ -209,10 +234,30 @@ def run_rollout(prep: PreparedModel, kp: KinematicPass, qpos: np.ndarray, qvel: 
 
     simulated = frame if fall_frame is None else fall_frame + 1
     sim_q = sim_q[:simulated]
-    return _report(prep, kp, qpos, sim_q, rec, sim_contacts[:simulated], fall_frame, fall_check, f, fps,
-                   n, wall, step_s, timer, tracker, settings,
-                   dict(assist_force_peak_all=assist_f_peak, assist_torque_peak_all=assist_t_peak,
-                        ratio_peak=ratio_peak, saturated_steps=int(saturated_steps)))
+    return _report(
+        prep,
+        kp,
+        qpos,
+        sim_q,
+        rec,
+        sim_contacts[:simulated],
+        fall_frame,
+        fall_check,
+        f,
+        fps,
+        n,
+        wall,
+        step_s,
+        timer,
+        tracker,
+        settings,
+        dict(
+            assist_force_peak_all=assist_f_peak,
+            assist_torque_peak_all=assist_t_peak,
+            ratio_peak=ratio_peak,
+            saturated_steps=int(saturated_steps),
+        ),
+    )
 
 
 def _contact_figures(model, data, frames, feet_side, force6, rec, sim_contacts) -> None:
@@ -240,21 +285,41 @@ def _runs(mask: np.ndarray) -> list[list[int]]:
 def _worst_runs(runs: list[list[int]], force: np.ndarray, torque: np.ndarray, keep: int = 4) -> list[list]:
     """The `keep` runs of frames with the most help: [first, last, peak force [m g], peak
     torque [m g h]], largest peak (force or torque) first."""
-    rows = [[a, b, float(force[a:b + 1].max()), float(torque[a:b + 1].max())] for a, b in runs]
+    rows = [[a, b, float(force[a : b + 1].max()), float(torque[a : b + 1].max())] for a, b in runs]
     rows.sort(key=lambda r: -max(r[2], r[3]))
     return rows[:keep]
 
 
-def _report(prep, kp, qpos, sim_q, rec, sim_contacts, fall_frame, fall_check, f, fps, steps, wall,
-            step_s, timer, tracker, settings, peaks) -> RolloutReport:
+def _report(
+    prep,
+    kp,
+    qpos,
+    sim_q,
+    rec,
+    sim_contacts,
+    fall_frame,
+    fall_check,
+    f,
+    fps,
+    steps,
+    wall,
+    step_s,
+    timer,
+    tracker,
+    settings,
+    peaks,
+) -> RolloutReport:
     s = sim_q.shape[0]
     model = prep.model
     joint_dofs = np.zeros(model.nv, bool)
     for j in range(model.njnt):
-        if int(model.jnt_type[j]) in (int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE),
-                                      int(mujoco.mjtJoint.mjJNT_BALL)):
+        if int(model.jnt_type[j]) in (
+            int(mujoco.mjtJoint.mjJNT_HINGE),
+            int(mujoco.mjtJoint.mjJNT_SLIDE),
+            int(mujoco.mjtJoint.mjJNT_BALL),
+        ):
             adr = int(model.jnt_dofadr[j])
-            joint_dofs[adr:adr + (3 if int(model.jnt_type[j]) == int(mujoco.mjtJoint.mjJNT_BALL) else 1)] = True
+            joint_dofs[adr : adr + (3 if int(model.jnt_type[j]) == int(mujoco.mjtJoint.mjJNT_BALL) else 1)] = True
     err = np.empty((s, model.nv))
     for i in range(s):
         mujoco.mj_differentiatePos(model, err[i], 1.0, qpos[i], sim_q[i])
@@ -264,8 +329,9 @@ def _report(prep, kp, qpos, sim_q, rec, sim_contacts, fall_frame, fall_check, f,
     duration = (f - 1) / fps
     window = slice(0, max(before_fall, 1))
     on_track = np.zeros(f, bool)
-    on_track[:before_fall] = ((cut["root_err"] <= settings.max_frame_root_error_m)
-                              & (cut["eff"] <= settings.max_frame_effector_error_m))[:before_fall]
+    on_track[:before_fall] = (
+        (cut["root_err"] <= settings.max_frame_root_error_m) & (cut["eff"] <= settings.max_frame_effector_error_m)
+    )[:before_fall]
     pick = lambda a, fn: float(fn(a[window])) if s else 0.0  # noqa: E731
     assist_f, assist_t = cut["assist_f"], cut["assist_t"]
     needed = (assist_f > settings.assist_report_fraction) | (assist_t > settings.assist_report_fraction)
@@ -309,10 +375,26 @@ def _report(prep, kp, qpos, sim_q, rec, sim_contacts, fall_frame, fall_check, f,
     names = tuple(mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, int(j)) or f"joint{j}" for j in joints)
     adr = model.jnt_qposadr[joints]
     return RolloutReport(
-        qpos=sim_q, joint_error_rad=joint_err, root_error_m=cut["root_err"], root_height_m=cut["root_z"],
-        root_height_ref_m=kp.xpos[:s, prep.root_body, 2].copy(), root_height_error_m=cut["root_dz"],
-        head_height_error_m=cut["head_dz"], effector_error_m=cut["eff"], contact_force_n=cut["force"],
-        planned_force_n=cut["planned"], contacts=sim_contacts, assist_force=assist_f, assist_torque=assist_t,
-        torque_ratio=cut["ratio"], on_track=on_track[:s], tracked_frames=int(on_track.sum()), fell=fall_frame is not None, fall_check=fall_check,
-        summary=summary, plot_joints=names, plot_joint_ref=qpos[:s][:, adr].copy(), plot_joint_sim=sim_q[:, adr].copy(),
+        qpos=sim_q,
+        joint_error_rad=joint_err,
+        root_error_m=cut["root_err"],
+        root_height_m=cut["root_z"],
+        root_height_ref_m=kp.xpos[:s, prep.root_body, 2].copy(),
+        root_height_error_m=cut["root_dz"],
+        head_height_error_m=cut["head_dz"],
+        effector_error_m=cut["eff"],
+        contact_force_n=cut["force"],
+        planned_force_n=cut["planned"],
+        contacts=sim_contacts,
+        assist_force=assist_f,
+        assist_torque=assist_t,
+        torque_ratio=cut["ratio"],
+        on_track=on_track[:s],
+        tracked_frames=int(on_track.sum()),
+        fell=fall_frame is not None,
+        fall_check=fall_check,
+        summary=summary,
+        plot_joints=names,
+        plot_joint_ref=qpos[:s][:, adr].copy(),
+        plot_joint_sim=sim_q[:, adr].copy(),
     )

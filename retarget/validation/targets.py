@@ -39,8 +39,13 @@ class TaskTargets:
     body_mat: np.ndarray
 
     @staticmethod
-    def still(model: mujoco.MjModel, qpos: np.ndarray, feet: tuple[int, int], foot_low: np.ndarray,
-              data: mujoco.MjData | None = None) -> "TaskTargets":
+    def still(
+        model: mujoco.MjModel,
+        qpos: np.ndarray,
+        feet: tuple[int, int],
+        foot_low: np.ndarray,
+        data: mujoco.MjData | None = None,
+    ) -> TaskTargets:
         """The targets of the pose `qpos` (nq,) held still (zero velocities and accelerations);
         foot_low (2,) [m] as measured on that pose."""
         data = data or mujoco.MjData(model)
@@ -49,9 +54,16 @@ class TaskTargets:
         foot_ids = list(feet)
         zero = np.zeros((2, 3))
         return TaskTargets(
-            foot_pos=data.xpos[foot_ids].copy(), foot_vel=zero, foot_acc=zero, foot_quat=data.xquat[foot_ids].copy(),
-            foot_angvel=zero, foot_angacc=zero, foot_low=np.asarray(foot_low, float),
-            body_pos=data.xpos.copy(), body_mat=data.xmat.reshape(-1, 3, 3).copy())
+            foot_pos=data.xpos[foot_ids].copy(),
+            foot_vel=zero,
+            foot_acc=zero,
+            foot_quat=data.xquat[foot_ids].copy(),
+            foot_angvel=zero,
+            foot_angacc=zero,
+            foot_low=np.asarray(foot_low, float),
+            body_pos=data.xpos.copy(),
+            body_mat=data.xmat.reshape(-1, 3, 3).copy(),
+        )
 
 
 @dataclass(frozen=True, eq=False)
@@ -72,8 +84,15 @@ class ReferenceTasks:
     turn: np.ndarray
 
     @staticmethod
-    def build(xpos: np.ndarray, xmat: np.ndarray, foot_low: np.ndarray, feet: tuple[int, int],
-              fps: float, window_s: float, polyorder: int) -> "ReferenceTasks":
+    def build(
+        xpos: np.ndarray,
+        xmat: np.ndarray,
+        foot_low: np.ndarray,
+        feet: tuple[int, int],
+        fps: float,
+        window_s: float,
+        polyorder: int,
+    ) -> ReferenceTasks:
         """xpos (F, B, 3) [m] and xmat (F, B, 3, 3): body poses; foot_low (F, 2) [m]."""
         f = xpos.shape[0]
         foot_ids = list(feet)
@@ -88,9 +107,17 @@ class ReferenceTasks:
         vel, acc = smooth_derivatives(steps, fps, window_s, polyorder)
         quat = rot.as_quat(scalar_first=True).reshape(f, 2, 4)
         return ReferenceTasks(
-            foot_pos=foot_pos, foot_vel=vel[:, :6].reshape(f, 2, 3), foot_acc=acc[:, :6].reshape(f, 2, 3),
-            foot_quat=quat, foot_angvel=vel[:, 6:].reshape(f, 2, 3), foot_angacc=acc[:, 6:].reshape(f, 2, 3),
-            foot_low=np.asarray(foot_low, float), body_pos=xpos, body_mat=xmat, turn=local_turn)
+            foot_pos=foot_pos,
+            foot_vel=vel[:, :6].reshape(f, 2, 3),
+            foot_acc=acc[:, :6].reshape(f, 2, 3),
+            foot_quat=quat,
+            foot_angvel=vel[:, 6:].reshape(f, 2, 3),
+            foot_angacc=acc[:, 6:].reshape(f, 2, 3),
+            foot_low=np.asarray(foot_low, float),
+            body_pos=xpos,
+            body_mat=xmat,
+            turn=local_turn,
+        )
 
     def at(self, i: int, w: float) -> TaskTargets:
         """The targets a share w in [0, 1) of the way from frame i to frame i + 1."""
@@ -101,7 +128,13 @@ class ReferenceTasks:
             for side in (0, 1):
                 mujoco.mju_quatIntegrate(quat[side], self.turn[i, side], w)
         return TaskTargets(
-            foot_pos=lerp(self.foot_pos), foot_vel=lerp(self.foot_vel), foot_acc=lerp(self.foot_acc),
-            foot_quat=quat, foot_angvel=lerp(self.foot_angvel), foot_angacc=lerp(self.foot_angacc),
-            foot_low=lerp(self.foot_low), body_pos=lerp(self.body_pos),
-            body_mat=self.body_mat[i if w < 0.5 else j])
+            foot_pos=lerp(self.foot_pos),
+            foot_vel=lerp(self.foot_vel),
+            foot_acc=lerp(self.foot_acc),
+            foot_quat=quat,
+            foot_angvel=lerp(self.foot_angvel),
+            foot_angacc=lerp(self.foot_angacc),
+            foot_low=lerp(self.foot_low),
+            body_pos=lerp(self.body_pos),
+            body_mat=self.body_mat[i if w < 0.5 else j],
+        )

@@ -55,8 +55,8 @@ import mujoco
 import numpy as np
 from scipy.linalg import lapack
 
-from .config import RolloutSettings
 from ..mjcf import subtree_bodies
+from .config import RolloutSettings
 from .kinematic import kinematic_pass
 from .prepared import PreparedModel
 from .targets import TaskTargets
@@ -78,8 +78,7 @@ def pyramid_edges_batch(frames: np.ndarray, friction: np.ndarray, n: int) -> np.
     friction: (C,) coefficients."""
     angle = 2.0 * np.pi * np.arange(n) / n
     mu = np.asarray(friction, float)[:, None, None]
-    edges = (frames[:, 0, :, None]
-             + mu * (frames[:, 1, :, None] * np.cos(angle) + frames[:, 2, :, None] * np.sin(angle)))
+    edges = frames[:, 0, :, None] + mu * (frames[:, 1, :, None] * np.cos(angle) + frames[:, 2, :, None] * np.sin(angle))
     return edges / np.sqrt(1.0 + mu**2)
 
 
@@ -133,7 +132,7 @@ class QpTerms:
     stance: np.ndarray | None = None
 
     @staticmethod
-    def failed(pos: np.ndarray, frame: np.ndarray, friction: np.ndarray) -> "QpTerms":
+    def failed(pos: np.ndarray, frame: np.ndarray, friction: np.ndarray) -> QpTerms:
         return QpTerms(False, None, None, None, None, pos, frame, friction)
 
 
@@ -154,7 +153,7 @@ class WholeBodyTracker:
         self.lever = prep.com_height_m
         root = np.zeros(nv, bool)
         if prep.root_dof >= 0:
-            root[prep.root_dof:prep.root_dof + 6] = True
+            root[prep.root_dof : prep.root_dof + 6] = True
         self.root_dofs = np.flatnonzero(root)
         self.act = np.flatnonzero(prep.actuated & ~root)
         self.tau_lo = np.maximum(np.nan_to_num(prep.torque_lo[self.act], neginf=-INF), -INF)
@@ -174,10 +173,13 @@ class WholeBodyTracker:
         integrator = int(model.opt.integrator)
         # the implicit integrators, and Euler unless its implicit damping is disabled, integrate
         # joint damping implicitly: the accelerations they take are those of M + dt * damping
-        euler_damped = (integrator == int(mujoco.mjtIntegrator.mjINT_EULER)
-                        and not model.opt.disableflags & int(mujoco.mjtDisableBit.mjDSBL_EULERDAMP))
-        implicit = euler_damped or integrator in (int(mujoco.mjtIntegrator.mjINT_IMPLICIT),
-                                                  int(mujoco.mjtIntegrator.mjINT_IMPLICITFAST))
+        euler_damped = integrator == int(mujoco.mjtIntegrator.mjINT_EULER) and not model.opt.disableflags & int(
+            mujoco.mjtDisableBit.mjDSBL_EULERDAMP
+        )
+        implicit = euler_damped or integrator in (
+            int(mujoco.mjtIntegrator.mjINT_IMPLICIT),
+            int(mujoco.mjtIntegrator.mjINT_IMPLICITFAST),
+        )
         self.implicit_damping = model.opt.timestep * model.dof_damping if implicit else np.zeros(nv)
         side = np.full(model.nbody, -1)
         side[subtree_bodies(model.body_parentid, prep.feet[0])] = 0
@@ -185,8 +187,9 @@ class WholeBodyTracker:
         self.body_side = side
         self.feet = (int(prep.feet[0]), int(prep.feet[1]))
         # a foot's orientation error [rad] weighs as a position error of its own size [m]
-        self.foot_size = np.array([max(float(model.geom_rbound[model.geom_bodyid == b].max(initial=0.0)), 0.05)
-                                   for b in self.feet])
+        self.foot_size = np.array(
+            [max(float(model.geom_rbound[model.geom_bodyid == b].max(initial=0.0)), 0.05) for b in self.feet]
+        )
         self._M = np.zeros((nv, nv))
         self._eye = np.eye(nv)
         self._err = np.zeros(nv)
@@ -197,8 +200,7 @@ class WholeBodyTracker:
         self._ref_data = mujoco.MjData(model)
         angle = 2.0 * np.pi * np.arange(self.cone_edges) / self.cone_edges
         self._cos, self._sin = np.cos(angle), np.sin(angle)
-        self._no_contacts = (np.zeros((0, 3)), np.zeros((0, 3, 3)), np.zeros(0, int), np.zeros(0),
-                             np.zeros(0, bool))
+        self._no_contacts = (np.zeros((0, 3)), np.zeros((0, 3, 3)), np.zeros(0, int), np.zeros(0), np.zeros(0, bool))
         self._empty_rows: dict[int, np.ndarray] = {}
         # the dofs the torques (then the assistance) act on, and the constant parts of the QP
         self._sel = np.concatenate([self.act, self.root_dofs if self.assist else np.zeros(0, int)]).astype(int)
@@ -206,8 +208,9 @@ class WholeBodyTracker:
         self._force_reg = 2.0 * settings.force_weight / self.mass
         var_reg = np.full(self._sel.size, self._force_reg)
         if self.assist:
-            var_reg[self.act.size:] = 2.0 * settings.assist_weight / self.mass * np.array(
-                [1.0, 1.0, 1.0] + [1.0 / self.lever**2] * 3)
+            var_reg[self.act.size :] = (
+                2.0 * settings.assist_weight / self.mass * np.array([1.0, 1.0, 1.0] + [1.0 / self.lever**2] * 3)
+            )
         self._var_reg = var_reg
         # 1 / limit per direction (0 where the limit is 0: such dofs are checked apart)
         self._inv_hi = np.divide(1.0, self.tau_hi, out=np.zeros(self.act.size), where=self.tau_hi > 0)
@@ -222,8 +225,9 @@ class WholeBodyTracker:
         self._contact_kv = 2.0 * np.pi * settings.contact_damping_hz
 
     # -- the QP --------------------------------------------------------------------------
-    def desired_acceleration(self, data: mujoco.MjData, q_ref: np.ndarray, v_ref: np.ndarray,
-                             a_ref: np.ndarray) -> np.ndarray:
+    def desired_acceleration(
+        self, data: mujoco.MjData, q_ref: np.ndarray, v_ref: np.ndarray, a_ref: np.ndarray
+    ) -> np.ndarray:
         err = self._err
         mujoco.mj_differentiatePos(self.model, err, 1.0, data.qpos, q_ref)
         return a_ref + self.kp * err + self.kd * (v_ref - data.qvel)
@@ -290,8 +294,14 @@ class WholeBodyTracker:
         weight = 2.0 * self.settings.foot_weight * self.mass * np.repeat([1.0, self.foot_size[side] ** 2], 3)
         return jac.copy(), target, weight
 
-    def build_qp(self, data: mujoco.MjData, q_ref: np.ndarray, v_ref: np.ndarray,
-                 a_ref: np.ndarray, targets: TaskTargets | None = None) -> "QpTerms":
+    def build_qp(
+        self,
+        data: mujoco.MjData,
+        q_ref: np.ndarray,
+        v_ref: np.ndarray,
+        a_ref: np.ndarray,
+        targets: TaskTargets | None = None,
+    ) -> QpTerms:
         """The QP at the state of `data` (after mj_step1); `ok` is False for a diverged state.
         targets: the reference's centre of mass and feet (None: those of q_ref held still).
 
@@ -307,7 +317,7 @@ class WholeBodyTracker:
         a_des = self.desired_acceleration(data, q_ref, v_ref, a_ref)
         M = self._M
         full_mass_matrix(model, data, M)
-        M.flat[::nv + 1] += self.implicit_damping
+        M.flat[:: nv + 1] += self.implicit_damping
         w_q = np.maximum(M.diagonal(), 1e-9) * self.weight_scale
         chol, info = lapack.dpotrf(M, lower=1)
         pos, frame, bodies, friction, stance = self._contacts(data, targets)
@@ -324,9 +334,9 @@ class WholeBodyTracker:
         jac = np.empty((3 * nc, nv))  # stacked contact point Jacobians (world)
         jdv = np.empty(3 * nc)
         for k in range(nc):
-            mujoco.mj_jac(model, data, jac[3 * k:3 * k + 3], None, pos[k], int(bodies[k]))
+            mujoco.mj_jac(model, data, jac[3 * k : 3 * k + 3], None, pos[k], int(bodies[k]))
             mujoco.mj_jacDot(model, data, self._jacdot, None, pos[k], int(bodies[k]))
-            jdv[3 * k:3 * k + 3] = self._jacdot @ qvel
+            jdv[3 * k : 3 * k + 3] = self._jacdot @ qvel
         edges = self.edges(frame, friction)  # (nc, 3, ne)
         blocks = np.zeros((nc, 3, nc, ne))
         blocks[np.arange(nc), :, np.arange(nc), :] = edges
@@ -367,16 +377,23 @@ class WholeBodyTracker:
         H[:nl, nl:] = H[nl:, :nl].T
         H[nl:, nl:] = P[self._sel_grid]
         # every variable: the same small weight per N m or N (keeps H definite); assistance more
-        H.flat[:nl * (nx + 1):nx + 1] += self._force_reg
-        H.flat[nl * (nx + 1)::nx + 1] += self._var_reg
+        H.flat[: nl * (nx + 1) : nx + 1] += self._force_reg
+        H.flat[nl * (nx + 1) :: nx + 1] += self._var_reg
         f[:nl] = gen.T @ g
         f[nl:] = g[sel]
         lower = np.concatenate([np.zeros(nl), self._lo])
         upper = np.concatenate([np.full(nl, INF), self._hi])
         return QpTerms(True, H, f, lower, upper, pos, frame, friction, bodies, edge_map, gen, minv, c, stance)
 
-    def control(self, data: mujoco.MjData, q_ref: np.ndarray, v_ref: np.ndarray, a_ref: np.ndarray,
-                timer: dict | None = None, targets: TaskTargets | None = None) -> TrackerStep:
+    def control(
+        self,
+        data: mujoco.MjData,
+        q_ref: np.ndarray,
+        v_ref: np.ndarray,
+        a_ref: np.ndarray,
+        timer: dict | None = None,
+        targets: TaskTargets | None = None,
+    ) -> TrackerStep:
         """Solve the QP at the state of `data` (after mj_step1) and set data.qfrc_applied."""
         start = time.perf_counter()
         qp = self.build_qp(data, q_ref, v_ref, a_ref, targets)
@@ -398,16 +415,23 @@ class WholeBodyTracker:
         lam = np.maximum(x[:nl], 0.0)
         na = self.act.size
         tau = np.zeros(self.nv)
-        tau[self.act] = np.clip(x[nl:nl + na], self.tau_lo, self.tau_hi)
+        tau[self.act] = np.clip(x[nl : nl + na], self.tau_lo, self.tau_hi)
         self._tau = tau
-        self._wrench = x[nl + na:].copy() if self.assist else np.zeros(6)
+        self._wrench = x[nl + na :].copy() if self.assist else np.zeros(6)
         applied = qp.gen @ lam
         applied[self._sel] += x[nl:]
         forces = (qp.edge_map @ lam).reshape(-1, 3)
         self._apply(data)
-        return TrackerStep(tau=tau, root_wrench=self._wrench, contact_pos=qp.contact_pos,
-                           contact_frame=qp.contact_frame, contact_force=forces, friction=qp.friction,
-                           qacc=qp.minv @ applied + qp.c, solved=True)
+        return TrackerStep(
+            tau=tau,
+            root_wrench=self._wrench,
+            contact_pos=qp.contact_pos,
+            contact_frame=qp.contact_frame,
+            contact_force=forces,
+            friction=qp.friction,
+            qacc=qp.minv @ applied + qp.c,
+            solved=True,
+        )
 
     def _no_rows(self, nx: int) -> np.ndarray:
         rows = self._empty_rows.get(nx)
@@ -424,9 +448,16 @@ class WholeBodyTracker:
         """The QP could not be solved: the previous torques stay applied (counted in failures)."""
         self.failures += 1
         self._apply(data)
-        return TrackerStep(tau=self._tau.copy(), root_wrench=self._wrench.copy(), contact_pos=pos,
-                           contact_frame=frame, contact_force=np.zeros((len(pos), 3)), friction=friction,
-                           qacc=np.zeros(self.nv), solved=False)
+        return TrackerStep(
+            tau=self._tau.copy(),
+            root_wrench=self._wrench.copy(),
+            contact_pos=pos,
+            contact_frame=frame,
+            contact_force=np.zeros((len(pos), 3)),
+            friction=friction,
+            qacc=np.zeros(self.nv),
+            solved=False,
+        )
 
     def torque_ratio(self, tau: np.ndarray) -> float:
         """Largest |tau| / limit in its direction over the actuated dofs (1 = at the limit; a

@@ -49,8 +49,9 @@ def main() -> None:
     with open(HERE / "tiny_2joint_frametransforms_json.mcap", "wb") as handle:
         writer = RawWriter(handle, compression=CompressionType.NONE)
         writer.start(profile="", library="make_mcap_fixtures")
-        schema = writer.register_schema("foxglove.FrameTransforms", "jsonschema",
-                                        json_schema_bytes("foxglove.FrameTransforms"))
+        schema = writer.register_schema(
+            "foxglove.FrameTransforms", "jsonschema", json_schema_bytes("foxglove.FrameTransforms")
+        )
         channel = writer.register_channel("/tf", "json", schema)
         for time_ns, message in transforms_per_frame(HERE / "tiny_2joint_crlf.bvh"):
             data = json.dumps(message_to_json(message)).encode()
