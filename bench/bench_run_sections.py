@@ -51,6 +51,17 @@ wrap(P, "solve", "solve: main")
 wrap(P, "ease_pelvis_conflicts", "solve: ease_pelvis_conflicts")
 wrap(P, "resolve_outliers", "solve: resolve_outliers")
 wrap(P, "limit_joint_steps", "solve: limit_joint_steps")
+if getattr(P, "STAGES", None) is not None:  # the run as a list of stages: time each stage
+    def timed_stage(stage):
+        label = "stage: " + stage.__name__
+        def timed(run, state):
+            c = time.process_time()
+            try:
+                return stage(run, state)
+            finally:
+                spent[label] = spent.get(label, 0.0) + time.process_time() - c
+        return timed
+    P.run_stages.__defaults__ = (tuple(timed_stage(s) for s in P.STAGES),)
 clip = sys.argv[1] or None
 runs = []
 for _ in range(int(sys.argv[2])):
