@@ -15,7 +15,7 @@ from retarget.resources import skeleton_path, skeletons_dir
 from retarget.roles.mapwrite import render_map
 
 from .main import add_command
-from .options import auto_or
+from .options import add_unit_options
 
 DESCRIPTION = """\
 Write CLIP's complete joint map as TOML: every source role with the joint inferred for it (from
@@ -38,17 +38,7 @@ def register(subparsers) -> None:
         metavar="MJCF",
         help="target MuJoCo model whose roles go in [target]",
     )
-    parser.add_argument(
-        "--scale", type=auto_or(float), default="auto", metavar="S", help="metres per file length unit, or 'auto'"
-    )
-    parser.add_argument(
-        "--up",
-        type=auto_or(str.upper),
-        default="auto",
-        choices=("Y", "Z", None),
-        metavar="{Y,Z,auto}",
-        help="the file's up axis, or 'auto'",
-    )
+    add_unit_options(parser)
     parser.add_argument(
         "--bundled",
         default=None,

@@ -23,7 +23,8 @@ def auto_or(convert):
     return parse
 
 
-def add_reader_options(parser: argparse.ArgumentParser) -> None:
+def add_unit_options(parser: argparse.ArgumentParser) -> None:
+    """How a clip file is read: its length unit and up axis."""
     parser.add_argument(
         "--scale",
         type=auto_or(float),
@@ -39,6 +40,11 @@ def add_reader_options(parser: argparse.ArgumentParser) -> None:
         metavar="{Y,Z,auto}",
         help="the file's up axis, or 'auto' to detect it",
     )
+
+
+def add_reader_options(parser: argparse.ArgumentParser) -> None:
+    """How a clip is read (`add_unit_options`) and which joint map it takes."""
+    add_unit_options(parser)
     parser.add_argument(
         "--map",
         type=Path,

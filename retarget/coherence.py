@@ -76,11 +76,4 @@ def leading_reference_frame(motion: Motion) -> bool:
 
 
 def without_first_frame(motion: Motion) -> Motion:
-    trans = None if motion.local_translations is None else motion.local_translations[1:]
-    return Motion(
-        skeleton=motion.skeleton,
-        fps=motion.fps,
-        root_translation=motion.root_translation[1:],
-        local_rotations=motion.local_rotations[1:],
-        local_translations=trans,
-    )
+    return motion.frames(slice(1, None))

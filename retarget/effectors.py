@@ -252,19 +252,15 @@ def build_effectors(tree: KinematicTree, target_map: TargetMap, options: RunOpti
         for side in ("left", "right")
     ]
     effectors = [
-        Effector(
-            "left_foot",
-            tree.body_names[soles["left"]],
-            priority=rank["swing_foot"],
-            orientation_weight=options.foot_orientation_weight,
-            link_limit=limb("left_sole", "left_hip"),
-        ),
-        Effector(
-            "right_foot",
-            tree.body_names[soles["right"]],
-            priority=rank["swing_foot"],
-            orientation_weight=options.foot_orientation_weight,
-            link_limit=limb("right_sole", "right_hip"),
+        *(
+            Effector(
+                f"{side}_foot",
+                tree.body_names[soles[side]],
+                priority=rank["swing_foot"],
+                orientation_weight=options.foot_orientation_weight,
+                link_limit=limb(f"{side}_sole", f"{side}_hip"),
+            )
+            for side in ("left", "right")
         ),
         Effector(
             "pelvis", roles["pelvis"], priority=rank["pelvis"], orientation_weight=options.pelvis_orientation_weight
