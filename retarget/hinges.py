@@ -106,9 +106,23 @@ def initial_angles(axes: np.ndarray, target: np.ndarray, lo: np.ndarray, hi: np.
     return np.zeros((frames, k))
 
 
-def _residual(axes, theta, target, direction, weight):
+#: Targets this close to orthonormal (|M M^T - I| per entry) keep their products with hinge
+#: rotations within scipy's own 1e-12 test, so `from_matrix` may skip the test (same result).
+ORTHONORMAL_TOL = 1e-13
+
+
+def is_rotation_stack(matrices: np.ndarray, tol: float = ORTHONORMAL_TOL) -> bool:
+    """Every matrix of (F, 3, 3) is orthonormal within `tol` per entry, with determinant > 0."""
+    gram = matrices @ np.swapaxes(matrices, 1, 2)
+    det = np.einsum("fi,fi->f", np.cross(matrices[:, 0], matrices[:, 1]), matrices[:, 2])
+    return bool(np.all(np.abs(gram - np.eye(3)) <= tol) and np.all(det > 0))
+
+
+def _residual(axes, theta, target, direction, weight, valid_target=False):
+    """(current rotations, residual) at theta. valid_target: `target` passed `is_rotation_stack`,
+    so scipy's orthogonality test of current @ target^T (which it would pass) is skipped."""
     current = compose(axes, theta)
-    rot_err = Rotation.from_matrix(current @ np.swapaxes(target, 1, 2)).as_rotvec()
+    rot_err = Rotation.from_matrix(current @ np.swapaxes(target, 1, 2), assume_valid=valid_target).as_rotvec()
     if direction is None:
         return current, rot_err
     dir_err = weight * (current @ direction - target @ direction)
@@ -135,7 +149,8 @@ def solve_hinge_angles(
     axes = axes / np.linalg.norm(axes, axis=1, keepdims=True)
     theta = initial_angles(axes, target, lo, hi)
     k = axes.shape[0]
-    current, res = _residual(axes, theta, target, direction, weight)
+    valid = is_rotation_stack(target)
+    current, res = _residual(axes, theta, target, direction, weight, valid)
     cost = np.einsum("fr,fr->f", res, res)
     damping = np.full(theta.shape[0], GN_DAMPING)
     for _ in range(GN_ITERATIONS):
@@ -153,7 +168,7 @@ def solve_hinge_angles(
         step = -np.linalg.solve(jtj, np.einsum("fri,fr->fi", jac, res)[..., None])[..., 0]
         step = np.clip(step, -MAX_STEP_RAD, MAX_STEP_RAD)
         trial = theta + step
-        trial_current, trial_res = _residual(axes, trial, target, direction, weight)
+        trial_current, trial_res = _residual(axes, trial, target, direction, weight, valid)
         trial_cost = np.einsum("fr,fr->f", trial_res, trial_res)
         better = trial_cost < cost
         theta = np.where(better[:, None], trial, theta)

@@ -13,7 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial.transform import Rotation, Slerp
+from scipy.spatial.transform import Rotation
 
 from .contacts import contact_phases
 from .mjcf import KinematicTree
@@ -40,25 +40,65 @@ def split_drifting_phases(
     the other foot is in contact over the gap (a foot lifts to step only while the other stands).
 
     foot_pos: (F, 2, 3) world [m]; foot_yaw: (F, 2) heading about the vertical [rad].
+    A plant runs from its first frame `seg`; the first frame f whose foot is farther than
+    `max_drift_m` from the plant's mean position over seg..f, or turned more than `max_turn_rad`
+    from its circular mean heading, while the other foot stands over f..f+gap, starts the gap.
     """
     out = np.array(contacts, bool)
+    gap_frames = max(int(gap_frames), 1)
     for foot in range(2):
+        other_lifted = np.concatenate([[0], np.cumsum(~out[:, 1 - foot])])
         for start, end in contact_phases(out[:, foot]):
-            seg = f = start
-            while f < end:
-                xy = foot_pos[seg : f + 1, foot, :2]
-                yaw = foot_yaw[seg : f + 1, foot]
-                mean_yaw = np.arctan2(np.sin(yaw).mean(), np.cos(yaw).mean())
-                turn = abs(np.angle(np.exp(1j * (yaw[-1] - mean_yaw))))
-                drifted = np.linalg.norm(xy[-1] - xy.mean(axis=0)) > max_drift_m or turn > max_turn_rad
-                stop = min(end, f + gap_frames)
-                # A foot can step only while the other one stands: alone, it stays planted.
-                if drifted and out[f:stop, 1 - foot].all():
-                    out[f:stop, foot] = False
-                    seg = f = stop
-                    continue
-                f += 1
+            seg = start
+            while seg < end:
+                frames = np.arange(seg, end)
+                stops = np.minimum(end, frames + gap_frames)
+                other_stands = other_lifted[stops] == other_lifted[frames]
+                drifted = _drifted_since(
+                    foot_pos[seg:end, foot, :2], foot_yaw[seg:end, foot], max_drift_m, max_turn_rad
+                )
+                split = np.flatnonzero(drifted & other_stands)
+                if split.size == 0:
+                    break
+                f = int(frames[split[0]])
+                stop = int(stops[split[0]])
+                out[f:stop, foot] = False
+                seg = stop
     return out
+
+
+def _drift_and_turn(xy: np.ndarray, yaw: np.ndarray) -> tuple[float, float]:
+    """How far the last of xy (N, 2) [m] is from their mean, and the last of yaw (N,) [rad] from
+    their circular mean (the test of one frame, as `split_drifting_phases` defines it)."""
+    mean_yaw = np.arctan2(np.sin(yaw).mean(), np.cos(yaw).mean())
+    turn = abs(np.angle(np.exp(1j * (yaw[-1] - mean_yaw))))
+    return float(np.linalg.norm(xy[-1] - xy.mean(axis=0))), float(turn)
+
+
+def _drifted_since(xy: np.ndarray, yaw: np.ndarray, max_drift_m: float, max_turn_rad: float) -> np.ndarray:
+    """(N,) bool: frame i of a plant starting at frame 0 drifted or turned (`_drift_and_turn` of
+    the frames 0..i over the limits), for every i at once from running sums.
+
+    A running sum rounds differently from `mean`; frames within a bound of that rounding from a
+    limit are decided by `_drift_and_turn` itself, so the answer is the frame-by-frame one.
+    """
+    count = np.arange(1, xy.shape[0] + 1)
+    rel = xy - xy[0]  # running sums of small numbers round less
+    drift = np.linalg.norm(rel - np.cumsum(rel, axis=0) / count[:, None], axis=1)
+    mean_sin = np.cumsum(np.sin(yaw)) / count
+    mean_cos = np.cumsum(np.cos(yaw)) / count
+    turn = np.abs(np.angle(np.exp(1j * (yaw - np.arctan2(mean_sin, mean_cos)))))
+    eps = np.finfo(float).eps
+    # Worst case of recursive summation: n^2 eps of the largest term (far above typical rounding).
+    rounding = 8.0 * count.astype(float) ** 2 * eps
+    drift_bound = rounding * (np.abs(rel).max() + np.abs(xy).max() + 1.0)
+    turn_bound = rounding / np.maximum(np.hypot(mean_sin, mean_cos), 1e-300) + 1e-12
+    drifted = (drift > max_drift_m) | (turn > max_turn_rad)
+    unsure = (np.abs(drift - max_drift_m) <= drift_bound) | (np.abs(turn - max_turn_rad) <= turn_bound)
+    for i in np.flatnonzero(unsure):
+        d, t = _drift_and_turn(xy[: i + 1], yaw[: i + 1])
+        drifted[i] = d > max_drift_m or t > max_turn_rad
+    return drifted
 
 
 @dataclass(frozen=True, eq=False)
@@ -149,13 +189,16 @@ def _smoothstep(t: np.ndarray) -> np.ndarray:
 
 
 def _slerp(a: np.ndarray, b: np.ndarray, w: np.ndarray) -> np.ndarray:
-    """(N, 4) rotations from (N, 4) a toward (N, 4) or (4,) b by weights (N,)."""
-    out = np.empty((w.size, 4))
-    b = np.broadcast_to(b, (w.size, 4))
-    for i in range(w.size):
-        pair = Rotation.from_quat(np.stack([a[i], b[i]]), scalar_first=True)
-        out[i] = Slerp([0.0, 1.0], pair)([w[i]]).as_quat(scalar_first=True)[0]
-    return out
+    """(N, 4) rotations from (N, 4) a toward (N, 4) or (4,) b by weights (N,).
+
+    What scipy's `Slerp` between the two at time w does (a * exp(w log(a^-1 b))), for all N at once.
+    """
+    if w.size == 0:
+        return np.empty((0, 4))
+    start = Rotation.from_quat(np.asarray(a, float).reshape(-1, 4), scalar_first=True)
+    end = Rotation.from_quat(np.broadcast_to(b, (w.size, 4)), scalar_first=True)
+    turn = (start.inv() * end).as_rotvec()
+    return (start * Rotation.from_rotvec(turn * np.asarray(w, float)[:, None])).as_quat(scalar_first=True)
 
 
 def blend_toward_planted(

@@ -352,10 +352,16 @@ def _solve_body(
     return compose(axes / np.linalg.norm(axes, axis=1, keepdims=True), theta)
 
 
-def transfer_rotations(motion: Motion, alignment: RestAlignment, tree: KinematicTree) -> np.ndarray:
+def transfer_rotations(
+    motion: Motion,
+    alignment: RestAlignment,
+    tree: KinematicTree,
+    source_world: tuple[np.ndarray, np.ndarray] | None = None,
+) -> np.ndarray:
     """(F, nq) target qpos reproducing the source's bone directions (see module docstring).
 
     motion: the (scaled) source clip on the skeleton `alignment` was computed for.
+    source_world: `forward_kinematics_matrices(motion)` when the caller has it already.
     """
     if motion.skeleton.names != alignment.source_names:
         raise InvariantError(
@@ -364,7 +370,7 @@ def transfer_rotations(motion: Motion, alignment: RestAlignment, tree: Kinematic
             f"joints {list(motion.skeleton.names)[:5]}...",
         )
     pairs = alignment.pairs
-    src_pos, src_rot = forward_kinematics_matrices(motion)
+    src_pos, src_rot = forward_kinematics_matrices(motion) if source_world is None else source_world
     _, tgt_rot = target_rest(tree)
     frames = motion.num_frames
     mapped = {

@@ -8,7 +8,7 @@ from dataclasses import replace
 from ..coherence import leading_reference_frame, source_steps, without_first_frame
 from ..effectors import role_joint
 from ..jointmap import SourceMap
-from ..kinematics import forward_kinematics
+from ..kinematics import forward_kinematics_matrices
 from ..mjcf import forward_kinematics as tree_fk
 from ..scaling import scale_source
 from ..skeleton import Motion
@@ -46,10 +46,11 @@ def transfer_pose(run: RunContext, state: RunState) -> RunState:
     """The scaled source's joints and the target posed by rest-pose alignment and rotation
     transfer (or `run.initial_qpos`)."""
     src = ready(state.scaled, "scaled").motion
-    positions, _ = forward_kinematics(src)
+    world = forward_kinematics_matrices(src)
+    positions = world[0]
     if run.initial_qpos is None:
         alignment = align_rest_poses(src.skeleton, run.source_map, run.tree, run.target_map)
-        qpos = transfer_rotations(src, alignment, run.tree)
+        qpos = transfer_rotations(src, alignment, run.tree, world)
     else:
         qpos = run.initial_qpos(src)
     body_pos, body_quat = tree_fk(run.tree, qpos)
