@@ -29,6 +29,8 @@ DIRECTION_WEIGHT = 3.0
 GN_ITERATIONS = 25
 GN_DAMPING = 1e-9
 MAX_STEP_RAD = 0.5
+#: Below this |angle| [rad] half a unit in the last place is < 1e-12 (the loop's end test).
+SETTLED_MAX_RAD = 1000.0
 
 
 def axis_rotations(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
@@ -153,29 +155,37 @@ def solve_hinge_angles(
     current, res = _residual(axes, theta, target, direction, weight, valid)
     cost = np.einsum("fr,fr->f", res, res)
     damping = np.full(theta.shape[0], GN_DAMPING)
+    # Frames still moving. A frame's iterations depend on it alone (the loop ends for all at
+    # once); a single hinge whose rejected step left its angle unchanged is done: its state stays,
+    # the damping only grows and the next steps shrink (none of them can reach 1e-12 rad).
+    active = np.arange(theta.shape[0])
     for _ in range(GN_ITERATIONS):
-        prefix = np.broadcast_to(np.eye(3), current.shape).copy()
-        spatial = np.empty((theta.shape[0], 3, k))
+        th, cur, rs = theta[active], current[active], res[active]
+        prefix = np.broadcast_to(np.eye(3), cur.shape).copy()
+        spatial = np.empty((th.shape[0], 3, k))
         for i, axis in enumerate(axes):
             spatial[:, :, i] = prefix @ axis
-            prefix = prefix @ axis_rotations(axis, theta[:, i])
+            prefix = prefix @ axis_rotations(axis, th[:, i])
         jac = spatial
         if direction is not None:
-            pointed = current @ direction
+            pointed = cur @ direction
             turned = np.cross(np.swapaxes(spatial, 1, 2), pointed[:, None, :])  # (F, k, 3)
             jac = np.concatenate([spatial, weight * np.swapaxes(turned, 1, 2)], axis=1)
-        jtj = np.swapaxes(jac, 1, 2) @ jac + damping[:, None, None] * np.eye(k)
-        step = -np.linalg.solve(jtj, np.einsum("fri,fr->fi", jac, res)[..., None])[..., 0]
+        jtj = np.swapaxes(jac, 1, 2) @ jac + damping[active, None, None] * np.eye(k)
+        step = -np.linalg.solve(jtj, np.einsum("fri,fr->fi", jac, rs)[..., None])[..., 0]
         step = np.clip(step, -MAX_STEP_RAD, MAX_STEP_RAD)
-        trial = theta + step
-        trial_current, trial_res = _residual(axes, trial, target, direction, weight, valid)
+        trial = th + step
+        trial_current, trial_res = _residual(axes, trial, target[active], direction, weight, valid)
         trial_cost = np.einsum("fr,fr->f", trial_res, trial_res)
-        better = trial_cost < cost
-        theta = np.where(better[:, None], trial, theta)
-        current = np.where(better[:, None, None], trial_current, current)
-        res = np.where(better[:, None], trial_res, res)
-        cost = np.where(better, trial_cost, cost)
-        damping = np.where(better, np.maximum(damping / 3.0, GN_DAMPING), damping * 4.0 + 1e-6)
+        better = trial_cost < cost[active]
+        theta[active] = np.where(better[:, None], trial, th)
+        current[active] = np.where(better[:, None, None], trial_current, cur)
+        res[active] = np.where(better[:, None], trial_res, rs)
+        cost[active] = np.where(better, trial_cost, cost[active])
+        damping[active] = np.where(better, np.maximum(damping[active] / 3.0, GN_DAMPING), damping[active] * 4.0 + 1e-6)
         if np.max(np.abs(step), initial=0.0) < 1e-12:
             break
+        if k == 1:
+            done = ~better & (trial[:, 0] == th[:, 0]) & (np.abs(th[:, 0]) < SETTLED_MAX_RAD)
+            active = active[~done]
     return wrap_into_range(theta, lo, hi)
