@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .contacts import estimate_ground_height
-from .kinematics import forward_kinematics_matrices
+from .kinematics import joint_positions
 from .mjcf import KinematicTree
 from .rolepairs import TRUNK_ROLES, HasRoles, RolePairs, pair_roles, rest_offsets, rest_positions, target_rest
 from .skeleton import Motion, Skeleton
@@ -82,8 +82,7 @@ def foot_joints(skeleton: Skeleton, pairs: RolePairs) -> list[int]:
 
 def clip_ground_height(motion: Motion, joints: list[int]) -> float:
     """Ground height [m] of `motion` from the given (foot) joints over all frames."""
-    pos, _ = forward_kinematics_matrices(motion)
-    return estimate_ground_height(pos[:, joints])
+    return estimate_ground_height(joint_positions(motion, joints))
 
 
 def _segment_anchors(skel: Skeleton, rest: np.ndarray, pairs: RolePairs) -> dict[int, int]:

@@ -168,38 +168,50 @@ def floor_geom(model: mujoco.MjModel) -> int | None:
     return int(planes[0]) if planes.size else None
 
 
-def _geom_nearest(model: mujoco.MjModel, qpos: np.ndarray, geoms: np.ndarray):
-    """Per frame and geom: distance to the floor (F, G) [m], nearest world point (F, G, 3), and the
-    geom poses (F, G, 3), (F, G, 3, 3)."""
+def _feet_nearest(model: mujoco.MjModel, qpos: np.ndarray, feet: tuple[int, int], geoms: tuple[np.ndarray, ...]):
+    """One `mj_kinematics` a frame for both feet. Per foot, for its geoms (`geoms[side]`), per
+    frame and geom: distance to the floor (F, G) [m], nearest world point (F, G, 3), and the geom
+    poses (F, G, 3), (F, G, 3, 3); and the feet's body rotations (F, 2, 3, 3)."""
     data = mujoco.MjData(model)
     floor = floor_geom(model)
     frames = qpos.shape[0]
-    dist = np.empty((frames, geoms.size))
-    nearest = np.empty((frames, geoms.size, 3))
+    every = np.concatenate(geoms)
+    dist = np.empty((frames, every.size))
+    nearest = np.empty((frames, every.size, 3))
     gpos = np.empty((frames, model.ngeom, 3))
     gmat = np.empty((frames, model.ngeom, 9))
+    body_mat = np.empty((frames, 2, 9))
+    bodies = list(feet)
     fromto = np.zeros(6)
+    pairs = [(k, int(g)) for k, g in enumerate(every)]
     for f in range(frames):
         data.qpos[:] = qpos[f]
         mujoco.mj_kinematics(model, data)
         gpos[f], gmat[f] = data.geom_xpos, data.geom_xmat
+        body_mat[f] = data.xmat[bodies]
         if floor is None:
             continue
-        for k, g in enumerate(geoms):
-            dist[f, k] = mujoco.mj_geomDistance(model, data, int(g), floor, SEARCH_M, fromto)
+        for k, g in pairs:
+            dist[f, k] = mujoco.mj_geomDistance(model, data, g, floor, SEARCH_M, fromto)
             nearest[f, k] = fromto[:3]
     gmat = gmat.reshape(frames, -1, 3, 3)
     if floor is None:  # no floor geom: the plane z = 0, and each geom's lowest support point
         points = GeomPoints.from_model(model)
         world = points.world_points(model, gpos, gmat)
-        for k, g in enumerate(geoms):
+        for k, g in enumerate(every):
             own = world[:, points.point_geom == g]
             if own.shape[1] == 0:
                 raise ModelError(f"geom {int(g)} of a foot has no support points (type {int(model.geom_type[g])})")
             low = np.argmin(own[:, :, 2], axis=1)
             nearest[:, k] = own[np.arange(frames), low]
             dist[:, k] = nearest[:, k, 2]
-    return dist, nearest, gpos[:, geoms], gmat[:, geoms]
+    per_foot = []
+    first = 0
+    for own in geoms:
+        cols = slice(first, first + own.size)
+        per_foot.append((dist[:, cols], nearest[:, cols], gpos[:, own], gmat[:, own]))
+        first += own.size
+    return per_foot, body_mat.reshape(frames, 2, 3, 3)
 
 
 def _check_motion(qpos: np.ndarray, fps: float, nq: int) -> tuple[np.ndarray, float]:
@@ -234,15 +246,10 @@ def measure_feet(
     rest = mujoco.MjData(model)
     mujoco.mj_kinematics(model, rest)
     normals = np.zeros((frames, 2, 3))
-    data = mujoco.MjData(model)
-    body_mat = np.empty((frames, 2, 3, 3))
-    for f in range(frames):
-        data.qpos[:] = qpos[f]
-        mujoco.mj_kinematics(model, data)
-        body_mat[f] = data.xmat[list(feet)].reshape(2, 3, 3)
+    geoms = tuple(foot_collision_geoms(model, int(body)) for body in feet)
+    per_foot, body_mat = _feet_nearest(model, qpos, (int(feet[0]), int(feet[1])), geoms)
     for side, body in enumerate(feet):
-        geoms = foot_collision_geoms(model, int(body))
-        dist, nearest, gpos, gmat = _geom_nearest(model, qpos, geoms)
+        dist, nearest, gpos, gmat = per_foot[side]
         touch = dist <= TOUCH_M
         local = np.einsum("fgji,fgj->fgi", gmat, nearest - gpos)  # R^T (p - x): geom-fixed point
         moved = gpos[1:] + np.einsum("fgij,fgj->fgi", gmat[1:], local[:-1])
