@@ -55,6 +55,32 @@ class BvhClip:
         return int(np.count_nonzero(self.skeleton.end_site))
 
 
+def intrinsic_euler_quats(order: str, degrees: np.ndarray) -> np.ndarray:
+    """(N, 4) (x, y, z, w) quaternions of intrinsic rotations by `degrees` (N, len(order)) about
+    the axes of `order` ("ZXY": Rz @ Rx @ Ry): the figures of scipy's
+    `Rotation.from_euler(order, degrees, degrees=True).as_quat()`, sooner.
+
+    Each axis's quaternion is scipy's own (`from_euler` of that axis alone); their product is
+    taken as `from_euler` takes it (each factor has one axis, so every product is exact to the
+    same last bit), on whole arrays instead of one rotation at a time.
+    """
+    quat = Rotation.from_euler(order[0], degrees[:, :1], degrees=True).as_quat()
+    for k in range(1, len(order)):
+        axis = Rotation.from_euler(order[k], degrees[:, k : k + 1], degrees=True).as_quat()
+        px, py, pz, pw = quat.T
+        qx, qy, qz, qw = axis.T
+        quat = np.stack(
+            [
+                pw * qx + qw * px + (py * qz - pz * qy),
+                pw * qy + qw * py + (pz * qx - px * qz),
+                pw * qz + qw * pz + (px * qy - py * qx),
+                pw * qw - px * qx - py * qy - pz * qz,
+            ],
+            axis=1,
+        )
+    return quat
+
+
 def _joint_rotations(raw: RawBvh) -> np.ndarray:
     """(F, J, 4) local rotations in the file's frame, grouped by Euler order for speed."""
     frames, joints = raw.values.shape[0], len(raw.names)
@@ -70,8 +96,8 @@ def _joint_rotations(raw: RawBvh) -> np.ndarray:
             group[1].append([col for _, col in rot])
     for order, (joint_ids, cols) in groups.items():
         angles = raw.values[:, np.array(cols)]  # (F, Jg, k) degrees
-        flat = Rotation.from_euler(order, angles.reshape(-1, len(order)), degrees=True)
-        quats[:, joint_ids] = flat.as_quat(scalar_first=True).reshape(frames, len(joint_ids), 4)
+        flat = intrinsic_euler_quats(order, angles.reshape(-1, len(order)))  # (x, y, z, w)
+        quats[:, joint_ids] = np.roll(flat, 1, axis=-1).reshape(frames, len(joint_ids), 4)
     if raw.rest_rotations is not None:
         # Six-number OFFSETs (SOMA): the channels turn the joint from its rest orientation.
         for j, chans in enumerate(raw.channels):
