@@ -357,3 +357,18 @@ def test_six_number_offset_with_three_numbers_elsewhere_still_reads(tmp_path):
         turned.motion.local_rotations[:, 0], scalar_first=True
     )
     np.testing.assert_allclose(extra.magnitude(), np.radians(90), atol=1e-9)
+
+
+@pytest.mark.parametrize("order", ["ZXY", "XYZ", "YZX", "ZYX", "ZX", "Y", "ZYZ"])
+def test_euler_channels_give_scipys_quaternions_to_the_last_bit(order):
+    # BVH channels are intrinsic rotations in degrees; the whole-array product must give what
+    # scipy's from_euler gives, signs of zeros included (whole turns and quarter turns among them).
+    from retarget.io.bvh import intrinsic_euler_quats
+
+    rng = np.random.default_rng(7)
+    degrees = rng.uniform(-720.0, 720.0, (5000, len(order)))
+    degrees[:400] = rng.choice([0.0, -0.0, 90.0, -90.0, 180.0, -180.0, 360.0], (400, len(order)))
+    expected = Rotation.from_euler(order, degrees, degrees=True).as_quat()
+    got = intrinsic_euler_quats(order, degrees)
+    np.testing.assert_array_equal(got, expected)
+    np.testing.assert_array_equal(np.signbit(got), np.signbit(expected))

@@ -9,7 +9,7 @@ import pytest
 
 from retarget.conventions import R_ZUP_FROM_YUP, matrix_to_quat, quat_angle, quat_to_matrix
 from retarget.io.bvh import load_bvh
-from retarget.kinematics import forward_kinematics, forward_kinematics_matrices
+from retarget.kinematics import forward_kinematics, forward_kinematics_matrices, joint_positions
 from retarget.skeleton import Motion, Skeleton
 
 DATA = Path(__file__).resolve().parent / "data"
@@ -101,3 +101,11 @@ def test_quat_angle_of_one_rotation_and_between_two():
     )
     assert quat_angle(np.array([0.0, 0.0, 1.0, 0.0])) == pytest.approx(np.pi)  # a half turn
     assert quat_angle(np.zeros(4)) == pytest.approx(np.pi)  # degenerate, but never NaN
+
+
+def test_joint_positions_of_a_few_joints_equal_the_full_fk_bit_for_bit(walk01):
+    clip = walk01[0]
+    full, _ = forward_kinematics_matrices(clip.motion)
+    last = clip.skeleton.num_joints - 1
+    for joints in ([last], [3, 1, last], list(range(clip.skeleton.num_joints))):
+        np.testing.assert_array_equal(joint_positions(clip.motion, joints), full[:, joints])

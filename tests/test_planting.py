@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from retarget.planting import blend_toward_planted, plan_support
+from retarget.planting import MAX_DRIFT_M, MAX_TURN_RAD, blend_toward_planted, plan_support, split_drifting_phases
 from retarget.result import Support
 
 FRAMES = 40
@@ -153,3 +153,76 @@ def test_after_a_take_off_the_pelvis_base_starts_where_the_stance_left_it():
     assert np.all(np.diff(drop[10:15]) > 0) and drop[14] == 0.0  # then fades out over the window
     assert np.array_equal(pos[14:], base_pos[14:])  # landings are left alone (the foot eases onto its plant)
     assert np.array_equal(quat, base_quat)  # the orientation stays the transferred one
+
+
+def _split_frame_by_frame(contacts, foot_pos, foot_yaw, gap_frames, max_drift_m=MAX_DRIFT_M, max_turn_rad=MAX_TURN_RAD):
+    """The definition of split_drifting_phases, one frame after the other."""
+    from retarget.contacts import contact_phases
+
+    out = np.array(contacts, bool)
+    for foot in range(2):
+        for start, end in contact_phases(out[:, foot]):
+            seg = f = start
+            while f < end:
+                xy = foot_pos[seg : f + 1, foot, :2]
+                yaw = foot_yaw[seg : f + 1, foot]
+                mean_yaw = np.arctan2(np.sin(yaw).mean(), np.cos(yaw).mean())
+                turn = abs(np.angle(np.exp(1j * (yaw[-1] - mean_yaw))))
+                drifted = np.linalg.norm(xy[-1] - xy.mean(axis=0)) > max_drift_m or turn > max_turn_rad
+                stop = min(end, f + gap_frames)
+                if drifted and out[f:stop, 1 - foot].all():
+                    out[f:stop, foot] = False
+                    seg = f = stop
+                    continue
+                f += 1
+    return out
+
+
+def test_drifting_phases_split_where_the_frame_by_frame_test_splits_them():
+    rng = np.random.default_rng(11)
+    splits = 0
+    for _ in range(60):
+        frames = int(rng.integers(5, 300))
+        contacts = np.repeat(rng.random((frames // 5 + 1, 2)) < 0.8, 5, axis=0)[:frames]
+        # Feet sliding a few mm to cm a frame, far from the origin; headings drifting.
+        pos = np.cumsum(rng.normal(0.0, rng.uniform(0.001, 0.02), (frames, 2, 3)), axis=0) + rng.uniform(-50, 50, 3)
+        yaw = np.cumsum(rng.normal(0.0, rng.uniform(0.001, 0.1), (frames, 2)), axis=0)
+        gap = int(rng.integers(1, 8))
+        expected = _split_frame_by_frame(contacts, pos, yaw, gap)
+        np.testing.assert_array_equal(split_drifting_phases(contacts, pos, yaw, gap), expected)
+        splits += int((expected != contacts).sum())
+    assert splits > 100  # the data did make the feet step
+
+
+def test_a_foot_exactly_at_the_drift_limit_stays_planted():
+    # Frame 1 is exactly 0.06 m from the mean of frames 0-1 (0.12 m apart): not farther, so no
+    # split there; frame 2 (0.16 m from the mean 0.08) is, and the foot lifts for the gap.
+    contacts = np.ones((4, 2), bool)
+    pos = np.zeros((4, 2, 3))
+    pos[:, 0, 0] = [0.0, 0.12, 0.24, 0.24]
+    yaw = np.zeros((4, 2))
+    out = split_drifting_phases(contacts, pos, yaw, 1)
+    np.testing.assert_array_equal(out[:, 0], _split_frame_by_frame(contacts, pos, yaw, 1)[:, 0])
+    assert out[1, 0] and not out[2, 0]
+
+
+def test_swing_slerp_equals_scipys_slerp_per_frame():
+    from scipy.spatial.transform import Slerp
+
+    from retarget.planting import _slerp
+
+    rng = np.random.default_rng(5)
+    a = Rotation.random(300, random_state=1).as_quat(scalar_first=True) * rng.uniform(0.5, 2.0, (300, 1))
+    b = Rotation.random(1, random_state=2).as_quat(scalar_first=True)[0]
+    w = rng.uniform(0.0, 1.0, 300)
+    w[:3] = [0.0, 1.0, 0.5]
+    expected = np.array(
+        [
+            Slerp([0.0, 1.0], Rotation.from_quat(np.stack([a[i], b]), scalar_first=True))([w[i]]).as_quat(
+                scalar_first=True
+            )[0]
+            for i in range(w.size)
+        ]
+    )
+    np.testing.assert_array_equal(_slerp(a, b, w), expected)
+    assert _slerp(a[:0], b, w[:0]).shape == (0, 4)
