@@ -7,7 +7,8 @@ does): the imports of `retarget.pipeline`, the solver warm-up (numba cache load)
 `retarget_clip` on CLIP (default: the bundled sample) --repeat times, with the functions the
 pipeline calls wrapped to sum their CPU time (`time.process_time`, so figures hold on a shared
 machine better than wall time) and the solver's own passes separated (the main solve, the
-re-solves of `ease_pelvis_conflicts` and `resolve_outliers`, the step limit). A section nested
+re-solves of `ease_pelvis_conflicts` and `resolve_outliers`, the step limit); with the run as
+`pipeline.STAGES`, each stage and the final report (and the report's parts). A section nested
 in another is counted in both. Figures are the median over the repeats, in seconds of CPU.
 """
 
@@ -51,6 +52,12 @@ wrap(P, "solve", "solve: main")
 wrap(P, "ease_pelvis_conflicts", "solve: ease_pelvis_conflicts")
 wrap(P, "resolve_outliers", "solve: resolve_outliers")
 wrap(P, "limit_joint_steps", "solve: limit_joint_steps")
+wrap(P, "resolve_source_map", "resolve_source_map")
+report = getattr(P, "report", None)  # the stages' report module (the run's last step)
+if report is not None and hasattr(report, "report"):
+    for name in ["geometry_figures", "centre_of_mass", "support_margins", "summarise", "tree_fk"]:
+        wrap(report, name, "report: " + name)
+    wrap(report, "report", "stage: report")
 if getattr(P, "STAGES", None) is not None:  # the run as a list of stages: time each stage
     def timed_stage(stage):
         label = "stage: " + stage.__name__

@@ -4,8 +4,9 @@
 
 Runs `retarget run CLIP -o X.npz` in this checkout and in the baseline (unpacked with `git
 archive`, as bench_batch_short.py does; its numba cache is kept there) and compares every
-array of the two result files (largest |difference|, in the arrays' units: rad and m for qpos)
-and the summaries (every number of `info_json["summary"]` but the timings). Default clips: the
+array of the two result files (largest |difference| of the numeric ones, in the arrays' units:
+rad and m for qpos; names and the info JSON but its timings must be equal) and lists the
+summary entries that differ (every number of `info_json["summary"]` but the timings). Default clips: the
 bundled sample and three shared BVH clips (bandai, lafan, rokoko) when ../shared/mocap is there.
 Exit status 1 when an array differs by more than --tolerance or a summary figure differs.
 """
@@ -66,9 +67,23 @@ def numbers(tree, path: str = "") -> dict[str, float]:
     return {path: float(tree)}
 
 
-def compare(this: Path, base: Path) -> tuple[float, str, list[str]]:
-    """(largest |difference| over the numeric arrays, its array, summary entries that differ)."""
+def without_timings(tree):
+    """A JSON tree without the entries that time the run."""
+    if isinstance(tree, dict):
+        return {k: without_timings(v) for k, v in tree.items() if k not in TIMING_KEYS}
+    if isinstance(tree, list):
+        return [without_timings(v) for v in tree]
+    return tree
+
+
+def compare(this: Path, base: Path, roots: tuple[Path, Path] = (REPO, REPO)) -> tuple[float, str, list[str]]:
+    """(largest |difference| over the numeric arrays, its array, summary entries that differ);
+    roots: the two checkouts, whose paths (the bundled files') are the same file."""
     a, b = np.load(this), np.load(base)
+
+    def text(array, root: Path) -> str:
+        return str(array).replace(str(root), "<checkout>")
+
     worst, where = 0.0, ""
     for key in sorted(set(a.files) | set(b.files)):
         if key not in a.files or key not in b.files:
@@ -84,6 +99,11 @@ def compare(this: Path, base: Path) -> tuple[float, str, list[str]]:
                 diff = float(np.nanmax(np.abs(x.astype(float) - y.astype(float)), initial=0.0))
             if diff > worst:
                 worst, where = diff, key
+        elif key == "info_json":
+            if without_timings(json.loads(text(x, roots[0]))) != without_timings(json.loads(text(y, roots[1]))):
+                return float("inf"), "info_json (not the timings)", []
+        elif x.shape != y.shape or any(text(u, roots[0]) != text(v, roots[1]) for u, v in zip(x.ravel(), y.ravel())):
+            return float("inf"), key, []
     sa = numbers(json.loads(str(a["info_json"])).get("summary", {}))
     sb = numbers(json.loads(str(b["info_json"])).get("summary", {}))
     differing = [k for k in sorted(set(sa) | set(sb)) if sa.get(k) != sb.get(k)]
@@ -112,7 +132,7 @@ def main() -> None:
             run(REPO, clip, this)
             if not (args.reuse_baseline and base.exists()):
                 run(base_root, clip, base)
-            worst, where, differing = compare(this, base)
+            worst, where, differing = compare(this, base, (REPO, base_root))
             ok = worst <= args.tolerance and not differing
             failed |= not ok
             print(f"{name:45s} max |diff| {worst:.3g} ({where or '-'}); summary entries differing: {len(differing)}")

@@ -155,7 +155,20 @@ def save_npz(path: str | Path, result: RetargetResult) -> None:
             source_parents=result.source_parents,
             source_pos=result.source_pos,
         )
-    atomic_write(path, lambda handle: np.savez_compressed(handle, **arrays))
+    atomic_write(path, lambda handle: _savez_fast(handle, arrays))
+
+
+#: zlib level of the result NPZ: doubles of a motion shrink by about a fifth at any level; level 1
+#: gets within 1% of numpy's default (6) in two thirds of the time.
+NPZ_COMPRESSION_LEVEL = 1
+
+
+def _savez_fast(handle, arrays: dict[str, Any]) -> None:
+    """`np.savez_compressed(handle, **arrays)` at `NPZ_COMPRESSION_LEVEL` (numpy fixes its level)."""
+    with zipfile.ZipFile(handle, "w", compression=zipfile.ZIP_DEFLATED, compresslevel=NPZ_COMPRESSION_LEVEL) as out:
+        for name, value in arrays.items():
+            with out.open(name + ".npy", "w", force_zip64=True) as member:
+                np.lib.format.write_array(member, np.asanyarray(value), allow_pickle=False)
 
 
 REQUIRED_KEYS = (
