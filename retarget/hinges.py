@@ -84,7 +84,7 @@ def _euler_init(axes: np.ndarray, target: np.ndarray, lo: np.ndarray, hi: np.nda
     local = np.einsum("ji,fjk,kl->fil", basis, target, basis)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # gimbal lock: scipy still returns a valid decomposition
-        first = Rotation.from_matrix(local).as_euler("XYZ") * sign
+        first = Rotation.from_matrix(local, assume_valid=is_rotation_stack(local)).as_euler("XYZ") * sign
     # The other Tait-Bryan branch (a + pi, pi - b, c + pi); a flipped third axis keeps its form.
     second = np.stack([first[:, 0] + np.pi, np.pi - first[:, 1], first[:, 2] + np.pi], axis=1)
     first = wrap_into_range(first, lo, hi)
