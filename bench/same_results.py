@@ -1,6 +1,7 @@
 """Whether `retarget run` gives the same result here as at a baseline ref, clip by clip.
 
-    .venv/bin/python bench/same_results.py [CLIP ...] [--baseline-ref main] [--keep DIR [--reuse-baseline]]
+    .venv/bin/python bench/same_results.py [CLIP ...] [--baseline-ref main] [--run-args '--target X.xml']
+                                           [--keep DIR [--reuse-baseline]]
 
 Runs `retarget run CLIP -o X.npz` in this checkout and in the baseline (unpacked with `git
 archive`, as bench_batch_short.py does; its numba cache is kept there) and compares every
@@ -15,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import shlex
 import subprocess
 import sys
 import tempfile
@@ -40,9 +42,9 @@ def default_clips() -> list[str]:
     return clips
 
 
-def run(root: Path, clip: str, out: Path) -> None:
+def run(root: Path, clip: str, out: Path, extra: list[str]) -> None:
     cmd = [sys.executable, "-c", "import sys; from retarget_cli.main import main; sys.exit(main())", "run"]
-    cmd += ([clip] if clip else []) + ["-o", str(out)]
+    cmd += ([clip] if clip else []) + ["-o", str(out)] + extra
     done = subprocess.run(cmd, capture_output=True, text=True, env=env_for(root), cwd=root)
     if done.returncode != 0:
         raise SystemExit(f"retarget run failed in {root}: {done.stderr[-2000:]}")
@@ -81,8 +83,9 @@ def compare(this: Path, base: Path, roots: tuple[Path, Path] = (REPO, REPO)) -> 
     roots: the two checkouts, whose paths (the bundled files') are the same file."""
     a, b = np.load(this), np.load(base)
 
-    def text(array, root: Path) -> str:
-        return str(array).replace(str(root), "<checkout>")
+    def text(array, root: Path) -> str:  # either checkout's path is "<checkout>" in both files
+        del root
+        return str(array).replace(str(roots[0]), "<checkout>").replace(str(roots[1]), "<checkout>")
 
     worst, where = 0.0, ""
     for key in sorted(set(a.files) | set(b.files)):
@@ -114,6 +117,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("clips", nargs="*", help="clip files (default: the bundled sample and three shared clips)")
     parser.add_argument("--baseline-ref", default="main")
+    parser.add_argument(
+        "--run-args", default="", help="more words for `retarget run`, e.g. '--target g1.xml' (split as a shell does)"
+    )
     parser.add_argument("--tolerance", type=float, default=1e-9, help="largest |difference| allowed [rad, m]")
     parser.add_argument("--keep", type=Path, default=None, help="folder to keep the result files in")
     parser.add_argument(
@@ -122,6 +128,7 @@ def main() -> None:
     args = parser.parse_args()
     clips = [str(Path(c).resolve()) for c in args.clips] or default_clips()
     base_root = checkout(args.baseline_ref)
+    extra = shlex.split(args.run_args)
     failed = False
     with tempfile.TemporaryDirectory() as tmp:
         folder = args.keep or Path(tmp)
@@ -129,9 +136,9 @@ def main() -> None:
         for i, clip in enumerate(clips):
             name = Path(clip).stem if clip else "bundled_sample"
             this, base = folder / f"{i}_{name}_this.npz", folder / f"{i}_{name}_base.npz"
-            run(REPO, clip, this)
+            run(REPO, clip, this, extra)
             if not (args.reuse_baseline and base.exists()):
-                run(base_root, clip, base)
+                run(base_root, clip, base, extra)
             worst, where, differing = compare(this, base, (REPO, base_root))
             ok = worst <= args.tolerance and not differing
             failed |= not ok
