@@ -226,3 +226,17 @@ def test_swing_slerp_equals_scipys_slerp_per_frame():
     )
     np.testing.assert_array_equal(_slerp(a, b, w), expected)
     assert _slerp(a[:0], b, w[:0]).shape == (0, 4)
+
+
+def test_a_drift_that_rounding_puts_on_either_side_of_the_limit_is_decided_as_the_mean_decides():
+    # Frame 2 of this plant is 0.0600000000000005 m from the plant's mean (np.mean), just over the
+    # limit, while a running sum of the same positions rounds to 0.05999999999999872: the split
+    # must follow the mean (the foot lifts at frame 2).
+    contacts = np.ones((4, 2), bool)
+    pos = np.zeros((4, 2, 3))
+    pos[:3, 0, 0] = [15.492978184765107, 15.535693640071894, 15.604335912418499]
+    pos[3, 0, 0] = pos[2, 0, 0]
+    yaw = np.zeros((4, 2))
+    expected = _split_frame_by_frame(contacts, pos, yaw, 1)
+    assert not expected[2, 0]
+    np.testing.assert_array_equal(split_drifting_phases(contacts, pos, yaw, 1), expected)
