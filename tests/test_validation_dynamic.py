@@ -75,3 +75,19 @@ def test_actuator_limits_of_motors_and_servos():
     knee = model.jnt_dofadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, "left_knee")]
     assert (lo[knee], hi[knee]) == (-300.0, 300.0)  # forcerange
     assert actuated.sum() == model.nu
+
+
+def test_actuator_limits_of_a_servo_come_from_the_joints_actuatorfrcrange():
+    # a position servo (kp 500, no forcerange) whose joint caps the total actuator force at
+    # 88 N m, as Unitree G1 declares its motors; the free hinge's servo stays unbounded
+    model = mujoco.MjModel.from_xml_string(
+        """<mujoco><worldbody><body><freejoint/><geom size="0.1"/>
+        <body><joint name="capped" actuatorfrcrange="-88 88"/><geom size="0.05"/></body>
+        <body><joint name="free_hinge"/><geom size="0.05"/></body></body></worldbody>
+        <actuator><position joint="capped" kp="500" ctrlrange="-1 1"/>
+        <position joint="free_hinge" kp="500" ctrlrange="-1 1"/></actuator></mujoco>"""
+    )
+    lo, hi, actuated = actuator_limits(model)
+    assert (lo[6], hi[6]) == (-88.0, 88.0)
+    assert (lo[7], hi[7]) == (-np.inf, np.inf)
+    assert actuated[6:].all() and not actuated[:6].any()

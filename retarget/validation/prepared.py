@@ -187,7 +187,10 @@ def actuator_limits(model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray, np.n
     """Joint-space torque limits (lo, hi) (nv,) and which dofs an actuator drives.
 
     forcerange when force-limited, else for a motor (fixed gain, no bias) the gear-scaled
-    ctrlrange; an actuator without either contributes an unbounded range.
+    ctrlrange; an actuator without either contributes an unbounded range. The sum on a joint is
+    then clamped to the joint's own actuatorfrcrange when it declares one: MuJoCo clamps the
+    total actuator force on that joint there (robots such as Unitree G1 give their motors'
+    torque limits only this way, on position servos that have no forcerange).
     """
     lo = np.zeros(model.nv)
     hi = np.zeros(model.nv)
@@ -216,6 +219,11 @@ def actuator_limits(model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray, np.n
         lo[dof] += torque[0]
         hi[dof] += torque[1]
         actuated[dof] = True
+    for j in np.flatnonzero(model.jnt_actfrclimited):
+        if int(model.jnt_type[j]) in (_J.mjJNT_HINGE, _J.mjJNT_SLIDE):
+            dof = int(model.jnt_dofadr[j])
+            lo[dof] = max(lo[dof], float(model.jnt_actfrcrange[j, 0]))
+            hi[dof] = min(hi[dof], float(model.jnt_actfrcrange[j, 1]))
     lo[~actuated] = 0.0
     hi[~actuated] = 0.0
     return lo, hi, actuated
