@@ -110,7 +110,7 @@ def test_qp_equals_the_explicit_elimination_of_the_accelerations(name, assist):
     # instead, which must give the same H and f
     model = load(name)
     prep = prepare(model)
-    settings = RolloutSettings(assist=assist)
+    settings = RolloutSettings(assist=assist, com_weight=10.0)  # the balance task on
     tracker = WholeBodyTracker(prep, settings, FRICTION, 4)
     data = mujoco.MjData(tracker.model)
     q0 = standing_qpos(model)
@@ -193,6 +193,22 @@ def test_qp_equals_the_explicit_elimination_of_the_accelerations(name, assist):
     for k in range(nc):
         E[3 * k : 3 * k + 3, 4 * k : 4 * k + 4] = edges[k]
     H[:nl, :nl] += reg * E.T @ E
+    # balance: the net external force (sum of the contact forces, plus the assistance force)
+    # is m a_com; it costs com_weight / m |F - m (a_com_des - g)|^2 with a PD on the centre of
+    # mass towards the reference pose's (held still: no feedforward)
+    mujoco.mj_subtreeVel(tracker.model, data)
+    mujoco.mj_comPos(tracker.model, ref_data)
+    omega_c = 2 * np.pi * settings.com_frequency_hz
+    a_com = omega_c**2 * (ref_data.subtree_com[0] - data.subtree_com[0]) - (
+        2 * settings.damping_ratio * omega_c * data.subtree_linvel[0]
+    )
+    F_des = prep.mass_kg * (a_com - tracker.model.opt.gravity)
+    N = np.zeros((3, G.shape[1]))
+    N[:, :nl] = E.reshape(nc, 3, nl).sum(axis=0)
+    if assist:
+        N[:, -6:-3] = np.eye(3)  # the assistance's force on the root (world)
+    H += 2 * settings.com_weight / prep.mass_kg * N.T @ N
+    f -= 2 * settings.com_weight / prep.mass_kg * N.T @ F_des
     diag = np.full(G.shape[1], reg)
     if assist:
         diag[-6:] = 2.0 * settings.assist_weight / prep.mass_kg * np.array([1, 1, 1] + [prep.com_height_m**-2] * 3)

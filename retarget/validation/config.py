@@ -123,6 +123,8 @@ class RolloutSettings:
     foot_frequency_hz: float = 4.0
     damping_ratio: float = 1.0
     root_weight: float = 1.0
+    com_weight: float = 0.0
+    com_frequency_hz: float = 1.0
     foot_weight: float = 1.0
     contact_weight: float = 10.0
     lift_height_m: float = 0.01
@@ -153,6 +155,7 @@ class RolloutSettings:
                 "foot_frequency_hz",
                 "damping_ratio",
                 "root_weight",
+                "com_frequency_hz",
                 "foot_weight",
                 "contact_weight",
                 "lift_height_m",
@@ -171,6 +174,7 @@ class RolloutSettings:
             self,
             (
                 "contact_damping_hz",
+                "com_weight",
                 "max_assist_force_median",
                 "max_assist_force_peak",
                 "max_assist_torque_median",

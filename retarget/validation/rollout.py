@@ -29,7 +29,7 @@ from .. import progress
 from .config import RolloutSettings
 from .kinematic import PROGRESS_EVERY, KinematicPass
 from .prepared import PreparedModel
-from .targets import ReferenceTasks
+from .targets import ReferenceTasks, centre_of_mass
 from .tracker import WholeBodyTracker
 
 
@@ -123,7 +123,10 @@ def run_rollout(
     tracker = WholeBodyTracker(prep, settings, friction, cone_edges)
     model = tracker.model
     foot_low = np.stack([kp.points[:, prep.point_side == side, 2].min(axis=1) for side in (0, 1)], axis=1)
-    tasks = ReferenceTasks.build(kp.xpos, kp.xmat, foot_low, prep.feet, fps, smoothing_window_s, smoothing_polyorder)
+    com = centre_of_mass(model, kp.xpos, kp.xmat)
+    tasks = ReferenceTasks.build(
+        kp.xpos, kp.xmat, foot_low, prep.feet, fps, smoothing_window_s, smoothing_polyorder, com
+    )
     data = mujoco.MjData(model)
     f = qpos.shape[0]
     dt = model.opt.timestep

@@ -1,6 +1,6 @@
 """What the tracker follows besides the generalised coordinates: the reference's feet in the
-world, how high each foot's lowest point is, and where every body is (to tell a stance contact
-of the simulation from one the reference lifts).
+world, how high each foot's lowest point is, where every body is (to tell a stance contact
+of the simulation from one the reference lifts), and its centre of mass (the balance task).
 
 Per-frame values come from the kinematic pass (body poses and support points of every reference
 frame); the feet's velocities and accelerations are the same Savitzky-Golay derivatives as the
@@ -18,6 +18,13 @@ from scipy.spatial.transform import Rotation
 from .dynamic import smooth_derivatives
 
 
+def centre_of_mass(model: mujoco.MjModel, xpos: np.ndarray, xmat: np.ndarray) -> np.ndarray:
+    """(F, 3) world [m]: the whole body's centre of mass from the body poses xpos (F, B, 3) [m]
+    and xmat (F, B, 3, 3) of a model (each body's mass sits at body_ipos in its frame)."""
+    xipos = xpos + np.einsum("fbij,bj->fbi", xmat, model.body_ipos)
+    return np.einsum("fbi,b->fi", xipos, model.body_mass) / model.body_mass.sum()
+
+
 @dataclass(frozen=True, eq=False)
 class TaskTargets:
     """The reference at one control instant (world frame, Z up).
@@ -26,6 +33,7 @@ class TaskTargets:
     foot_quat: (2, 4) their orientations (w, x, y, z); foot_angvel / foot_angacc: (2, 3) world
     [rad/s, rad/s^2]. foot_low: (2,) height of each foot's lowest support point above the floor [m].
     body_pos: (B, 3) every body's origin [m]; body_mat: (B, 3, 3) its orientation.
+    com_pos / com_vel / com_acc: (3,) the whole body's centre of mass [m, m/s, m/s^2].
     """
 
     foot_pos: np.ndarray
@@ -37,6 +45,9 @@ class TaskTargets:
     foot_low: np.ndarray
     body_pos: np.ndarray
     body_mat: np.ndarray
+    com_pos: np.ndarray
+    com_vel: np.ndarray
+    com_acc: np.ndarray
 
     @staticmethod
     def still(
@@ -63,6 +74,9 @@ class TaskTargets:
             foot_low=np.asarray(foot_low, float),
             body_pos=data.xpos.copy(),
             body_mat=data.xmat.reshape(-1, 3, 3).copy(),
+            com_pos=model.body_mass @ data.xipos / model.body_mass.sum(),
+            com_vel=np.zeros(3),
+            com_acc=np.zeros(3),
         )
 
 
@@ -81,6 +95,9 @@ class ReferenceTasks:
     foot_low: np.ndarray
     body_pos: np.ndarray
     body_mat: np.ndarray
+    com_pos: np.ndarray
+    com_vel: np.ndarray
+    com_acc: np.ndarray
     turn: np.ndarray
 
     @staticmethod
@@ -92,8 +109,10 @@ class ReferenceTasks:
         fps: float,
         window_s: float,
         polyorder: int,
+        com: np.ndarray,
     ) -> ReferenceTasks:
-        """xpos (F, B, 3) [m] and xmat (F, B, 3, 3): body poses; foot_low (F, 2) [m]."""
+        """xpos (F, B, 3) [m] and xmat (F, B, 3, 3): body poses; foot_low (F, 2) [m]; com (F, 3)
+        world [m]: the centre of mass of each frame (see centre_of_mass)."""
         f = xpos.shape[0]
         foot_ids = list(feet)
         foot_pos = xpos[:, foot_ids]
@@ -103,7 +122,8 @@ class ReferenceTasks:
             local_turn = (rot[:-2].inv() * rot[2:]).as_rotvec().reshape(f - 1, 2, 3)  # R_i^T R_{i+1}
         else:
             world_turn, local_turn = np.zeros((0, 6)), np.zeros((0, 2, 3))
-        steps = np.concatenate([np.diff(foot_pos, axis=0).reshape(f - 1, 6), world_turn], axis=1)
+        com = np.asarray(com, float)
+        steps = np.concatenate([np.diff(foot_pos, axis=0).reshape(f - 1, 6), world_turn, np.diff(com, axis=0)], axis=1)
         vel, acc = smooth_derivatives(steps, fps, window_s, polyorder)
         quat = rot.as_quat(scalar_first=True).reshape(f, 2, 4)
         return ReferenceTasks(
@@ -111,11 +131,14 @@ class ReferenceTasks:
             foot_vel=vel[:, :6].reshape(f, 2, 3),
             foot_acc=acc[:, :6].reshape(f, 2, 3),
             foot_quat=quat,
-            foot_angvel=vel[:, 6:].reshape(f, 2, 3),
-            foot_angacc=acc[:, 6:].reshape(f, 2, 3),
+            foot_angvel=vel[:, 6:12].reshape(f, 2, 3),
+            foot_angacc=acc[:, 6:12].reshape(f, 2, 3),
             foot_low=np.asarray(foot_low, float),
             body_pos=xpos,
             body_mat=xmat,
+            com_pos=com,
+            com_vel=vel[:, 12:],
+            com_acc=acc[:, 12:],
             turn=local_turn,
         )
 
@@ -137,4 +160,7 @@ class ReferenceTasks:
             foot_low=lerp(self.foot_low),
             body_pos=lerp(self.body_pos),
             body_mat=self.body_mat[i if w < 0.5 else j],
+            com_pos=lerp(self.com_pos),
+            com_vel=lerp(self.com_vel),
+            com_acc=lerp(self.com_acc),
         )

@@ -11,6 +11,13 @@ those of the current state) the tracker
      the reference pose, is on the floor there (within lift_height_m) must not slip: its
      acceleration (plus velocity damping) is zero. Any other touching point may still be
      pushed by the floor (the physics pushes it whatever the plan) but is free to leave;
+   - balance (com_weight > 0; off by default, see validation.toml): the centre of mass follows
+     the reference's, a_com = a_ref + kp (c_ref - c) + kd (v_ref - v) (com_frequency_hz); the
+     body's momentum changes only by the floor's forces (and the assistance),
+     m a_com = sum f + w_F + m g, so this task is on the contact forces alone; weighted above
+     the posture it lets the joints and the trunk give way to move the body. It cannot choose
+     which: the cheapest accelerations are the light limbs' (W = diag(M)), so a centre of mass
+     the floor cannot move is also followed by swinging the arms;
    - free feet: a foot with no stance contact (swinging, or touching where the reference has
      left the floor) follows the reference foot's position and orientation in the world, so
      that it lands where the reference puts it whatever the trunk did; when the reference foot
@@ -24,6 +31,7 @@ those of the current state) the tracker
        minimise   sum_i W_i (qacc_i - a_des_i)^2                 (W = diag(M), root x root_weight)
                 + c m sum_k |J_k qacc + Jdot_k v + kv J_k v|^2   (stance contacts do not slip)
                 + sum_feet m |W_f (J_f qacc + Jdot_f v - a_f)|^2 (free feet, foot_weight)
+                + com_weight / m |sum_k f_k + w_F - m (a_com - g)|^2  (balance)
                 + r / m (|E lambda|^2 + |tau|^2) + assist_weight / m (|w_F|^2 + |w_T / h|^2)
        subject to lambda >= 0                                    (unilateral, friction pyramid)
                   tau_lo <= tau <= tau_hi                        (the actuators' limits)
@@ -169,6 +177,10 @@ class WholeBodyTracker:
         self.kp = np.where(root, kp_r, kp_j)
         self.kd = np.where(root, kd_r, kd_j)
         self.kp_foot, self.kd_foot = gains(settings.foot_frequency_hz)
+        self.kp_com, self.kd_com = gains(settings.com_frequency_hz)
+        self._com_reg = 2.0 * settings.com_weight / self.mass
+        self._jac_com = np.zeros((3, nv))
+        self._gravity = model.opt.gravity.copy()
         self.weight_scale = np.where(root, settings.root_weight, 1.0)
         integrator = int(model.opt.integrator)
         # the implicit integrators, and Euler unless its implicit damping is disabled, integrate
@@ -294,6 +306,16 @@ class WholeBodyTracker:
         weight = 2.0 * self.settings.foot_weight * self.mass * np.repeat([1.0, self.foot_size[side] ** 2], 3)
         return jac.copy(), target, weight
 
+    def com_force(self, data: mujoco.MjData, t: TaskTargets) -> np.ndarray:
+        """(3,) world [N]: the external force (floor and assistance) that gives the centre of
+        mass the reference's acceleration plus PD feedback, m (a_ref + kp (c_ref - c) +
+        kd (v_ref - v) - g)."""
+        com = self.model.body_mass @ data.xipos / self.mass
+        mujoco.mj_jacSubtreeCom(self.model, data, self._jac_com, 0)
+        vel = self._jac_com @ data.qvel
+        acc = t.com_acc + self.kp_com * (t.com_pos - com) + self.kd_com * (t.com_vel - vel)
+        return self.mass * (acc - self._gravity)
+
     def build_qp(
         self,
         data: mujoco.MjData,
@@ -381,6 +403,13 @@ class WholeBodyTracker:
         H.flat[nl * (nx + 1) :: nx + 1] += self._var_reg
         f[:nl] = gen.T @ g
         f[nl:] = g[sel]
+        if self._com_reg > 0.0 and (nl or self.assist):  # in flight nothing changes the momentum
+            net = np.zeros((3, nx))  # the net external force from x
+            net[:, :nl] = edge_map.reshape(nc, 3, nl).sum(axis=0)
+            if self.assist:
+                net[:, nl + self.act.size : nl + self.act.size + 3] = np.eye(3)
+            H += self._com_reg * (net.T @ net)
+            f -= self._com_reg * (net.T @ self.com_force(data, targets))
         lower = np.concatenate([np.zeros(nl), self._lo])
         upper = np.concatenate([np.full(nl, INF), self._hi])
         return QpTerms(True, H, f, lower, upper, pos, frame, friction, bodies, edge_map, gen, minv, c, stance)
