@@ -1,12 +1,15 @@
 """The stepping check's whole-body tracker on real clips: share tracked, help needed, speed.
 
     OPENBLAS_NUM_THREADS=1 .venv/bin/python bench/bench_tracker.py [--result /tmp/x.npz] [--clips DIR]
+        [--models humanoid,g1]
     OPENBLAS_NUM_THREADS=1 .venv/bin/python bench/bench_tracker.py --log CLIP.bvh [--log-s 1.5]
 
 --result: the bundled sample retargeted onto the bundled humanoid (`retarget run -o /tmp/x.npz`;
 made here when the file is missing). --clips: the walking clips of ../shared/mocap/bvh/ (those
-that map onto the bundled humanoid today are retargeted with default options; the others are
-listed as skipped). For each clip: the rollout without assistance (share of the clip tracked,
+that map today are retargeted with default options; the others are listed as skipped).
+--models: the bundled humanoid and models of the `robots` extra, found as the tests find them
+(tests/robot_models.py; a model not installed is listed as skipped); each clip is retargeted
+onto each model and validated on it. For each clip: the rollout without assistance (share of the clip tracked,
 fall frame and the check that saw it, mean joint and root errors) and, when it tracks less than
 95 %, the rollout with root assistance (the help it needed, median and peak as fractions of body
 weight, and the frames). Beside them, what the reference itself asks (from the result, not the
@@ -20,9 +23,11 @@ tracked at all: the 95th percentile of its centre of mass's horizontal accelerat
 give, mu g = 7.8 m/s^2, with the pelvis's vertical acceleration in the source clip and in the
 result (jitter the retargeting adds); and the median root residual torque over the frames with
 one foot on the floor (a body following its joints on one foot tips at about that share of
-g / h: 0.1 m g h tips it by 0.5 * 0.1 g / h * t^2 = 0.08 rad in a 0.4 s stance). Then the
-per-step cost (MuJoCo step, QP build, QP solve) against a bare `mj_step` loop of the same
-model, and the speed against real time. Run on one core: the env variable keeps OpenBLAS to one
+g / h: 0.1 m g h tips it by 0.5 * 0.1 g / h * t^2 = 0.08 rad in a 0.4 s stance); and how far
+outside the hull of its support points the zero-moment point of its centre of mass lies, with
+the tracker's 0.15 s derivatives and with 0.5 s ones (see zmp_outside_support). Then the
+per-step cost (MuJoCo step, QP build, QP solve) on the bundled humanoid against a bare
+`mj_step` loop of the same model, and the speed against real time. Run on one core: the env variable keeps OpenBLAS to one
 thread (set here before numpy loads when it is not set).
 
 --log CLIP (a file name of --clips, or "sample") prints, for the first --log-s seconds, every
