@@ -219,11 +219,11 @@ def actuator_limits(model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray, np.n
         lo[dof] += torque[0]
         hi[dof] += torque[1]
         actuated[dof] = True
-    for j in np.flatnonzero(model.jnt_actfrclimited):
-        if int(model.jnt_type[j]) in (_J.mjJNT_HINGE, _J.mjJNT_SLIDE):
-            dof = int(model.jnt_dofadr[j])
-            lo[dof] = max(lo[dof], float(model.jnt_actfrcrange[j, 0]))
-            hi[dof] = min(hi[dof], float(model.jnt_actfrcrange[j, 1]))
+    for capped in np.flatnonzero(model.jnt_actfrclimited):
+        if int(model.jnt_type[capped]) in (_J.mjJNT_HINGE, _J.mjJNT_SLIDE):
+            dof = int(model.jnt_dofadr[capped])
+            lo[dof] = max(lo[dof], float(model.jnt_actfrcrange[capped, 0]))
+            hi[dof] = min(hi[dof], float(model.jnt_actfrcrange[capped, 1]))
     lo[~actuated] = 0.0
     hi[~actuated] = 0.0
     return lo, hi, actuated
