@@ -1,12 +1,15 @@
 """Planning tables: two-bone detection, windows, names."""
 
+import dataclasses
+
+import numpy as np
 import pytest
 from ik_models import HUMANOID, chain_tip, chain_tree, humanoid_effectors
 
 from retarget.errors import InvariantError, UnknownNameError
-from retarget.ik import SolverOptions
-from retarget.ik.plan import build_plan, model_arrays
-from retarget.mjcf import compile_mjcf
+from retarget.ik import SolverOptions, solve, solve_step_limited
+from retarget.ik.plan import build_plan, cached_model_arrays, cached_plan, model_arrays
+from retarget.mjcf import compile_mjcf, scalar_joint_columns
 
 
 def test_two_bone_pairs_are_knees_and_elbows():
@@ -41,3 +44,42 @@ def test_backward_order_visits_far_joints_first():
     assert list(pl.lev_order[0, 0, :4]) == [3, 2, 1, 0]
     fwd = build_plan(tree, m, [chain_tip(4)], SolverOptions(order="forward"), [0])
     assert list(fwd.lev_order[0, 0, :4]) == [0, 1, 2, 3]
+
+
+def test_cached_tables_equal_fresh_ones_for_any_base_order():
+    tree = compile_mjcf(HUMANOID)
+    effs = [dataclasses.replace(e, priority=i % 3) for i, e in enumerate(humanoid_effectors(tree))]
+    opts = SolverOptions(reach_windows={"left_knee": (0.1, 2.0)})
+    bases = [tree.body("pelvis"), tree.body(effs[0].body), tree.body(effs[1].body)]
+    fresh_m = model_arrays(tree, effs, opts)
+    m = cached_model_arrays(tree, effs, opts)
+    assert cached_model_arrays(tree, effs, opts) is m
+    for field, value in fresh_m._asdict().items():
+        assert np.array_equal(getattr(m, field), value), field
+    for order in (bases, bases[::-1], bases[1:], bases[:1]):  # slots filled in other orders
+        fresh = build_plan(tree, fresh_m, effs, opts, order)
+        cached = cached_plan(tree, m, effs, opts, order)
+        for field, value in fresh._asdict().items():
+            got = getattr(cached, field)
+            assert got.dtype == value.dtype and np.array_equal(got, value), field
+    other = cached_plan(tree, m, effs, dataclasses.replace(opts, two_bone_init=False), bases[:1])
+    assert (other.knee == -1).all()  # options are part of the key
+
+
+def test_step_limited_solve_leaves_the_shared_ranges_as_they_were():
+    # The cached model arrays are shared by every later solve: the bounded re-solve narrows
+    # ranges, and must not leave them narrowed.
+    tree = compile_mjcf(HUMANOID)
+    effs = humanoid_effectors(tree)
+    rng = np.random.default_rng(3)
+    frames = 6
+    # Hands, toes and head wander 0.3 m about 1 m up: far steps between frames.
+    targets = rng.normal(0.0, 0.3, (frames, len(effs), 3)) + np.array([0.0, 0.0, 1.0])
+    opts = SolverOptions()
+    solved = solve(tree, effs, targets, options=opts)
+    m = cached_model_arrays(tree, effs, opts)
+    lo, hi = m.j_lo.copy(), m.j_hi.copy()
+    allowed = np.full((frames - 1, scalar_joint_columns(tree)[1].size), 1e-3)  # 1 mrad per frame
+    _, count = solve_step_limited(tree, effs, targets, None, None, None, None, solved, allowed, opts)
+    assert count > 0  # frames were re-solved with narrowed ranges
+    assert np.array_equal(m.j_lo, lo) and np.array_equal(m.j_hi, hi)

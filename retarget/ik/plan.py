@@ -2,12 +2,19 @@
 
 `ModelArrays` and `Plan` are namedtuples of plain arrays (numba passes them by reference and
 caches kernels typed on them). Nothing here runs per frame.
+
+A run solves the same effectors on the same model five times or more (the clip, then its repair
+passes), and a batch worker does so for every clip: `cached_model_arrays` and `cached_plan`
+keep what depends only on (tree, effectors, options) and on each base body, per tree, so the
+tables (about 17 ms of Python per solve on the bundled humanoid) are built once.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
-from collections import namedtuple
+import weakref
+from collections import OrderedDict, namedtuple
 from collections.abc import Sequence
 from typing import cast
 
@@ -332,3 +339,65 @@ def free_subtree_bodies(tree: KinematicTree) -> set[int]:
     if free is None:
         return set(range(tree.num_bodies))
     return {int(b) for b in tree.subtree(int(tree.jnt_body[free]))}
+
+
+#: Per tree (weakly: a tree no longer used drops its entries), the tables of the last few
+#: (effectors, options) keys: ModelArrays, two-bone pairs and per-base slot tables.
+_CACHE: weakref.WeakKeyDictionary[KinematicTree, OrderedDict] = weakref.WeakKeyDictionary()
+#: Distinct (effectors, options) keys kept per tree (a run uses one, a batch one per target map).
+CACHE_KEYS = 8
+
+
+def _entry(tree: KinematicTree, effectors: Sequence[Effector], options: SolverOptions) -> dict:
+    per_tree = _CACHE.setdefault(tree, OrderedDict())
+    key = (tuple(effectors), options)
+    entry = per_tree.get(key)
+    if entry is None:
+        entry = per_tree[key] = {"slots": {}}
+        while len(per_tree) > CACHE_KEYS:
+            per_tree.popitem(last=False)
+    else:
+        per_tree.move_to_end(key)
+    return entry
+
+
+def cached_model_arrays(tree: KinematicTree, effectors: Sequence[Effector], options: SolverOptions) -> ModelArrays:
+    """`model_arrays`, built once per (tree, effectors, options). The arrays are shared: a kernel
+    that narrows j_lo / j_hi in place must be given copies (`solve.solve_step_limited` does)."""
+    entry = _entry(tree, effectors, options)
+    if "m" not in entry:
+        entry["m"] = model_arrays(tree, effectors, options)
+    return entry["m"]
+
+
+def cached_plan(
+    tree: KinematicTree, m: ModelArrays, effectors: Sequence[Effector], options: SolverOptions, bases: Sequence[int]
+) -> Plan:
+    """`build_plan` from per-base tables built once per (tree, effectors, options, base); `m` must
+    be `cached_model_arrays(tree, effectors, options)`. Equal to `build_plan` array for array."""
+    if not len(bases):
+        return build_plan(tree, m, effectors, options, bases)
+    entry = _entry(tree, effectors, options)
+    slots = entry["slots"]
+    for base in bases:
+        if int(base) not in slots:
+            slots[int(base)] = build_plan(tree, m, effectors, replace_two_bone(options), [int(base)])
+    if "knee" not in entry:
+        knee_hip = build_plan(tree, m, effectors, options, []) if options.two_bone_init else None
+        entry["knee"] = (
+            (knee_hip.knee, knee_hip.hip)
+            if knee_hip is not None
+            else (np.full(len(m.e_body), -1, dtype=np.int64), np.full(len(m.e_body), -1, dtype=np.int64))
+        )
+    parts = [slots[int(b)] for b in bases]
+    knee, hip = entry["knee"]
+    stacked = {name: np.concatenate([getattr(p, name) for p in parts]) for name in _SLOT_FIELDS}
+    return Plan(base_body=np.asarray(bases, dtype=np.int64), knee=knee.copy(), hip=hip.copy(), **stacked)
+
+
+_SLOT_FIELDS = ("side", "moves", "infl", "lev_order", "lev_len", "mdof", "mdof_len")
+
+
+def replace_two_bone(options: SolverOptions) -> SolverOptions:
+    """`options` without the two-bone pairs (the per-base tables do not depend on them)."""
+    return dataclasses.replace(options, two_bone_init=False)

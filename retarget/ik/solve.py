@@ -13,7 +13,7 @@ from ..errors import SolverInputError, UnknownNameError
 from ..mjcf import KinematicTree, scalar_joint_columns
 from .fk import body_poses
 from .kernel import Opts, limit_steps, make_state, solve_frames
-from .plan import build_plan, free_subtree_bodies, model_arrays
+from .plan import cached_model_arrays, cached_plan, free_subtree_bodies
 from .problem import Bounce, Effector, IKResult, Order, PriorityMode, SolverOptions
 
 _BOUNCE_CODE = {Bounce.NONE: 0, Bounce.BOUNCE: 1, Bounce.SMART: 2}
@@ -144,7 +144,11 @@ def solve_step_limited(
     if out[0].shape != (nf, tree.nq):
         raise SolverInputError("solved", f"an IKResult of {nf} frames of nq = {tree.nq}", f"qpos {out[0].shape}")
     out[3], out[4] = out[3].astype(np.int64), out[4].astype(np.bool_)
-    count = limit_steps(*p.kernel_args, joints, steps, p.state, *out) if nf > 1 and joints.size else 0
+    # The kernel narrows the ranges in place (and restores them): it gets its own copies of the
+    # shared model arrays.
+    m = p.kernel_args[0]
+    args = (m._replace(j_lo=m.j_lo.copy(), j_hi=m.j_hi.copy()), *p.kernel_args[1:])
+    count = limit_steps(*args, joints, steps, p.state, *out) if nf > 1 and joints.size else 0
     return _checked(*out), int(count)
 
 
@@ -220,8 +224,8 @@ class _Problem:
         uniq = [int(b) for b in np.unique(bases)]
         slots = np.ascontiguousarray(np.searchsorted(uniq, bases), dtype=np.int64)
 
-        m = model_arrays(tree, effectors, options)
-        pl = build_plan(tree, m, effectors, options, uniq)
+        m = cached_model_arrays(tree, effectors, options)
+        pl = cached_plan(tree, m, effectors, options, uniq)
         base_pos = np.zeros((nf, 3))
         base_mat = np.zeros((nf, 3, 3))
         body_poses(
