@@ -342,6 +342,8 @@ def polish(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard)
         y = np.empty(nr)
     a = np.empty((nc, nc))
     g = np.empty(nc)
+    jtj = np.empty((nc, nc))
+    jtr = np.empty(nc)
     dx = np.empty(nc)
     frozen = np.zeros(nc, dtype=np.bool_)
     q_old = st.q.copy()
@@ -407,6 +409,24 @@ def polish(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard)
                         s += jac[i, col] * jac[i2, col]
                     jjt[i, i2] = s
                     jjt[i2, i] = s
+        if build and not dual:
+            # J^T J (upper triangle) and J^T r, summed block by block, rows in order: the same
+            # sums as over every row (the rows left out contribute exact zeros).
+            for i in range(nc):
+                jtr[i] = 0.0
+                for c2 in range(i, nc):
+                    jtj[i, c2] = 0.0
+            for b in range(nblk):
+                n = blk_n[b]
+                for row in range(3 * b, 3 * b + 3):
+                    rr = r[row]
+                    for ii in range(n):
+                        i = blk_cols[b, ii]
+                        ji = jac[row, i]
+                        jtr[i] += ji * rr
+                        for kk in range(ii, n):
+                            c2 = blk_cols[b, kk]
+                            jtj[i, c2] += ji * jac[row, c2]
         need_jac = False
         for i in range(nc):
             frozen[i] = False
@@ -433,27 +453,18 @@ def polish(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard)
                             s += jac[row, col] * y[row]
                     dx[col] = s
             # Normal equations with frozen columns removed; one active-set round on the bounds.
-            # Summed block by block, rows in order: the same sums as over every row (the rows
-            # left out contribute exact zeros).
+            # The sums of every entry do not depend on which other columns are frozen, so they
+            # are made once per Jacobian (`jtj`, `jtr`) and the frozen rows and columns zeroed.
             if not dual:
                 for i in range(nc):
-                    g[i] = 0.0
-                    for c2 in range(i, nc):
-                        a[i, c2] = 0.0
-                for b in range(nblk):
-                    n = blk_n[b]
-                    for row in range(3 * b, 3 * b + 3):
-                        rr = r[row]
-                        for ii in range(n):
-                            i = blk_cols[b, ii]
-                            if frozen[i]:
-                                continue
-                            ji = jac[row, i]
-                            g[i] += ji * rr
-                            for kk in range(ii, n):
-                                c2 = blk_cols[b, kk]
-                                if not frozen[c2]:
-                                    a[i, c2] += ji * jac[row, c2]
+                    if frozen[i]:
+                        g[i] = 0.0
+                        for c2 in range(i, nc):
+                            a[i, c2] = 0.0
+                    else:
+                        g[i] = jtr[i]
+                        for c2 in range(i, nc):
+                            a[i, c2] = 0.0 if frozen[c2] else jtj[i, c2]
             for i in range(nc if not dual else 0):
                 for c2 in range(i + 1, nc):
                     a[c2, i] = a[i, c2]
