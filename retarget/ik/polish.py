@@ -11,9 +11,7 @@ Steps are projected onto the joint ranges (with one active-set round: joints on 
 the step pushes outward are frozen and the step re-solved). A step is accepted only when the
 weighted squared error drops or, with ordered priorities, when it is better in the
 lexicographic order of the priority levels (`lexicographic_better`); otherwise the damping
-grows tenfold, and the pose, its kinematics (copied, not recomputed), the residual and the
-Jacobian of the kept pose serve the next attempt (about half the steps are rejected on clips
-whose frames cannot all converge). With priorities, each step serves one level (the focus) with the levels above it held
+grows tenfold. With priorities, each step serves one level (the focus) with the levels above it held
 (`row_scale`), most important first, each level with its own budget of steps.
 """
 
@@ -264,58 +262,6 @@ def lexicographic_better(old, new, satisfied_old, satisfied_new, focus, fallback
     return fallback
 
 
-@no_refcount
-def copy_2d(src, dst):
-    """dst[:] = src for 2-d arrays of the same shape (a loop: slicing needs numba's runtime)."""
-    for i in range(src.shape[0]):
-        for k in range(src.shape[1]):
-            dst[i, k] = src[i, k]
-
-
-@no_refcount
-def copy_3d(src, dst):
-    """dst[:] = src for 3-d arrays of the same shape."""
-    for i in range(src.shape[0]):
-        for k in range(src.shape[1]):
-            for c in range(src.shape[2]):
-                dst[i, k, c] = src[i, k, c]
-
-
-@no_refcount
-def copy_1d(src, dst):
-    """dst[:] = src for 1-d arrays of the same shape."""
-    for i in range(src.shape[0]):
-        dst[i] = src[i]
-
-
-@no_refcount
-def save_state(st, kept, kept_eff):
-    """Copy the kinematics and effector state of `st` into `kept`, `kept_eff` (see `polish`)."""
-    copy_2d(st.xpos, kept[0])
-    copy_3d(st.xmat, kept[1])
-    copy_2d(st.janchor, kept[2])
-    copy_2d(st.jaxis, kept[3])
-    copy_3d(st.jframe, kept[4])
-    copy_2d(st.pe, kept_eff[0])
-    copy_3d(st.re, kept_eff[1])
-    copy_1d(st.err, kept_eff[2])
-    copy_1d(st.oerr, kept_eff[3])
-
-
-@no_refcount
-def restore_state(st, kept, kept_eff):
-    """The state saved by `save_state` back into `st`."""
-    copy_2d(kept[0], st.xpos)
-    copy_3d(kept[1], st.xmat)
-    copy_2d(kept[2], st.janchor)
-    copy_2d(kept[3], st.jaxis)
-    copy_3d(kept[4], st.jframe)
-    copy_2d(kept_eff[0], st.pe)
-    copy_3d(kept_eff[1], st.re)
-    copy_1d(kept_eff[2], st.err)
-    copy_1d(kept_eff[3], st.oerr)
-
-
 @njit(cache=True)
 def polish(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard):
     """Up to opt.polish_iterations LM steps on st.q (state refreshed on return); returns steps."""
@@ -402,9 +348,6 @@ def polish(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard)
     frozen = np.zeros(nc, dtype=np.bool_)
     q_old = st.q.copy()
     err_old = st.err.copy()
-    # The kinematics of q_old (with priorities, a rejected step returns to them).
-    kept = (st.xpos.copy(), st.xmat.copy(), st.janchor.copy(), st.jaxis.copy(), st.jframe.copy())
-    kept_eff = (st.pe.copy(), st.re.copy(), st.err.copy(), st.oerr.copy())
     rv = np.empty(3)
     rel = np.empty((3, 3))
     dq = np.empty(4)
@@ -434,7 +377,7 @@ def polish(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard)
         steps += 1
         level_steps += 1
 
-        build = need_jac
+        build = need_jac or guard
         if build:
             fill_jacobian(
                 j_type,
@@ -581,7 +524,6 @@ def polish(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard)
                 if not frozen[col]:
                     q[qa] = clamp(q[qa] + dx[col], j_lo[j], j_hi[j])
                 col += 1
-        trial_focus = focus
         refresh(m, st, base, bpos, bmat, pt, rt, act, has_quat)
         new_cost = _residual(m, st, pt, rt, act, has_quat, guard, rows_e, rows_kind, r_try, focus, lower, rv, rel)
         if guard:
@@ -601,8 +543,6 @@ def polish(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard)
                 q_old[i] = q[i]
             for e in range(ne):
                 err_old[e] = err[e]
-            if guard:
-                save_state(st, kept, kept_eff)
             if guard:
                 lc_old[:] = lc_new
                 lsat_old[:] = lsat_new
@@ -632,15 +572,10 @@ def polish(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard)
                 level_steps = 0
                 lam = opt.polish_damping
             if guard:
-                # Back to the kept pose and its kinematics (copied: forward kinematics again
-                # would re-place the base with a rounding-level difference). With the same focus,
-                # r, the cost and the Jacobian are those of the kept pose still.
                 for i in range(q_old.shape[0]):
                     q[i] = q_old[i]
-                restore_state(st, kept, kept_eff)
-                if focus != trial_focus:
-                    cost = _residual(m, st, pt, rt, act, has_quat, guard, rows_e, rows_kind, r, focus, lower, rv, rel)
-                    need_jac = True
+                refresh(m, st, base, bpos, bmat, pt, rt, act, has_quat)
+                cost = _residual(m, st, pt, rt, act, has_quat, guard, rows_e, rows_kind, r, focus, lower, rv, rel)
             else:
                 stale = True
         if guard and level_steps >= opt.polish_iterations and focus < m.nlevels:
@@ -648,7 +583,6 @@ def polish(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard)
             level_steps = 0
             lam = opt.polish_damping
             cost = _residual(m, st, pt, rt, act, has_quat, guard, rows_e, rows_kind, r, focus, lower, rv, rel)
-            need_jac = True
         elif not improved and lam > 1e6:
             break
     if stale:
