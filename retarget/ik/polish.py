@@ -262,6 +262,60 @@ def lexicographic_better(old, new, satisfied_old, satisfied_new, focus, fallback
     return fallback
 
 
+@no_refcount
+def copy_2d(src, dst):
+    """dst[:] = src for 2-d arrays of the same shape (a loop: slicing needs numba's runtime)."""
+    for i in range(src.shape[0]):
+        for k in range(src.shape[1]):
+            dst[i, k] = src[i, k]
+
+
+@no_refcount
+def copy_3d(src, dst):
+    """dst[:] = src for 3-d arrays of the same shape."""
+    for i in range(src.shape[0]):
+        for k in range(src.shape[1]):
+            for c in range(src.shape[2]):
+                dst[i, k, c] = src[i, k, c]
+
+
+@no_refcount
+def copy_1d(src, dst):
+    """dst[:] = src for 1-d arrays of the same shape."""
+    for i in range(src.shape[0]):
+        dst[i] = src[i]
+
+
+@no_refcount
+def save_state(st, kept, kept_eff):
+    """Copy the pose, kinematics and effector state of `st` into `kept`, `kept_eff` (`polish`)."""
+    copy_1d(st.q, kept_eff[4])
+    copy_2d(st.xpos, kept[0])
+    copy_3d(st.xmat, kept[1])
+    copy_2d(st.janchor, kept[2])
+    copy_2d(st.jaxis, kept[3])
+    copy_3d(st.jframe, kept[4])
+    copy_2d(st.pe, kept_eff[0])
+    copy_3d(st.re, kept_eff[1])
+    copy_1d(st.err, kept_eff[2])
+    copy_1d(st.oerr, kept_eff[3])
+
+
+@no_refcount
+def restore_state(st, kept, kept_eff):
+    """The state saved by `save_state` back into `st`."""
+    copy_1d(kept_eff[4], st.q)
+    copy_2d(kept[0], st.xpos)
+    copy_3d(kept[1], st.xmat)
+    copy_2d(kept[2], st.janchor)
+    copy_2d(kept[3], st.jaxis)
+    copy_3d(kept[4], st.jframe)
+    copy_2d(kept_eff[0], st.pe)
+    copy_3d(kept_eff[1], st.re)
+    copy_1d(kept_eff[2], st.err)
+    copy_1d(kept_eff[3], st.oerr)
+
+
 @njit(cache=True)
 def polish(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard):
     """Up to opt.polish_iterations LM steps on st.q (state refreshed on return); returns steps."""
@@ -348,6 +402,14 @@ def polish(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard)
     frozen = np.zeros(nc, dtype=np.bool_)
     q_old = st.q.copy()
     err_old = st.err.copy()
+    # With priorities a rejected step returns to q_old by forward kinematics from it (which
+    # re-places the base, so the pose may differ from q_old in the last bits); that state is kept
+    # here: a further rejection with the same focus returns to exactly it again, with the same
+    # residual and Jacobian, so it is copied back instead (about a third of the steps on clips
+    # whose frames cannot all converge).
+    kept = (st.xpos.copy(), st.xmat.copy(), st.janchor.copy(), st.jaxis.copy(), st.jframe.copy())
+    kept_eff = (st.pe.copy(), st.re.copy(), st.err.copy(), st.oerr.copy(), st.q.copy())
+    kept_focus = -1  # the focus of the kept return state; -1: none since the last accepted step
     rv = np.empty(3)
     rel = np.empty((3, 3))
     dq = np.empty(4)
@@ -377,7 +439,7 @@ def polish(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard)
         steps += 1
         level_steps += 1
 
-        build = need_jac or guard
+        build = need_jac
         if build:
             fill_jacobian(
                 j_type,
@@ -543,6 +605,7 @@ def polish(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard)
                 q_old[i] = q[i]
             for e in range(ne):
                 err_old[e] = err[e]
+            kept_focus = -1
             if guard:
                 lc_old[:] = lc_new
                 lsat_old[:] = lsat_new
@@ -571,11 +634,16 @@ def polish(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard)
                 focus += 1
                 level_steps = 0
                 lam = opt.polish_damping
-            if guard:
+            if guard and focus == kept_focus:
+                restore_state(st, kept, kept_eff)  # r, cost and the Jacobian are still its own
+            elif guard:
                 for i in range(q_old.shape[0]):
                     q[i] = q_old[i]
                 refresh(m, st, base, bpos, bmat, pt, rt, act, has_quat)
                 cost = _residual(m, st, pt, rt, act, has_quat, guard, rows_e, rows_kind, r, focus, lower, rv, rel)
+                need_jac = True
+                save_state(st, kept, kept_eff)
+                kept_focus = focus
             else:
                 stale = True
         if guard and level_steps >= opt.polish_iterations and focus < m.nlevels:
@@ -583,6 +651,7 @@ def polish(m, pl, slot, st, base, bpos, bmat, pt, rt, act, has_quat, opt, guard)
             level_steps = 0
             lam = opt.polish_damping
             cost = _residual(m, st, pt, rt, act, has_quat, guard, rows_e, rows_kind, r, focus, lower, rv, rel)
+            need_jac = True
         elif not improved and lam > 1e6:
             break
     if stale:
