@@ -21,7 +21,20 @@ from .mjcf import KinematicTree, TargetPrep, prepare_tree
 from .options import PRIORITY_GROUPS, RunOptions
 from .resources import sample_path, skeleton_path
 from .skeleton import Motion
-from .stages import RunContext, RunOutput, RunState, Stage, balance, coherence, contacts, goals, report, solve, source
+from .stages import (
+    RunContext,
+    RunOutput,
+    RunState,
+    Stage,
+    balance,
+    coherence,
+    contacts,
+    goals,
+    pelvis,
+    report,
+    solve,
+    source,
+)
 
 __all__ = [
     "PRIORITY_GROUPS",
@@ -52,6 +65,7 @@ STAGES: tuple[Stage, ...] = (
     coherence.resolve_outliers,  # isolated bad frames, from their neighbour's solution
     balance.keep_balance,  # (options.balance) the centre of mass over the support polygon
     coherence.limit_joint_steps,  # joint jumps spread over frames
+    pelvis.smooth_pelvis,  # the pelvis held on a smooth path within the legs' reach, the legs solved from it
 )
 
 

@@ -73,7 +73,9 @@ def error_stats_mm(errors_m: np.ndarray, mask: np.ndarray | None = None) -> Erro
 class FootSkate:
     """One foot on the run's own contact labels: contact phases, share of frames in contact,
     skate of the scaled source and of the result while in contact [cm/s], and the largest
-    height error of the planted foot body against its planted height [mm]."""
+    height error of the planted foot body against its planted height [mm]; the result's figures
+    over the contact frames where the foot lies flat on its plant (a foot rolling over its toe
+    or heel edge keeps that edge, not its body, where it was)."""
 
     contact_phases: int
     contact_fraction: float
@@ -234,21 +236,24 @@ def summarise(
     flat_feet: bool,
     planted_soles: str,
     balance: BalanceSummary,
+    rolling: np.ndarray | None = None,
 ) -> RunSummary:
     """The `RunSummary` of a run; source_feet: (F, 2, 3) the scaled source's ankles, world [m];
-    source_steps (F-1, C): see `joint_jumps`."""
+    source_steps (F-1, C): see `joint_jumps`; rolling: (F, 2) bool, frames where a held foot
+    rolls over an edge of its sole (None: none)."""
     frames = result.num_frames
     feet = {}
     for k, name in enumerate(FOOT_NAMES):
         mask = result.contacts[:, k]
+        flat = mask & ~rolling[:, k] if rolling is not None else mask
         foot = result.body_pos[:, foot_bodies[k]]
-        reference = rest_heights[k] if rest_heights is not None else np.median(foot[mask, 2]) if mask.any() else 0
-        height_err = np.abs(foot[mask, 2] - reference) if mask.any() else np.zeros(1)
+        reference = rest_heights[k] if rest_heights is not None else np.median(foot[flat, 2]) if flat.any() else 0
+        height_err = np.abs(foot[flat, 2] - reference) if flat.any() else np.zeros(1)
         feet[name] = FootSkate(
             contact_phases=len(plan.phases[k]),
             contact_fraction=round(float(mask.mean()), 3),
             skate_source_cm_s=round(foot_skate(source_feet[:, k], mask, result.fps) * 100, 3),
-            skate_result_cm_s=round(foot_skate(foot, mask, result.fps) * 100, 3),
+            skate_result_cm_s=round(foot_skate(foot, flat, result.fps) * 100, 3),
             contact_height_error_max_mm=round(float(height_err.max()) * 1e3, 3),
         )
     effectors = {}

@@ -133,6 +133,7 @@ def test_each_stage_fills_in_its_part_in_the_order_of_the_data_flow(staged):
         "resolve_outliers",
         "keep_balance",
         "limit_joint_steps",
+        "smooth_pelvis",
     ]
     filled = {name: changed(a, b) for name, a, b in zip(names, states, states[1:])}
     # Mixamo's clip has no reference pose at frame 0 and the balance goal is off by default.
@@ -142,6 +143,7 @@ def test_each_stage_fills_in_its_part_in_the_order_of_the_data_flow(staged):
     assert filled["detect_contacts"] == {"source", "contacts"}  # flat feet raise the source to the soles
     assert filled["plan_support"] == {"plan"} and filled["set_goals"] == {"problem"}
     assert filled["solve_clip"] == {"solved"} and filled["limit_joint_steps"] == {"solved"}
+    assert filled["smooth_pelvis"] == {"problem", "solved", "rolling"}  # pelvis, head and hand goals lowered
     assert states[-1].goals is None  # only the balance goal shifts goals
     problem = states[-1].problem
     rank = dict(zip(problem.effector_names, problem.priorities))

@@ -5,7 +5,7 @@ support plan. goals: the clip's `IKProblem`. solve: the first CCD solve. coheren
 repair a solved clip. balance: the balance goal. report: the result and its summary.
 """
 
-from . import balance, coherence, contacts, goals, report, solve, source
+from . import balance, coherence, contacts, goals, pelvis, report, solve, source
 from .report import RunOutput
 from .state import Contacts, RunContext, RunState, SourcePose, Stage, TargetFeet
 
@@ -21,6 +21,7 @@ __all__ = [
     "coherence",
     "contacts",
     "goals",
+    "pelvis",
     "report",
     "solve",
     "source",

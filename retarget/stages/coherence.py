@@ -145,10 +145,15 @@ def limit_joint_steps(run: RunContext, state: RunState) -> RunState:
     reach, a redundant arm turning the other way); re-solving with every joint bounded near the
     previous frame lets the priorities decide what gives way for those frames.
     """
-    problem, tree = state.current_problem(), run.tree
+    limited, _ = state.current_problem().solve_step_limited(ready(state.solved, "solved"), step_allowance(run, state))
+    return replace(state, solved=limited)
+
+
+def step_allowance(run: RunContext, state: RunState) -> np.ndarray:
+    """(F-1, C) the largest step of each hinge/slide column from frame to frame
+    (`coherence.joint_step_allowance` of the source's own steps; upper body: off the legs)."""
+    tree = run.tree
     _, joints = scalar_joint_columns(tree)
     legs = leg_bodies(tree, list(ready(state.feet, "feet").bodies))
     upper = np.array([int(tree.jnt_body[j]) not in legs for j in joints], dtype=bool)
-    allowed = joint_step_allowance(ready(state.source, "source").steps, state.fps, upper)
-    limited, _ = problem.solve_step_limited(ready(state.solved, "solved"), allowed)
-    return replace(state, solved=limited)
+    return joint_step_allowance(ready(state.source, "source").steps, state.fps, upper)

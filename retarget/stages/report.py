@@ -137,6 +137,7 @@ def report(run: RunContext, state: RunState, started: float) -> RunOutput:
         flat_feet=level,
         planted_soles=planted_soles,
         balance=BalanceSummary.of(margin, options.balance),
+        rolling=state.rolling,
     )
     result = replace(result, com_margin=margin, info={**result.info, "summary": summary.to_dict()})
     return RunOutput(result=result, summary=summary, tree=tree, source_motion=src)

@@ -120,6 +120,8 @@ class RunState:
     goals: (F, E, 3) world [m] position goals the later passes keep (`problem.target_pos`
         with the balance shifts); errors are reported against `problem.target_pos`.
     solved: the latest solution of the problem.
+    rolling: (F, 2) bool, the held foot rolls over its toe or heel edge instead of lying flat on
+        its plant (`stages.pelvis`); None before that stage.
     """
 
     motion: Motion | None = None
@@ -132,6 +134,7 @@ class RunState:
     problem: IKProblem | None = None
     goals: np.ndarray | None = None
     solved: IKResult | None = None
+    rolling: np.ndarray | None = None
 
     @property
     def fps(self) -> float:
