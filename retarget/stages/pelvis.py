@@ -51,6 +51,7 @@ from ..pelvis_path import (
     sole_edge,
 )
 from ..planting import SupportPlan
+from ..validation.foot_geometry import TOUCH_M
 from .coherence import HUNG_FROM_TRUNK, step_allowance
 from .state import RunContext, RunState, TargetFeet, ready
 
@@ -69,7 +70,8 @@ LEG_TOLERANCE_RAD = 2e-5
 #: A frame whose path is within this of where the solve had the pelvis keeps its solved pose [m]
 #: (its second difference then moves by at most about 0.1 mm, 1.4 m/s^2 at 120 fps).
 KEEP_M = 5e-5
-#: A re-solved foot may miss its goal by this much more than the first solve did [m].
+#: A re-solved foot may miss its goal, or a touching foot slide from one frame to the next, by
+#: this much more than in the first solve [m].
 FOOT_SLACK_M = 1e-4
 #: A pivoting foot's lowest point may come this far below where its flat plant has it [m].
 PIVOT_PENETRATION_M = 5e-4
@@ -180,7 +182,8 @@ def smooth_pelvis(run: RunContext, state: RunState) -> RunState:
         # (not next to a frame about to be tried again with a pivot: it will change)
         pending = np.zeros(frames, bool)
         pending[todo[retry]] = True
-        jumps = jumping(qpos, solved.qpos, columns, allowed_steps, pending) & (kept_level < TOP_LEVEL)
+        jumps = jumping(qpos, solved.qpos, columns, allowed_steps, pending) | legs.skidding(qpos, pending)
+        jumps &= kept_level < TOP_LEVEL
         failed = np.zeros(frames)
         stuck = np.union1d(todo[~good & ~retry], np.flatnonzero(jumps))
         failed[stuck] = np.floor(level[stuck]) + 1.0
@@ -203,7 +206,8 @@ def smooth_pelvis(run: RunContext, state: RunState) -> RunState:
     )
     qpos[good] = placed[good]
     for _ in range(frames):
-        jumps = jumping(qpos, legs_only, columns, allowed_steps, np.zeros(frames, bool))
+        none = np.zeros(frames, bool)
+        jumps = jumping(qpos, legs_only, columns, allowed_steps, none) | legs.skidding(qpos, none, legs_only)
         if not jumps.any():
             break
         qpos[jumps] = legs_only[jumps]
@@ -248,6 +252,7 @@ class LegSolve:
         names = list(problem.effector_names)
         frames = problem.num_frames
         self.problem, self.solved, self.plan, self.feet = problem, solved, plan, feet
+        self.solved_skids: np.ndarray | None = None
         self.iterations = np.zeros(frames, np.int64)
         self.feet_columns = [names.index(f"{side}_foot{end}") for side in SIDES for end in ("", "_planted")]
         self.held = np.array([names.index(f"{side}_foot_planted") for side in SIDES])
@@ -302,6 +307,37 @@ class LegSolve:
             polish_iterations=LEG_POLISH_ITERATIONS,
             max_sweeps=LEG_SWEEPS,
         )
+
+    def skids(self, qpos: np.ndarray) -> np.ndarray:
+        """(F-1, 2) horizontal displacement [m] from each frame to the next of the foot's sole
+        point nearest the floor (the foot measure's skid, `validation.foot_geometry`, on the
+        sole's spheres), 0 where that point is more than TOUCH_M above the floor."""
+        xpos, xquat = tree_fk(self.problem.tree, qpos)
+        out = np.zeros((len(qpos) - 1, 2))
+        for s, body in enumerate(self.feet.bodies):
+            sole = self.feet.soles[s]
+            world = xpos[:, body, None] + np.einsum("fij,kj->fki", quat_to_matrix(xquat[:, body]), sole.points)
+            height = world[:, :, 2] - sole.radii
+            low = np.argmin(height, axis=1)[:-1]
+            rows = np.arange(len(qpos) - 1)
+            step = np.linalg.norm(world[rows + 1, low, :2] - world[rows, low, :2], axis=1)
+            out[:, s] = np.where(height[rows, low] <= TOUCH_M, step, 0.0)
+        return out
+
+    def skidding(self, qpos: np.ndarray, pending: np.ndarray, reference: np.ndarray | None = None) -> np.ndarray:
+        """(F,) frames next to a step where a touching foot skids more than in `reference` (F, nq)
+        (default: the first solve) by over FOOT_SLACK_M, between frames not `pending` (F,)."""
+        if reference is None:
+            if self.solved_skids is None:
+                self.solved_skids = self.skids(self.solved.qpos)
+            before = self.solved_skids
+        else:
+            before = self.skids(reference)
+        over = (self.skids(qpos) > before + FOOT_SLACK_M).any(axis=1) & ~pending[1:] & ~pending[:-1]
+        out = np.zeros(len(qpos), bool)
+        out[:-1] |= over
+        out[1:] |= over
+        return out
 
     def trunk_shift(self, lowered: np.ndarray) -> np.ndarray:
         """(F, E, 3) the shift of the goals of the pelvis and what hangs from it (head, hands)
