@@ -6,23 +6,26 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from scipy.ndimage import binary_dilation
 
 from retarget.io import load_clip
 from retarget.jointmap import resolve_source_map
 from retarget.mjcf import forward_kinematics as tree_fk
-from retarget.pelvis_path import DROP_WINDOW_S, sole_edge
+from retarget.pelvis_path import DROP_WINDOW_S, half_window, sole_edge
 from retarget.pipeline import STAGES, load_target
 from retarget.resources import sample_path, skeleton_path
 from retarget.stages import RunContext, RunState, pelvis
-from retarget.stages.pelvis import FOOT_SLACK_M, KEEP_M, carried
+from retarget.stages.pelvis import FOOT_SLACK_M, KEEP_M, LEVEL_WINDOW_S, carried
 
 #: Largest |second derivative| of a unit step smoothed by a Gaussian of standard deviation 1.
 GAUSS_STEP_ACC = np.exp(-0.5) / np.sqrt(2 * np.pi)
 
 
-def acceleration_p95(z: np.ndarray, fps: float) -> float:
-    """95th percentile of |second difference| x fps^2 of a height track (F,) [m], in m/s^2."""
-    return float(np.percentile(np.abs(np.diff(z, 2)) * fps**2, 95))
+def acceleration_p95(z: np.ndarray, fps: float, frames: np.ndarray | None = None) -> float:
+    """95th percentile of |second difference| x fps^2 of a height track (F,) [m], in m/s^2, over
+    the second differences centred on `frames` (F,) bool (default all)."""
+    acc = np.abs(np.diff(z, 2)) * fps**2
+    return float(np.percentile(acc if frames is None else acc[frames[1:-1]], 95))
 
 
 def staged(path: Path) -> tuple[RunContext, RunState, RunState]:
@@ -58,12 +61,18 @@ def check_smooth_pelvis(run: RunContext, before: RunState, after: RunState) -> N
     # by a Gaussian of DROP_WINDOW_S / 3 (`covering_smooth`), whose own vertical acceleration is
     # at most 0.242 D / sigma^2; frames left on their solved pose are within KEEP_M of the path,
     # which moves a second difference by at most 2 KEEP_M. So the result's pelvis accelerates by
-    # at most that much more than the source's.
+    # at most that much more than the source's, away from flights (the pass leaves them and the
+    # 2 LEVEL_WINDOW_S around them, where it blends back, as they were). Where the feet cannot be
+    # held from the lowered goal the path blends to the first solve's pelvis over LEVEL_WINDOW_S
+    # (the same Gaussian): at most 0.242 L / sigma^2 more, L the largest height between the two.
+    flight = problem.base_body == run.tree.body(run.target_map.roles["pelvis"])
+    near = binary_dilation(flight, iterations=2 * half_window(LEVEL_WINDOW_S, fps)) if flight.any() else flight
     depth = float(np.max(before.problem.target_pos[:, k, 2] - problem.target_pos[:, k, 2]))
     sigma_s = DROP_WINDOW_S / 3.0
-    allowance = GAUSS_STEP_ACC * depth / sigma_s**2 + 2 * KEEP_M * fps**2
-    source = acceleration_p95(source_pelvis_height(run, before), fps)
-    result = acceleration_p95(pelvis_height(run, after), fps)
+    gap = float(np.max(np.abs(problem.target_pos[~near, k, 2] - pelvis_height(run, before)[~near])))
+    allowance = GAUSS_STEP_ACC * (depth + gap) / sigma_s**2 + 2 * KEEP_M * fps**2
+    source = acceleration_p95(source_pelvis_height(run, before), fps, ~near)
+    result = acceleration_p95(pelvis_height(run, after), fps, ~near)
     assert 0.0 < depth < 0.2  # the drop is what a walk's legs need, not a crouch
     assert result <= source + allowance, (result, source, allowance)
     # The feet are no worse than the first solve left them: swing feet no farther from their
@@ -92,16 +101,17 @@ def check_smooth_pelvis(run: RunContext, before: RunState, after: RunState) -> N
                     )
                     bad &= moved > FOOT_SLACK_M + 1e-9
             assert not bad.any(), (names[column], np.flatnonzero(bad)[:10], worse[bad][:10])
-    # The pelvis misses its goal as set in fewer stance frames than it missed the transferred one.
-    stance = problem.base_body != run.tree.body(run.target_map.roles["pelvis"])
+    # Away from flights the pelvis misses its goal as set in no more stance frames than it missed
+    # the transferred one.
+    stance = ~flight & ~near
     misses = lambda state: np.mean(state.solved.error_m[stance, k] > 0.01)  # noqa: E731
-    assert misses(after) < misses(before)
+    assert misses(after) <= misses(before)
 
 
 def test_the_bundled_walk_keeps_the_sources_pelvis_smoothness():
     # CMU 01_01 at 120 fps onto the bundled humanoid: the source's pelvis height accelerates by
     # 23 m/s^2 (p95); the first solve's by 45 (the legs stop short of the pelvis goal in double
-    # support at a different compromise every frame).
+    # support at a different compromise every frame). Its jumps are left as they were.
     run, before, after = staged(sample_path())
     assert acceleration_p95(pelvis_height(run, before), before.fps) > 1.5 * acceleration_p95(
         source_pelvis_height(run, before), before.fps

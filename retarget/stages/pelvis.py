@@ -153,14 +153,18 @@ def smooth_pelvis(run: RunContext, state: RunState) -> RunState:
     # 2.-4. The path's levels: the lowered goal, the solved pelvis smoothed, the solved pelvis.
     path_pos = np.stack([goal_pos, smooth_offsets(reached, goal_pos, fps), reached])
     path_quat = np.stack([reached_quat, reached_quat, reached_quat])
-    level = np.zeros(frames)
+    # Flights (the pelvis is the base, on its transferred path) and the frames around them keep
+    # their solved pose: a take-off from a lowered pelvis asks the legs for more than the source's
+    # jump did (a physics tracker following the bundled sample fell in its first flight).
+    flight = (problem.base_body == pelvis).astype(float) * TOP_LEVEL
+    level = np.minimum(covering_smooth(flight, half_window(LEVEL_WINDOW_S, fps)), TOP_LEVEL)
     qpos, kept_level = solved.qpos.copy(), np.full(frames, float(TOP_LEVEL))
     kept_level[np.linalg.norm(goal_pos - reached, axis=1) <= KEEP_M] = 0.0
     rolling = np.zeros((frames, 2), bool)
     # No joint may step further than the step limit lets it (`coherence.limit_joint_steps`).
     columns, _ = scalar_joint_columns(tree)
     allowed_steps = step_allowance(run, state) + 1e-9
-    todo = np.flatnonzero(np.linalg.norm(goal_pos - reached, axis=1) > KEEP_M)
+    todo = np.flatnonzero((np.linalg.norm(goal_pos - reached, axis=1) > KEEP_M) & (level < TOP_LEVEL))
     for _ in range(MAX_ROUNDS):
         if todo.size == 0:
             break
