@@ -22,8 +22,11 @@ out of the legs' reach every frame stops at a different compromise and the pelvi
    to the solved pelvis smoothed (`smooth_offsets`), then to the solved pelvis itself, whose
    solved pose it then keeps - and the frames around it follow smoothly (`covering_smooth` of
    the levels), solved again.
-The goals as set (what errors are reported against) are the pelvis, head and hand goals lowered
-where the path is the lowered goal, as transferred where it follows the solved pelvis.
+Flights (the pelvis is the base) and the frames around them start at the top level: they keep
+their solved pose. Last, head and hands are solved again from the trunk where it now is, with the
+step limit, where that keeps the feet and adds no jump. The goals as set (what errors are
+reported against) are the pelvis, head and hand goals lowered where the path is the lowered goal,
+as transferred where it follows the solved pelvis.
 """
 
 from __future__ import annotations
