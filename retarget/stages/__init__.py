@@ -2,10 +2,11 @@
 
 source: reference frame, scaling, rotation transfer. contacts: the target's feet, contacts,
 support plan. goals: the clip's `IKProblem`. solve: the first CCD solve. coherence: passes that
-repair a solved clip. balance: the balance goal. report: the result and its summary.
+repair a solved clip. balance: the balance goal. pelvis: the pelvis held on a smooth path within
+the legs' reach, the legs solved again from it. report: the result and its summary.
 """
 
-from . import balance, coherence, contacts, goals, report, solve, source
+from . import balance, coherence, contacts, goals, pelvis, report, solve, source
 from .report import RunOutput
 from .state import Contacts, RunContext, RunState, SourcePose, Stage, TargetFeet
 
@@ -21,6 +22,7 @@ __all__ = [
     "coherence",
     "contacts",
     "goals",
+    "pelvis",
     "report",
     "solve",
     "source",
