@@ -1,10 +1,10 @@
 """Pelvis tracking and pelvis height jitter of `retarget run`, with the feet, head and hands beside.
 
-    .venv/bin/python bench/pelvis_quality.py [--json OUT.json] [--targets humanoid.xml,...] [CLIP_PART ...]
+    .venv/bin/python bench/pelvis_quality.py [--smooth-pelvis] [--json OUT.json] [--targets humanoid.xml,...] [CLIP_PART ...]
     .venv/bin/python bench/pelvis_quality.py --compare BEFORE.json AFTER.json
 
 Every humanoid clip of ../shared/mocap/bvh onto the bundled humanoid and mujoco_humanoid.xml
-(default options). Per clip and target, measured on the result:
+(default options, or with the smooth pelvis of `--smooth-pelvis`). Per clip and target, measured on the result:
 - pelvis err median / p95 [mm], share of frames over 10 mm: the pelvis effector's error
   against its goal as set, over the frames where a foot is the base (in flight the pelvis is
   the base itself);
@@ -59,9 +59,9 @@ def source_pelvis(names: list[str], parents: np.ndarray, feet: dict) -> int:
     return common[0] if common else 0
 
 
-def measure(clip: Path, target) -> dict:
+def measure(clip: Path, target, options: RunOptions) -> dict:
     started = time.process_time()
-    out = retarget_clip(clip, RunOptions(), target=target)
+    out = retarget_clip(clip, options, target=target)
     seconds = time.process_time() - started
     r, s = out.result, out.summary.to_dict()
     names = list(r.effector_names)
@@ -138,19 +138,21 @@ def main() -> None:
     parser.add_argument("--json", help="write the rows to this file as well")
     parser.add_argument("--targets", default=",".join(TARGETS))
     parser.add_argument("--compare", nargs=2, metavar=("BEFORE", "AFTER"))
+    parser.add_argument("--smooth-pelvis", action="store_true", help="run with options.smooth_pelvis")
     args = parser.parse_args()
     if args.compare:
         compare(*args.compare)
         return
+    options = RunOptions(smooth_pelvis=args.smooth_pelvis)
     clips = [c for c in sorted(SHARED.glob("*.bvh")) if not args.clips or any(p in c.name for p in args.clips)]
     rows: dict[str, dict] = {}
     if clips:  # warm-up: the solver's compile or cache load is not any clip's time
-        measure(clips[0], load_target(skeleton_path(args.targets.split(",")[0])))
+        measure(clips[0], load_target(skeleton_path(args.targets.split(",")[0])), options)
     for name in args.targets.split(","):
         target = load_target(skeleton_path(name))
         for clip in clips:
             try:
-                row = measure(clip, target)
+                row = measure(clip, target, options)
             except RetargetError as exc:
                 row = {"error": str(exc).splitlines()[0]}
             rows[f"{clip.stem}|{Path(name).stem}"] = row

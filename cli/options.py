@@ -98,6 +98,12 @@ def add_run_options(parser: argparse.ArgumentParser) -> None:
         action="store_true",
         help="keep the centre of mass over the support polygon in stance (moves the pelvis)",
     )
+    parser.add_argument(
+        "--smooth-pelvis",
+        action="store_true",
+        help="hold the pelvis on a smooth path the legs can reach (no jitter where the source has "
+        "none; for physics tracking and robots; about 1.6x the run time)",
+    )
     parser.add_argument("--sweeps", type=int, default=solver.max_sweeps, help="CCD sweeps per frame")
     parser.add_argument("--order", choices=[o.value for o in Order], default=solver.order.value, help="CCD joint order")
     parser.add_argument(
@@ -150,6 +156,7 @@ def run_options_from_args(args: argparse.Namespace) -> RunOptions:
         reach_windows=not args.no_reach_windows,
         comfort_regions=not args.no_comfort,
         balance=args.balance,
+        smooth_pelvis=getattr(args, "smooth_pelvis", False),
         flat_feet=not getattr(args, "no_flat_feet", False),
         solver=solver,
     )

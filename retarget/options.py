@@ -34,6 +34,10 @@ class RunOptions:
         used by `cleanup`).
     balance: the balance goal (`retarget.balance`): in stance the centre of mass is kept over
         the support polygon by moving the pelvis; its margin is reported per run either way.
+    smooth_pelvis: hold the pelvis on a smooth path within the legs' reach and solve the legs
+        again from it (`stages.pelvis`): the pelvis keeps the source's smoothness where re-rooting
+        on the support foot left it jittering (a reference a physics tracker can follow); about
+        1.6x the run time, so off by default.
     drop_reference_frame: drop a leading frame that is a reference pose (a T-pose that many
         CMU conversions put at frame 0) rather than motion; see `leading_reference_frame`.
     flat_feet: planted feet rest sole-flat on the floor (the target's rest pose defines
@@ -62,6 +66,7 @@ class RunOptions:
     blend_s: float = 0.1
     upper_body: bool = True
     balance: bool = False
+    smooth_pelvis: bool = False
     flat_feet: bool = True
     drop_reference_frame: bool = True
     contact: ContactOptions = field(default_factory=ContactOptions)

@@ -136,14 +136,15 @@ def test_each_stage_fills_in_its_part_in_the_order_of_the_data_flow(staged):
         "smooth_pelvis",
     ]
     filled = {name: changed(a, b) for name, a, b in zip(names, states, states[1:])}
-    # Mixamo's clip has no reference pose at frame 0 and the balance goal is off by default.
+    # Mixamo's clip has no reference pose at frame 0; the balance goal and the smooth pelvis are
+    # off by default.
     assert filled["drop_reference_frame"] == set() and filled["keep_balance"] == set()
     assert filled["scale_to_target"] == {"scaled"} and filled["transfer_pose"] == {"source"}
     assert filled["find_target_feet"] == {"feet"}
     assert filled["detect_contacts"] == {"source", "contacts"}  # flat feet raise the source to the soles
     assert filled["plan_support"] == {"plan"} and filled["set_goals"] == {"problem"}
     assert filled["solve_clip"] == {"solved"} and filled["limit_joint_steps"] == {"solved"}
-    assert filled["smooth_pelvis"] == {"problem", "solved", "rolling"}  # pelvis, head and hand goals lowered
+    assert filled["smooth_pelvis"] == set()  # off by default (options.smooth_pelvis)
     assert states[-1].goals is None  # only the balance goal shifts goals
     problem = states[-1].problem
     rank = dict(zip(problem.effector_names, problem.priorities))

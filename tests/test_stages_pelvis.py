@@ -12,7 +12,7 @@ from retarget.io import load_clip
 from retarget.jointmap import resolve_source_map
 from retarget.mjcf import forward_kinematics as tree_fk
 from retarget.pelvis_path import DROP_WINDOW_S, half_window, sole_edge
-from retarget.pipeline import STAGES, load_target
+from retarget.pipeline import STAGES, RunOptions, load_target
 from retarget.resources import sample_path, skeleton_path
 from retarget.stages import RunContext, RunState, pelvis
 from retarget.stages.pelvis import FOOT_SLACK_M, KEEP_M, LEVEL_WINDOW_S, carried
@@ -33,7 +33,11 @@ def staged(path: Path) -> tuple[RunContext, RunState, RunState]:
     clip = load_clip(path)
     target = load_target(skeleton_path())
     run = RunContext(
-        source_map=resolve_source_map(clip.motion), tree=target.tree, target_map=target.target_map, model=target.model
+        source_map=resolve_source_map(clip.motion),
+        tree=target.tree,
+        target_map=target.target_map,
+        model=target.model,
+        options=RunOptions(smooth_pelvis=True),
     )
     assert STAGES[-1] is pelvis.smooth_pelvis
     state = RunState(motion=clip.motion)

@@ -187,12 +187,11 @@ def test_the_retargeted_bundled_sample_passes_the_pose_checks_and_falls_after_it
     # Without assistance the tracker cannot follow the jumps, which turn in the air: their
     # flights are not ballistic on this model (the dynamic check needs root torque there that no
     # contact gives) and the take-offs saturate the legs (bench/bench_tracker.py gives the help
-    # needed). The body survives the first landing (frame 277) and falls at one of the next three
-    # jumps (measured: frame 798, in the fourth flight, 778-838; 609, in the third, before the
-    # pelvis was held on a smooth path, `stages.pelvis`; the fall frame of a saturated take-off
-    # moves with small changes of the controller, so the test names the window).
+    # needed). The body survives the first landing (frame 277) and falls at one of the next two
+    # jumps (measured: frame 609, in the third flight, 588-645; the fall frame of a saturated
+    # take-off moves with small changes of the controller, so the test names the window).
     flight = ~result.contacts.any(axis=1)
     landings = np.flatnonzero(flight[:-1] & ~flight[1:]) + 1
     roll = report.rollout.summary
     assert "rollout" in report.failed and roll["fell"]
-    assert landings[0] < roll["fall_frame"] < landings[3] + result.fps  # by 1 s after the fourth landing
+    assert landings[0] < roll["fall_frame"] < landings[2] + result.fps  # by 1 s after the third landing

@@ -121,7 +121,9 @@ def evaluate(problem: IKProblem, qpos: np.ndarray) -> IKResult:
 def smooth_pelvis(run: RunContext, state: RunState) -> RunState:
     """The pelvis held on its goal lowered within the legs' reach and the body solved again from
     it (see the module docstring). Needs a free root, both legs' roles and the feet effectors;
-    else the state is returned as it is."""
+    else the state is returned as it is. Off unless `options.smooth_pelvis`."""
+    if not run.options.smooth_pelvis:
+        return state
     tree, target_map = run.tree, run.target_map
     problem, solved = state.current_problem(), ready(state.solved, "solved")
     plan, feet = ready(state.plan, "plan"), ready(state.feet, "feet")
