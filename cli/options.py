@@ -98,6 +98,12 @@ def add_run_options(parser: argparse.ArgumentParser) -> None:
         action="store_true",
         help="keep the centre of mass over the support polygon in stance (moves the pelvis)",
     )
+    parser.add_argument(
+        "--dynamic-balance",
+        action="store_true",
+        help="keep the zero-moment point (cart-table model) over the planted feet: a smooth "
+        "horizontal shift of the pelvis over the whole clip",
+    )
     parser.add_argument("--sweeps", type=int, default=solver.max_sweeps, help="CCD sweeps per frame")
     parser.add_argument("--order", choices=[o.value for o in Order], default=solver.order.value, help="CCD joint order")
     parser.add_argument(
@@ -150,6 +156,7 @@ def run_options_from_args(args: argparse.Namespace) -> RunOptions:
         reach_windows=not args.no_reach_windows,
         comfort_regions=not args.no_comfort,
         balance=args.balance,
+        dynamic_balance=args.dynamic_balance,
         flat_feet=not getattr(args, "no_flat_feet", False),
         solver=solver,
     )

@@ -34,6 +34,9 @@ class RunOptions:
         used by `cleanup`).
     balance: the balance goal (`retarget.balance`): in stance the centre of mass is kept over
         the support polygon by moving the pelvis; its margin is reported per run either way.
+    dynamic_balance: the dynamic balance goal (`balance.zmp_correction`): the zero-moment point
+        of the centre of mass (cart-table model) is kept inside the planted feet's support
+        polygon by a smooth horizontal shift of the pelvis over the whole clip.
     drop_reference_frame: drop a leading frame that is a reference pose (a T-pose that many
         CMU conversions put at frame 0) rather than motion; see `leading_reference_frame`.
     flat_feet: planted feet rest sole-flat on the floor (the target's rest pose defines
@@ -62,6 +65,7 @@ class RunOptions:
     blend_s: float = 0.1
     upper_body: bool = True
     balance: bool = False
+    dynamic_balance: bool = False
     flat_feet: bool = True
     drop_reference_frame: bool = True
     contact: ContactOptions = field(default_factory=ContactOptions)

@@ -52,6 +52,7 @@ STAGES: tuple[Stage, ...] = (
     coherence.resolve_outliers,  # isolated bad frames, from their neighbour's solution
     balance.keep_balance,  # (options.balance) the centre of mass over the support polygon
     coherence.limit_joint_steps,  # joint jumps spread over frames
+    balance.keep_dynamic_balance,  # (options.dynamic_balance) the zero-moment point over the support
 )
 
 

@@ -133,10 +133,12 @@ def test_each_stage_fills_in_its_part_in_the_order_of_the_data_flow(staged):
         "resolve_outliers",
         "keep_balance",
         "limit_joint_steps",
+        "keep_dynamic_balance",
     ]
     filled = {name: changed(a, b) for name, a, b in zip(names, states, states[1:])}
     # Mixamo's clip has no reference pose at frame 0 and the balance goal is off by default.
     assert filled["drop_reference_frame"] == set() and filled["keep_balance"] == set()
+    assert filled["keep_dynamic_balance"] == set()
     assert filled["scale_to_target"] == {"scaled"} and filled["transfer_pose"] == {"source"}
     assert filled["find_target_feet"] == {"feet"}
     assert filled["detect_contacts"] == {"source", "contacts"}  # flat feet raise the source to the soles
@@ -191,3 +193,44 @@ def test_the_stages_are_the_run_and_one_can_be_left_out(staged):
         "skate_result_cm_s",
         "contact_height_error_max_mm",
     ]
+
+
+def zmp_outside_share(result, margin_m: float = 0.02) -> float:
+    """Share of the result's frames with a foot on the floor whose cart-table zero-moment point
+    (`balance.zero_moment_point` of its centre of mass) is more than margin_m outside the hull
+    of its foot points within 5 mm of the floor: measured on the output's geometry."""
+    import mujoco
+    from scipy.spatial import ConvexHull
+
+    from retarget.balance import nearest_in_polygon, zero_moment_point
+    from retarget.validation.kinematic import kinematic_pass
+    from retarget.validation.prepared import prepare
+    from retarget.validation.targets import centre_of_mass
+
+    model = mujoco.MjModel.from_xml_path(str(skeleton_path()))
+    prep = prepare(model)
+    kp = kinematic_pass(prep, result.qpos)
+    zmp = zero_moment_point(centre_of_mass(model, kp.xpos, kp.xmat), result.fps)
+    far = []
+    for f in range(result.num_frames):
+        down = kp.points[f, prep.point_side >= 0]
+        down = down[down[:, 2] < 0.005, :2]
+        if len(down) >= 3:
+            ring = down[ConvexHull(down).vertices]
+            far.append(np.linalg.norm(nearest_in_polygon(zmp[f : f + 1], ring)[0] - zmp[f]) > margin_m)
+    return float(np.mean(far))
+
+
+def test_dynamic_balance_brings_the_walks_zero_moment_point_over_its_feet(shared_dir):
+    from retarget.pipeline import RunOptions, retarget_clip
+
+    clip = shared_dir / "mocap/bvh/bandai_walk_6ch.bvh"
+    plain = retarget_clip(clip, RunOptions())
+    balanced = retarget_clip(clip, RunOptions(dynamic_balance=True))
+    before, after = zmp_outside_share(plain.result), zmp_outside_share(balanced.result)
+    # Bandai's walk on the bundled humanoid: its cart-table ZMP is beyond 2 cm of the feet in
+    # 91 % of its supported frames (the retargeting's centre of mass jitters); with the goal,
+    # 70 %. The correction brings it inside on paper (`zmp_correction`); what is left is the
+    # re-solve's own jitter, which the rounds do not remove.
+    assert before > 0.8
+    assert after < before - 0.15
