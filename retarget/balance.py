@@ -87,7 +87,7 @@ ZMP_WINDOW_S = 0.15
 #: (ZMP_SHIFT_SCALE_M / ZMP_TOLERANCE_M)^2 times a shift of the same length).
 ZMP_SHIFT_SCALE_M = 0.1
 #: Scale of the correction's speed [m/s]: its penalty keeps the shift smooth.
-ZMP_SHIFT_SPEED_M_S = 0.5
+ZMP_SHIFT_SPEED_M_S = 0.1
 #: A ZMP this far past the shrunk polygon [m] is as costly as a shift of ZMP_SHIFT_SCALE_M.
 ZMP_TOLERANCE_M = 0.002
 

@@ -99,8 +99,10 @@ def test_correction_brings_an_outside_zero_moment_point_inside_with_the_margin()
     # inside by the margin, within the penalty's tolerance (a miss of ZMP_TOLERANCE_M costs as
     # much as a shift of ZMP_SHIFT_SCALE_M)
     assert after.min() >= BALANCE_MARGIN_M - ZMP_TOLERANCE_M
-    # a correction, not a replacement: the CoM's sway (0.15 m) is damped, not reversed
-    assert np.abs(shift).max() < 0.15
+    # Its size: a shift in phase with the sway, amplitude a, moves the ZMP by
+    # a (1 + 0.9 (2 pi)^2 / 9.81) = 4.62 a, so the 0.61 m to the shrunk edge (x = 0.08 m) needs
+    # a = 0.13 m; the penalties on size and speed spread it, within 1.5x of that.
+    assert 0.1 < np.abs(shift).max() < 0.2
 
 
 def test_shrunk_polygon_edges_move_inward_by_the_margin():

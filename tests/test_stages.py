@@ -229,8 +229,7 @@ def test_dynamic_balance_brings_the_walks_zero_moment_point_over_its_feet(shared
     balanced = retarget_clip(clip, RunOptions(dynamic_balance=True))
     before, after = zmp_outside_share(plain.result), zmp_outside_share(balanced.result)
     # Bandai's walk on the bundled humanoid: its cart-table ZMP is beyond 2 cm of the feet in
-    # 91 % of its supported frames (the retargeting's centre of mass jitters); with the goal,
-    # 70 %. The correction brings it inside on paper (`zmp_correction`); what is left is the
-    # re-solve's own jitter, which the rounds do not remove.
+    # 91 % of its supported frames (the retargeting's centre of mass jitters from frame to
+    # frame); measured with the goal, 33 %. What is left is the re-solve's own jitter.
     assert before > 0.8
-    assert after < before - 0.15
+    assert after < before - 0.4

@@ -11,7 +11,7 @@ from scipy.ndimage import gaussian_filter1d
 
 from ..balance import balance_shift, centre_of_mass, support_hulls, support_margins, zmp_correction
 from ..mjcf import forward_kinematics
-from .coherence import HUNG_FROM_TRUNK, limit_joint_steps, replace_frames
+from .coherence import HUNG_FROM_TRUNK, replace_frames
 from .state import RunContext, RunState, ready
 
 #: Time scale [s] over which balance shifts of the pelvis goal are smoothed.
@@ -51,17 +51,26 @@ def keep_balance(run: RunContext, state: RunState) -> RunState:
 
 
 def keep_dynamic_balance(run: RunContext, state: RunState) -> RunState:
-    """With the dynamic balance goal on (`options.dynamic_balance`), shift the pelvis goal (and
-    the goals hung from the trunk) by the correction that brings the zero-moment point of the
-    solved centre of mass inside the planted feet's support polygon (`balance.zmp_correction`)
-    and solve those frames again; the shifted goals are kept by the later passes."""
+    """With the dynamic balance goal on (`options.dynamic_balance`), shift the pelvis goal by
+    the correction that brings the zero-moment point of the solved centre of mass inside the
+    planted feet's support polygon (`balance.zmp_correction`) and solve the legs of those frames
+    again, in rounds (the body's centre of mass does not follow the pelvis 1:1)."""
     if not run.options.dynamic_balance:
         return state
     problem, solved, plan = state.current_problem(), ready(state.solved, "solved"), ready(state.plan, "plan")
     index, polygons = support_hulls(plan, list(ready(state.feet, "feet").outlines))
     names = problem.effector_names
     pelvis = names.index("pelvis")
-    moved = [pelvis] + [names.index(n) for n in HUNG_FROM_TRUNK if n in names]
+    # Only the legs are solved again, from the motion they correct (the joint-step limit has
+    # run): a small goal shift moves them a little, on the same branch, and the trunk, head and
+    # arms ride on the pelvis as they are. A fresh solve from the rotation transfer (or the step
+    # limit run again) jitters the centre of mass by about 5 mm from frame to frame, which is
+    # 0.2 m of ZMP at 30 fps (the 5-sample cubic second derivative amplifies it 480 times, times
+    # h / g); solving the arms again brings back the jumps the step limit removed. The step limit
+    # is not run again (it re-solves every frame and brings the jitter back); the legs' own
+    # steps are not bounded, so a few leg joints jump (the summary's joint_jumps counts them).
+    active = problem.active.copy()
+    active[:, [names.index(n) for n in HUNG_FROM_TRUNK if n in names]] = False
     goals = problem.target_pos.copy()
     for _ in range(DYNAMIC_BALANCE_ROUNDS):
         xpos, xquat = forward_kinematics(run.tree, solved.qpos)
@@ -69,11 +78,7 @@ def keep_dynamic_balance(run: RunContext, state: RunState) -> RunState:
         frames = np.flatnonzero((np.abs(shift).max(axis=1) > 1e-4) & problem.active[:, pelvis])
         if frames.size == 0:
             break
-        for k in moved:
-            goals[frames, k, :2] += shift[frames]
-        again = problem.with_goals(goals).frames(frames).solve()
-        # The joint-step limit that follows spreads the re-solved frames' jumps over their
-        # neighbours, which moves the centre of mass: each round measures the motion after it.
-        state = limit_joint_steps(run, replace(state, solved=replace_frames(solved, frames, again), goals=goals))
-        solved = ready(state.solved, "solved")
+        goals[frames, pelvis, :2] += shift[frames]
+        legs = replace(problem.with_goals(goals), active=active, qpos_init=np.asarray(solved.qpos))
+        solved = replace_frames(solved, frames, legs.frames(frames).solve())
     return replace(state, solved=solved, goals=goals)
