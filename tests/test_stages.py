@@ -230,6 +230,6 @@ def test_dynamic_balance_brings_the_walks_zero_moment_point_over_its_feet(shared
     before, after = zmp_outside_share(plain.result), zmp_outside_share(balanced.result)
     # Bandai's walk on the bundled humanoid: its cart-table ZMP is beyond 2 cm of the feet in
     # 91 % of its supported frames (the retargeting's centre of mass jitters from frame to
-    # frame); measured with the goal, 33 %. What is left is the re-solve's own jitter.
+    # frame); measured with the goal, 38 %. What is left is the re-solve's own jitter.
     assert before > 0.8
     assert after < before - 0.4
