@@ -11,8 +11,6 @@ from __future__ import annotations
 
 import numpy as np
 from scipy import sparse
-from scipy.signal import savgol_coeffs, savgol_filter
-from scipy.sparse.linalg import splu
 from scipy.spatial import ConvexHull, HalfspaceIntersection, QhullError
 
 from .conventions import quat_to_matrix
@@ -101,6 +99,10 @@ def _savgol_window(fps: float, frames: int, window_s: float) -> int:
 def acceleration_operator(frames: int, fps: float, window_s: float = ZMP_WINDOW_S) -> sparse.csr_matrix:
     """(F, F) sparse: x'' [m/s^2] = A @ x [m], the cubic Savitzky-Golay second derivative over
     window_s (edges: the fit of the first / last window, scipy's mode="interp")."""
+    # Imported here: scipy.signal costs about a second of start-up, which `run` without the
+    # dynamic balance goal does not need.
+    from scipy.signal import savgol_coeffs, savgol_filter
+
     if frames < 5:
         return sparse.csr_matrix((frames, frames))
     window = _savgol_window(fps, frames, window_s)
@@ -209,6 +211,8 @@ def zmp_correction(
     is handled by an active set: each round pulls the frames whose p' is outside toward its
     nearest point of the polygon (a sparse banded solve, both axes at once) until the set settles.
     """
+    from scipy.sparse.linalg import splu
+
     frames = com.shape[0]
     shift = np.zeros((frames, 2))
     supported = index >= 0
