@@ -104,6 +104,12 @@ def add_run_options(parser: argparse.ArgumentParser) -> None:
         help="hold the pelvis on a smooth path the legs can reach (no jitter where the source has "
         "none; for physics tracking and robots; about 1.6x the run time)",
     )
+    parser.add_argument(
+        "--dynamic-balance",
+        action="store_true",
+        help="keep the zero-moment point (cart-table model) over the planted feet: a smooth "
+        "horizontal shift of the pelvis over the whole clip",
+    )
     parser.add_argument("--sweeps", type=int, default=solver.max_sweeps, help="CCD sweeps per frame")
     parser.add_argument("--order", choices=[o.value for o in Order], default=solver.order.value, help="CCD joint order")
     parser.add_argument(
@@ -157,6 +163,7 @@ def run_options_from_args(args: argparse.Namespace) -> RunOptions:
         comfort_regions=not args.no_comfort,
         balance=args.balance,
         smooth_pelvis=getattr(args, "smooth_pelvis", False),
+        dynamic_balance=args.dynamic_balance,
         flat_feet=not getattr(args, "no_flat_feet", False),
         solver=solver,
     )

@@ -34,6 +34,9 @@ class RunOptions:
         used by `cleanup`).
     balance: the balance goal (`retarget.balance`): in stance the centre of mass is kept over
         the support polygon by moving the pelvis; its margin is reported per run either way.
+    dynamic_balance: the dynamic balance goal (`balance.zmp_correction`): the zero-moment point
+        of the centre of mass (cart-table model) is kept inside the planted feet's support
+        polygon by a smooth horizontal shift of the pelvis over the whole clip.
     smooth_pelvis: hold the pelvis on a smooth path within the legs' reach and solve the legs
         again from it (`stages.pelvis`): the pelvis keeps the source's smoothness where re-rooting
         on the support foot left it jittering (a reference a physics tracker can follow); about
@@ -66,6 +69,7 @@ class RunOptions:
     blend_s: float = 0.1
     upper_body: bool = True
     balance: bool = False
+    dynamic_balance: bool = False
     smooth_pelvis: bool = False
     flat_feet: bool = True
     drop_reference_frame: bool = True

@@ -65,6 +65,7 @@ STAGES: tuple[Stage, ...] = (
     coherence.resolve_outliers,  # isolated bad frames, from their neighbour's solution
     balance.keep_balance,  # (options.balance) the centre of mass over the support polygon
     coherence.limit_joint_steps,  # joint jumps spread over frames
+    balance.keep_dynamic_balance,  # (options.dynamic_balance) the zero-moment point over the support
     pelvis.smooth_pelvis,  # the pelvis held on a smooth path within the legs' reach, the legs solved from it
 )
 
