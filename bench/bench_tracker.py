@@ -67,6 +67,7 @@ from retarget.validation.tracker import WholeBodyTracker  # noqa: E402
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "tests"))
 
+from pelvis_quality import source_pelvis  # noqa: E402  (bench/, the script's own folder)
 from robot_models import robot_path  # noqa: E402
 
 WALKS = (
@@ -101,18 +102,7 @@ def _model(result=None):
 
 def _source_pelvis(result) -> int:
     """The source joint that is the lowest common ancestor of the two feet's joints."""
-    names = list(result.source_names)
-    feet = result.info.get("source_foot_joints") or {}
-    chains = []
-    for side in ("left", "right"):
-        j = names.index(feet[side][0]) if feet.get(side) and feet[side][0] in names else -1
-        chain = []
-        while j >= 0:
-            chain.append(j)
-            j = int(result.source_parents[j])
-        chains.append(chain)
-    common = [j for j in chains[0] if j in chains[1]]
-    return common[0] if common else 0
+    return source_pelvis(list(result.source_names), result.source_parents, result.info.get("source_foot_joints") or {})
 
 
 def reference_feasibility(result, report) -> dict:
@@ -290,6 +280,7 @@ def main() -> None:
         help="humanoid (bundled) and models of the robots extra (tests/robot_models.py)",
     )
     parser.add_argument("--dynamic-balance", action="store_true", help="retarget with options.dynamic_balance")
+    parser.add_argument("--smooth-pelvis", action="store_true", help="retarget with options.smooth_pelvis")
     parser.add_argument("--walks", default=",".join(WALKS), help="the walk files of --clips to run (comma-separated)")
     parser.add_argument("--log", help="per-step diagnosis of this clip (a file of --clips, or 'sample')")
     parser.add_argument("--log-s", type=float, default=1.5, help="seconds to log")
@@ -306,8 +297,12 @@ def main() -> None:
         if model_name != "humanoid" and target is None:
             skipped.append((model_name, "not installed (pip install -e '.[robots]')"))
             continue
-        options = RunOptions(target=None if target is None else str(target), dynamic_balance=args.dynamic_balance)
-        if target is None and not args.dynamic_balance:
+        options = RunOptions(
+            target=None if target is None else str(target),
+            dynamic_balance=args.dynamic_balance,
+            smooth_pelvis=args.smooth_pelvis,
+        )
+        if target is None and options == RunOptions():
             if not args.result.is_file():
                 print(f"making {args.result} (retarget run of the bundled sample)...")
                 save_npz(args.result, retarget_clip(sample_path(), options).result)
