@@ -1,7 +1,7 @@
 """The balance goals. Static (`options.balance`; paper: "keeping balance"): stance frames whose
 centre of mass leaves the support polygon get their pelvis goal shifted toward it and are solved
-again (`retarget.balance` measures the margin). Dynamic (`options.dynamic_balance`, the last
-pass): the pelvis goal shifted so that the zero-moment point of the centre of mass stays over
+again (`retarget.balance` measures the margin). Dynamic (`options.dynamic_balance`, after the
+joint-step limit): the pelvis goal shifted so that the zero-moment point of the centre of mass stays over
 the support (`balance.zmp_correction`), the legs solved again."""
 
 from __future__ import annotations

@@ -1,5 +1,6 @@
-"""The last pass of a run: the pelvis held on a smooth path within the legs' reach, and the body
-solved again from it (`retarget.pelvis_path` has the geometry).
+"""The last pass of a run (`options.smooth_pelvis`, off by default): the pelvis held on a smooth
+path within the legs' reach, and the body solved again from it (`retarget.pelvis_path` has the
+geometry).
 
 With a planted foot as the base, the pelvis ends wherever the leg chain stops; where its goal is
 out of the legs' reach every frame stops at a different compromise and the pelvis height jitters
