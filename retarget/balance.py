@@ -21,39 +21,59 @@ from .planting import SupportPlan
 BALANCE_MARGIN_M = 0.02
 
 
+def mass_centre(xpos: np.ndarray, xmat: np.ndarray, body_ipos: np.ndarray, body_mass: np.ndarray) -> np.ndarray:
+    """(F, 3) world centre of mass [m] of bodies at xpos (F, B, 3) [m] turned by xmat (F, B, 3, 3),
+    each body's mass body_mass (B,) [kg] at body_ipos (B, 3) in its frame [m]."""
+    world_ipos = xpos + np.einsum("fbij,bj->fbi", xmat, body_ipos)
+    return np.einsum("b,fbi->fi", body_mass, world_ipos) / max(float(body_mass.sum()), 1e-12)
+
+
 def centre_of_mass(tree: KinematicTree, xpos: np.ndarray, xquat: np.ndarray) -> np.ndarray:
     """(F, 3) world centre of mass [m] from body poses (F, B, 3), (F, B, 4)."""
-    mass = tree.body_mass
-    world_ipos = xpos + np.einsum("fbij,bj->fbi", quat_to_matrix(xquat), tree.body_ipos)
-    return np.einsum("b,fbi->fi", mass, world_ipos) / max(float(mass.sum()), 1e-12)
+    return mass_centre(xpos, quat_to_matrix(xquat), tree.body_ipos, tree.body_mass)
 
 
-def support_margins(plan: SupportPlan, outlines: list[np.ndarray], com_xy: np.ndarray) -> np.ndarray:
-    """(F,) signed distance [m] of the CoM projection (F, 2) to the support polygon; NaN in flight."""
-    frames = com_xy.shape[0]
-    margin = np.full(frames, np.nan)
+def _support_clouds(plan: SupportPlan, outlines: list[np.ndarray]) -> tuple[np.ndarray, list[np.ndarray]]:
+    """The distinct supports of a clip: (F,) index of each frame's support (-1 in flight) and
+    each support's footprint points, (P, 2) world [m]. A plant keeps its pose for many frames,
+    so each distinct support (planted feet and their poses) is built once."""
+    frames = plan.planted_pos.shape[0]
+    index = np.full(frames, -1)
     rotations = quat_to_matrix(np.nan_to_num(plan.planted_quat, nan=0.0) + np.array([1e-12, 0, 0, 0]))
-    # A plant keeps its pose for many frames: each distinct support (planted feet and their
-    # poses) gets its hull once.
-    hulls: dict[bytes, np.ndarray | None] = {}
+    keys: dict[bytes, int] = {}
+    clouds: list[np.ndarray] = []
     for f in range(frames):
         key = plan.planted_pos[f].tobytes() + rotations[f].tobytes()
-        if key not in hulls:
+        if key not in keys:
             points = [
                 plan.planted_pos[f, k, :2] + (outlines[k] @ rotations[f, k].T)[:, :2]
                 for k in range(2)
                 if np.isfinite(plan.planted_pos[f, k, 0])
             ]
-            equations = None
+            keys[key] = -1
             if points:
-                try:
-                    equations = ConvexHull(np.concatenate(points)).equations
-                except QhullError:  # degenerate footprint (a line): no area to stand on
-                    pass
-            hulls[key] = equations
-        equations = hulls[key]
-        if equations is not None:
-            margin[f] = -float(np.max(equations[:, :2] @ com_xy[f] + equations[:, 2]))
+                keys[key] = len(clouds)
+                clouds.append(np.concatenate(points))
+        index[f] = keys[key]
+    return index, clouds
+
+
+def _hull(cloud: np.ndarray) -> ConvexHull | None:
+    try:
+        return ConvexHull(cloud)
+    except QhullError:  # degenerate footprint (a line): no area to stand on
+        return None
+
+
+def support_margins(plan: SupportPlan, outlines: list[np.ndarray], com_xy: np.ndarray) -> np.ndarray:
+    """(F,) signed distance [m] of the CoM projection (F, 2) to the support polygon; NaN in flight."""
+    margin = np.full(com_xy.shape[0], np.nan)
+    index, clouds = _support_clouds(plan, outlines)
+    equations = [None if hull is None else hull.equations for hull in map(_hull, clouds)]
+    for f in np.flatnonzero(index >= 0):
+        eq = equations[index[f]]
+        if eq is not None:
+            margin[f] = -float(np.max(eq[:, :2] @ com_xy[f] + eq[:, 2]))
     return margin
 
 
@@ -136,29 +156,14 @@ def support_hulls(plan: SupportPlan, outlines: list[np.ndarray]) -> tuple[np.nda
     """The support polygon of each frame: (F,) index into the list of distinct polygons (-1 in
     flight or when the footprint has no area), and the polygons as (K, 2) counter-clockwise
     world vertices [m]."""
-    frames = plan.planted_pos.shape[0]
-    index = np.full(frames, -1)
-    rotations = quat_to_matrix(np.nan_to_num(plan.planted_quat, nan=0.0) + np.array([1e-12, 0, 0, 0]))
-    keys: dict[bytes, int] = {}
+    support, clouds = _support_clouds(plan, outlines)
+    polygon_of = np.full(len(clouds) + 1, -1)  # the last entry maps index -1 (flight) to -1
     polygons: list[np.ndarray] = []
-    for f in range(frames):
-        key = plan.planted_pos[f].tobytes() + rotations[f].tobytes()
-        if key not in keys:
-            points = [
-                plan.planted_pos[f, k, :2] + (outlines[k] @ rotations[f, k].T)[:, :2]
-                for k in range(2)
-                if np.isfinite(plan.planted_pos[f, k, 0])
-            ]
-            keys[key] = -1
-            if points:
-                cloud = np.concatenate(points)
-                try:
-                    keys[key] = len(polygons)
-                    polygons.append(cloud[ConvexHull(cloud).vertices])
-                except QhullError:  # a line: no area to stand on
-                    keys[key] = -1
-        index[f] = keys[key]
-    return index, polygons
+    for k, (cloud, hull) in enumerate(zip(clouds, map(_hull, clouds))):
+        if hull is not None:
+            polygon_of[k] = len(polygons)
+            polygons.append(cloud[hull.vertices])
+    return polygon_of[support], polygons
 
 
 def shrink_polygon(vertices: np.ndarray, margin: float) -> np.ndarray:

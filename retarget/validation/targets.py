@@ -15,14 +15,14 @@ import mujoco
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from ..balance import mass_centre
 from .dynamic import smooth_derivatives
 
 
 def centre_of_mass(model: mujoco.MjModel, xpos: np.ndarray, xmat: np.ndarray) -> np.ndarray:
     """(F, 3) world [m]: the whole body's centre of mass from the body poses xpos (F, B, 3) [m]
     and xmat (F, B, 3, 3) of a model (each body's mass sits at body_ipos in its frame)."""
-    xipos = xpos + np.einsum("fbij,bj->fbi", xmat, model.body_ipos)
-    return np.einsum("fbi,b->fi", xipos, model.body_mass) / model.body_mass.sum()
+    return mass_centre(xpos, xmat, model.body_ipos, model.body_mass)
 
 
 @dataclass(frozen=True, eq=False)
