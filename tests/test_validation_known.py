@@ -168,7 +168,9 @@ def test_the_retargeted_bundled_sample_passes_the_root_residual(bundled_sample_r
     assert "root_residual" not in report.failed
 
 
-def test_the_retargeted_bundled_sample_passes_the_pose_checks_and_falls_after_its_first_jump(bundled_sample_run):
+def test_the_retargeted_bundled_sample_passes_the_pose_checks_and_is_tracked_until_its_first_take_off(
+    bundled_sample_run,
+):
     result, report, facts = bundled_sample_run
     pose_checks = {
         "floor_penetration",
@@ -184,14 +186,22 @@ def test_the_retargeted_bundled_sample_passes_the_pose_checks_and_falls_after_it
     assert report.kinematic.joint_speed_rad_s.max() <= 36.0 + 1e-6  # rad/s: the run's own step limit
     assert report.kinematic.body_speed_m_s.max() < 15.0  # m/s
     assert report.dynamic.summary["residual_force_median"] < 0.01  # of m g
-    # Without assistance the tracker cannot follow the jumps, which turn in the air: their
-    # flights are not ballistic on this model (the dynamic check needs root torque there that no
-    # contact gives) and the take-offs saturate the legs (bench/bench_tracker.py gives the help
-    # needed). The body survives the first landing (frame 277) and falls at one of the next two
-    # jumps (measured: frame 609, in the third flight, 588-645; the fall frame of a saturated
-    # take-off moves with small changes of the controller, so the test names the window).
+    # Without assistance the tracker cannot follow the jumps: their flights are not ballistic on
+    # this model (the root needs a force no contact gives: in a ballistic flight the residual is
+    # zero), so it falls at a jump. Before the first take-off the reference stands and walks on
+    # the floor, consistent with its contacts, and every frame of it is tracked. Where the fall
+    # comes is not asserted: it follows a saturated take-off or an impossible flight, and it
+    # moves by whole jumps between environments (the same commit fell at frame 609, in the third
+    # flight, in an earlier CI run, and at 273, in the first, here with MuJoCo 4.0.1 and 4.2.0).
     flight = ~result.contacts.any(axis=1)
+    take_offs = np.flatnonzero(~flight[:-1] & flight[1:]) + 1
     landings = np.flatnonzero(flight[:-1] & ~flight[1:]) + 1
-    roll = report.rollout.summary
-    assert "rollout" in report.failed and roll["fell"]
-    assert landings[0] < roll["fall_frame"] < landings[2] + result.fps  # by 1 s after the third landing
+    first_flight = slice(int(take_offs[0]) + 1, int(landings[landings > take_offs[0]][0]) - 1)
+    standing = slice(0, int(take_offs[0]))
+    residual = report.dynamic.residual_force  # after contact support [m g]
+    assert np.percentile(residual[standing], 95) < 0.1  # the floor carries the body before it
+    assert np.median(residual[first_flight]) > 0.1  # ... and in the first flight nothing can
+    roll = report.rollout
+    assert "rollout" in report.failed and roll.fell
+    assert roll.on_track[standing].all(), np.flatnonzero(~roll.on_track[standing])
+    assert roll.summary["fall_frame"] >= take_offs[0]
