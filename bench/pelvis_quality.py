@@ -1,6 +1,6 @@
 """Pelvis tracking and pelvis height jitter of `retarget run`, with the feet, head and hands beside.
 
-    .venv/bin/python bench/pelvis_quality.py [--smooth-pelvis] [--json OUT.json] [--targets humanoid.xml,...] [CLIP_PART ...]
+    .venv/bin/python bench/pelvis_quality.py [--smooth-pelvis] [--warm-start] [--json OUT.json] [--targets humanoid.xml,...] [CLIP_PART ...]
     .venv/bin/python bench/pelvis_quality.py --compare BEFORE.json AFTER.json
 
 Every humanoid clip of ../shared/mocap/bvh onto the bundled humanoid and mujoco_humanoid.xml
@@ -26,6 +26,7 @@ import argparse
 import json
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -43,6 +44,12 @@ FEET = ("skid_mean_cm_s", "skid_p95_cm_s", "drag_share", "contact_skid_p95_cm", 
 def vertical_acceleration_p95(z: np.ndarray, fps: float) -> float:
     """95th percentile of |second difference| of a height track (F,) [m] at `fps`, in m/s^2."""
     return float(np.percentile(np.abs(np.diff(z, 2)) * fps**2, 95)) if len(z) > 2 else 0.0
+
+
+def horizontal_acceleration_p95(xy: np.ndarray, fps: float) -> float:
+    """95th percentile of the length of the second difference of a horizontal track (F, 2) [m]
+    at `fps`, in m/s^2."""
+    return float(np.percentile(np.linalg.norm(np.diff(xy, 2, axis=0), axis=1) * fps**2, 95)) if len(xy) > 2 else 0.0
 
 
 def source_pelvis(names: list[str], parents: np.ndarray, feet: dict) -> int:
@@ -81,6 +88,8 @@ def measure(clip: Path, target, options: RunOptions) -> dict:
         "pelvis_over_10mm": float(np.mean(err > 10)) if err.size else 0.0,
         "acc_result": vertical_acceleration_p95(r.body_pos[:, pelvis_body, 2], r.fps),
         "acc_source": vertical_acceleration_p95(r.source_pos[:, src, 2], r.fps),
+        "acc_xy_result": horizontal_acceleration_p95(r.body_pos[:, pelvis_body, :2], r.fps),
+        "acc_xy_source": horizontal_acceleration_p95(r.source_pos[:, src, :2], r.fps),
         **{k: float(feet[k]) for k in FEET},
         "hover_share": float(s["foot_geometry"]["hover_over_1cm"]["share"]),
         "head_median_mm": float(errors["head"]["median_mm"]) if "head" in errors else 0.0,
@@ -97,6 +106,7 @@ COLUMNS = (
     ("pelvis err med/p95 mm", ("pelvis_median_mm", "pelvis_p95_mm"), ".1f"),
     ("pelvis > 10 mm", ("pelvis_over_10mm",), ".1%"),
     ("pelvis z acc p95 m/s^2", ("acc_result",), ".0f"),
+    ("pelvis xy acc p95 m/s^2 (source)", ("acc_xy_result", "acc_xy_source"), ".0f"),
     ("skid mean/p95 cm/s", ("skid_mean_cm_s", "skid_p95_cm_s"), ".2f"),
     ("drag", ("drag_share",), ".2%"),
     ("contact skid p95 cm", ("contact_skid_p95_cm",), ".2f"),
@@ -139,11 +149,18 @@ def main() -> None:
     parser.add_argument("--targets", default=",".join(TARGETS))
     parser.add_argument("--compare", nargs=2, metavar=("BEFORE", "AFTER"))
     parser.add_argument("--smooth-pelvis", action="store_true", help="run with options.smooth_pelvis")
+    parser.add_argument(
+        "--warm-start",
+        action="store_true",
+        help="solve each frame from the previous frame's solution (solver.warm_start)",
+    )
     args = parser.parse_args()
     if args.compare:
         compare(*args.compare)
         return
     options = RunOptions(smooth_pelvis=args.smooth_pelvis)
+    if args.warm_start:
+        options = replace(options, solver=replace(options.solver, warm_start=True))
     clips = [c for c in sorted(SHARED.glob("*.bvh")) if not args.clips or any(p in c.name for p in args.clips)]
     rows: dict[str, dict] = {}
     if clips:  # warm-up: the solver's compile or cache load is not any clip's time

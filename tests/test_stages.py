@@ -8,11 +8,14 @@ from dataclasses import fields, replace
 import numpy as np
 import pytest
 from ik_models import chain_tip, chain_tree
+from scipy.spatial.transform import Rotation
 
+from retarget.conventions import quat_to_matrix
 from retarget.errors import InvariantError, SolverInputError
 from retarget.ik import IKProblem, IKResult, SolverOptions
 from retarget.io import load_clip
 from retarget.jointmap import resolve_source_map
+from retarget.pelvis_path import sole_edge
 from retarget.pipeline import STAGES, load_target, retarget_motion, run_stages
 from retarget.resources import skeleton_path
 from retarget.stages import RunContext, RunState, balance, coherence, report, source
@@ -126,6 +129,7 @@ def test_each_stage_fills_in_its_part_in_the_order_of_the_data_flow(staged):
         "find_target_feet",
         "detect_contacts",
         "plan_support",
+        "roll_planted_feet",
         "set_goals",
         "solve_clip",
         "ease_take_offs",
@@ -145,6 +149,7 @@ def test_each_stage_fills_in_its_part_in_the_order_of_the_data_flow(staged):
     assert filled["find_target_feet"] == {"feet"}
     assert filled["detect_contacts"] == {"source", "contacts"}  # flat feet raise the source to the soles
     assert filled["plan_support"] == {"plan"} and filled["set_goals"] == {"problem"}
+    assert filled["roll_planted_feet"] == {"plan", "rolling"}  # a walk's plants roll at heel strike and push-off
     assert filled["solve_clip"] == {"solved"} and filled["limit_joint_steps"] == {"solved"}
     assert filled["smooth_pelvis"] == set()  # off by default (options.smooth_pelvis)
     assert states[-1].goals is None  # only the balance goal shifts goals
@@ -196,6 +201,45 @@ def test_the_stages_are_the_run_and_one_can_be_left_out(staged):
         "skate_result_cm_s",
         "contact_height_error_max_mm",
     ]
+
+
+def test_planted_feet_roll_about_the_sole_edge_the_source_foot_rolls_over(staged):
+    """A walk's plants: the flat plan turned about the front edge of the sole where the source's
+    heel is up (toe down), about the back edge where its toe is up (heel down); the edge stays where
+    the flat plant had it, no sole point goes below the flat sole's floor, and the turn is the
+    source foot's pitch away from its median over the plant."""
+    run, states = staged
+    names = [stage.__name__ for stage in STAGES]
+    flat = states[names.index("roll_planted_feet")].plan
+    after = states[names.index("roll_planted_feet") + 1]
+    rolled, feet, pose = after.plan, after.feet, after.source
+    seen = {1.0: 0, -1.0: 0}
+    for side in range(2):
+        sole = feet.soles[side]
+        edges = {e: sole_edge(sole, feet.rest_quat[side], e) for e in seen}
+        for start, end in flat.phases[side]:
+            frames = np.arange(start, end)
+            frames = frames[np.isfinite(flat.planted_pos[frames, side, 0])]
+            if frames.size < 3:
+                continue
+            r0 = quat_to_matrix(flat.planted_quat[frames, side])
+            r1 = quat_to_matrix(rolled.planted_quat[frames, side])
+            p0, p1 = flat.planted_pos[frames, side], rolled.planted_pos[frames, side]
+            turn = Rotation.from_matrix(np.einsum("nji,njk->nik", r0, r1)).magnitude()  # rad
+            line = pose.positions[frames, pose.ankles[side]] - pose.positions[frames, pose.toes[side]]
+            pitch = np.arctan2(line[:, 2], np.linalg.norm(line[:, :2], axis=1))
+            pitch -= np.median(pitch)
+            floor = ((p0[:, None] + np.einsum("nij,kj->nki", r0, sole.points))[:, :, 2] - sole.radii).min(axis=1)
+            lowest = ((p1[:, None] + np.einsum("nij,kj->nki", r1, sole.points))[:, :, 2] - sole.radii).min(axis=1)
+            for i in np.flatnonzero(turn > 1e-6):
+                edge = 1.0 if pitch[i] > 0 else -1.0
+                seen[edge] += 1
+                assert abs(turn[i] - abs(pitch[i])) < 1e-9  # rad: the source's pitch
+                at0 = p0[i] + edges[edge] @ r0[i].T
+                at1 = p1[i] + edges[edge] @ r1[i].T
+                np.testing.assert_allclose(at1, at0, atol=1e-9)  # m: the edge stays on its spot
+                assert lowest[i] >= floor[i] - 1e-9  # m: nothing below the flat sole's floor
+    assert seen[1.0] > 0 and seen[-1.0] > 0  # a walk pushes off from its toes and strikes with its heels
 
 
 def zmp_outside_share(result, margin_m: float = 0.02) -> float:

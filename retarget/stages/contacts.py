@@ -10,13 +10,15 @@ from __future__ import annotations
 from dataclasses import replace
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from .. import planting
 from ..contacts import clean_phases, detect_feet_contacts, grow_phases, point_speed
-from ..conventions import quat_to_matrix
+from ..conventions import matrix_to_quat, quat_to_matrix
 from ..effectors import foot_outlines, foot_soles, sole_body, sole_clearance, sole_heights
 from ..mjcf import BALL, HINGE, KinematicTree
 from ..mjcf import forward_kinematics as tree_fk
+from ..pelvis_path import sole_edge
 from ..scaling import stance_height_offset
 from ..validation.foot_geometry import TOUCH_M, measure_source_feet
 from .goals import leg_tops, solver_hints
@@ -169,3 +171,86 @@ def plan_support(run: RunContext, state: RunState) -> RunState:
             solver_hints(tree, run.target_map, run.options),
         )
     return replace(state, plan=plan)
+
+
+def roll_planted_feet(run: RunContext, state: RunState) -> RunState:
+    """Planted feet roll over their toe or heel edge where the source's foot does
+    (`options.roll_planted_feet`). The rolled frames are the state's `rolling` (the summary's
+    labelled skate counts the frames a foot lies flat).
+
+    A flat plant holds the sole flat from touch-down to release; the source's foot strikes with
+    its heel (toe up) and pushes off from its toe (heel up). Held flat at full stride, the leading
+    or trailing leg cannot reach the pelvis goal (the ankle runs out of bend), so the pelvis
+    misses it by centimetres, by a different amount each frame (the CCD's compromise), and lurches
+    when the plant ends. Here, over each plant, the source foot's pitch away from its median over
+    the plant (the elevation of its toe-to-ankle line) is given to the target's planted pose as a
+    rotation about an edge of its sole (`pelvis_path.sole_edge`), which stays where it was on the
+    floor (a round sole is raised back to its lowest point's height, rolling on it): heel up about the front edge on the frames whose source toe is still down, toe up
+    about the back edge on those whose source ankle is still down ("down": within the contact
+    detector's entry height of its median height over the plant).
+    """
+    if not run.options.roll_planted_feet or run.options.smooth_pelvis:
+        # The smooth pelvis (`stages.pelvis`) rolls a held foot over an edge where the leg cannot
+        # hold it flat from its path: it starts from flat plants.
+        return state
+    pose, feet, plan = ready(state.source, "source"), ready(state.feet, "feet"), ready(state.plan, "plan")
+    if not ready(state.contacts, "contacts").flat_feet:
+        return state
+    planted_pos, planted_quat = plan.planted_pos.copy(), plan.planted_quat.copy()
+    band = run.options.contact.height_enter_m
+    rolling = np.zeros(plan.contacts.shape, bool)
+    for s in range(2):
+        ankle, toe = pose.ankles[s], pose.toes[s]
+        if ankle == toe:
+            continue
+        edges = {
+            1.0: sole_edge(feet.soles[s], feet.rest_quat[s], 1.0),
+            -1.0: sole_edge(feet.soles[s], feet.rest_quat[s], -1.0),
+        }
+        for start, end in plan.phases[s]:
+            frames = np.arange(start, end)
+            frames = frames[np.isfinite(planted_pos[frames, s, 0])]
+            if frames.size < 3:
+                continue
+            src = pose.positions[frames]
+            line = src[:, ankle] - src[:, toe]
+            elevation = np.arctan2(line[:, 2], np.linalg.norm(line[:, :2], axis=1))
+            pitch = elevation - np.median(elevation)  # > 0: heel up
+            toe_down = src[:, toe, 2] <= np.median(src[:, toe, 2]) + band
+            heel_down = src[:, ankle, 2] <= np.median(src[:, ankle, 2]) + band
+            pitch = np.where(((pitch > 0.0) & toe_down) | ((pitch < 0.0) & heel_down), pitch, 0.0)
+            # From a roll about one edge to a roll about the other the foot passes through flat:
+            # two neighbouring frames turned about different edges would share no fixed point.
+            while True:
+                flips = np.flatnonzero(pitch[:-1] * pitch[1:] < 0.0)
+                if flips.size == 0:
+                    break
+                smaller = np.where(np.abs(pitch[flips]) <= np.abs(pitch[flips + 1]), flips, flips + 1)
+                pitch[smaller] = 0.0
+            for edge_side, edge_local in edges.items():
+                pick = pitch * edge_side > 0.0
+                if not pick.any():
+                    continue
+                roll = frames[pick]
+                rolling[roll, s] = True
+                rot = quat_to_matrix(planted_quat[roll, s])  # (n, 3, 3) the flat plant
+                pos = planted_pos[roll, s]
+                centre = (pos[:, None] + np.einsum("nij,kj->nki", rot, edge_local)).mean(axis=1)
+                forward = rot[:, :, 0].copy()
+                forward[:, 2] = 0.0
+                forward /= np.maximum(np.linalg.norm(forward, axis=1, keepdims=True), 1e-12)
+                lateral = np.cross(np.array([0.0, 0.0, 1.0]), forward)  # a positive turn about it lifts the heel
+                turn = Rotation.from_rotvec(lateral * pitch[pick, None]).as_matrix()
+                new_pos = centre + np.einsum("nij,nj->ni", turn, pos - centre)
+                new_quat = matrix_to_quat(np.einsum("nij,njk->nik", turn, rot))
+                # A round sole (spheres, capsules) rolls on its surface rather than about a fixed
+                # point: turned about its lowest point it would sink by r (1 - cos angle), so it
+                # is raised back to where the flat plant had its lowest point.
+                sink = sole_clearance(pos, planted_quat[roll, s], feet.soles[s]) - sole_clearance(
+                    new_pos, new_quat, feet.soles[s]
+                )
+                new_pos[:, 2] += np.clip(sink, 0.0, None)
+                planted_pos[roll, s], planted_quat[roll, s] = new_pos, new_quat
+    if not rolling.any():
+        return state
+    return replace(state, plan=replace(plan, planted_pos=planted_pos, planted_quat=planted_quat), rolling=rolling)
