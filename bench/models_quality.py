@@ -60,7 +60,9 @@ def cut(motion: Motion, frames: int) -> Motion:
     return motion.frames(slice(0, frames))
 
 
-def run_one(clip_path: Path, model_path: Path, frames: int, rollout: bool, flat_feet: bool = True) -> dict:
+def run_one(
+    clip_path: Path, model_path: Path, frames: int, rollout: bool, flat_feet: bool = True, roll: bool = False
+) -> dict:
     clip = load_clip(clip_path)
     try:
         source_map = resolve_source_map(clip.motion)
@@ -75,7 +77,13 @@ def run_one(clip_path: Path, model_path: Path, frames: int, rollout: bool, flat_
     target_map = load_target_map(tree, None, model)
     started = time.perf_counter()
     out = retarget_motion(
-        cut(clip.motion, frames), source_map, tree, target_map, model, RunOptions(flat_feet=flat_feet), str(clip_path)
+        cut(clip.motion, frames),
+        source_map,
+        tree,
+        target_map,
+        model,
+        RunOptions(flat_feet=flat_feet, roll_planted_feet=roll),
+        str(clip_path),
     )
     seconds = time.perf_counter() - started
     result = out.result
@@ -131,6 +139,7 @@ def main() -> None:
     parser.add_argument("--rollout", action="store_true", help="include the physics rollout in the verdict")
     parser.add_argument("--markdown", action="store_true", help="print a Markdown table")
     parser.add_argument("--no-flat-feet", action="store_true", help="as `run --no-flat-feet`")
+    parser.add_argument("--roll-plants", action="store_true", help="as `run --roll-plants`")
     parser.add_argument("--per-model", action="store_true", help="one row per model (the runs go to stderr)")
     args = parser.parse_args()
     names = [n for n in (args.models.split(",") if args.models else [*BUNDLED, *ROBOTS]) if n]
@@ -170,7 +179,7 @@ def main() -> None:
         rows = []
         for clip in clips:
             try:
-                row = run_one(clip, path, args.frames, args.rollout, not args.no_flat_feet)
+                row = run_one(clip, path, args.frames, args.rollout, not args.no_flat_feet, args.roll_plants)
             except Exception as exc:  # a bench reports every failure and goes on
                 row = {"status": f"ERROR {type(exc).__name__}: {exc}"}
                 traceback.print_exc(file=sys.stderr)

@@ -1,6 +1,6 @@
 """Pelvis tracking and pelvis height jitter of `retarget run`, with the feet, head and hands beside.
 
-    .venv/bin/python bench/pelvis_quality.py [--smooth-pelvis] [--warm-start] [--json OUT.json] [--targets humanoid.xml,...] [CLIP_PART ...]
+    .venv/bin/python bench/pelvis_quality.py [--smooth-pelvis] [--roll-plants] [--warm-start] [--json OUT.json] [--targets humanoid.xml,...] [CLIP_PART ...]
     .venv/bin/python bench/pelvis_quality.py --compare BEFORE.json AFTER.json
 
 Every humanoid clip of ../shared/mocap/bvh onto the bundled humanoid and mujoco_humanoid.xml
@@ -149,6 +149,7 @@ def main() -> None:
     parser.add_argument("--targets", default=",".join(TARGETS))
     parser.add_argument("--compare", nargs=2, metavar=("BEFORE", "AFTER"))
     parser.add_argument("--smooth-pelvis", action="store_true", help="run with options.smooth_pelvis")
+    parser.add_argument("--roll-plants", action="store_true", help="run with options.roll_planted_feet")
     parser.add_argument(
         "--warm-start",
         action="store_true",
@@ -158,7 +159,7 @@ def main() -> None:
     if args.compare:
         compare(*args.compare)
         return
-    options = RunOptions(smooth_pelvis=args.smooth_pelvis)
+    options = RunOptions(smooth_pelvis=args.smooth_pelvis, roll_planted_feet=args.roll_plants)
     if args.warm_start:
         options = replace(options, solver=replace(options.solver, warm_start=True))
     clips = [c for c in sorted(SHARED.glob("*.bvh")) if not args.clips or any(p in c.name for p in args.clips)]

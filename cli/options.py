@@ -105,9 +105,9 @@ def add_run_options(parser: argparse.ArgumentParser) -> None:
         "none; for physics tracking and robots; about 1.6x the run time)",
     )
     parser.add_argument(
-        "--flat-plants",
+        "--roll-plants",
         action="store_true",
-        help="keep planted feet flat from touch-down to release (no heel-strike or push-off roll)",
+        help="planted feet roll over the toe at push-off and the heel at heel strike, as the source's do",
     )
     parser.add_argument(
         "--dynamic-balance",
@@ -168,7 +168,7 @@ def run_options_from_args(args: argparse.Namespace) -> RunOptions:
         comfort_regions=not args.no_comfort,
         balance=args.balance,
         smooth_pelvis=getattr(args, "smooth_pelvis", False),
-        roll_planted_feet=not getattr(args, "flat_plants", False),
+        roll_planted_feet=getattr(args, "roll_plants", False),
         dynamic_balance=args.dynamic_balance,
         flat_feet=not getattr(args, "no_flat_feet", False),
         solver=solver,

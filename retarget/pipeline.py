@@ -58,7 +58,7 @@ STAGES: tuple[Stage, ...] = (
     contacts.find_target_feet,  # the target's foot bodies, soles and footprints
     contacts.detect_contacts,  # foot contacts of the scaled source (flat feet: raised to the soles)
     contacts.plan_support,  # the base of every frame, where planted feet stay
-    contacts.roll_planted_feet,  # planted feet roll over toe and heel as the source's do
+    contacts.roll_planted_feet,  # (options.roll_planted_feet) planted feet roll over toe and heel as the source's do
     goals.set_goals,  # effectors, goals and bases: the clip's IKProblem
     solve.solve_clip,  # CCD of the whole clip
     coherence.ease_take_offs,  # (flat feet) the pelvis base eased into flight at take-offs

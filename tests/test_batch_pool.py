@@ -80,6 +80,9 @@ def test_ctrl_c_keeps_finished_outputs_only_and_exits_130(tmp_path):
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
+        # A suite started in the background inherits SIGINT ignored, and Python then installs no
+        # handler for it: the batch must get the default disposition, as from a terminal.
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     deadline = time.monotonic() + 300  # on a cold numba cache the solver is compiled first
     while not (out / "manifest.json").exists() and process.poll() is None and time.monotonic() < deadline:

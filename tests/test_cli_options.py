@@ -20,14 +20,14 @@ def _parse(*argv: str) -> RunOptions:
 def test_the_optional_passes_are_off_unless_asked_for():
     options = _parse()
     assert (options.balance, options.dynamic_balance, options.smooth_pelvis) == (False, False, False)
-    assert options.roll_planted_feet  # planted feet roll unless --flat-plants
+    assert not options.roll_planted_feet  # planted feet roll only with --roll-plants
     assert options == RunOptions(target=options.target)
 
 
-def test_flat_plants_turns_the_roll_off_and_nothing_else():
-    options = _parse("--flat-plants")
-    assert not options.roll_planted_feet
-    assert options == RunOptions(target=options.target, roll_planted_feet=False)
+def test_roll_plants_turns_the_roll_on_and_nothing_else():
+    options = _parse("--roll-plants")
+    assert options.roll_planted_feet
+    assert options == RunOptions(target=options.target, roll_planted_feet=True)
 
 
 @pytest.mark.parametrize(

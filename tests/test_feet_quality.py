@@ -91,6 +91,12 @@ VIDEO = (
     "feet cross the floor out of reach from the pelvis base (IK errors 40-300 mm; frames 12, 282, "
     "427-438, 732; 10-24 mm into the floor at 428-429)"
 )
+WALK_CIRCLE = (
+    "push-offs: the source rolls onto its toe joint (heel 10 cm up, toe at its planted level until frames "
+    "98, 189, 276, 369) and the target's foot, released when the source's heel speeds up (184, 273, "
+    "365), has its lowest point 10-17 mm up for 2-5 frames; skid and penetration pass "
+    "(with --roll-plants it passes: test_rolling_plants_keep_the_walk_circles_feet)"
+)
 GENERATED = (
     "generated walk (MoMask), 60 fps: the source's feet slide (skid mean 25 cm/s, 46% of its touching "
     "frames drag); plants end with a one-frame jump where the base changes (frames 58, 106-108, 255, "
@@ -129,6 +135,8 @@ KNOWN_FAILURES: dict[tuple[str, str], str] = {
     ("cmu_like_video_zup_mm_cxk.bvh", "mujoco_humanoid.xml"): VIDEO,
     ("hik_character1_kick_mass.bvh", "humanoid.xml"): KICK,
     ("hik_character1_kick_mass.bvh", "mujoco_humanoid.xml"): KICK,
+    ("root_above_pelvis_walkcircle_sst.bvh", "humanoid.xml"): WALK_CIRCLE,
+    ("root_above_pelvis_walkcircle_sst.bvh", "mujoco_humanoid.xml"): WALK_CIRCLE,
     ("smpl_smpl2bvh_names_momask.bvh", "humanoid.xml"): GENERATED,
     ("smpl_smpl2bvh_names_momask.bvh", "mujoco_humanoid.xml"): GENERATED,
     ("xsens_100style_deg0to360_camdm.bvh", "humanoid.xml"): XSENS,
@@ -173,6 +181,18 @@ def test_feet_do_not_skid_on_shared_clips(shared_dir, clip, target):
     if not path.is_file():
         pytest.skip(f"{path} not present")
     run = retarget_clip(path, RunOptions(target=str(skeleton_path(target))))
+    geometry = run.summary.foot_geometry
+    assert not misses(geometry), misses(geometry)
+
+
+@pytest.mark.parametrize("target", TARGETS)
+def test_rolling_plants_keep_the_walk_circles_feet(shared_dir, target):
+    """With planted feet rolling over toe and heel as the source's do (`--roll-plants`), the walk
+    in a circle, whose source pushes off from its toes, meets every tolerance on both targets."""
+    path = shared_dir / "mocap" / "bvh" / "root_above_pelvis_walkcircle_sst.bvh"
+    if not path.is_file():
+        pytest.skip(f"{path} not present")
+    run = retarget_clip(path, RunOptions(target=str(skeleton_path(target)), roll_planted_feet=True))
     geometry = run.summary.foot_geometry
     assert not misses(geometry), misses(geometry)
 

@@ -15,10 +15,11 @@ from retarget.errors import InvariantError, SolverInputError
 from retarget.ik import IKProblem, IKResult, SolverOptions
 from retarget.io import load_clip
 from retarget.jointmap import resolve_source_map
+from retarget.options import RunOptions
 from retarget.pelvis_path import sole_edge
 from retarget.pipeline import STAGES, load_target, retarget_motion, run_stages
 from retarget.resources import skeleton_path
-from retarget.stages import RunContext, RunState, balance, coherence, report, source
+from retarget.stages import RunContext, RunState, balance, coherence, contacts, report, source
 
 #: Every frame solved on its own (no warm start, no random restarts), to full accuracy.
 ALONE = SolverOptions(max_sweeps=60, warm_start=False, restarts=0, polish_iterations=20)
@@ -149,7 +150,7 @@ def test_each_stage_fills_in_its_part_in_the_order_of_the_data_flow(staged):
     assert filled["find_target_feet"] == {"feet"}
     assert filled["detect_contacts"] == {"source", "contacts"}  # flat feet raise the source to the soles
     assert filled["plan_support"] == {"plan"} and filled["set_goals"] == {"problem"}
-    assert filled["roll_planted_feet"] == {"plan", "rolling"}  # a walk's plants roll at heel strike and push-off
+    assert filled["roll_planted_feet"] == set()  # off by default (options.roll_planted_feet)
     assert filled["solve_clip"] == {"solved"} and filled["limit_joint_steps"] == {"solved"}
     assert filled["smooth_pelvis"] == set()  # off by default (options.smooth_pelvis)
     assert states[-1].goals is None  # only the balance goal shifts goals
@@ -207,11 +208,13 @@ def test_planted_feet_roll_about_the_sole_edge_the_source_foot_rolls_over(staged
     """A walk's plants: the flat plan turned about the front edge of the sole where the source's
     heel is up (toe down), about the back edge where its toe is up (heel down); the edge stays where
     the flat plant had it, no sole point goes below the flat sole's floor, and the turn is the
-    source foot's pitch away from its median over the plant."""
+    source foot's pitch away from its median over the plant, less the pitch that lifts its far end
+    by the contact detector's entry height."""
     run, states = staged
     names = [stage.__name__ for stage in STAGES]
-    flat = states[names.index("roll_planted_feet")].plan
-    after = states[names.index("roll_planted_feet") + 1]
+    before = states[names.index("roll_planted_feet")]
+    flat = before.plan
+    after = contacts.roll_planted_feet(replace(run, options=RunOptions(roll_planted_feet=True)), before)
     rolled, feet, pose = after.plan, after.feet, after.source
     seen = {1.0: 0, -1.0: 0}
     for side in range(2):
@@ -229,6 +232,9 @@ def test_planted_feet_roll_about_the_sole_edge_the_source_foot_rolls_over(staged
             line = pose.positions[frames, pose.ankles[side]] - pose.positions[frames, pose.toes[side]]
             pitch = np.arctan2(line[:, 2], np.linalg.norm(line[:, :2], axis=1))
             pitch -= np.median(pitch)
+            # ... less the pitch that lifts the foot's far end by the detector's entry height
+            onset = np.arcsin(run.options.contact.height_enter_m / np.median(np.linalg.norm(line, axis=1)))
+            pitch = np.sign(pitch) * np.clip(np.abs(pitch) - onset, 0.0, None)
             floor = ((p0[:, None] + np.einsum("nij,kj->nki", r0, sole.points))[:, :, 2] - sole.radii).min(axis=1)
             lowest = ((p1[:, None] + np.einsum("nij,kj->nki", r1, sole.points))[:, :, 2] - sole.radii).min(axis=1)
             for i in np.flatnonzero(turn > 1e-6):

@@ -183,18 +183,22 @@ def roll_planted_feet(run: RunContext, state: RunState) -> RunState:
     or trailing leg cannot reach the pelvis goal (the ankle runs out of bend), so the pelvis
     misses it by centimetres, by a different amount each frame (the CCD's compromise), and lurches
     when the plant ends. Here, over each plant, the source foot's pitch away from its median over
-    the plant (the elevation of its toe-to-ankle line) is given to the target's planted pose as a
+    the plant (the elevation of its toe-to-ankle line), less the pitch at which its lifted end
+    rises by the contact detector's entry height, is given to the target's planted pose as a
     rotation about an edge of its sole (`pelvis_path.sole_edge`), which stays where it was on the
     floor (a round sole is raised back to its lowest point's height, rolling on it): heel up about the front edge on the frames whose source toe is still down, toe up
     about the back edge on those whose source ankle is still down ("down": within the contact
-    detector's entry height of its median height over the plant).
+    detector's entry height of its median height over the plant). Only flat plants of ankles that
+    can level the sole (`TargetFeet.can_level`) roll.
     """
     if not run.options.roll_planted_feet or run.options.smooth_pelvis:
         # The smooth pelvis (`stages.pelvis`) rolls a held foot over an edge where the leg cannot
         # hold it flat from its path: it starts from flat plants.
         return state
     pose, feet, plan = ready(state.source, "source"), ready(state.feet, "feet"), ready(state.plan, "plan")
-    if not ready(state.contacts, "contacts").flat_feet:
+    if not ready(state.contacts, "contacts").flat_feet or not feet.can_level:
+        # Ankles that cannot both pitch and roll plant each phase as flat as the leg reaches
+        # (`planting.reachable_plan`); a turn on top of that the leg may not make.
         return state
     planted_pos, planted_quat = plan.planted_pos.copy(), plan.planted_quat.copy()
     band = run.options.contact.height_enter_m
@@ -218,6 +222,11 @@ def roll_planted_feet(run: RunContext, state: RunState) -> RunState:
             pitch = elevation - np.median(elevation)  # > 0: heel up
             toe_down = src[:, toe, 2] <= np.median(src[:, toe, 2]) + band
             heel_down = src[:, ankle, 2] <= np.median(src[:, ankle, 2]) + band
+            # The roll starts where the detector would call the lifted end off the floor (raised
+            # by its entry height over the foot's length), from zero: a sole that only begins to
+            # turn stays flat.
+            onset = np.arcsin(min(band / max(float(np.median(np.linalg.norm(line, axis=1))), band), 1.0))
+            pitch = np.sign(pitch) * np.clip(np.abs(pitch) - onset, 0.0, None)
             pitch = np.where(((pitch > 0.0) & toe_down) | ((pitch < 0.0) & heel_down), pitch, 0.0)
             # From a roll about one edge to a roll about the other the foot passes through flat:
             # two neighbouring frames turned about different edges would share no fixed point.
