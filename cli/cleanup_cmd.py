@@ -12,6 +12,7 @@ from retarget.errors import OutputPathError
 from retarget.progress import progress_reporting
 from retarget.warmup import warm_up_solver
 
+from . import collector
 from .main import add_command
 from .options import add_reader_options
 
@@ -25,6 +26,7 @@ rotations. Prints foot skate before and after."""
 def _warm_up() -> None:
     """The `before_solve` hook: compile the solver, saying so on stderr when it really compiles."""
     warm_up_solver(sys.stderr)
+    collector.warmed_up()
 
 
 def register(subparsers) -> None:

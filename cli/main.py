@@ -21,6 +21,8 @@ os.environ.setdefault("MUJOCO_GL", "disable")
 from retarget import __version__  # noqa: E402
 from retarget.errors import RetargetError  # noqa: E402
 
+from . import collector  # noqa: E402
+
 SUBCOMMANDS = ["inspect", "map", "run", "cleanup", "validate", "batch"]
 
 #: Exit codes (README "Exit codes"): 0 done (validation passed), 1 validation failed, 2 bad
@@ -70,6 +72,7 @@ def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     parser = build_parser(requested_command(argv))
     args = parser.parse_args(argv)
+    collector.imports_done()
     try:
         return int(args.handler(args))
     except RetargetError as exc:
@@ -88,5 +91,13 @@ def main(argv: list[str] | None = None) -> int:
         return 1
 
 
+def entry() -> int:
+    """The `retarget` command as a process of its own (the console script, `python -m
+    retarget_cli.main`): `main` with the garbage collector set for a short-lived process
+    (`collector`)."""
+    collector.own_process()
+    return main()
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(entry())

@@ -14,6 +14,7 @@ from retarget.summary import format_summary
 from retarget.validation.verdict import Verdict
 from retarget.warmup import warm_up_solver
 
+from . import collector
 from .main import add_command
 from .options import (
     add_physics_options,
@@ -32,6 +33,7 @@ bundled humanoid). The output format follows each -o file's extension (.npz, .bv
 def _warm_up() -> None:
     """The `before_solve` hook: compile the solver, saying so on stderr when it really compiles."""
     warm_up_solver(sys.stderr)
+    collector.warmed_up()
 
 
 def register(subparsers) -> None:

@@ -95,3 +95,11 @@ def quick_work(job):
     if DIE_ALWAYS in name:
         os.kill(os.getpid(), signal.SIGKILL)
     return {"clip": job.name, "source": job.source, "status": "ok", "message": "", "worker_pid": os.getpid()}
+
+
+def collector_work(job):
+    """A stand-in for `process_clip` that reports the worker's garbage collector: whether it
+    runs and how many objects are frozen (`gc.freeze`)."""
+    import gc
+
+    return {"clip": job.name, "status": "ok", "gc_enabled": gc.isenabled(), "frozen": gc.get_freeze_count()}

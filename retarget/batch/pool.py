@@ -19,6 +19,7 @@ Ctrl-C, stops the workers and re-raises.
 from __future__ import annotations
 
 import ctypes
+import gc
 import multiprocessing
 import os
 import signal
@@ -69,6 +70,11 @@ def watch_parent(parent_pid: int) -> None:
 
 def worker_main(conn: Connection, work: Work, parent_pid: int) -> None:
     """A worker's life: say ready, then run each (key, job) received until None or EOF."""
+    # A worker is a spawned process of its own, and what importing the pipeline left (numpy,
+    # scipy, numba, MuJoCo: some 140,000 objects) lives as long as it does: frozen, it is left
+    # out of the collections during its clips and as it exits (each a walk of all of them,
+    # about 60 ms; bench/README.md, "Start-up and exit").
+    gc.freeze()
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     request_death_signal()
     watch_parent(parent_pid)  # after the request: catches a parent that died before it
