@@ -43,7 +43,10 @@ def default_clips() -> list[str]:
 
 
 def run(root: Path, clip: str, out: Path, extra: list[str]) -> None:
-    cmd = [sys.executable, "-c", "import sys; from retarget_cli.main import main; sys.exit(main())", "run"]
+    # What the console script runs: `entry` where the checkout has it (the command's own process,
+    # retarget_cli/collector.py), else `main`.
+    command = "import sys; import retarget_cli.main as m; sys.exit(getattr(m, 'entry', m.main)())"
+    cmd = [sys.executable, "-c", command, "run"]
     cmd += ([clip] if clip else []) + ["-o", str(out)] + extra
     done = subprocess.run(cmd, capture_output=True, text=True, env=env_for(root), cwd=root)
     if done.returncode != 0:

@@ -4,7 +4,9 @@ Each subcommand lives in its own module `<name>_cmd.py` exposing `register(subpa
 adds a parser whose `handler(args) -> int` runs it. Any `RetargetError` becomes one line on
 stderr and exit code 2. Only the module of the command being run is imported (the others pull in
 scipy.signal, MuJoCo rollouts, ...: about a second of start-up); `retarget --help` and a
-mistyped command import them all, to list every command.
+mistyped command import them all, to list every command. The console script runs `entry`:
+`main` in the command's own process, with the garbage collector set for it (`collector.py`);
+tests and scripts call `main` in theirs.
 """
 
 from __future__ import annotations
