@@ -4,7 +4,9 @@ Each subcommand lives in its own module `<name>_cmd.py` exposing `register(subpa
 adds a parser whose `handler(args) -> int` runs it. Any `RetargetError` becomes one line on
 stderr and exit code 2. Only the module of the command being run is imported (the others pull in
 scipy.signal, MuJoCo rollouts, ...: about a second of start-up); `retarget --help` and a
-mistyped command import them all, to list every command.
+mistyped command import them all, to list every command. The console script runs `entry`:
+`main` in the command's own process, with the garbage collector set for it (`collector.py`);
+tests and scripts call `main` in theirs.
 """
 
 from __future__ import annotations
@@ -20,6 +22,8 @@ os.environ.setdefault("MUJOCO_GL", "disable")
 
 from retarget import __version__  # noqa: E402
 from retarget.errors import RetargetError  # noqa: E402
+
+from . import collector  # noqa: E402
 
 SUBCOMMANDS = ["inspect", "map", "run", "cleanup", "validate", "batch"]
 
@@ -70,6 +74,7 @@ def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     parser = build_parser(requested_command(argv))
     args = parser.parse_args(argv)
+    collector.imports_done()
     try:
         return int(args.handler(args))
     except RetargetError as exc:
@@ -88,5 +93,13 @@ def main(argv: list[str] | None = None) -> int:
         return 1
 
 
+def entry() -> int:
+    """The `retarget` command as a process of its own (the console script, `python -m
+    retarget_cli.main`): `main` with the garbage collector set for a short-lived process
+    (`collector`)."""
+    collector.own_process()
+    return main()
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(entry())
