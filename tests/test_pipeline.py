@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from retarget.conventions import quat_to_matrix
 from retarget.errors import RetargetError, UnknownNameError
 from retarget.pipeline import RunOptions, retarget_clip
 from retarget.resources import sample_path, skeleton_path
@@ -128,23 +127,14 @@ def test_result_arrays_describe_the_target(cmu_on_humanoid):
     assert set(result.info) >= {"tool", "options", "joint_map", "foot_bodies", "summary"}
 
 
-#: The bundled humanoid's foot box (skeletons/humanoid.xml: size 0.13 0.045 0.025 at 0.075 0
-#: -0.055 in the foot's frame): its four bottom corners [m].
-FOOT_SOLE_CORNERS = np.array([[0.075 + x, y, -0.08] for x in (-0.13, 0.13) for y in (-0.045, 0.045)])
-
-
 def test_a_planted_foot_is_the_base_and_does_not_move(cmu_on_humanoid):
     result = cmu_on_humanoid.result
     foot = result.body_names.index("left_foot")
     planted = result.support == 1  # left foot is the only support: it is the base
     both = planted[1:] & planted[:-1]
-    rot = quat_to_matrix(result.body_quat[:, foot])
-    corners = result.body_pos[:, foot, None] + np.einsum("fij,kj->fki", rot, FOOT_SOLE_CORNERS)
-    steps = np.linalg.norm(np.diff(corners, axis=0), axis=2)  # (F-1, 4) [m]
+    steps = np.linalg.norm(np.diff(result.body_pos[:, foot], axis=0), axis=1)
     assert both.sum() > 20
-    # Held exactly: flat, no corner moves; rolling over its toe or heel edge (as the source's foot
-    # does), the two corners of that edge stay put.
-    assert np.sort(steps[both], axis=1)[:, 1].max() < 1e-9
+    assert steps[both].max() < 1e-9  # held exactly: one pose per contact phase
 
 
 def test_priorities_must_name_every_group_once():

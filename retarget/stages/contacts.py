@@ -186,10 +186,11 @@ def roll_planted_feet(run: RunContext, state: RunState) -> RunState:
     the plant (the elevation of its toe-to-ankle line), less the pitch at which its lifted end
     rises by the contact detector's entry height, is given to the target's planted pose as a
     rotation about an edge of its sole (`pelvis_path.sole_edge`), which stays where it was on the
-    floor (a round sole is raised back to its lowest point's height, rolling on it): heel up about the front edge on the frames whose source toe is still down, toe up
-    about the back edge on those whose source ankle is still down ("down": within the contact
-    detector's entry height of its median height over the plant). Only flat plants of ankles that
-    can level the sole (`TargetFeet.can_level`) roll.
+    floor (a round sole is raised back to its lowest point's height, rolling on it): heel up
+    about the front edge on the frames whose source toe is still down, toe up about the back edge
+    on those whose source ankle is still down ("down": within the contact detector's entry height
+    of its median height over the plant). Only flat plants of ankles that can level the sole
+    (`TargetFeet.can_level`) roll.
     """
     if not run.options.roll_planted_feet or run.options.smooth_pelvis:
         # The smooth pelvis (`stages.pelvis`) rolls a held foot over an edge where the leg cannot

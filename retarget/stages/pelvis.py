@@ -231,8 +231,6 @@ def smooth_pelvis(run: RunContext, state: RunState) -> RunState:
         goals=None if state.goals is None else state.goals + shift,
     )
     final = evaluate(problem.with_goals(problem.target_pos + shift), qpos)
-    if state.rolling is not None:  # plants the support plan rolls (`contacts.roll_planted_feet`)
-        rolling |= state.rolling
     return replace(state, solved=final._replace(iterations=solved.iterations + legs.iterations), rolling=rolling)
 
 

@@ -121,7 +121,8 @@ class RunState:
         with the balance shifts); errors are reported against `problem.target_pos`.
     solved: the latest solution of the problem.
     rolling: (F, 2) bool, the held foot rolls over its toe or heel edge instead of lying flat on
-        its plant (`stages.contacts.roll_planted_feet`, `stages.pelvis`); None while none does.
+        its plant (`stages.contacts.roll_planted_feet`, or `stages.pelvis`, which starts from flat
+        plants); None while none does.
     """
 
     motion: Motion | None = None
