@@ -41,15 +41,13 @@ TARGETS = ("humanoid.xml", "mujoco_humanoid.xml")
 FEET = ("skid_mean_cm_s", "skid_p95_cm_s", "drag_share", "contact_skid_p95_cm", "penetration_max_mm")
 
 
-def vertical_acceleration_p95(z: np.ndarray, fps: float) -> float:
-    """95th percentile of |second difference| of a height track (F,) [m] at `fps`, in m/s^2."""
-    return float(np.percentile(np.abs(np.diff(z, 2)) * fps**2, 95)) if len(z) > 2 else 0.0
-
-
-def horizontal_acceleration_p95(xy: np.ndarray, fps: float) -> float:
-    """95th percentile of the length of the second difference of a horizontal track (F, 2) [m]
-    at `fps`, in m/s^2."""
-    return float(np.percentile(np.linalg.norm(np.diff(xy, 2, axis=0), axis=1) * fps**2, 95)) if len(xy) > 2 else 0.0
+def acceleration_p95(track: np.ndarray, fps: float) -> float:
+    """95th percentile of the length of the second difference of a track (F,) or (F, k) [m] at
+    `fps` (a height, or a horizontal position), in m/s^2."""
+    track = np.asarray(track, float).reshape(len(track), -1)
+    return (
+        float(np.percentile(np.linalg.norm(np.diff(track, 2, axis=0), axis=1) * fps**2, 95)) if len(track) > 2 else 0.0
+    )
 
 
 def source_pelvis(names: list[str], parents: np.ndarray, feet: dict) -> int:
@@ -86,10 +84,10 @@ def measure(clip: Path, target, options: RunOptions) -> dict:
         "pelvis_median_mm": float(np.median(err)) if err.size else 0.0,
         "pelvis_p95_mm": float(np.percentile(err, 95)) if err.size else 0.0,
         "pelvis_over_10mm": float(np.mean(err > 10)) if err.size else 0.0,
-        "acc_result": vertical_acceleration_p95(r.body_pos[:, pelvis_body, 2], r.fps),
-        "acc_source": vertical_acceleration_p95(r.source_pos[:, src, 2], r.fps),
-        "acc_xy_result": horizontal_acceleration_p95(r.body_pos[:, pelvis_body, :2], r.fps),
-        "acc_xy_source": horizontal_acceleration_p95(r.source_pos[:, src, :2], r.fps),
+        "acc_result": acceleration_p95(r.body_pos[:, pelvis_body, 2], r.fps),
+        "acc_source": acceleration_p95(r.source_pos[:, src, 2], r.fps),
+        "acc_xy_result": acceleration_p95(r.body_pos[:, pelvis_body, :2], r.fps),
+        "acc_xy_source": acceleration_p95(r.source_pos[:, src, :2], r.fps),
         **{k: float(feet[k]) for k in FEET},
         "hover_share": float(s["foot_geometry"]["hover_over_1cm"]["share"]),
         "head_median_mm": float(errors["head"]["median_mm"]) if "head" in errors else 0.0,
