@@ -45,12 +45,13 @@ HOVER_LIMIT_MM = 10.0  # the summary's hover figure counts feet above 1 cm
 BANDAI = (
     "30 fps walk: at take-offs (frames 26, 59, 75, 91, 140, 188) and heel strikes (8, 75, 107, 139, 171) "
     "the leg cannot reach the plant or the eased foot target (IK errors 16-130 mm), so the foot drags at "
-    "0.3-4 m/s and dips up to 15 mm into the floor"
+    "0.3-3 m/s (worst frames 5, 188, 140, 75; drag 2-4% of touching frames, contact skid p95 5-8 cm) and "
+    "hovers 14 mm at frames 92-93 (humanoid)"
 )
 LAFAN = (
     "60 fps run and jumps: take-offs (frames 287, 346, 373, 524) where the leg cannot reach the plant from "
     "the pelvis the source dictates, and a flight frame (288) whose foot misses its target by 98 mm "
-    "(22 mm into the floor on the humanoid)"
+    "(5.3 mm into the floor and 20 mm of hover there on the humanoid)"
 )
 ROKOKO = (
     "video capture: the source's feet sink up to 8 cm below its floor and its pelvis sits 10-14 cm from "
@@ -88,8 +89,9 @@ VIDEO = (
     "video-estimated (VideoPose3D), 30 fps, no toe joints (the End Site is 0.1 mm below the ankle, so a foot "
     "is one point): the source's ankles never sit still (its skid mean 27 cm/s, 53% of its touching "
     "frames drag), contacts are found on 21-25% of frames, and in the flight frames between them swing "
-    "feet cross the floor out of reach from the pelvis base (IK errors 40-300 mm; frames 12, 282, "
-    "427-438, 732; 10-24 mm into the floor at 428-429)"
+    "feet cross the floor out of reach from the pelvis base; on the humanoid one of them (frame 427) "
+    "hovers 18 mm while the source's ankle is on its floor and 0.57% of touching frames drag (frame 453 "
+    "at 1 m/s); on mujoco_humanoid it passes"
 )
 WALK_CIRCLE = (
     "push-offs: the source rolls onto its toe joint (heel 10 cm up, toe at its planted level until frames "
@@ -103,12 +105,15 @@ GENERATED = (
     "287-288, 346, 373, 433, 524, 648; up to 8 m/s), and at 288 (humanoid) the released left foot lands 22 mm "
     "into the floor out of reach (IK error 98 mm)"
 )
+#: At 30 fps one foot-frame is 1.2-1.3% of the walk's ~80 touching foot-frames (> 0.5%).
+MIXAMO_HUMANOID = "30 fps walk: one drag foot-frame, the left foot's take-off at frame 59 sliding 27 cm/s"
+MIXAMO_MUJOCO = "30 fps walk: one drag foot-frame, the left foot at frame 30 sliding 30 cm/s as it lifts"
 XSENS = (
     "100STYLE locomotion at 1.9 m/s and 30 fps, 2540 frames: the source's feet never stand still (its skid "
     "mean 102 cm/s, 80% of its touching frames drag), contacts are found on 10% of frames (two or three "
     "frames a step), so most steps are flight with the pelvis as base and the swing feet pass through the "
-    "floor out of reach (IK errors 20-110 mm, 13-67 mm deep; frames 29-31, 92-93, 103, 113-115, 133, "
-    "143, 184, 194, 214 and on)"
+    "floor out of reach (IK errors 20-110 mm; frames 29-31, 55, 91, 549, 2281, 2314 and on; "
+    "28 mm deep at frame 31 on mujoco_humanoid)"
 )
 KNOWN_FAILURES: dict[tuple[str, str], str] = {
     ("bandai_walk_6ch.bvh", "humanoid.xml"): BANDAI,
@@ -119,10 +124,10 @@ KNOWN_FAILURES: dict[tuple[str, str], str] = {
     ),
     ("lafan_names_metres_momask_template.bvh", "humanoid.xml"): LAFAN,
     ("lafan_names_metres_momask_template.bvh", "mujoco_humanoid.xml"): LAFAN,
-    ("mixamo_free_crlf.bvh", "humanoid.xml"): "frame 24: one foot-frame 14 mm up near a plant at 30 fps (IK error)",
-    ("mixamo_free_lf.bvh", "humanoid.xml"): "frame 24: one foot-frame 14 mm up near a plant at 30 fps (IK error)",
-    ("mixamo_free_crlf.bvh", "mujoco_humanoid.xml"): "30 fps walk: take-offs (frames 9, 43, 60) out of the leg's reach",
-    ("mixamo_free_lf.bvh", "mujoco_humanoid.xml"): "30 fps walk: take-offs (frames 9, 43, 60) out of the leg's reach",
+    ("mixamo_free_crlf.bvh", "humanoid.xml"): MIXAMO_HUMANOID,
+    ("mixamo_free_lf.bvh", "humanoid.xml"): MIXAMO_HUMANOID,
+    ("mixamo_free_crlf.bvh", "mujoco_humanoid.xml"): MIXAMO_MUJOCO,
+    ("mixamo_free_lf.bvh", "mujoco_humanoid.xml"): MIXAMO_MUJOCO,
     ("rokoko_video_dance_jesse.bvh", "humanoid.xml"): ROKOKO,
     ("rokoko_video_dance_jesse.bvh", "mujoco_humanoid.xml"): ROKOKO,
     ("vicon_handend_child_jump_zup.bvh", "humanoid.xml"): VICON,
@@ -132,7 +137,6 @@ KNOWN_FAILURES: dict[tuple[str, str], str] = {
     ("cmu_asf_names_units_jumpingjacks.bvh", "humanoid.xml"): JACKS,
     ("cmu_asf_names_units_jumpingjacks.bvh", "mujoco_humanoid.xml"): JACKS,
     ("cmu_like_video_zup_mm_cxk.bvh", "humanoid.xml"): VIDEO,
-    ("cmu_like_video_zup_mm_cxk.bvh", "mujoco_humanoid.xml"): VIDEO,
     ("hik_character1_kick_mass.bvh", "humanoid.xml"): KICK,
     ("hik_character1_kick_mass.bvh", "mujoco_humanoid.xml"): KICK,
     ("root_above_pelvis_walkcircle_sst.bvh", "humanoid.xml"): WALK_CIRCLE,

@@ -444,6 +444,30 @@ def test_step_limited_solve_spreads_a_jump_over_frames_and_rejoins_the_goal():
     assert np.all(limited.error_m[-5:, 0] < 1e-3)  # ...and reached again
 
 
+def test_step_limited_solve_frees_the_joints_of_a_kept_effector_the_bounds_would_push_off():
+    """Two 3-link planar chains (3 m) from one base; both goals cross to the other side in one
+    frame. Kept, chain a's tip stays on its goal (its joints jump); chain b's tip is given up
+    for a few frames while its joints step at most the allowance."""
+    tree = tree_from_xml(_wrap(chain_xml(3, length=3.0, prefix="a") + chain_xml(3, length=3.0, prefix="b")))
+    tips = [chain_tip(3, length=3.0, prefix="a", name="a"), chain_tip(3, length=3.0, prefix="b", name="b")]
+    frames, jump = 20, 5
+    target = np.tile([1.2, 1.8, 0.0], (frames, 2, 1))
+    target[jump:, :, 1] = -1.8
+    options = SolverOptions(max_sweeps=50, warm_start=False)
+    solved = solve(tree, tips, target, options=options)
+    assert solved.error_m.max() < 1e-3  # m: both goals are in reach in every frame
+    allowed = np.full((frames - 1, 6), 0.3)
+    limited, _ = solve_step_limited(
+        tree, tips, target, None, None, None, None, solved, allowed, options, kept=[True, False]
+    )
+    a_cols, b_cols = ([tree.jnt_qposadr[tree.joint_names.index(f"{c}j{i}")] for i in range(3)] for c in "ab")
+    steps = np.abs(np.diff(limited.qpos, axis=0))
+    assert limited.error_m[:, 0].max() < 1e-3 + 5e-3  # m: within the kept slack of its own solve
+    assert steps[jump - 1, a_cols].max() > 1.0  # rad: chain a jumps as the plain solve did
+    assert steps[:, b_cols].max() <= 0.3 + 1e-12  # rad: chain b stays within its allowance
+    assert limited.error_m[jump, 1] > 0.1  # m: and chain b's goal is given up for that frame
+
+
 def test_step_limited_solve_checks_the_allowance_shape():
     tree = chain_tree(3, length=3.0)
     tip = chain_tip(3, length=3.0)

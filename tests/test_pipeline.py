@@ -5,10 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from retarget.coherence import leg_bodies
 from retarget.errors import RetargetError, UnknownNameError
 from retarget.pipeline import RunOptions, retarget_clip
 from retarget.resources import sample_path, skeleton_path
 from retarget.summary import scalar_joint_columns
+from retarget.validation.feet import find_feet
 
 MIXAMO = "tests/data/mixamo_free_lf.bvh"
 
@@ -42,7 +44,10 @@ def check_head_and_hands(run, median_mm=20.0):
         assert errors[name].median_mm <= median_mm, (name, errors[name])
 
 
-def check_sane(run):
+def check_sane(run, leg_jumps: bool = False):
+    """Finite, within the joint ranges, and no joint jump the source lacks. leg_jumps: a jump
+    may stay in a leg's joints (`coherence.limit_joint_steps` frees them where bounding them
+    would push a foot off its goal: the feet come first), never in the trunk, head or arms."""
     result = run.result
     assert np.all(np.isfinite(result.qpos)) and np.all(np.isfinite(result.body_pos))
     cols, joints = scalar_joint_columns(run.tree)
@@ -51,8 +56,14 @@ def check_sane(run):
     q = result.qpos[:, cols]
     assert np.all(~limited | ((q >= lo - 1e-9) & (q <= hi + 1e-9)))
     assert run.summary.joint_limit_violations == 0
-    # No frame-to-frame jump over 0.3 rad that the source's own motion (its transfer) lacks.
-    assert run.summary.joint_jumps == 0
+    # No frame-to-frame jump over 0.3 rad that the source's own motion (its transfer) lacks...
+    if not leg_jumps:
+        assert run.summary.joint_jumps == 0
+    # ...and none at all outside the legs, where the step limit always binds.
+    legs = leg_bodies(run.tree, list(find_feet(run.tree.model)))
+    upper = [c for c, j in zip(cols, joints) if int(run.tree.jnt_body[j]) not in legs]
+    steps = np.abs(np.diff(result.qpos[:, upper], axis=0))
+    assert steps.max(initial=0.0) <= 0.3 + 1e-9, "a trunk or arm joint jumps"  # rad
 
 
 def test_cmu_jumps_onto_the_bundled_humanoid(cmu_on_humanoid):
@@ -78,7 +89,9 @@ def test_cmu_onto_the_third_party_mujoco_humanoid(cmu_on_mujoco_humanoid):
 def test_mixamo_onto_the_bundled_humanoid(mixamo_on_humanoid):
     run = mixamo_on_humanoid
     check_planted_feet(run)
-    check_sane(run)
+    # 30 fps: at its take-off at frame 23 the swing foot's goal is reached only with the hip
+    # turned 1.06 rad in one frame (the source's own joints turn 0.13): the leg jumps.
+    check_sane(run, leg_jumps=True)
     check_head_and_hands(run)
     assert run.summary.dropped_reference_frame is False
     assert run.result.joint_map == "mixamo"
@@ -87,30 +100,16 @@ def test_mixamo_onto_the_bundled_humanoid(mixamo_on_humanoid):
 def test_mixamo_onto_the_third_party_mujoco_humanoid(repo_dir):
     run = retarget_clip(repo_dir / MIXAMO, RunOptions(target=str(skeleton_path("mujoco_humanoid.xml"))))
     check_planted_feet(run)
-    check_sane(run)
+    check_sane(run, leg_jumps=True)
     check_head_and_hands(run)
     # Its ankles stand 3 cm above the floor, Mixamo's 8: the clip is lowered to match.
     assert run.summary.effector_error["pelvis"].median_mm <= 20.0
 
 
-@pytest.mark.parametrize(
-    "target",
-    [
-        "humanoid.xml",
-        pytest.param(
-            "mujoco_humanoid.xml",
-            marks=pytest.mark.xfail(
-                strict=True,
-                reason="head median 22.3 mm > 20: this model's hips (hip_z +-35 deg) cannot turn like Bandai's walk, "
-                "so the pelvis goal is eased (35 mm median miss) and head and hands now move with it (coherence.HUNG_FROM_TRUNK); "
-                "14 mm when they kept their own targets, at the cost of 19.8 m/s trunk jumps on the bundled sample",
-            ),
-        ),
-    ],
-)
+@pytest.mark.parametrize("target", ["humanoid.xml", "mujoco_humanoid.xml"])
 def test_bandai_walk_onto_both_targets(shared_dir, target):
     run = retarget_clip(shared_dir / "mocap/bvh/bandai_walk_6ch.bvh", RunOptions(target=str(skeleton_path(target))))
-    check_sane(run)
+    check_sane(run, leg_jumps=True)  # 30 fps: take-offs the legs follow only by jumping
     check_head_and_hands(run)
     for side, foot in run.summary.feet.items():
         assert foot.contact_phases >= 4 and foot.skate_result_cm_s <= 0.5, (side, foot)

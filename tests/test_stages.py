@@ -204,6 +204,31 @@ def test_the_stages_are_the_run_and_one_can_be_left_out(staged):
     ]
 
 
+def test_the_step_limit_does_not_push_a_foot_off_its_goal(staged):
+    """The small Mixamo walk is 30 fps: at its take-off at frame 23 the first solve turns the
+    swing hip by 1.07 rad in one frame, and bounding every joint to 0.3 rad a frame from its
+    neighbour left that foot 13 cm off its goal and the pelvis 36 cm off its own. Feet come
+    first: no foot effector ends more than the kept slack (5 mm, the foot measure's touch
+    distance) farther from its goal than the first solve had it (orientation counted as the
+    solver weighs it), and the pelvis is back within 1 cm at frame 24."""
+    _, states = staged
+    names = [stage.__name__ for stage in STAGES]
+    before = states[names.index("limit_joint_steps")]
+    after = states[names.index("limit_joint_steps") + 1]
+    problem = after.current_problem()
+    feet = [k for k, e in enumerate(problem.effectors) if e.name in coherence.FOOT_EFFECTORS]
+    assert len(feet) == 4
+    turn = np.sqrt([problem.effectors[k].orientation_weight for k in feet])
+
+    def placed(result):
+        return result.error_m[:, feet] + turn * result.orientation_error_rad[:, feet]
+
+    tolerance = np.array([problem.effectors[k].tolerance_m for k in feet])
+    grown = np.where(problem.active[:, feet], placed(after.solved) - np.maximum(placed(before.solved), tolerance), 0.0)
+    assert grown.max() <= 5e-3 + 1e-9  # m
+    assert after.solved.error_m[24, problem.effector_names.index("pelvis")] < 0.01  # m
+
+
 def test_planted_feet_roll_about_the_sole_edge_the_source_foot_rolls_over(staged):
     """A walk's plants: the flat plan turned about the front edge of the sole where the source's
     heel is up (toe down), about the back edge where its toe is up (heel down); the edge stays where

@@ -111,9 +111,12 @@ class IKProblem:
             self.options,
         )
 
-    def solve_step_limited(self, solved: IKResult, allowed: np.ndarray) -> tuple[IKResult, int]:
+    def solve_step_limited(
+        self, solved: IKResult, allowed: np.ndarray, kept: np.ndarray | None = None
+    ) -> tuple[IKResult, int]:
         """`ik.solve_step_limited` of this problem: `solved` with its joint steps within `allowed`
-        ((F-1, C) [rad or m] per hinge/slide column)."""
+        ((F-1, C) [rad or m] per hinge/slide column), the effectors of `kept` ((E,) bool) not
+        pushed off their goals by the bounds."""
         return solve_step_limited(
             self.tree,
             self.effectors,
@@ -125,4 +128,5 @@ class IKProblem:
             solved,
             allowed,
             self.options,
+            kept,
         )

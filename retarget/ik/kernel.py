@@ -34,6 +34,10 @@ from .rotmath import quat_angle, quat_mul, quat_normalize, rotvec_to_quat
 _BALL, _HINGE, _SLIDE = BALL, HINGE, SLIDE
 #: Bounded re-solves keep this share of the allowance, so solver rounding never crosses it.
 STEP_MARGIN = 0.98
+#: A kept effector of `limit_steps` may end this much farther from its goal than the frame's
+#: own pose had it [m]: a foot pushed further changes whether it touches the floor (the foot
+#: measure's touch distance, `validation.foot_geometry.TOUCH_M`); less is left to the bounds.
+KEPT_SLACK_M = 5e-3
 
 #: Per-solve scratch, allocated once and reused for every frame.
 #: q (nq,) the pose being solved; xpos (B, 3) world body positions [m]; xmat (B, 3, 3) world body
@@ -403,6 +407,7 @@ def limit_steps(
     has_quat,
     joints,
     allowed,
+    kept,
     st,
     qout,
     err_out,
@@ -413,8 +418,15 @@ def limit_steps(
     """Re-solve, in order, the frames of the solved clip (qout...) whose hinge/slide `joints` step
     from the previous frame by more than `allowed` (F-1, C): from that frame's own pose moved
     within the allowance, every such joint bounded to the previous frame's value +- its
-    allowance. Returns how many frames were solved again."""
+    allowance. The effectors of `kept` (E,) bool may not end farther from their goals than the
+    frame's own pose had them (or their tolerance): if the bounds push one of them off, the
+    joints that move it are freed and the frame solved again, and if that still does, those
+    joints take the frame's own pose (their jump stays) and the others their bounded values.
+    Returns how many frames were solved again."""
     best_q = np.empty(qout.shape[1])
+    own_q = np.empty(qout.shape[1])
+    own_err = np.empty(err_out.shape[1])
+    own_oerr = np.empty(oerr_out.shape[1])
     lo0 = m.j_lo.copy()
     hi0 = m.j_hi.copy()
     count = 0
@@ -427,7 +439,12 @@ def limit_steps(
                 break
         if not jump:
             continue
-        st.q[:] = qout[f]
+        for i in range(own_q.shape[0]):
+            own_q[i] = qout[f, i]
+        for e in range(own_err.shape[0]):
+            own_err[e] = err_out[f, e]
+            own_oerr[e] = oerr_out[f, e]
+        own_iters = iters_out[f]
         for c in range(joints.shape[0]):
             j = joints[c]
             a = m.j_qadr[j]
@@ -439,29 +456,84 @@ def limit_steps(
                 lo = hi = clamp(prev, lo0[j], hi0[j])
             m.j_lo[j] = lo
             m.j_hi[j] = hi
-            st.q[a] = clamp(st.q[a], lo, hi)
-        solve_loaded_frame(
-            m,
-            pl,
-            opt,
-            guard,
-            update_axes,
-            f,
-            slots[f],
-            base_pos[f],
-            base_mat[f],
-            targets[f],
-            tmats[f],
-            active[f],
-            has_quat,
-            st,
-            best_q,
-            qout,
-            err_out,
-            oerr_out,
-            iters_out,
-            succ_out,
-        )
+        spent = own_iters
+        for attempt_no in range(2):
+            if attempt_no == 1:
+                # The bounds pushed a kept effector off: free the joints that move one.
+                for c in range(joints.shape[0]):
+                    j = joints[c]
+                    for e in range(kept.shape[0]):
+                        if kept[e] and active[f, e] and pl.infl[slots[f], j, e]:
+                            m.j_lo[j] = lo0[j]
+                            m.j_hi[j] = hi0[j]
+                            break
+            for i in range(own_q.shape[0]):
+                st.q[i] = own_q[i]
+            for c in range(joints.shape[0]):
+                j = joints[c]
+                a = m.j_qadr[j]
+                st.q[a] = clamp(st.q[a], m.j_lo[j], m.j_hi[j])
+            solve_loaded_frame(
+                m,
+                pl,
+                opt,
+                guard,
+                update_axes,
+                f,
+                slots[f],
+                base_pos[f],
+                base_mat[f],
+                targets[f],
+                tmats[f],
+                active[f],
+                has_quat,
+                st,
+                best_q,
+                qout,
+                err_out,
+                oerr_out,
+                iters_out,
+                succ_out,
+            )
+            spent += iters_out[f]
+            pushed_off = False
+            for e in range(kept.shape[0]):
+                if kept[e] and active[f, e]:
+                    # Position and orientation error in metres, orientation weighed as the
+                    # solver weighs it (an orientation weight w counts 1 rad as sqrt(w) m).
+                    turn = np.sqrt(m.e_ow[e]) if has_quat else 0.0
+                    placed = err_out[f, e] + turn * oerr_out[f, e]
+                    own = max(own_err[e] + turn * own_oerr[e], m.e_tol[e])
+                    if placed > own + KEPT_SLACK_M:
+                        pushed_off = True
+                        break
+            if not pushed_off:
+                break
+        if pushed_off:
+            # The joints that move a kept effector take the frame's own pose (the kept effectors
+            # are where it had them); the others keep their bounded values, so a trunk and arms
+            # hanging from the pelvis do not jump with the legs.
+            for j in range(m.j_type.shape[0]):
+                t = m.j_type[j]
+                if t != _HINGE and t != _SLIDE and t != _BALL:
+                    continue  # the free root is placed by the base
+                moves_kept = False
+                for e in range(kept.shape[0]):
+                    if kept[e] and active[f, e] and pl.infl[slots[f], j, e]:
+                        moves_kept = True
+                        break
+                if moves_kept:
+                    a = m.j_qadr[j]
+                    for i in range(a, a + (4 if t == _BALL else 1)):
+                        st.q[i] = own_q[i]
+            refresh(m, st, pl.base_body[slots[f]], base_pos[f], base_mat[f], targets[f], tmats[f], active[f], has_quat)
+            for i in range(st.q.shape[0]):
+                qout[f, i] = st.q[i]
+            for e in range(err_out.shape[1]):
+                err_out[f, e] = st.err[e]
+                oerr_out[f, e] = st.oerr[e]
+            succ_out[f] = all_done(m, st, active[f], has_quat, opt.orientation_tolerance_rad)
+        iters_out[f] = spent
         m.j_lo[:] = lo0
         m.j_hi[:] = hi0
         count += 1

@@ -124,6 +124,7 @@ def solve_step_limited(
     solved: IKResult,
     allowed,
     options: SolverOptions = SolverOptions(),
+    kept=None,
 ) -> tuple[IKResult, int]:
     """`solved` (a `solve` of the same problem) with its joint jumps spread over frames.
 
@@ -132,7 +133,11 @@ def solve_step_limited(
     previous frame exceeds it is solved again, starting from its own pose moved within the
     allowance, with those joints bounded to the previous frame's value +- the allowance (as if
     reach windows), so priorities still decide what gives way. qpos_init gives the base poses,
-    as in `solve`. Returns the new result and how many frames were solved again.
+    as in `solve`. kept: (E,) bool, effectors the bounds may not push farther from their goals
+    than the frame's own pose had them (beyond their tolerance, by more than
+    `kernel.KEPT_SLACK_M`): for those frames the joints moving them are freed, and if that is not
+    enough those joints take the frame's own pose (their jump stays) and the others their bounded
+    values (default: none kept). Returns the new result and how many frames were solved again.
     """
     p = _Problem(tree, effectors, target_pos, target_quat, active, base_body, qpos_init, options)
     joints = scalar_joint_columns(tree)[1].astype(np.int64)
@@ -140,6 +145,8 @@ def solve_step_limited(
     steps = _array("allowed", allowed, (max(nf - 1, 0), joints.size), "(F-1, hinge/slide joints)")
     if np.any(steps < 0):
         raise SolverInputError("allowed", "non-negative steps", f"minimum {steps.min()}")
+    ne = p.targets.shape[1]
+    keep = np.zeros(ne, np.bool_) if kept is None else _array("kept", kept, (ne,), "(E,) bool") != 0
     out = [np.array(a) for a in solved]
     if out[0].shape != (nf, tree.nq):
         raise SolverInputError("solved", f"an IKResult of {nf} frames of nq = {tree.nq}", f"qpos {out[0].shape}")
@@ -148,7 +155,7 @@ def solve_step_limited(
     # shared model arrays.
     m = p.kernel_args[0]
     args = (m._replace(j_lo=m.j_lo.copy(), j_hi=m.j_hi.copy()), *p.kernel_args[1:])
-    count = limit_steps(*args, joints, steps, p.state, *out) if nf > 1 and joints.size else 0
+    count = limit_steps(*args, joints, steps, keep, p.state, *out) if nf > 1 and joints.size else 0
     return _checked(*out), int(count)
 
 

@@ -26,6 +26,8 @@ from .state import RunContext, RunState, ready
 PELVIS_CONFLICT_M = 0.01
 #: Effectors whose goals move with an eased or shifted pelvis goal.
 HUNG_FROM_TRUNK = ("head", "left_hand", "right_hand")
+#: The feet's effectors (swing goal and plant, `effectors.build_effectors`).
+FOOT_EFFECTORS = tuple(f"{side}_foot{end}" for side in ("left", "right") for end in ("", "_planted"))
 CONFLICT_WINDOW_S = 0.15
 CONFLICT_SMOOTHING_S = 0.04
 
@@ -143,9 +145,14 @@ def limit_joint_steps(run: RunContext, state: RunState) -> RunState:
 
     A jump is CCD changing branch between two frames (a base switch, a goal leaving or entering
     reach, a redundant arm turning the other way); re-solving with every joint bounded near the
-    previous frame lets the priorities decide what gives way for those frames.
+    previous frame lets the priorities decide what gives way for those frames. The feet come
+    before smooth joints: where the bounds would push a foot off its goal (a swing leg turning
+    fast at a 30 fps take-off), the joints that move it are freed, and if that is not enough
+    they keep the frame's own pose: a leg may jump, the trunk and arms never.
     """
-    limited, _ = state.current_problem().solve_step_limited(ready(state.solved, "solved"), step_allowance(run, state))
+    problem = state.current_problem()
+    kept = np.array([name in FOOT_EFFECTORS for name in problem.effector_names], dtype=bool)
+    limited, _ = problem.solve_step_limited(ready(state.solved, "solved"), step_allowance(run, state), kept)
     return replace(state, solved=limited)
 
 
