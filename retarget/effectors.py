@@ -330,7 +330,8 @@ def effector_targets(
     Swing feet follow the scaled source's ankles (eased into landings), with the transferred
     foot orientation, and keep their lowest point at least `swing_clearance` ((F, 2) [m],
     default 0) above the floor wherever they are not planted, and roll over `toe_points`
-    ((3,) per foot in the body frame, see `toe_point`) at take-off; a planted foot that is not the base is held at its planted pose; the
+    ((3,) or the (2, 3) ends of the toe edge per foot in the body frame, see `toe_point` and
+    `pelvis_path.sole_edge`) at take-off; a planted foot that is not the base is held at its planted pose; the
     pelvis follows the transferred pelvis (off in flight, when it is the base); head and hands
     follow the source, re-anchored on the target's trunk.
     """

@@ -201,6 +201,23 @@ def _slerp(a: np.ndarray, b: np.ndarray, w: np.ndarray) -> np.ndarray:
     return (start * Rotation.from_rotvec(turn * np.asarray(w, float)[:, None])).as_quat(scalar_first=True)
 
 
+#: A toe edge shorter than this is one point (a capsule's end) [m]: the take-off turns about it.
+EDGE_MIN_M = 1e-3
+
+
+def _twist(anchor: np.ndarray, free: np.ndarray, axis_local: np.ndarray) -> np.ndarray:
+    """(N, 4) `anchor` (4,) turned by the part of its rotation to each `free` (N, 4) that is
+    about `axis_local` (3,), a direction in the anchor's body frame (swing-twist decomposition:
+    the twist of anchor^-1 * free about the axis)."""
+    axis = np.asarray(axis_local, float) / np.linalg.norm(axis_local)
+    start = Rotation.from_quat(anchor, scalar_first=True)
+    rel = (start.inv() * Rotation.from_quat(free, scalar_first=True)).as_quat(scalar_first=True)
+    twist = np.concatenate([rel[:, :1], (rel[:, 1:] @ axis)[:, None] * axis], axis=1)
+    norm = np.linalg.norm(twist, axis=1, keepdims=True)
+    twist = np.where(norm > 1e-12, twist / np.maximum(norm, 1e-12), [1.0, 0.0, 0.0, 0.0])
+    return (start * Rotation.from_quat(twist, scalar_first=True)).as_quat(scalar_first=True)
+
+
 def blend_toward_planted(
     target_pos: np.ndarray,
     target_quat: np.ndarray,
@@ -219,9 +236,11 @@ def blend_toward_planted(
     two blend windows the foot steps from one planted pose to the next (lift, travel, land)
     instead of following the free target.
 
-    toe_local: (3,) the sole's toe point in the foot body frame [m]; when given, a take-off
-    rolls over it: the foot turns toward its free orientation from the first frame after the
-    plant while the toe point stays where it was planted, then eases to the free target.
+    toe_local: (3,) the sole's toe point, or (2, 3) the two ends of its toe edge, in the foot
+    body frame [m]; when given, a take-off rolls over it: from the first frame after the plant
+    the toe (edge) stays where it was planted while the foot turns toward its free orientation,
+    about the edge only (its pitch) while the take-off blend holds it, then eases to the free
+    target.
     """
     pos = np.array(target_pos, float)
     quat = np.array(target_quat, float)
@@ -255,9 +274,20 @@ def blend_toward_planted(
             w = 1.0 - _smoothstep((np.abs(idx - edge) - 1) / window)
             if toe_local is not None and edge == end - 1:
                 turn = 1.0 - _smoothstep(np.abs(idx - edge) / (window + 1))
-                quat[idx] = _slerp(quat[idx], a_quat, turn)
-                toe = a_pos + Rotation.from_quat(a_quat, scalar_first=True).apply(toe_local)
-                rolled = toe - Rotation.from_quat(quat[idx], scalar_first=True).apply(toe_local)
+                toe = np.asarray(toe_local, float).reshape(-1, 3)
+                pivot = toe.mean(axis=0)
+                if len(toe) == 2 and np.linalg.norm(toe[1] - toe[0]) > EDGE_MIN_M:
+                    # While the foot leaves the floor it turns only about its toe edge, both
+                    # ends of which stay down (a turn about one toe point swings the other end
+                    # of the edge over the floor); it takes its free orientation as it lifts.
+                    pitched = _slerp(
+                        np.tile(a_quat, (idx.size, 1)), _twist(a_quat, quat[idx], toe[1] - toe[0]), 1.0 - turn
+                    )
+                    quat[idx] = _slerp(pitched, quat[idx], 1.0 - w)
+                else:
+                    quat[idx] = _slerp(quat[idx], a_quat, turn)
+                held = a_pos + Rotation.from_quat(a_quat, scalar_first=True).apply(pivot)
+                rolled = held - Rotation.from_quat(quat[idx], scalar_first=True).apply(pivot)
                 pos[idx] = (1.0 - w[:, None]) * pos[idx] + w[:, None] * rolled
                 continue
             pos[idx] = (1.0 - w[:, None]) * pos[idx] + w[:, None] * a_pos

@@ -93,21 +93,12 @@ VIDEO = (
     "hovers 18 mm while the source's ankle is on its floor and 0.57% of touching frames drag (frame 453 "
     "at 1 m/s); on mujoco_humanoid it passes"
 )
-WALK_CIRCLE = (
-    "push-offs: the source rolls onto its toe joint (heel 10 cm up, toe at its planted level until frames "
-    "98, 189, 276, 369) and the target's foot, released when the source's heel speeds up (184, 273, "
-    "365), has its lowest point 10-17 mm up for 2-5 frames; skid and penetration pass "
-    "(with --roll-plants it passes: test_rolling_plants_keep_the_walk_circles_feet)"
-)
 GENERATED = (
     "generated walk (MoMask), 60 fps: the source's feet slide (skid mean 25 cm/s, 46% of its touching "
     "frames drag); plants end with a one-frame jump where the base changes (frames 58, 106-108, 255, "
     "287-288, 346, 373, 433, 524, 648; up to 8 m/s), and at 288 (humanoid) the released left foot lands 22 mm "
     "into the floor out of reach (IK error 98 mm)"
 )
-#: At 30 fps one foot-frame is 1.2-1.3% of the walk's ~80 touching foot-frames (> 0.5%).
-MIXAMO_HUMANOID = "30 fps walk: one drag foot-frame, the left foot's take-off at frame 59 sliding 27 cm/s"
-MIXAMO_MUJOCO = "30 fps walk: one drag foot-frame, the left foot at frame 30 sliding 30 cm/s as it lifts"
 XSENS = (
     "100STYLE locomotion at 1.9 m/s and 30 fps, 2540 frames: the source's feet never stand still (its skid "
     "mean 102 cm/s, 80% of its touching frames drag), contacts are found on 10% of frames (two or three "
@@ -124,10 +115,6 @@ KNOWN_FAILURES: dict[tuple[str, str], str] = {
     ),
     ("lafan_names_metres_momask_template.bvh", "humanoid.xml"): LAFAN,
     ("lafan_names_metres_momask_template.bvh", "mujoco_humanoid.xml"): LAFAN,
-    ("mixamo_free_crlf.bvh", "humanoid.xml"): MIXAMO_HUMANOID,
-    ("mixamo_free_lf.bvh", "humanoid.xml"): MIXAMO_HUMANOID,
-    ("mixamo_free_crlf.bvh", "mujoco_humanoid.xml"): MIXAMO_MUJOCO,
-    ("mixamo_free_lf.bvh", "mujoco_humanoid.xml"): MIXAMO_MUJOCO,
     ("rokoko_video_dance_jesse.bvh", "humanoid.xml"): ROKOKO,
     ("rokoko_video_dance_jesse.bvh", "mujoco_humanoid.xml"): ROKOKO,
     ("vicon_handend_child_jump_zup.bvh", "humanoid.xml"): VICON,
@@ -139,8 +126,6 @@ KNOWN_FAILURES: dict[tuple[str, str], str] = {
     ("cmu_like_video_zup_mm_cxk.bvh", "humanoid.xml"): VIDEO,
     ("hik_character1_kick_mass.bvh", "humanoid.xml"): KICK,
     ("hik_character1_kick_mass.bvh", "mujoco_humanoid.xml"): KICK,
-    ("root_above_pelvis_walkcircle_sst.bvh", "humanoid.xml"): WALK_CIRCLE,
-    ("root_above_pelvis_walkcircle_sst.bvh", "mujoco_humanoid.xml"): WALK_CIRCLE,
     ("smpl_smpl2bvh_names_momask.bvh", "humanoid.xml"): GENERATED,
     ("smpl_smpl2bvh_names_momask.bvh", "mujoco_humanoid.xml"): GENERATED,
     ("xsens_100style_deg0to360_camdm.bvh", "humanoid.xml"): XSENS,

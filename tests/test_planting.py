@@ -83,6 +83,35 @@ def test_swing_targets_arrive_exactly_at_the_planted_pose_without_a_jump():
     assert np.all(np.isfinite(target_quat)) and np.allclose(np.linalg.norm(target_quat, axis=1), 1.0)
 
 
+def test_a_take_off_turns_the_foot_about_its_toe_edge_and_keeps_both_ends_down():
+    """The left foot lifts at frame 15 while the source's foot is yawed 0.3 rad and pitched
+    0.4 rad (heel up). Given its toe edge (two sole points 8 cm apart across the foot), the
+    first frame after the plant holds both ends of that edge where the plant had them and turns
+    only about the edge (its pitch); given one toe point, only that point is held and the foot
+    also yaws about it, swinging the edge's other end over the floor."""
+    pos, quat = sliding_feet()
+    plan = plan_support(walk_contacts(), pos, quat, np.array([0.08, 0.08]), np.tile([1.0, 0, 0, 0], (2, 1)))
+    free = Rotation.from_euler("zy", [0.3, 0.4]).as_quat(scalar_first=True)
+    quat[15:, 0] = free
+    edge = np.array([[0.1, -0.04, -0.08], [0.1, 0.04, -0.08]])  # body frame [m]
+
+    def ends(p, q):
+        return p + Rotation.from_quat(q, scalar_first=True).apply(edge)
+
+    planted = ends(plan.planted_pos[14, 0], plan.planted_quat[14, 0])
+    target, target_quat = blend_toward_planted(pos[:, 0], quat[:, 0], plan, 0, 4, edge)
+    np.testing.assert_allclose(ends(target[15], target_quat[15]), planted, atol=1e-9)  # m
+    turn = (
+        Rotation.from_quat(plan.planted_quat[14, 0], scalar_first=True).inv()
+        * Rotation.from_quat(target_quat[15], scalar_first=True)
+    ).as_rotvec()
+    assert np.linalg.norm(turn) > 0.01  # rad: it does turn (heel up)...
+    assert np.linalg.norm(np.cross(turn, [0.0, 1.0, 0.0])) < 1e-9  # ...about the edge (body y) only
+    one_point, one_quat = blend_toward_planted(pos[:, 0], quat[:, 0], plan, 0, 4, edge[0])
+    moved = ends(one_point[15], one_quat[15]) - planted
+    assert np.linalg.norm(moved[0]) < 1e-9 and np.linalg.norm(moved[1, :2]) > 1e-3  # m
+
+
 TOE_FOOT = """
 <mujoco>
   <worldbody>

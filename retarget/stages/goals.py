@@ -12,11 +12,12 @@ from dataclasses import replace
 
 import numpy as np
 
-from ..effectors import LIMBS, REACH_MARGIN, build_effectors, clamp_reach, effector_targets, limb_reach, toe_point
+from ..effectors import LIMBS, REACH_MARGIN, build_effectors, clamp_reach, effector_targets, limb_reach
 from ..ik import IKProblem, SolverOptions
 from ..jointmap import TargetMap
 from ..mjcf import KinematicTree
 from ..options import RunOptions
+from ..pelvis_path import sole_edge
 from ..planting import place_bases, seat_planted_feet, steady_toes
 from .state import RunContext, RunState, ready
 
@@ -68,7 +69,8 @@ def set_goals(run: RunContext, state: RunState) -> RunState:
         if options.flat_feet
         else None
     )
-    toe_points = [toe_point(feet.soles[k], feet.rest_quat[k]) for k in range(2)] if options.flat_feet else None
+    # Take-offs roll over the sole's toe edge (`planting.blend_toward_planted`).
+    toe_points = [sole_edge(feet.soles[k], feet.rest_quat[k], 1.0) for k in range(2)] if options.flat_feet else None
     effectors = build_effectors(tree, target_map, options)
     target_pos, target_quat, active = effector_targets(
         effectors,
