@@ -391,6 +391,15 @@ def solve_frames(
         )
 
 
+@no_refcount
+def moves_kept(pl, slot, j, kept, act):
+    """Joint j moves an active effector of `kept` (E,) bool with the base of `slot`."""
+    for e in range(kept.shape[0]):
+        if kept[e] and act[e] and pl.infl[slot, j, e]:
+            return True
+    return False
+
+
 @njit(cache=True)
 def limit_steps(
     m,
@@ -462,11 +471,9 @@ def limit_steps(
                 # The bounds pushed a kept effector off: free the joints that move one.
                 for c in range(joints.shape[0]):
                     j = joints[c]
-                    for e in range(kept.shape[0]):
-                        if kept[e] and active[f, e] and pl.infl[slots[f], j, e]:
-                            m.j_lo[j] = lo0[j]
-                            m.j_hi[j] = hi0[j]
-                            break
+                    if moves_kept(pl, slots[f], j, kept, active[f]):
+                        m.j_lo[j] = lo0[j]
+                        m.j_hi[j] = hi0[j]
             for i in range(own_q.shape[0]):
                 st.q[i] = own_q[i]
             for c in range(joints.shape[0]):
@@ -517,12 +524,7 @@ def limit_steps(
                 t = m.j_type[j]
                 if t != _HINGE and t != _SLIDE and t != _BALL:
                     continue  # the free root is placed by the base
-                moves_kept = False
-                for e in range(kept.shape[0]):
-                    if kept[e] and active[f, e] and pl.infl[slots[f], j, e]:
-                        moves_kept = True
-                        break
-                if moves_kept:
+                if moves_kept(pl, slots[f], j, kept, active[f]):
                     a = m.j_qadr[j]
                     for i in range(a, a + (4 if t == _BALL else 1)):
                         st.q[i] = own_q[i]
