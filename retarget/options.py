@@ -44,9 +44,9 @@ class RunOptions:
     roll_planted_feet: a planted foot rolls over its sole's front edge at push-off and its back
         edge at heel strike, as the source's foot does (`stages.contacts.roll_planted_feet`);
         off by default: it brings the walks' pelvis within the legs' reach, but moves some foot
-        figures the other way and, on the bundled sample's base switch at frame 2020, a trunk
-        body to 19.8 m/s (bench/README.md "Rolling plants"). With smooth_pelvis that pass rolls
-        the feet instead, where its legs cannot hold them flat.
+        figures the other way and, on the bundled sample's base switch at frame 2020, a body to
+        31 m/s (the left thigh at frame 2019; bench/README.md "Rolling plants"). With
+        smooth_pelvis that pass rolls the feet instead, where its legs cannot hold them flat.
     drop_reference_frame: drop a leading frame that is a reference pose (a T-pose that many
         CMU conversions put at frame 0) rather than motion; see `leading_reference_frame`.
     flat_feet: planted feet rest sole-flat on the floor (the target's rest pose defines
