@@ -264,7 +264,11 @@ def blend_toward_planted(
         landing = np.arange(0) if stepped else np.arange(max(0, start - window - 1), start)
         following = phases[n + 1][0] if n + 1 < len(phases) else frames
         take_off_anchor = (plan.planted_pos[end - 1, foot], plan.planted_quat[end - 1, foot])
-        take_off = np.arange(end, min(frames, end + window + 1)) if following - end > 2 * window else np.arange(0)
+        # (the last plant's take-off eases too, cut at the clip's end: there is no next plant to step to)
+        last = n + 1 == len(phases)
+        take_off = (
+            np.arange(end, min(frames, end + window + 1)) if last or following - end > 2 * window else np.arange(0)
+        )
         for idx, edge, (a_pos, a_quat) in (
             (landing, start, (anchor_pos, anchor_quat)),
             (take_off, end - 1, take_off_anchor),

@@ -71,12 +71,6 @@ CARTWHEEL = (
     "on the toes (frames 380-383) the target's foot, pitched as the source's, keeps its lowest point "
     "26-31 mm up while the source's toe joint reaches its floor"
 )
-JACKS = (
-    "30 fps jumping jacks, 125 frames: at frame 122 the right foot takes off from double support, the base "
-    "becomes the left foot and the pelvis (55 mm from its goal while both feet were held) moves at once: "
-    "the foot leaves 11 cm up and 4.5 cm sideways in one frame (skid 59-135 cm/s), one drag foot-frame of "
-    "~125 touching ones (0.8% > 0.5%; on the humanoid also skid mean 1.58 cm/s)"
-)
 KICK = (
     "kick on one leg: the stance foot pivots on its toe in the source (toe sliding 25-80 cm/s, heel turning "
     "11 cm over frames 128-141, likewise 51-61); the plan holds it, then releases it when the source's heel "
@@ -121,8 +115,6 @@ KNOWN_FAILURES: dict[tuple[str, str], str] = {
     ("vicon_handend_child_jump_zup.bvh", "mujoco_humanoid.xml"): VICON,
     ("asf_lower_noendsite_cartwheel_zup.bvh", "humanoid.xml"): CARTWHEEL,
     ("asf_lower_noendsite_cartwheel_zup.bvh", "mujoco_humanoid.xml"): CARTWHEEL,
-    ("cmu_asf_names_units_jumpingjacks.bvh", "humanoid.xml"): JACKS,
-    ("cmu_asf_names_units_jumpingjacks.bvh", "mujoco_humanoid.xml"): JACKS,
     ("cmu_like_video_zup_mm_cxk.bvh", "humanoid.xml"): VIDEO,
     ("hik_character1_kick_mass.bvh", "humanoid.xml"): KICK,
     ("hik_character1_kick_mass.bvh", "mujoco_humanoid.xml"): KICK,

@@ -112,6 +112,21 @@ def test_a_take_off_turns_the_foot_about_its_toe_edge_and_keeps_both_ends_down()
     assert np.linalg.norm(moved[0]) < 1e-9 and np.linalg.norm(moved[1, :2]) > 1e-3  # m
 
 
+def test_the_last_take_off_of_a_clip_eases_too():
+    """A foot lifting two frames before the clip ends (the 30 fps jumping jacks' last frames):
+    the frame after its plant keeps the planted pose, as every take-off does, instead of
+    jumping to the source's moving foot (there is no next plant to step to)."""
+    pos, quat = sliding_feet()
+    contacts = np.zeros((FRAMES, 2), bool)
+    contacts[: FRAMES - 2, 0] = True
+    contacts[:, 1] = True
+    plan = plan_support(contacts, pos, quat, np.array([0.08, 0.08]), np.tile([1.0, 0, 0, 0], (2, 1)))
+    free = pos[:, 0].copy()
+    free[FRAMES - 2 :, 1] += 0.05  # the source's foot moves 5 cm sideways as it lifts [m]
+    target, _ = blend_toward_planted(free, quat[:, 0], plan, foot=0, blend_frames=4)
+    np.testing.assert_allclose(target[FRAMES - 2], plan.planted_pos[FRAMES - 3, 0], atol=0.0)
+
+
 TOE_FOOT = """
 <mujoco>
   <worldbody>
