@@ -43,10 +43,11 @@ HOVER_LIMIT_MM = 10.0  # the summary's hover figure counts feet above 1 cm
 
 #: (clip, target) -> why it misses a tolerance today (see the issue note for the frames).
 BANDAI = (
-    "30 fps walk: at take-offs (frames 26, 59, 75, 91, 140, 188) and heel strikes (8, 75, 107, 139, 171) "
-    "the leg cannot reach the plant or the eased foot target (IK errors 16-130 mm), so the foot drags at "
-    "0.3-3 m/s (worst frames 5, 188, 140, 75; drag 2-4% of touching frames, contact skid p95 5-8 cm) and "
-    "hovers 14 mm at frames 92-93 (humanoid)"
+    "30 fps walk: on the humanoid its take-offs (frames 59, 91, 108, 140, 172) still slide 24-47 cm/s in "
+    "the frame the foot leaves (drag 3.1% of touching frames; skid mean 1.02 cm/s) and one foot-frame "
+    "hovers 10.02 mm (frame 92); on mujoco_humanoid swing feet pass 4.6-4.9 mm over the floor at 2.9-3.4 m/s "
+    "(frames 5, 119, 168: the leg does not reach the swing clearance) and the take-off at frame 75 slides "
+    "1.5 m/s: skid mean 6.2 cm/s, contact skid p95 10.9 cm"
 )
 LAFAN = (
     "60 fps run and jumps: take-offs (frames 287, 346, 373, 524) where the leg cannot reach the plant from "
