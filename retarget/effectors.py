@@ -118,18 +118,6 @@ def mesh_hull_points(model: mujoco.MjModel, mesh: int) -> np.ndarray:
         return vertices
 
 
-def toe_point(sole: FootSole, rest_quat: np.ndarray) -> np.ndarray:
-    """(3,) body-frame point of the sole under the toe: among the lowest points of the rest pose
-    (within 1 mm), the foremost (the rest pose faces +X), on the surface of its sphere."""
-    rot = quat_to_matrix(np.asarray(rest_quat, float)[None])[0]
-    world = sole.points @ rot.T
-    bottom = world[:, 2] - sole.radii
-    low = bottom <= bottom.min() + 1e-3
-    k = np.flatnonzero(low)[np.argmax(world[low, 0])]
-    down = rot.T @ np.array([0.0, 0.0, -1.0])
-    return sole.points[k] + sole.radii[k] * down
-
-
 def _sole(outline: np.ndarray | FootSole) -> FootSole:
     if isinstance(outline, FootSole):
         return outline
@@ -330,7 +318,7 @@ def effector_targets(
     Swing feet follow the scaled source's ankles (eased into landings), with the transferred
     foot orientation, and keep their lowest point at least `swing_clearance` ((F, 2) [m],
     default 0) above the floor wherever they are not planted, and roll over `toe_points`
-    ((3,) or the (2, 3) ends of the toe edge per foot in the body frame, see `toe_point` and
+    ((3,) a toe point or (2, 3) the ends of the toe edge per foot in the body frame, see
     `pelvis_path.sole_edge`) at take-off; a planted foot that is not the base is held at its planted pose; the
     pelvis follows the transferred pelvis (off in flight, when it is the base); head and hands
     follow the source, re-anchored on the target's trunk.

@@ -110,8 +110,9 @@ def sole_edge(sole: FootSole, rest_quat: np.ndarray, forward: float) -> np.ndarr
     """(2, 3) body-frame points of a sole's front (`forward` = 1) or back (-1) edge: among the
     lowest points of the rest pose (within 1 mm), those within EDGE_DEPTH_M of the foremost (or
     rearmost; the rest pose faces +X), the outermost on each side, on the surface of their
-    spheres (`effectors.toe_point` takes one of the front ones). A foot held at both can only
-    roll about that edge; a sole with one such point (a single capsule) gives it twice."""
+    spheres. A foot held at both can only roll about that edge (take-offs roll over the front
+    one, `planting.blend_toward_planted`); a sole with one such point (a single capsule) gives
+    it twice."""
     rot = quat_to_matrix(np.asarray(rest_quat, float)[None])[0]
     world = sole.points @ rot.T
     bottom = world[:, 2] - sole.radii
