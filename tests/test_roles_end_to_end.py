@@ -7,7 +7,10 @@ pelvis to head, and right to left knee, ankle and wrist) on the target (result.b
 point the other way (cos ~ -1), a role shifted by one joint (a clavicle taken for the upper arm)
 puts an arm segment at a right angle in any pose with the arms lowered. Elbows and knees are not
 IK effectors, so a right map still leaves them some freedom; the bound is 60 degrees. The first
-FRAMES frames of each clip keep the test short.
+FRAMES frames of each clip keep the test short; they span at least four take-off blends
+(`RunOptions.blend_s`, 0.1 s) at up to 120 fps, so a median is not that of one blend (Rokoko's
+first 20 frames, 0.2 s at 100 fps, were mostly its right foot easing off its first plant while
+the source's foot, 6-8 cm under its floor, moves away: knee-to-knee median cosine 0.42).
 """
 
 from __future__ import annotations
@@ -26,7 +29,7 @@ from retarget.pipeline import RunOptions, retarget_motion
 from retarget.resources import skeleton_path
 from retarget.skeleton import Motion, Skeleton
 
-FRAMES = 20
+FRAMES = 48  # 0.4 s at 120 fps
 SEGMENTS = (
     tuple(
         (f"{side}_{a}", f"{side}_{b}")
