@@ -16,6 +16,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from .contacts import contact_phases
+from .ik.limits import swing_twist
 from .mjcf import KinematicTree
 from .mjcf import forward_kinematics as tree_fk
 from .result import Support
@@ -207,14 +208,14 @@ EDGE_MIN_M = 1e-3
 
 def _twist(anchor: np.ndarray, free: np.ndarray, axis_local: np.ndarray) -> np.ndarray:
     """(N, 4) `anchor` (4,) turned by the part of its rotation to each `free` (N, 4) that is
-    about `axis_local` (3,), a direction in the anchor's body frame (swing-twist decomposition:
-    the twist of anchor^-1 * free about the axis)."""
+    about `axis_local` (3,), a direction in the anchor's body frame (the twist of
+    anchor^-1 * free about the axis, `ik.limits.swing_twist`)."""
     axis = np.asarray(axis_local, float) / np.linalg.norm(axis_local)
     start = Rotation.from_quat(anchor, scalar_first=True)
     rel = (start.inv() * Rotation.from_quat(free, scalar_first=True)).as_quat(scalar_first=True)
-    twist = np.concatenate([rel[:, :1], (rel[:, 1:] @ axis)[:, None] * axis], axis=1)
-    norm = np.linalg.norm(twist, axis=1, keepdims=True)
-    twist = np.where(norm > 1e-12, twist / np.maximum(norm, 1e-12), [1.0, 0.0, 0.0, 0.0])
+    twist, swing = np.empty_like(rel), np.empty(4)
+    for q, out in zip(rel, twist):
+        swing_twist(q, axis, swing, out)
     return (start * Rotation.from_quat(twist, scalar_first=True)).as_quat(scalar_first=True)
 
 

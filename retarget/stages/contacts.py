@@ -226,7 +226,7 @@ def roll_planted_feet(run: RunContext, state: RunState) -> RunState:
             # The roll starts where the detector would call the lifted end off the floor (raised
             # by its entry height over the foot's length), from zero: a sole that only begins to
             # turn stays flat.
-            onset = np.arcsin(min(band / max(float(np.median(np.linalg.norm(line, axis=1))), band), 1.0))
+            onset = np.arcsin(band / max(float(np.median(np.linalg.norm(line, axis=1))), band))
             pitch = np.sign(pitch) * np.clip(np.abs(pitch) - onset, 0.0, None)
             pitch = np.where(((pitch > 0.0) & toe_down) | ((pitch < 0.0) & heel_down), pitch, 0.0)
             # From a roll about one edge to a roll about the other the foot passes through flat:

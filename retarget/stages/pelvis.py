@@ -56,7 +56,7 @@ from ..pelvis_path import (
 )
 from ..planting import SupportPlan
 from ..validation.foot_geometry import TOUCH_M
-from .coherence import HUNG_FROM_TRUNK, step_allowance
+from .coherence import FOOT_EFFECTORS, HUNG_FROM_TRUNK, step_allowance
 from .state import RunContext, RunState, TargetFeet, ready
 
 LEGS = (("left_hip", "left_knee", "left_ankle"), ("right_hip", "right_knee", "right_ankle"))
@@ -129,7 +129,7 @@ def smooth_pelvis(run: RunContext, state: RunState) -> RunState:
     problem, solved = state.current_problem(), ready(state.solved, "solved")
     plan, feet = ready(state.plan, "plan"), ready(state.feet, "feet")
     names = list(problem.effector_names)
-    needed = ("pelvis", *(f"{side}_foot{end}" for side in SIDES for end in ("", "_planted")))
+    needed = ("pelvis", *FOOT_EFFECTORS)
     if (
         tree.root_free_joint() is None
         or not all(n in names for n in needed)
@@ -264,7 +264,7 @@ class LegSolve:
         self.problem, self.solved, self.plan, self.feet = problem, solved, plan, feet
         self.solved_skids: np.ndarray | None = None
         self.iterations = np.zeros(frames, np.int64)
-        self.feet_columns = [names.index(f"{side}_foot{end}") for side in SIDES for end in ("", "_planted")]
+        self.feet_columns = [names.index(name) for name in FOOT_EFFECTORS]
         self.held = np.array([names.index(f"{side}_foot_planted") for side in SIDES])
         self.allowed = solved.error_m[:, self.feet_columns] + FOOT_SLACK_M
         # Where each foot is held: its plant (the base foot too), or the held effector's goal
